@@ -1,6 +1,6 @@
 # A UR10e measured with a camera: 23 full poses of a checkerboard frame on the flange, in the
 # camera frame (metres, URDF/pinocchio RPY radians), joints in radians.
-#   Data: ../shared/data/real/ur10_camera/calibration.csv (figaroh-examples @ c0b5c7f, Apache-2.0;
+#   Data: data/real/ur10_camera/calibration.csv (figaroh-examples @ c0b5c7f, Apache-2.0;
 #   read SOURCE.txt there). The example calls the robot UR10, its URDF carries UR10e dimensions.
 # Model: T_camera_board(q) = Base * A_1..A_6 (UR10e DH, yaml_robots/ur10e.yaml) * Tool; base and
 #   tool frames always calibrated, starting from the closed-form hand-eye solution.
@@ -14,7 +14,7 @@ description: >
   UR10e + RealSense camera and checkerboard (figaroh-examples ur10 data, 23 poses): base frame +
   tool frame + DH errors, position and pose fits, judged by leave-one-out and 5-fold held-out errors.
 robot: ../yaml_robots/ur10e.yaml
-data: ../../shared/data/real/ur10_camera/calibration.csv
+data: data/real/ur10_camera/calibration.csv
 mapping:                 # the file's own layout, declared (optcal.data.csv_io)
   joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]
   position: [x1, y1, z1]

@@ -7,7 +7,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "yaml_robots"
-SHARED_REAL = REPO.parent / "shared" / "data" / "real"
+SHARED_REAL = REPO / "problems" / "data" / "real"  # copied into the repository with LICENSE and SOURCE.txt
 
 
 def robot_files():
@@ -23,6 +23,4 @@ def paper_robot():
 
 @pytest.fixture(scope="session")
 def shared_real():
-    if not SHARED_REAL.is_dir():
-        pytest.skip("shared real data not found at <repo>/../shared/data/real (absent in this checkout)")
     return SHARED_REAL

@@ -22,7 +22,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CATALOG = ROOT / "yaml_robots"
-SHARED_REAL = ROOT / ".." / "shared" / "data" / "real"
+SHARED_REAL = ROOT / "problems" / "data" / "real"
 UR_NOMINAL = SHARED_REAL / "ur_nominal"
 
 EXPECTED_FILES = {
@@ -283,9 +283,6 @@ def test_ur_files_follow_ur_dh_convention(model):
 @pytest.mark.parametrize("model", UR_MODELS)
 def test_ur_dh_matches_default_kinematics(model):
     source = UR_NOMINAL / f"{model}_default_kinematics.yaml"
-    if not source.is_file():
-        pytest.skip(f"shared UR nominal kinematics not found: {source.resolve()} "
-                    "(expected at ../shared/data/real/ur_nominal beside the repository)")
     with open(source, encoding="utf-8") as handle:
         kinematics = yaml.safe_load(handle)["kinematics"]
     robot = load(f"{model}.yaml")

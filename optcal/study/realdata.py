@@ -7,7 +7,7 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     kind: real_data                     # required
     description: free text              # optional
     robot: ../yaml_robots/ur10e.yaml    # nominal robot file (required)
-    data: ../../shared/data/real/ur10_camera/calibration.csv   # measurement CSV (required)
+    data: data/real/ur10_camera/calibration.csv   # measurement CSV (required)
     mapping: {...}                      # column mapping of optcal.data.csv_io (optional:
                                         #   without it the CSV must use SPEC section 3 columns)
     measures: [position, pose]          # fits to run (default [position])

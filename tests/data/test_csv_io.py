@@ -13,7 +13,7 @@ from optcal.errors import DataError
 from optcal.model import ParameterLayout, load_robot
 
 REPO = Path(__file__).resolve().parents[2]
-UR10_CAMERA = REPO.parent / "shared" / "data" / "real" / "ur10_camera" / "calibration.csv"
+UR10_CAMERA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 UR10_MAPPING = {
     "joints": ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
                "wrist_2_joint", "wrist_3_joint"],
@@ -156,8 +156,6 @@ def test_measurement_set_is_immutable_and_checked(simulated):
 
 
 def test_real_ur10_camera_file_through_a_mapping(robot):
-    if not UR10_CAMERA.is_file():
-        pytest.skip(f"shared real data not found at {UR10_CAMERA} (absent in this checkout)")
     ur10 = load_robot(REPO / "yaml_robots" / "ur10.yaml")
     ms = read_measurements_csv(UR10_CAMERA, ur10, ColumnMapping.from_dict(UR10_MAPPING, "inline"))
     first = UR10_CAMERA.read_text().splitlines()[1].split(",")

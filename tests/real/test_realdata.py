@@ -1,6 +1,6 @@
 """Real-data study (optcal.study.realdata) on the UR10e camera data, and its problem-file schema.
 
-The real file (../shared/data/real/ur10_camera/calibration.csv, skipped when absent), read
+The real file (problems/data/real/ur10_camera/calibration.csv, copied with its LICENSE), read
 through the column mapping of problems/ur10e_camera.yaml:
 - frames-only (nominal UR10e DH + fitted base and tool frames, position fit): in-sample RMS
   equals the published 3.46 mm, leave-one-out RMS within 0.25 mm of the published 4.18 mm;
@@ -29,7 +29,7 @@ from optcal.study.realdata import (fit_model, hand_eye_frames, parse_real_study,
 
 REPO = Path(__file__).resolve().parents[2]
 PROBLEM = REPO / "problems" / "ur10e_camera.yaml"
-DATA = REPO.parent / "shared" / "data" / "real" / "ur10_camera" / "calibration.csv"
+DATA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 PEER_LOO = 0.00414           # FIGAROH full_params, leave-one-out (SOURCE.txt)
 FRAMES_LOO = 0.00418         # frames only, leave-one-out (SOURCE.txt)
 FRAMES_IN_SAMPLE = 0.00346
@@ -42,8 +42,6 @@ def doc():
 
 @pytest.fixture(scope="module")
 def study(doc):
-    if not DATA.is_file():
-        pytest.skip(f"real camera data not found at {DATA} (needs <repo>/../shared)")
     spec = parse_real_study(doc, PROBLEM)
     nominal = load_robot(spec.robot_path)
     data = read_data(spec, nominal)

@@ -3,7 +3,7 @@
 - bad input: one-line DataError naming the file and the line/field, CLI exit 2, nothing written;
 - exactness of the Hayati re-parametrisation (flange pose raw vs written file loaded back,
   1000 random joint vectors) on synthetic deltas (always) and on the three real factory
-  calibrations applied to the UR10 and UR10e nominals (skipped without ../shared);
+  calibrations applied to the UR10 and UR10e nominals;
 - conditioning (largest |length| of raw vs written), the identifiable combinations and the
   exact invariants of the parallel group 2-3-4, mm/deg conversion.
 """
@@ -27,7 +27,7 @@ from optcal.model import Joint, dump_robot, load_robot, parse_robot
 REPO = Path(__file__).resolve().parents[2]
 UR10E = REPO / "yaml_robots" / "ur10e.yaml"
 UR10 = REPO / "yaml_robots" / "ur10.yaml"
-FACTORY = REPO.parent / "shared" / "data" / "real" / "ur_factory_deltas"
+FACTORY = REPO / "problems" / "data" / "real" / "ur_factory_deltas"
 POS_TOL_M = 1e-12          # 1e-9 mm
 ROT_TOL = 1e-12
 
@@ -174,8 +174,6 @@ def test_combinations_of_parallel_group():
 # ---------------------------------------------------------------- real factory calibrations
 @pytest.fixture(scope="module")
 def factory():
-    if not FACTORY.is_dir():
-        pytest.skip(f"real UR factory calibrations not found at {FACTORY} (needs <repo>/../shared)")
     return FACTORY
 
 

@@ -25,7 +25,7 @@ from optcal.model import Frame, Joint, kinematic_vector, load_robot
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOTS = REPO / "yaml_robots"
-REAL_URDF = REPO.parent / "shared" / "data" / "real" / "ur10_camera" / "ur10_robot.urdf"
+REAL_URDF = REPO / "problems" / "data" / "real" / "ur10_camera" / "ur10_robot.urdf"
 
 
 def with_frames(robot, beta=False):
@@ -119,8 +119,6 @@ FLANGE_OFFSET = np.eye(4)
 
 
 def test_real_ur10e_urdf_against_dh_table():
-    if not REAL_URDF.is_file():
-        pytest.skip(f"real URDF not found at {REAL_URDF} (needs <repo>/../shared)")
     chain = read_urdf_chain(REAL_URDF, "base_link", "tool0")
     assert [j.name for j in chain.moving] == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                                               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]

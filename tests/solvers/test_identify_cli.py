@@ -16,7 +16,7 @@ from optcal.model import load_robot
 from .conformance import PAPER_ROBOT, paper_case
 
 REPO = Path(__file__).resolve().parents[2]
-UR10_CAMERA = REPO.parent / "shared" / "data" / "real" / "ur10_camera" / "calibration.csv"
+UR10_CAMERA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 
 
 @pytest.fixture(scope="module")
@@ -118,8 +118,6 @@ def test_bad_data_exit_2(capsys, tmp_path):
 
 
 def test_real_ur10_camera_data(capsys, tmp_path):
-    if not UR10_CAMERA.is_file():
-        pytest.skip(f"shared real data not found at {UR10_CAMERA} (absent in this checkout)")
     mapping = tmp_path / "map.yaml"
     mapping.write_text(yaml.safe_dump({
         "joints": ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
