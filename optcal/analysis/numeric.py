@@ -23,15 +23,20 @@ Identifiable parameters (the preference)
     The columns are visited in a fixed *preference order* and a column is kept when it is
     independent of the columns already kept (greedy basis selection: the rank of the kept
     columns plus the candidate, by SVD with the same ``tol``, grows by one). Default order
-    (:func:`preference_order`), from the tip of the chain to its root:
+    (:func:`preference_order`):
 
     1. tool frame parameters (``tool_x ... tool_yaw``),
-    2. joints from the last to the first; within one joint ``a, alpha, beta, d, theta``,
-    3. base frame parameters (``base_x ... base_yaw``).
+    2. base frame parameters (``base_x ... base_yaw``),
+    3. joints from the last to the first; within one joint ``a, alpha, beta, d, theta``.
 
-    So the later joint keeps the parameter and the earlier one is declared redundant (the
-    paper's choice: ``d2`` is redundant with ``d3``, eq. 27, 42), and a joint's ``a``/``alpha``
-    absorb its ``d``/``theta`` (``a5~ = a5 + d6 theta5``, ``alpha5~ = alpha5 - d5/d6``, eq. 42).
+    So a frame keeps what it shares with a joint: the measurement and tool frames are unknown
+    anyway, and the joint parameters stay near the robot's nominal geometry (DH joint 1's
+    ``d1, theta1`` are redundant with ``base_z, base_yaw``; MDH joint 1's ``a, alpha, d, theta``
+    with the base; the last joint's ``d, theta`` with the tool). Between joints the later joint
+    keeps the parameter and the earlier one is declared redundant (the paper's choice: ``d2`` is
+    redundant with ``d3``, eq. 27, 42), and a joint's ``a``/``alpha`` absorb its ``d``/``theta``
+    (``a5~ = a5 + d6 theta5``, ``alpha5~ = alpha5 - d5/d6``, eq. 42). ``prefer`` (``--keep``)
+    puts named parameters first.
     The greedy run is done on the ``n x n`` triangular factor ``R`` of the reordered scaled
     Jacobian (``J P = Q R``, unpivoted QR keeps every inner product of the columns), so each
     test is an SVD of a matrix with at most ``n`` rows.
@@ -183,8 +188,8 @@ def _round(x: float) -> float:
 def preference_order(layout: ParameterLayout) -> list[int]:
     """Indices of ``layout.names`` in the order the greedy selection tries to keep them.
 
-    Tool frame first, then joints from the last to the first (within a joint
-    :data:`JOINT_FIELD_PREFERENCE`), then the base frame; ties keep layout order.
+    Tool frame first, then the base frame, then joints from the last to the first (within a
+    joint :data:`JOINT_FIELD_PREFERENCE`); ties keep layout order.
 
     Returns
     -------
@@ -197,8 +202,8 @@ def preference_order(layout: ParameterLayout) -> list[int]:
         if kind.startswith("tool_"):
             return (0, 0, k)
         if kind.startswith("base_"):
-            return (2, 0, k)
-        return (1, n_joints - joint, JOINT_FIELD_PREFERENCE.index(kind))
+            return (1, 0, k)
+        return (2, n_joints - joint, JOINT_FIELD_PREFERENCE.index(kind))
 
     return sorted(range(layout.n), key=key)
 
@@ -230,7 +235,7 @@ def _check_inputs(layout: ParameterLayout, measure: str, Q) -> None:
 
 
 def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, n_poses: int = 200,
-                    seed=0, rtol: float | None = None, prefer=None) -> Identifiability:
+                    seed=0, rtol: float | None = None, prefer=None, dp=None) -> Identifiability:
     """Numeric identifiability of the parameters of ``layout`` (see the module docstring).
 
     Parameters
@@ -248,6 +253,9 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
     prefer : sequence of str, optional
         An explicit preference order (names first in it are kept first); names of the layout
         missing from it follow in the default order (:func:`preference_order`).
+    dp : array_like, shape ``(n,)``, optional
+        Errors at which the Jacobian is linearized (default: the nominal robot); a problem passes
+        its closed-form frame start (:mod:`optcal.problem.frame_start`).
 
     Returns
     -------
@@ -282,7 +290,7 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
             notes.append(f"joint {i + 1} does not move in the poses: the rank is that of a robot "
                          f"with joint {i + 1} locked")
 
-    J = kinematics_for(layout).identification_jacobian(Q, layout, measure)
+    J = kinematics_for(layout).identification_jacobian(Q, layout, measure, dp=dp)
     Js = scaled_jacobian(J, layout, measure)
     if not np.all(np.isfinite(Js)):
         raise ProblemError(f"{_where(robot)}: the identification Jacobian is not finite")
@@ -352,6 +360,21 @@ def select_basis(Js: np.ndarray, layout: ParameterLayout, tol: float, rank: int,
     drop_idx = [k for k in range(layout.n) if k not in set(kept_idx)]
     combination, null_space = _combinations(Js, layout, kept_idx, drop_idx)
     return kept_idx, drop_idx, combination, null_space
+
+
+def check_keep(layout: ParameterLayout, keep, where_: str = "option '--keep'") -> tuple[str, ...]:
+    """Validated preference names (``--keep``, ``keep:``): every name must be in ``layout``.
+
+    Raises
+    ------
+    ProblemError
+        ``"<where_>: unknown parameter 'xyz' (known: ...)"`` for the first unknown name.
+    """
+    names = tuple(keep)
+    for name in names:
+        if name not in layout.names:
+            raise ProblemError(f"{where_}: unknown parameter '{name}' (known: {', '.join(layout.names)})")
+    return names
 
 
 def _ordered(layout: ParameterLayout, prefer) -> list[int]:

@@ -18,7 +18,7 @@ import scipy.linalg
 from ..model.layout import ParameterLayout
 from ..model.robot import Robot
 from .completeness import Completeness, completeness
-from .numeric import Identifiability, identifiability
+from .numeric import Identifiability, check_keep, identifiability
 from .rules import AnalyticResult, analytic_redundancy
 
 AGREE_ANGLE = 1e-6
@@ -191,7 +191,7 @@ def compare(numeric: Identifiability, analytic: AnalyticResult) -> Agreement:
 
 def analyze(robot_or_layout, measure: str = "position", *, base: bool = False, tool: bool = False,
             free=None, n_poses: int = 200, seed=0, rtol: float | None = None, Q=None,
-            with_completeness: bool = True) -> RedundancyReport:
+            with_completeness: bool = True, prefer=None) -> RedundancyReport:
     """Numeric and analytic redundancy analysis, their cross-check and model completeness.
 
     Parameters
@@ -207,6 +207,8 @@ def analyze(robot_or_layout, measure: str = "position", *, base: bool = False, t
         See :func:`optcal.analysis.numeric.identifiability`.
     with_completeness : bool
         Also run :func:`optcal.analysis.completeness.completeness`.
+    prefer : sequence of str, optional
+        Parameters kept first (``--keep``), validated against the layout.
 
     Returns
     -------
@@ -221,7 +223,9 @@ def analyze(robot_or_layout, measure: str = "position", *, base: bool = False, t
         layout = ParameterLayout.for_robot(robot_or_layout, base=base, tool=tool, free=free)
     else:
         layout = robot_or_layout
-    num = identifiability(layout, measure, Q=Q, n_poses=n_poses, seed=seed, rtol=rtol)
-    ana = analytic_redundancy(layout, measure)
+    if prefer is not None:
+        prefer = check_keep(layout, prefer)
+    num = identifiability(layout, measure, Q=Q, n_poses=n_poses, seed=seed, rtol=rtol, prefer=prefer)
+    ana = analytic_redundancy(layout, measure, prefer)
     comp = completeness(layout.robot, n_poses=n_poses, seed=seed, rtol=rtol) if with_completeness else None
     return RedundancyReport(num, ana, compare(num, ana), comp, seed)

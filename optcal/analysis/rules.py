@@ -440,7 +440,7 @@ def relation_null_space(layout: ParameterLayout, rels) -> np.ndarray:
     return V[inside, :]
 
 
-def analytic_redundancy(layout: ParameterLayout, measure: str) -> AnalyticResult:
+def analytic_redundancy(layout: ParameterLayout, measure: str, prefer=None) -> AnalyticResult:
     """Identifiability of ``layout`` from the rules alone (no sampling).
 
     Relations -> null space (:func:`relation_null_space`) -> rank, and the kept/dropped split and
@@ -452,6 +452,8 @@ def analytic_redundancy(layout: ParameterLayout, measure: str) -> AnalyticResult
     ----------
     layout : ParameterLayout
     measure : {'position', 'pose'}
+    prefer : sequence of str, optional
+        Names kept first (as for :func:`optcal.analysis.numeric.identifiability`).
 
     Returns
     -------
@@ -476,7 +478,7 @@ def analytic_redundancy(layout: ParameterLayout, measure: str) -> AnalyticResult
     rank = layout.n - Ns.shape[1]
     # rows spanning the orthogonal complement: a "Jacobian" with exactly this null space
     rows = scipy.linalg.null_space(Ns.T, rcond=ANALYTIC_TOL).T if Ns.shape[1] else np.eye(layout.n)
-    kept_idx, drop_idx, combination, null_space = select_basis(rows, layout, ANALYTIC_TOL, rank)
+    kept_idx, drop_idx, combination, null_space = select_basis(rows, layout, ANALYTIC_TOL, rank, prefer)
     return AnalyticResult(layout, measure, True, tuple(notes), instances, rank=rank,
                           kept=tuple(layout.names[k] for k in kept_idx),
                           dropped=tuple(layout.names[k] for k in drop_idx),

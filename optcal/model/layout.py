@@ -159,6 +159,13 @@ class ParameterLayout:
         return mask
 
     @cached_property
+    def frame_mask(self) -> np.ndarray:
+        """True for base/tool frame parameters (nuisance parameters), shape ``(n,)``."""
+        mask = np.array([n.startswith(("base_", "tool_")) for n in self.names], dtype=bool)
+        mask.flags.writeable = False  # shared, cached
+        return mask
+
+    @cached_property
     def joint_of(self) -> tuple[int, ...]:
         """1-based joint of each parameter (0 for base/tool)."""
         return tuple(split_name(n)[1] for n in self.names)

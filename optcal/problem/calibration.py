@@ -29,18 +29,24 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
   :meth:`cost` is ``sum_i rho(||r_i||) + 1/2 lam ||S_x x||^2``.
 * **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'``, default) or
   the numpy closed form (``backend='numpy'``, same values to round-off).
-* **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none);
+* **start** :attr:`x0` ``(n_x,)``: the nominal robot, with the base/tool frames (when calibrated)
+  at their closed-form estimate (:mod:`optcal.problem.frame_start`, :attr:`frame_start`): the
+  frames' errors are the start frame minus the file's frame, joint errors 0;
+* **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none; a single bound acts on
+  the robot's error parameters only, the base/tool frames are free unless bounded by name);
 * **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an
   orthonormal basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without
   constraint support optimize over ``x = N z``);
-* **regularization** :attr:`lam` and :attr:`regularization_scaling` ``S_x`` ``(n_x,)``; with
+* **regularization** :attr:`lam` and :attr:`regularization_scaling` ``S_x`` ``(n_x,)`` (0 for the
+  base/tool frame parameters unless the formulation's ``scaling`` names them); with
   ``Formulation(lam='gcv'|'lcurve')`` the value comes from
   ``optcal.problem.lambda_choice.choose_lambda(problem_with_lam_0, method)`` (its return value,
   anything ``float()`` accepts, is kept as :attr:`lambda_choice`);
 * the **symbolic model** :meth:`casadi_model` (:mod:`optcal.problem.casadi_model`) with its data
   :meth:`casadi_parameters`, cached by :attr:`structure_key` across problems.
 
-The redundancy analysis (:attr:`analysis`) is run on the layout with the calibration poses.
+The redundancy analysis (:attr:`analysis`) is run on the layout with the calibration poses,
+linearized at the start, with the formulation's ``keep`` preference.
 A problem is never mutated by solving it; it holds no per-solve state.
 """
 from __future__ import annotations
@@ -79,6 +85,9 @@ class CalibrationProblem:
         ``ell`` of the rotation rows (default ``L``), ignored with covariances.
     analysis : Identifiability, optional
         A precomputed analysis of ``layout`` on these poses (reused, e.g. by :meth:`with_lambda`).
+    start : {'closed-form', 'nominal'} or FrameStart
+        Start of the base/tool frames: the closed-form estimate on these measurements (default),
+        the file's frames, or a ready :class:`~optcal.problem.frame_start.FrameStart`.
 
     Raises
     ------
@@ -87,7 +96,8 @@ class CalibrationProblem:
     """
 
     def __init__(self, layout, measurements, measure: str = "position", formulation=None, *,
-                 backend: str = "casadi", rotation_scale: float | None = None, analysis=None):
+                 backend: str = "casadi", rotation_scale: float | None = None, analysis=None,
+                 start="closed-form"):
         if formulation is None:
             formulation = Formulation("reduced")
         elif isinstance(formulation, str):
@@ -114,6 +124,13 @@ class CalibrationProblem:
         if m * rows < 1:
             raise ProblemError(f"{_loc(ms)}: no measurements")
         self.Y = ms.targets(measure)
+        if formulation.keep is not None:
+            from ..analysis.numeric import check_keep
+
+            check_keep(layout, formulation.keep, f"formulation {formulation.kind}, field 'keep'")
+        from .frame_start import problem_start  # the closed-form base/tool start
+
+        self.frame_start = problem_start(layout, ms, measure, formulation, start)
         if formulation.kind in ("reduced", "constrained") and formulation.constraints is None:
             self.variable_layout = self.analysis.reduced_layout if formulation.kind == "reduced" else layout
         else:
@@ -166,7 +183,8 @@ class CalibrationProblem:
             from ..analysis.numeric import identifiability
 
             self._analysis = identifiability(self.layout, self.measure, Q=self.measurements.q,
-                                             rtol=self.formulation.rtol)
+                                             rtol=self.formulation.rtol, prefer=self.formulation.keep,
+                                             dp=self.frame_start.dp)
         return self._analysis
 
     @property
@@ -215,8 +233,8 @@ class CalibrationProblem:
                     raise ProblemError(f"formulation bounded, field 'bounds': unknown parameter "
                                        f"'{name}' (known: {', '.join(vl.names)})")
             file_b = np.array([float(b.get(nm, np.inf)) for nm in vl.names])
-        else:
-            file_b = np.full(n_x, float(b))
+        else:  # one bound for the robot's error parameters; the frames stay free
+            file_b = np.where(vl.frame_mask, np.inf, float(b))
         if np.any(np.isnan(file_b)) or np.any(file_b <= 0):
             bad = vl.names[int(np.argmax(np.isnan(file_b) | (file_b <= 0)))]
             raise ProblemError(f"formulation bounded, field 'bounds', parameter '{bad}': expected a "
@@ -241,7 +259,7 @@ class CalibrationProblem:
     def _scaling(self):
         s = self.formulation.scaling
         vl = self.variable_layout
-        default = np.where(vl.angle_mask, vl.robot.characteristic_length(), 1.0)
+        default = np.where(vl.frame_mask, 0.0, np.where(vl.angle_mask, vl.robot.characteristic_length(), 1.0))
         if s is None:
             return default
         if isinstance(s, dict):
@@ -265,7 +283,8 @@ class CalibrationProblem:
             raise ProblemError(f"formulation {f.kind}: only regularized and bounded take a lambda")
         return CalibrationProblem(self.layout, self.measurements, self.measure,
                                   dataclasses.replace(f, lam=float(lam)), backend=self.backend_name,
-                                  rotation_scale=self.rotation_scale, analysis=self._analysis)
+                                  rotation_scale=self.rotation_scale, analysis=self._analysis,
+                                  start=self.frame_start)
 
     def with_backend(self, backend: str) -> "CalibrationProblem":
         """The same problem evaluated by another back end."""
@@ -273,13 +292,22 @@ class CalibrationProblem:
         if self.lam_method is not None:
             f = dataclasses.replace(f, lam=self.lam)
         return CalibrationProblem(self.layout, self.measurements, self.measure, f, backend=backend,
-                                  rotation_scale=self.rotation_scale, analysis=self._analysis)
+                                  rotation_scale=self.rotation_scale, analysis=self._analysis,
+                                  start=self.frame_start)
 
     # ---- vectors ------------------------------------------------------------------------
     @property
     def x0(self) -> np.ndarray:
-        """Starting point: zeros (the nominal robot), ``(n_x,)``."""
-        return np.zeros(self.n_x)
+        """Starting point ``(n_x,)``: the nominal robot in the closed-form start frames.
+
+        See :func:`optcal.problem.frame_start.start_variables` (zeros without calibrated frames).
+        """
+        if getattr(self, "_x0", None) is None:
+            from .frame_start import start_variables
+
+            self._x0 = start_variables(self)
+            self._x0.setflags(write=False)
+        return self._x0.copy()
 
     def to_full(self, x) -> np.ndarray:
         """Errors of the whole layout ``dp = P x``, ``(n_x,) -> (n,)``."""

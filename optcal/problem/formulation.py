@@ -17,12 +17,15 @@ Kinds (:data:`KINDS`):
 ``regularized``
     Every free parameter, objective ``1/2 ||r||^2 + 1/2 lam ||S dp||^2`` (Tikhonov). ``S`` is
     diagonal, default 1 for length parameters and ``L`` (characteristic length) for angle
-    parameters so that ``S dp`` is in length units; ``lam`` is a number, or ``'gcv'`` /
+    parameters so that ``S dp`` is in length units, and **0 for the base/tool frame parameters**
+    (nuisance parameters: a measurement frame is unknown a priori, it is never pulled towards
+    the file's frame unless ``scaling`` names it); ``lam`` is a number, or ``'gcv'`` /
     ``'lcurve'`` to have :func:`optcal.problem.lambda_choice.choose_lambda` pick it.
 ``bounded``
-    Every free parameter with box bounds ``|dp_k| <= b_k`` (``bounds``: one number for all, in
-    the file's units of each parameter, or ``{name: bound}``), optionally with ``lam`` as for
-    ``regularized``.
+    Every free parameter with box bounds ``|dp_k| <= b_k`` (``bounds``: one number for all the
+    robot's error parameters, in the file's units of each parameter, the base/tool frames left
+    free; or ``{name: bound}``, which may bound a frame parameter explicitly), optionally with
+    ``lam`` as for ``regularized``.
 
 On any kind, ``loss`` (``'linear'``, ``'huber'``, ``'cauchy'``) with ``loss_scale`` (robot length
 unit, on the whitened residual norm of one pose) selects a robust loss solved by iteratively
@@ -51,11 +54,12 @@ class Formulation:
     lam : float or {'gcv', 'lcurve'} or None
         Tikhonov weight (``regularized``: required; ``bounded``: optional; others: must be None).
     scaling : None, mapping or array_like
-        Diagonal of ``S``: None = default (1 for lengths, ``L`` for angles); a mapping
-        ``{name: s}`` overriding entries of the default; or an array ``(n,)``.
+        Diagonal of ``S``: None = default (1 for lengths, ``L`` for angles, 0 for base/tool
+        frame parameters); a mapping ``{name: s}`` overriding entries of the default; or an
+        array ``(n,)``.
     bounds : None, float or mapping
-        ``bounded`` only: one bound (file units of each parameter) or ``{name: bound}``;
-        parameters missing from a mapping are unbounded.
+        ``bounded`` only: one bound (file units of each parameter) on every joint parameter
+        (frames free), or ``{name: bound}``; parameters missing from a mapping are unbounded.
     constraints : None or array_like, shape ``(k, n)``
         ``constrained`` only: user constraints ``C dp = 0`` (internal units); None = hold the
         redundant parameters of the analysis at 0.
@@ -64,6 +68,10 @@ class Formulation:
         Robust-loss scale ``c`` (robot length unit), > 0.
     rtol : float or None
         Rank tolerance of the redundancy analysis (None: the analysis default).
+    keep : tuple of str or None
+        Parameters the redundancy analysis keeps first when a choice exists (its ``prefer``,
+        :func:`optcal.analysis.numeric.identifiability`); None: the default preference (frames,
+        then joints from the last to the first).
     """
 
     kind: str = "reduced"
@@ -74,9 +82,15 @@ class Formulation:
     loss: str = "linear"
     loss_scale: float = 1.0
     rtol: float | None = None
+    keep: tuple | None = None
 
     def __post_init__(self):
         kind = self.kind
+        if self.keep is not None:
+            if isinstance(self.keep, str) or not all(isinstance(n, str) for n in self.keep):
+                raise ProblemError(f"formulation {kind}, field 'keep': expected a list of parameter "
+                                   f"names, got {self.keep!r}")
+            object.__setattr__(self, "keep", tuple(self.keep))
         if kind not in KINDS:
             raise ProblemError(f"formulation {kind!r}: expected one of {', '.join(KINDS)}")
         if self.loss not in LOSSES:

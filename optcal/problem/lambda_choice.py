@@ -8,7 +8,12 @@ positive), ``J`` the data Jacobian ``(n_data, n_x)`` and ``r0`` the data residua
 
     minimize_y  ||A y - b||^2 + lam ||y||^2,   A = J S^{-1},  b = J x0 - r0,  y = S x
 
-which is the Gauss-Newton step of ``1/2 ||r||^2 + 1/2 lam ||S x||^2``. With the SVD
+which is the Gauss-Newton step of ``1/2 ||r||^2 + 1/2 lam ||S x||^2``. Unregularized columns
+(``S_k = 0``: the base/tool frames by default, nuisance parameters) are eliminated first: with
+``Q_f`` an orthonormal basis of their columns' range, ``A`` and ``b`` are the other columns and
+the right-hand side projected onto its orthogonal complement, and the ``n_f`` free columns
+count as fitted parameters in the GCV trace (``trace(I - A_lam) = n_data - n_f - sum f_i``).
+With the SVD
 ``A = U diag(s) V^T`` and ``beta = U^T b``, the filter factors ``f_i = s_i^2 / (s_i^2 + lam)``
 give in closed form, for every ``lam`` of a log-spaced path:
 
@@ -34,6 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from ..errors import ProblemError
 
@@ -91,11 +97,11 @@ class LambdaChoice:
 class _Spectral:
     """SVD pieces of the standard-form problem, evaluated at any ``lam``."""
 
-    def __init__(self, A, b):
+    def __init__(self, A, b, n_free: int = 0):
         A = np.asarray(A, dtype=float)
         b = np.asarray(b, dtype=float).reshape(-1)
         U, s, _ = np.linalg.svd(A, full_matrices=False)
-        self.m = A.shape[0]
+        self.m = A.shape[0] - int(n_free)  # degrees of freedom left by the unregularized columns
         self.s2 = s * s
         self.s = s
         self.beta = U.T @ b
@@ -136,7 +142,7 @@ def _curvature(t, x, y, min_speed: float = 1e-2) -> np.ndarray:
     return np.where(ok, k, np.nan)
 
 
-def lambda_curve(A, b, lam=None, n_points: int = 241) -> tuple[LambdaCurve, _Spectral]:
+def lambda_curve(A, b, lam=None, n_points: int = 241, n_free: int = 0) -> tuple[LambdaCurve, _Spectral]:
     """The regularization path of ``min ||A y - b||^2 + lam ||y||^2``.
 
     Parameters
@@ -145,6 +151,8 @@ def lambda_curve(A, b, lam=None, n_points: int = 241) -> tuple[LambdaCurve, _Spe
     b : array_like, shape ``(m,)``
     lam : array_like, shape ``(K,)``, optional
         Weights (default ``n_points`` log-spaced in ``[1e-14, 1] * s_max^2``).
+    n_free : int
+        Unregularized parameters eliminated from ``A`` (they reduce the GCV trace).
 
     Returns
     -------
@@ -152,7 +160,7 @@ def lambda_curve(A, b, lam=None, n_points: int = 241) -> tuple[LambdaCurve, _Spe
     spectral : object
         The SVD pieces (for refining a choice).
     """
-    sp = _Spectral(A, b)
+    sp = _Spectral(A, b, n_free)
     if lam is None:
         smax2 = float(sp.s2[0]) if len(sp.s2) and sp.s2[0] > 0 else 1.0
         lam = np.logspace(-14, 0, n_points) * smax2
@@ -163,7 +171,7 @@ def lambda_curve(A, b, lam=None, n_points: int = 241) -> tuple[LambdaCurve, _Spe
     return LambdaCurve(lam, rn, sn, g, kappa), sp
 
 
-def choose_lambda_linear(A, b, method: str = "gcv") -> LambdaChoice:
+def choose_lambda_linear(A, b, method: str = "gcv", n_free: int = 0) -> LambdaChoice:
     """:class:`LambdaChoice` for the linear problem ``min ||A y - b||^2 + lam ||y||^2``.
 
     Parameters
@@ -171,12 +179,14 @@ def choose_lambda_linear(A, b, method: str = "gcv") -> LambdaChoice:
     A : array_like, shape ``(m, n)``
     b : array_like, shape ``(m,)``
     method : {'gcv', 'lcurve'}
+    n_free : int
+        Unregularized parameters eliminated from ``A`` (:func:`standard_form`).
     """
     from scipy.optimize import minimize_scalar
 
     if method not in METHODS:
         raise ProblemError(f"lambda choice {method!r}: expected one of {', '.join(METHODS)}")
-    curve, sp = lambda_curve(A, b)
+    curve, sp = lambda_curve(A, b, n_free=n_free)
     t = np.log(curve.lam)
     if method == "lcurve":
         if not np.any(np.isfinite(curve.curvature)):  # a straight or degenerate curve: no corner
@@ -194,22 +204,36 @@ def choose_lambda_linear(A, b, method: str = "gcv") -> LambdaChoice:
     return LambdaChoice(float(curve.lam[k]), method, curve)
 
 
-def standard_form(problem) -> tuple[np.ndarray, np.ndarray]:
-    """``(A (n_data, n_x), b (n_data,))`` of the module docstring at ``problem.x0``.
+def standard_form(problem) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(A (n_data, n_reg), b (n_data,), n_free)`` of the module docstring at ``problem.x0``.
+
+    ``A`` has the regularized columns (``S_k > 0``) only, with the range of the ``n_free``
+    unregularized ones (``S_k = 0``) projected out of ``A`` and ``b``.
 
     Raises
     ------
     ProblemError
-        A regularization scale that is not positive.
+        A negative regularization scale, or no regularized parameter at all.
     """
     S = np.asarray(problem.regularization_scaling, dtype=float)
-    if not np.all(S > 0):
-        bad = problem.variable_layout.names[int(np.argmax(~(S > 0)))]
+    names = problem.variable_layout.names
+    if not np.all(S >= 0):
+        bad = names[int(np.argmax(~(S >= 0)))]
         raise ProblemError(f"formulation {problem.kind}, field 'scaling', parameter '{bad}': the "
-                           f"lambda choice needs a positive scale")
+                           f"lambda choice needs a scale >= 0")
+    reg = S > 0
+    if not np.any(reg):
+        raise ProblemError(f"formulation {problem.kind}: no regularized parameter (the base/tool "
+                           f"frames are free); there is no lambda to choose")
     x0 = np.asarray(problem.x0, dtype=float)
     r0, J = problem.data_residual_and_jacobian(x0)
-    return J / S[None, :], J @ x0 - r0
+    A, b = J[:, reg] / S[None, reg], J @ x0 - r0
+    n_free = 0
+    if not np.all(reg):
+        Qf = scipy.linalg.orth(J[:, ~reg])
+        n_free = Qf.shape[1]
+        A, b = A - Qf @ (Qf.T @ A), b - Qf @ (Qf.T @ b)
+    return A, b, n_free
 
 
 def choose_lambda(problem, method: str = "gcv") -> LambdaChoice:
@@ -229,5 +253,5 @@ def choose_lambda(problem, method: str = "gcv") -> LambdaChoice:
         ``lam``, ``method`` and the :class:`LambdaCurve` (lambda path, residual norm, solution
         norm, GCV values, curvature) for plotting.
     """
-    A, b = standard_form(problem)
-    return choose_lambda_linear(A, b, method)
+    A, b, n_free = standard_form(problem)
+    return choose_lambda_linear(A, b, method, n_free)

@@ -126,13 +126,20 @@ def test_preference_order_and_override(paper_robot):
     assert res.combinations_file_units() == {"d2": {"d2": 1.0, "d3": 1.0}}
 
 
-def test_base_and_tool_frames_are_ranked_last_and_first(paper_robot):
+def test_tool_and_base_frames_are_ranked_first(paper_robot):
+    """Issue 11 item 3: a frame keeps what it shares with a joint (the frames are unknown
+    anyway; joint 1 and the last joint stay near the nominal geometry)."""
     layout = _layout(paper_robot, base=True, tool=True)
     order = [layout.names[k] for k in preference_order(layout)]
-    assert order[0] == "tool_x" and order[-1] == "base_yaw"
+    assert order[:12] == [f"tool_{f}" for f in ("x", "y", "z", "roll", "pitch", "yaw")] + \
+        [f"base_{f}" for f in ("x", "y", "z", "roll", "pitch", "yaw")]
+    assert order[-1] == "theta1"
     res = identifiability(layout, "pose")
     assert res.rank == 29
-    # joint 6 is absorbed by the tool frame, d1/theta1 keep base_z/base_yaw out
+    # joint 6 is absorbed by the tool frame, d1/theta1 by base_z/base_yaw; d2 by d3 (eq. 42)
+    assert {"d6", "theta6", "a6", "alpha6", "d1", "theta1", "d2"} == set(res.dropped)
+    # --keep overrides: the joint parameters named first keep base_z/base_yaw out
+    res = identifiability(layout, "pose", prefer=["d1", "theta1"])
     assert {"d6", "theta6", "a6", "alpha6", "base_z", "base_yaw", "d2"} == set(res.dropped)
 
 

@@ -120,8 +120,8 @@ def test_regularized_formulation_hook_uses_choose_lambda(noisy_paper_data, metho
     assert np.all(np.diff(curve.solution_norm) <= 1e-12 * curve.solution_norm[0])
     if method == "gcv":  # refined minimum: not above the grid minimum
         assert np.min(curve.gcv) >= choice.curve.gcv[np.argmin(curve.gcv)]
-        A, b = standard_form(prob.with_lambda(0.0))
-        assert lambda_curve(A, b, [choice.lam])[0].gcv[0] <= np.min(curve.gcv) * (1 + 1e-12)
+        A, b, n_free = standard_form(prob.with_lambda(0.0))
+        assert lambda_curve(A, b, [choice.lam], n_free=n_free)[0].gcv[0] <= np.min(curve.gcv) * (1 + 1e-12)
 
 
 def test_gcv_on_noise_free_paper_data_regularizes_less(noisy_paper_data):
@@ -139,7 +139,40 @@ def test_bad_method_and_scaling_raise():
     prob = case.problem(Formulation("regularized", lam=0.0))
     with pytest.raises(ProblemError, match=r"^lambda choice 'aic': expected one of gcv, lcurve$"):
         choose_lambda(prob, "aic")
-    zero = case.problem(Formulation("regularized", lam=0.0, scaling={"d1": 0.0}))
+    negative = case.problem(Formulation("regularized", lam=0.0, scaling={"d1": -1.0}))
     with pytest.raises(ProblemError, match=r"^formulation regularized, field 'scaling', parameter 'd1': the "
-                                           r"lambda choice needs a positive scale$"):
-        choose_lambda(zero, "gcv")
+                                           r"lambda choice needs a scale >= 0$"):
+        choose_lambda(negative, "gcv")
+    names = case.problem(Formulation("regularized", lam=0.0)).variable_layout.names
+    free = case.problem(Formulation("regularized", lam=0.0, scaling={n: 0.0 for n in names}))
+    with pytest.raises(ProblemError, match=r"^formulation regularized: no regularized parameter"):
+        choose_lambda(free, "gcv")
+
+
+def test_unregularized_columns_are_eliminated_exactly():
+    """Columns with S_k = 0 (the base/tool frames by default) are free: the standard form's
+    residual norm, solution norm and GCV trace equal the brute-force Tikhonov solution with
+    those columns unpenalized."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(3)
+    m, n = 60, 9
+    J = rng.normal(size=(m, n)) @ np.diag(np.logspace(0, -4, n))
+    r0 = rng.normal(size=m)
+    S = np.array([1.0, 2.0, 0.0, 1.0, 0.0, 3.0, 1.0, 0.0, 1.0])
+    x0 = rng.normal(size=n)
+    prob = SimpleNamespace(regularization_scaling=S, kind="regularized", x0=x0,
+                           variable_layout=SimpleNamespace(names=[f"p{k}" for k in range(n)]),
+                           data_residual_and_jacobian=lambda x: (r0, J))
+    A, b, n_free = standard_form(prob)
+    assert n_free == 3 and A.shape == (m, 6)
+    for lam in (1e-6, 1e-3, 1.0):
+        curve = lambda_curve(A, b, [lam], n_free=n_free)[0]
+        x = np.linalg.lstsq(np.vstack([J, np.sqrt(lam) * np.diag(S)]),
+                            np.concatenate([J @ x0 - r0, np.zeros(n)]), rcond=None)[0]
+        res = np.linalg.norm(J @ x - (J @ x0 - r0))
+        H = J @ np.linalg.solve(J.T @ J + lam * np.diag(S ** 2), J.T)
+        gcv = (m - n_free) * res ** 2 / np.trace(np.eye(m) - H) ** 2
+        np.testing.assert_allclose(curve.residual_norm[0], res, rtol=1e-8)
+        np.testing.assert_allclose(curve.solution_norm[0], np.linalg.norm(S * x), rtol=1e-8)
+        np.testing.assert_allclose(curve.gcv[0], gcv, rtol=1e-8)
