@@ -6,6 +6,7 @@ from ..analysis.redundancy import analyze
 from ..errors import ProblemError
 from ..model import load_robot
 from .common import format_table, print_json
+from .identify import keep_from_args
 
 HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
 
@@ -21,6 +22,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     parser.add_argument("--rtol", type=float, default=None,
                         help="relative rank tolerance (default 1e-9 of the largest singular value)")
+    parser.add_argument("--keep", default=None, metavar="NAME,...",
+                        help="parameters kept first when redundant ones are chosen (default: the "
+                             "base/tool frames, then joints from the last to the first)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -102,7 +106,7 @@ def run(args) -> int:
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
     robot = load_robot(args.robot)
     report = analyze(robot, args.measure, base=args.base, tool=args.tool, n_poses=args.poses,
-                     seed=args.seed, rtol=args.rtol)
+                     seed=args.seed, rtol=args.rtol, prefer=keep_from_args(args))
     out = report.to_dict()
     if args.json:
         print_json(out)

@@ -5,13 +5,16 @@ Reads the robot and the measurements (SPEC section 3 CSV, or another layout thro
 chosen formulation, solves it with the chosen back end, writes the calibrated robot file
 (SPEC section 1; base/tool written when calibrated) and prints the SPEC section 4 JSON
 (``--json``) or a table. A run that does not converge still writes the best iterate (always
-finite) and reports its status; bad input exits with status 2 and writes nothing. Pose data with
-a calibrated base or tool frame start from a position-only fit (:func:`warm_start_wanted`).
+finite) and reports its status; bad input exits with status 2 and writes nothing. A calibrated
+base or tool frame starts at its closed-form estimate (:mod:`optcal.problem.frame_start`, JSON
+``start``): measured on the UR10e camera data it gives the same pose fit as the former
+position-only warm start (3.026 mm, 0.378 deg RMS) without the extra fit.
 """
 from __future__ import annotations
 
 import math
 
+from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
 from ..errors import OptcalWarning, ProblemError
 from ..model import ParameterLayout, load_robot, save_robot
@@ -43,6 +46,9 @@ def add_arguments(parser) -> None:
                         help="robust-loss scale, robot length unit (default 1)")
     parser.add_argument("--max-iter", type=str, default="100", help="iteration limit (default 100)")
     parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts")
+    parser.add_argument("--keep", default=None, metavar="NAME,...",
+                        help="parameters kept first when redundant ones are chosen (default: the "
+                             "base/tool frames, then joints from the last to the first)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -67,7 +73,18 @@ def formulation_from_args(args) -> Formulation:
     if args.loss_scale is not None and args.loss == "linear":
         raise ProblemError("--loss-scale: only meaningful with --loss huber or --loss cauchy")
     scale = 1.0 if args.loss_scale is None else _number(args.loss_scale, "--loss-scale", positive=True)
-    return Formulation(args.formulation, lam=lam, bounds=bound, loss=args.loss, loss_scale=scale)
+    return Formulation(args.formulation, lam=lam, bounds=bound, loss=args.loss, loss_scale=scale,
+                       keep=keep_from_args(args))
+
+
+def keep_from_args(args):
+    """``--keep NAME,...`` as a tuple of names (None when not given); ProblemError when empty."""
+    if getattr(args, "keep", None) is None:
+        return None
+    names = tuple(n.strip() for n in args.keep.split(","))
+    if not all(names):
+        raise ProblemError(f"option '--keep': expected NAME,... (comma-separated parameter names), got {args.keep!r}")
+    return names
 
 
 def identify(args):
@@ -77,41 +94,15 @@ def identify(args):
     ms = read_measurements_csv(args.data, robot, mapping)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
     formulation = formulation_from_args(args)
+    if formulation.keep is not None:
+        check_keep(layout, formulation.keep)
     max_iter = _number(args.max_iter, "--max-iter", positive=True, integer=True)
     solver = get_solver(args.solver)
     problem = CalibrationProblem(layout, ms, args.measure, formulation)
     check_units(problem)
     solver.check(problem)
-    options = {"max_iter": max_iter}
-    if warm_start_wanted(problem):
-        options["x0"] = position_warm_start(problem, max_iter)
-    result = solver.solve(problem, options)
+    result = solver.solve(problem, {"max_iter": max_iter})  # from problem.x0: the closed-form frames
     return result, problem, robot
-
-
-def warm_start_wanted(problem) -> bool:
-    """Pose data with a calibrated base or tool frame: start from a position-only fit.
-
-    The rotation residual ``vee(skew(R_meas^T R))`` (``sin`` of the angle) is not monotonic beyond
-    90 degrees, and a sensor frame is usually far from the nominal base, so a cold start can end in
-    a local minimum (measured on the UR10 camera data: 102 mm RMS cold, 3.0 mm warm).
-    """
-    return problem.measure == "pose" and (problem.layout.calibrates_base or problem.layout.calibrates_tool)
-
-
-def position_warm_start(problem, max_iter: int):
-    """Variables of ``problem`` from a Gauss-Newton position-only fit of the same layout and data."""
-    import numpy as np
-
-    position = CalibrationProblem(problem.layout, problem.measurements, "position", "reduced")
-    first = get_solver("gauss-newton").solve(position, {"max_iter": max_iter})
-    x0 = problem.from_full(first.dp)
-    if problem.has_bounds:
-        x0 = np.clip(x0, problem.lower, problem.upper)
-    if problem.has_constraints:  # project onto C x = 0
-        N = problem.nullspace
-        x0 = N @ (N.T @ x0)
-    return x0
 
 
 def run(args) -> int:
@@ -127,7 +118,7 @@ def run(args) -> int:
                       f"formulation {problem.formulation.describe()}, status {result.status.value}")
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output),
            "n_poses": problem.n_poses, **result.to_json(),
-           "warm_start": "position" if warm_start_wanted(problem) else None,
+           "start": problem.frame_start.to_json(robot),
            "lambda_method": problem.lam_method,
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
                         "redundant": list(problem.analysis.dropped)},

@@ -77,15 +77,16 @@ class FrameStart:
         The start frames (internal units), None when that frame is not solved for.
     method : str
         ``'registration'`` (position data), ``'hand-eye'`` (pose data) or ``'nominal'``.
-    position_rms : float
-        RMS position error of the nominal chain in the start frames (robot length unit).
+    position_rms : float or None
+        RMS position error of the nominal chain in the start frames (robot length unit); None
+        for the ``'nominal'`` choice of :func:`problem_start` (not evaluated).
     """
 
     dp: np.ndarray
     base: Frame | None
     tool: Frame | None
     method: str
-    position_rms: float
+    position_rms: float | None
 
     def to_json(self, robot) -> dict:
         """``{"method", "position_rms", "base": {"xyz", "rpy"} | null, "tool": ...}`` (file units)."""
@@ -290,7 +291,7 @@ def problem_start(layout, measurements, measure: str, formulation, start="closed
                                f"of {layout.n}")
         return start
     if start == "nominal":
-        return FrameStart(np.zeros(layout.n), None, None, "nominal", float("nan"))
+        return FrameStart(np.zeros(layout.n), None, None, "nominal", None)
     if start != "closed-form":
         raise ProblemError(f"start {start!r}: expected one of {', '.join(START_CHOICES)}")
     return frame_start(layout, measurements, measure)

@@ -11,7 +11,7 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     mapping: {...}                      # column mapping of optcal.data.csv_io (optional:
                                         #   without it the CSV must use SPEC section 3 columns)
     measures: [position, pose]          # fits to run (default [position])
-    initial_frames: hand_eye            # hand_eye (closed form, below) | nominal
+    initial_frames: hand_eye            # hand_eye (closed form, per training set) | nominal
     rotation_scale: auto                # pose fits: 'auto' or a length (robot unit), below
     iterations: 50                      # solver iteration limit
     cross_validation: {loo: true, kfold: 5, seed: 0}   # at least one of loo / kfold (>= 2)
@@ -46,12 +46,12 @@ Prior (``regularized`` with ``prior``): the maximum a-posteriori estimate for a 
 ``S_k = 1 / sigma_k`` (0 for the frames). ``s^2`` is estimated on the training data by the
 frames-only fit (:func:`noise_variance`); nothing else is tuned on the data.
 
-Initial frames (``hand_eye``): the nominal robot's flange poses ``F_i`` and the measured poses
-``T_i = B F_i X`` give ``R_B``, ``R_X`` by alternating orthogonal Procrustes
-(``R_B = argmin sum ||R_B R_Fi R_X - R_Ti||_F``, then ``R_X`` likewise, 50 sweeps) and the
-translations by linear least squares of ``t_Ti - R_B t_Fi = t_B + R_B R_Fi t_X``. Without
-orientations: ``R_X = I``, ``t_X = 0`` and ``B`` by Kabsch on the positions. The identified
-errors of the frames are relative to these starting frames.
+Initial frames (``hand_eye``): every fit starts from the closed-form base and tool frames of
+:mod:`optcal.problem.frame_start` (robot-world/hand-eye ``AX = YB`` for pose fits, rigid
+registration for position fits), computed by its :class:`~optcal.problem.CalibrationProblem` on
+the data it is fitted to: in cross-validation on the training fold only, never on the held-out
+measurements. ``nominal`` starts at the robot file's frames. The identified frame errors are
+relative to the robot file's frames; ``initial_frames`` of the results is the start on all the data.
 
 Rotation scale (``auto``): the rotation rows of pose fits are weighted by ``ell`` (an error of
 ``delta`` rad counts as ``ell * delta`` of length). ``auto`` sets ``ell = sigma_p / sigma_r``,
@@ -63,7 +63,8 @@ Results (``OUTDIR/results.json``, robot length unit and radians unless stated)::
 
     {"name", "kind": "real_data", "description", "robot", "data": {"file", "n"},
      "units": {"length", "angle"},
-     "initial_frames": {"method", "base": {"xyz", "rpy"}, "tool": {...}},
+     "initial_frames": {"method", measure: {"method", "position_rms", "base": {"xyz", "rpy"},
+                                            "tool": {...}}},   (start on all the data)
      "cross_validation": {"loo": bool, "kfold": k or null, "seed"},
      "identifiability": {measure: {"n_parameters", "rank", "kept", "dropped", "condition_number",
                                    "singular_values",
@@ -102,9 +103,10 @@ import numpy as np
 
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
-from ..kinematics import kinematics_for, matrix_to_rpy
-from ..model import Frame, ParameterLayout, load_robot
-from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle, kinematic_vector
+from ..kinematics import kinematics_for
+from ..model import ParameterLayout, load_robot
+from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle
+from ..problem.frame_start import problem_start
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
 
 KIND = "problem file"
@@ -114,6 +116,7 @@ MODEL_KEYS = ("label", "parameters", "formulation", "solver", "lambda", "prior",
 PARAMETER_SETS = ("frames", "offsets", "all")
 FORMULATIONS = ("full", "reduced", "constrained", "regularized", "bounded")
 FRAME_NAMES = BASE_NAMES + TOOL_NAMES
+_START = {"hand_eye": "closed-form", "nominal": "nominal"}   # initial_frames -> CalibrationProblem start
 
 
 # ---- the problem file ------------------------------------------------------------------------
@@ -338,47 +341,6 @@ def read_data(spec: RealStudySpec, robot):
     return read_measurements_csv(spec.data_path, robot, mapping=m)
 
 
-# ---- initial frames (closed-form hand-eye) ---------------------------------------------------
-
-def _procrustes(H):
-    """Rotation ``R`` maximizing ``trace(R^T H)`` (``H`` ``(3, 3)``)."""
-    U, _, Vt = np.linalg.svd(H)
-    return U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
-
-
-def hand_eye_frames(robot, measurements, sweeps: int = 50):
-    """Closed-form base and tool frames ``(Frame, Frame)`` (see the module docstring).
-
-    Parameters
-    ----------
-    robot : Robot
-        Nominal robot (its own base/tool frames are replaced).
-    measurements : MeasurementSet
-    """
-    bare = robot.replace(base=None, tool=None)
-    F = kinematics_for(bare).fk(measurements.q, kinematic_vector(bare))
-    RF, tF = F[:, :3, :3], F[:, :3, 3]
-    P = np.asarray(measurements.positions)
-    if measurements.rotations is None:
-        A, B = tF - tF.mean(0), P - P.mean(0)
-        RB = _procrustes(B.T @ A)
-        tB = P.mean(0) - RB @ tF.mean(0)
-        return Frame(tuple(map(float, tB)), tuple(map(float, matrix_to_rpy(RB)))), Frame()
-    RT = np.asarray(measurements.rotations)
-    RX = np.eye(3)
-    for _ in range(sweeps):
-        RB = _procrustes(np.einsum("mij,mkj->ik", RT, RF @ RX))
-        RX = _procrustes(np.einsum("mji,mjk->ik", RF, np.einsum("ji,mjk->mik", RB, RT)))
-    m = len(P)
-    A = np.zeros((3 * m, 6))
-    A[:, :3] = np.tile(np.eye(3), (m, 1))
-    A[:, 3:] = (RB @ RF).reshape(3 * m, 3)
-    b = (P - tF @ RB.T).reshape(-1)
-    t = np.linalg.lstsq(A, b, rcond=None)[0]
-    return (Frame(tuple(map(float, t[:3])), tuple(map(float, matrix_to_rpy(RB)))),
-            Frame(tuple(map(float, t[3:])), tuple(map(float, matrix_to_rpy(RX)))))
-
-
 # ---- fitting one model ----------------------------------------------------------------------
 
 def model_layout(robot, parameters: str) -> ParameterLayout:
@@ -395,12 +357,10 @@ def model_layout(robot, parameters: str) -> ParameterLayout:
 def _formulation(model: ModelSpec, layout, lam):
     from ..problem import Formulation
 
-    scaling = None
-    if model.formulation in ("regularized", "bounded"):
-        scaling = {n: 0.0 for n in layout.names if n in FRAME_NAMES}
-        if model.prior is not None:
-            scaling.update({n: 1.0 / model.prior["angle" if is_angle(n) else "length"]
-                            for n in layout.names if n not in FRAME_NAMES})
+    scaling = None  # default: the frames are not regularized (nuisance parameters)
+    if model.prior is not None:
+        scaling = {n: 1.0 / model.prior["angle" if is_angle(n) else "length"]
+                   for n in layout.names if n not in FRAME_NAMES}
     bounds = None
     if model.formulation == "bounded":
         bounds = {n: model.bounds["angle" if is_angle(n) else "length"] for n in layout.names
@@ -423,37 +383,38 @@ class Fit:
         return self.problem.predict_poses(self.result.x, Q)
 
 
-def _solve(robot, model: ModelSpec, measure, data, rotation_scale, lam, iterations):
+def _solve(robot, model: ModelSpec, measure, data, rotation_scale, lam, iterations, start="closed-form"):
     from ..problem import CalibrationProblem
     from ..solvers import get_solver
 
     layout = model_layout(robot, model.parameters)
     problem = CalibrationProblem(layout, data, measure, _formulation(model, layout, lam), backend="numpy",
-                                 rotation_scale=rotation_scale)
+                                 rotation_scale=rotation_scale, start=start)
     result = get_solver(model.solver).solve(problem, {"max_iter": iterations})
     return Fit(problem, result, rotation_scale, lam)
 
 
-def noise_variance(robot, measure, data, rotation_scale, iterations: int) -> float:
+def noise_variance(robot, measure, data, rotation_scale, iterations: int, start="closed-form") -> float:
     """Variance of one whitened residual row, ``||r||^2 / (n_rows - 12)``, of the frames-only fit."""
     fit = _solve(robot, ModelSpec("frames", "frames", "full", "gauss-newton"), measure, data, rotation_scale,
-                 None, iterations)
+                 None, iterations, start)
     r = fit.problem.data_residual(fit.result.x)
     return float(r @ r) / max(len(r) - fit.problem.n_x, 1)
 
 
-def auto_rotation_scale(robot, data, iterations: int) -> float:
+def auto_rotation_scale(robot, data, iterations: int, start="closed-form") -> float:
     """``sigma_p / sigma_r`` of the frames-only pose fit on ``data`` (two passes, see module docstring)."""
     frames = ModelSpec("frames", "frames", "full", "gauss-newton")
     ell = robot.characteristic_length()
     for _ in range(2):
-        fit = _solve(robot, frames, "pose", data, ell, None, iterations)
+        fit = _solve(robot, frames, "pose", data, ell, None, iterations, start)
         e, a = pose_errors(fit.predict(data.q), data)
         ell = float(np.sqrt(np.mean(e ** 2)) / max(np.sqrt(np.mean(a ** 2)), 1e-300))
     return ell
 
 
-def cross_validated_lambda(robot, model: ModelSpec, measure, data, ell, grid, folds, iterations, seed=0) -> float:
+def cross_validated_lambda(robot, model: ModelSpec, measure, data, ell, grid, folds, iterations, seed=0,
+                           start="closed-form") -> float:
     """Tikhonov weight by inner k-fold CV on ``data`` with the one-standard-error rule.
 
     Every ``lam`` of ``grid`` is scored by the held-out position RMS of a k-fold CV on ``data``
@@ -466,7 +427,7 @@ def cross_validated_lambda(robot, model: ModelSpec, measure, data, ell, grid, fo
     splits = kfold_splits(data.n_poses, min(int(folds), data.n_poses), seed)
     scores = []
     for value in grid:
-        held = cross_validate(lambda tr, v=value: _solve(robot, model, measure, tr, ell, v, iterations),
+        held = cross_validate(lambda tr, v=value: _solve(robot, model, measure, tr, ell, v, iterations, start),
                               lambda fit, Q: fit.predict(Q), data, splits)
         s = held.summary()["position"]
         scores.append((s["rms"], s["rms_se"]))
@@ -475,35 +436,40 @@ def cross_validated_lambda(robot, model: ModelSpec, measure, data, ell, grid, fo
     return float(max(v for v, (r, _) in zip(grid, scores) if r <= limit))
 
 
-def fit_model(robot, model: ModelSpec, measure: str, data, rotation_scale, iterations: int, seed: int = 0) -> Fit:
+def fit_model(robot, model: ModelSpec, measure: str, data, rotation_scale, iterations: int, seed: int = 0,
+              start="closed-form") -> Fit:
     """Fit ``model`` to ``data``; hyper-parameters (``auto`` rotation scale, lambda grid, noise
-    level of a prior) are chosen on ``data`` alone (inner k-fold CV for a lambda grid)."""
+    level of a prior) and the start frames (``start``: ``'closed-form'`` or ``'nominal'``,
+    :class:`~optcal.problem.CalibrationProblem`) are chosen on ``data`` alone (inner k-fold CV
+    for a lambda grid)."""
     ell = None
     if measure == "pose":
-        ell = auto_rotation_scale(robot, data, iterations) if rotation_scale == "auto" else float(rotation_scale)
+        ell = (auto_rotation_scale(robot, data, iterations, start) if rotation_scale == "auto"
+               else float(rotation_scale))
     lam = model.lam
     if model.prior is not None:
-        lam = noise_variance(robot, measure, data, ell, iterations)
+        lam = noise_variance(robot, measure, data, ell, iterations, start)
     elif isinstance(lam, dict):
-        lam = cross_validated_lambda(robot, model, measure, data, ell, lam["grid"], lam["folds"], iterations, seed)
-    return _solve(robot, model, measure, data, ell, lam, iterations)
+        lam = cross_validated_lambda(robot, model, measure, data, ell, lam["grid"], lam["folds"], iterations, seed,
+                                     start)
+    return _solve(robot, model, measure, data, ell, lam, iterations, start)
 
 
 # ---- the study ----------------------------------------------------------------------------
 
-def _frame_dict(frame, robot):
-    return {"xyz": list(frame.xyz), "rpy": [v * robot.angle_factor for v in frame.rpy]}
-
-
-def _identifiability(robot, measure, data) -> dict:
+def _identifiability(robot, measure, data, start) -> dict:
+    """Identifiability of all parameters on ``data``, linearized at the frame ``start``."""
     from ..analysis.numeric import identifiability
 
     from ..kinematics import scaled_jacobian
 
     layout = ParameterLayout.for_robot(robot, base=True, tool=True)
-    an = identifiability(layout, measure, Q=data.q)
+    dp = layout.embedding(model_layout(robot, "frames")) @ start.dp
+    an = identifiability(layout, measure, Q=data.q, dp=dp)
     kept = an.reduced_layout
-    Js = scaled_jacobian(kinematics_for(kept).identification_jacobian(data.q, kept, measure), kept, measure)
+    dp_kept = dp[layout.indices(kept.names)]
+    Js = scaled_jacobian(kinematics_for(kept).identification_jacobian(data.q, kept, measure, dp=dp_kept),
+                         kept, measure)
     _, sv, Vt = np.linalg.svd(Js, full_matrices=False)
     weak = Vt[-1]
     order = np.argsort(-np.abs(weak))[:6]
@@ -521,15 +487,18 @@ def _stats(e, f=1.0):
 
 def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec) -> dict:
     """In-sample fit and cross-validated held-out errors of one model (one results.json entry)."""
-    fit = fit_model(robot, model, measure, data, spec.rotation_scale, spec.iterations, spec.seed)
+    start = _START[spec.initial_frames]
+    fit = fit_model(robot, model, measure, data, spec.rotation_scale, spec.iterations, spec.seed, start)
     res = fit.result
     e, a = pose_errors(fit.predict(data.q), data)
 
     def cv(splits):
         held = cross_validate(lambda tr: fit_model(robot, model, measure, tr, spec.rotation_scale,
-                                                   spec.iterations, spec.seed),
+                                                   spec.iterations, spec.seed, start),
                               lambda f, Q: f.predict(Q), data, splits)
         out = held.summary(1.0, 1.0)
+        if measure == "position":  # positions do not see the tool orientation: no rotation figures
+            out["rotation"] = None
         out["lambda"] = [m.lam for m in held.models] if isinstance(model.lam, dict) else None
         out["position_errors"] = [float(v) for v in held.position]
         return out
@@ -544,7 +513,7 @@ def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec) 
             "formulation": _describe(model, fit), "solver": model.solver,
             "status": res.status.value, "n_x": int(fit.problem.n_x),
             "rotation_scale": fit.rotation_scale, "lambda": fit.lam,
-            "in_sample": {"position": _stats(e), "rotation": _stats(a)},
+            "in_sample": {"position": _stats(e), "rotation": _stats(a) if measure == "pose" else None},
             "loo": loo, "kfold": kf, "estimates": est, "std": std,
             "determined": determined, "undetermined": undetermined}
 
@@ -586,11 +555,9 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     spec = parse_real_study(doc, problem_path)
     nominal = load_robot(spec.robot_path)
     data = read_data(spec, nominal)
-    if spec.initial_frames == "hand_eye":
-        base, tool = hand_eye_frames(nominal, data)
-    else:
-        base, tool = nominal.base or Frame(), nominal.tool or Frame()
-    robot = nominal.replace(base=base, tool=tool)
+    robot = nominal
+    starts = {m: problem_start(model_layout(robot, "frames"), data, m, None, _START[spec.initial_frames])
+              for m in spec.measures}
     models = []
     for measure in spec.measures:
         if measure == "pose" and data.rotations is None:
@@ -627,10 +594,10 @@ def run_real_study(doc, problem_path, outdir) -> dict:
         "name": spec.name, "kind": "real_data", "description": spec.description, "robot": nominal.name,
         "data": {"file": str(spec.data_path), "n": data.n_poses},
         "units": {"length": nominal.length_unit, "angle": "rad"},
-        "initial_frames": {"method": spec.initial_frames, "base": _frame_dict(base, nominal),
-                           "tool": _frame_dict(tool, nominal)},
+        "initial_frames": {"method": spec.initial_frames,
+                           **{m: st.to_json(nominal) for m, st in starts.items()}},
         "cross_validation": {"loo": spec.loo, "kfold": spec.kfold, "seed": spec.seed},
-        "identifiability": {m: _identifiability(robot, m, data) for m in spec.measures},
+        "identifiability": {m: _identifiability(robot, m, data, starts[m]) for m in spec.measures},
         "models": models,
         "best": None if best is None else {"label": best["label"], "measure": best["measure"],
                                            "loo_position_rms": _headline(best)},

@@ -24,8 +24,7 @@ import yaml
 from optcal.errors import DataError, ProblemError
 from optcal.model import load_robot
 from optcal.study.crossval import cross_validate, loo_splits
-from optcal.study.realdata import (fit_model, hand_eye_frames, parse_real_study, read_data,
-                                   run_real_study)
+from optcal.study.realdata import fit_model, parse_real_study, read_data, run_real_study
 
 REPO = Path(__file__).resolve().parents[2]
 PROBLEM = REPO / "problems" / "ur10e_camera.yaml"
@@ -45,8 +44,7 @@ def study(doc):
     spec = parse_real_study(doc, PROBLEM)
     nominal = load_robot(spec.robot_path)
     data = read_data(spec, nominal)
-    base, tool = hand_eye_frames(nominal, data)
-    return spec, nominal.replace(base=base, tool=tool), data
+    return spec, nominal, data   # every fit starts from its own training data's closed-form frames
 
 
 def _model(spec, label):

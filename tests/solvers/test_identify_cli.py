@@ -139,7 +139,8 @@ def test_real_ur10_camera_data(capsys, tmp_path):
     pose = json.loads(out)
     print(f"\nUR10 camera data: position fit {position['residual']['rms'] * 1e3:.3f} mm RMS; pose fit "
           f"{pose['residual']['rms'] * 1e3:.3f} mm / {pose['residual']['rotation']['rms']:.4f} rad RMS "
-          f"({pose['status']}, warm start {pose['warm_start']})")
-    assert pose["status"] == "converged" and pose["warm_start"] == "position"
+          f"({pose['status']}, start {pose['start']['method']})")
+    assert pose["status"] == "converged" and pose["start"]["method"] == "hand-eye"
+    assert position["start"]["method"] == "registration"
     assert pose["residual"]["rms"] < 5e-3 and pose["residual"]["rotation"]["rms"] < 0.02
     load_robot(out_yaml)
