@@ -144,7 +144,7 @@ def _position_both(RA, tA, Y, tX_file):
         RB, tB = kabsch(_points(RA, tA, tX), Y)
         tX = _tool_offset(RA, tA, RB, tB, Y)
         new = float(np.sum((_points(RA, tA, tX) @ RB.T + tB - Y) ** 2))
-        if cost - new <= 1e-15 * max(cost, 1e-300):
+        if new >= cost * (1.0 - 1e-15):   # settled (block descent never increases the cost)
             break
         cost = new
     return RB, tB, tX
@@ -170,7 +170,7 @@ def _hand_eye_rotations(RA, RT, RX_file):
         RB = nearest_rotation(np.einsum("mij,mkj->ik", RT, RA @ RX))
         RX = nearest_rotation(np.einsum("mji,mjk->ik", RB @ RA, RT))
         new = float(np.sum((RB @ RA @ RX - RT) ** 2))
-        if cost - new <= 1e-15 * max(cost, 1e-300):
+        if new >= cost * (1.0 - 1e-15):   # settled (block descent never increases the cost)
             break
         cost = new
     return RB, RX

@@ -65,7 +65,7 @@ class _Context:
         self.formulations = {
             e.label: Formulation(e.formulation, lam=e.lam,
                                  bounds=None if e.bounds is None else dict(e.bounds),
-                                 loss=e.loss, loss_scale=e.loss_scale, rtol=e.rtol)
+                                 loss=e.loss, loss_scale=e.loss_scale, rtol=e.rtol, keep=spec.keep)
             for e in spec.grid}
         self._analysis = None
 
@@ -84,7 +84,7 @@ class _Context:
                 Q = sample_poses(spec, spec.calibration, fixed_rng(spec, "calibration"), max(200, spec.calibration.count))
             else:
                 Q = sample_poses(spec, spec.calibration, fixed_rng(spec, "calibration"))
-            self._analysis = identifiability(self.layout, spec.measure, Q=Q)
+            self._analysis = identifiability(self.layout, spec.measure, Q=Q, prefer=spec.keep)
         return self._analysis
 
 
@@ -165,7 +165,7 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     trial_analysis = None
     if spec.analysis == "trial" or trial == 0:
         try:
-            trial_analysis = identifiability(layout, spec.measure, Q=data.calibration.q)
+            trial_analysis = identifiability(layout, spec.measure, Q=data.calibration.q, prefer=spec.keep)
         except OptcalError:
             trial_analysis = None
     if spec.analysis == "trial":

@@ -39,7 +39,7 @@ ANALYSES = ("study", "trial")
 
 TOP_KEYS = ("name", "description", "kind", "robot", "measure", "base", "tool", "true_errors",
             "calibration", "validation", "noise", "grid", "iterations", "tolerance", "trials",
-            "seed", "backend", "sweep", "report", "analysis", "reference")
+            "seed", "backend", "sweep", "report", "analysis", "reference", "keep")
 GRID_KEYS = ("formulation", "solver", "label", "lambda", "bounds", "loss", "loss_scale", "rtol",
              "options")
 LENGTH_UNITS = {"mm": 1.0, "m": 1000.0}          # value in mm per unit
@@ -225,6 +225,9 @@ class StudySpec:
         Trials (the first ones) whose per-iteration validation error is recorded.
     reference : tuple of (name, value)
         Published figures to compare with (copied to results.json and the report).
+    keep : tuple of str or None
+        Parameters the redundancy analysis keeps first (``keep: [d1, theta1]``; default: the
+        base/tool frames, then joints from the last to the first).
     document : str
         The parsed document as JSON (recorded in results.json).
     """
@@ -253,6 +256,7 @@ class StudySpec:
     analysis: str = "study"
     history_trials: int = 20
     reference: tuple = ()
+    keep: tuple | None = None
     document: str = field(repr=False, default="{}")
 
     @cached_property
@@ -703,6 +707,18 @@ def load_problem(path, document=None) -> StudySpec:
     return parse_problem(doc, path)
 
 
+def _keep(ctx, value, layout):
+    """``keep: [NAME, ...]`` -> tuple of names of the layout (None when absent)."""
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value:
+        ctx.fail("keep", f"expected a non-empty list of parameter names, got {_show(value)}")
+    for k, name in enumerate(value):
+        if name not in layout.names:
+            ctx.fail(f"keep[{k}]", f"unknown parameter {_show(name)} (known: {', '.join(layout.names)})")
+    return tuple(value)
+
+
 def _check_pose_counts(ctx, robot, measure, base, tool, count, cases, measured) -> None:
     """Every calibration set must give at least as many equations as parameters (as identify)."""
     n = ParameterLayout.for_robot(robot, base=base, tool=tool).n
@@ -784,6 +800,7 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
         ctx.fail("reference", f"expected a mapping of name: number, got {_show(ref)}")
     reference = tuple((ctx.string(k, f"reference.{_text(k)}"), ctx.number(v, f"reference.{_text(k)}"))
                       for k, v in ref.items())
+    keep = _keep(ctx, doc.get("keep"), layout)
     if check_pose_counts:
         _check_pose_counts(ctx, robot, measure, base, tool, calibration.count, cases, measured is not None)
     return StudySpec(
@@ -791,4 +808,5 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
         base=base, tool=tool, true_errors=true_errors, calibration=calibration, validation=validation,
         noise=noise, grid=grid, iterations=iterations, tolerance=tolerance, trials=trials, seed=seed,
         backend=backend, cases=cases, sweep_key=sweep_key, measured=measured, figures=figures,
-        analysis=analysis, history_trials=history_trials, reference=reference, document=json.dumps(doc, sort_keys=True, default=str))
+        analysis=analysis, history_trials=history_trials, reference=reference, keep=keep,
+        document=json.dumps(doc, sort_keys=True, default=str))
