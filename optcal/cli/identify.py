@@ -129,6 +129,10 @@ def run(args) -> int:
     res = result.residual
     print(f"{robot.name}: {problem.n_poses} poses, {problem.measure}, formulation "
           f"{problem.formulation.describe()}, solver {result.solver}")
+    start = problem.frame_start
+    if start.method != "nominal":
+        print(f"start: base/tool frames in closed form ({start.method}), nominal robot at "
+              f"{start.position_rms:.6g} {robot.length_unit} RMS")
     print(f"status: {result.status.value} ({result.reason}), {result.iterations} iterations, "
           f"{result.time_s * 1e3:.3g} ms")
     rows = [[name, value, result.layout.unit_of(name), result.std.get(name, float("nan"))]

@@ -4,6 +4,8 @@
   regularization and the symbolic CasADi model of one identification task;
 * :class:`Formulation` (:mod:`.formulation`): full / reduced / constrained / regularized /
   bounded, robust loss;
+* :mod:`.frame_start`: closed-form base/tool start (``frame_start.frame_start``), used by every
+  problem;
 * :mod:`.robust`: IRLS weights; :mod:`.statistics`: residual statistics, combinations, std;
 * :mod:`.casadi_model`: the data-parametric CasADi NLS model for nlpsol-based solvers;
 * ``lambda_choice.choose_lambda(problem, method) -> float`` (GCV / L-curve, separate module):
@@ -12,8 +14,9 @@
 """
 from .calibration import CalibrationProblem
 from .formulation import KINDS, LOSSES, Formulation
+from .frame_start import FrameStart
 from .robust import irls_weights, robust_cost
 from .statistics import ResidualStats, residual_stats
 
-__all__ = ["KINDS", "LOSSES", "CalibrationProblem", "Formulation", "ResidualStats", "irls_weights",
-           "residual_stats", "robust_cost"]
+__all__ = ["KINDS", "LOSSES", "CalibrationProblem", "Formulation", "FrameStart", "ResidualStats",
+           "irls_weights", "residual_stats", "robust_cost"]
