@@ -30,6 +30,9 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
         bounds: {length: 0.002, angle: 0.015}   # bounded: on the joint (DH) parameters only
         loss: huber                     # optional robust loss (huber | cauchy), with
         loss_scale: 0.005               #   its scale (robot length unit, whitened pose residual)
+    keep: [d1, theta1]                  # optional: parameters kept first where redundant ones
+                                        #   are chosen (default: the frames, then joints last
+                                        #   to first; names of the 36-parameter layout)
     reference: {name: value, ...}       # optional published figures (robot length unit), copied
                                         #   to the results; 'frames_only_loo' and 'peer_loo' are
                                         #   used by the checks
@@ -111,7 +114,7 @@ from .crossval import cross_validate, kfold_splits, loo_splits, paired_differenc
 
 KIND = "problem file"
 TOP_KEYS = ("name", "kind", "description", "robot", "data", "mapping", "measures", "initial_frames",
-            "rotation_scale", "iterations", "cross_validation", "models", "reference")
+            "rotation_scale", "iterations", "cross_validation", "models", "reference", "keep")
 MODEL_KEYS = ("label", "parameters", "formulation", "solver", "lambda", "prior", "bounds", "loss", "loss_scale")
 PARAMETER_SETS = ("frames", "offsets", "all")
 FORMULATIONS = ("full", "reduced", "constrained", "regularized", "bounded")
@@ -134,6 +137,7 @@ class ModelSpec:
     prior: object = None            # None or {"length": sigma, "angle": sigma}
     loss: str = "linear"
     loss_scale: float = 1.0
+    keep: tuple | None = None       # the study's keep: (redundancy preference)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -155,6 +159,7 @@ class RealStudySpec:
     models: tuple
     reference: dict
     path: Path = Path("<problem>")
+    keep: tuple | None = None
 
 
 def _fail(path, field, message):
@@ -297,7 +302,16 @@ def parse_real_study(doc, path) -> RealStudySpec:
     models = doc["models"]
     if not isinstance(models, list) or not models:
         _fail(path, "models", "expected a non-empty list of models")
-    specs = tuple(_model(path, k, m) for k, m in enumerate(models))
+    keep = doc.get("keep")
+    if keep is not None:
+        if not isinstance(keep, list) or not keep:
+            _fail(path, "keep", f"expected a non-empty list of parameter names, got {keep!r}")
+        known = ParameterLayout.for_robot(load_robot(file("robot")), base=True, tool=True).names
+        for k, name in enumerate(keep):
+            if name not in known:
+                _fail(path, f"keep[{k}]", f"unknown parameter {name!r} (known: {', '.join(known)})")
+        keep = tuple(keep)
+    specs = tuple(dataclasses.replace(_model(path, k, m), keep=keep) for k, m in enumerate(models))
     labels = [m.label for m in specs]
     for k, lab in enumerate(labels):
         if lab in labels[:k]:
@@ -317,7 +331,8 @@ def parse_real_study(doc, path) -> RealStudySpec:
     if mapping is not None and not isinstance(mapping, (dict, str)):
         _fail(path, "mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
     return RealStudySpec(name.strip(), desc, file("robot"), file("data"), mapping, tuple(measures),
-                         init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path)
+                         init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path,
+                         keep)
 
 
 def read_data(spec: RealStudySpec, robot):
@@ -365,8 +380,9 @@ def _formulation(model: ModelSpec, layout, lam):
     if model.formulation == "bounded":
         bounds = {n: model.bounds["angle" if is_angle(n) else "length"] for n in layout.names
                   if n not in FRAME_NAMES and ("angle" if is_angle(n) else "length") in model.bounds}
+    keep = tuple(n for n in model.keep or () if n in layout.names) or None
     return Formulation(model.formulation, lam=lam, scaling=scaling, bounds=bounds, loss=model.loss,
-                       loss_scale=model.loss_scale)
+                       loss_scale=model.loss_scale, keep=keep)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -457,7 +473,7 @@ def fit_model(robot, model: ModelSpec, measure: str, data, rotation_scale, itera
 
 # ---- the study ----------------------------------------------------------------------------
 
-def _identifiability(robot, measure, data, start) -> dict:
+def _identifiability(robot, measure, data, start, keep=None) -> dict:
     """Identifiability of all parameters on ``data``, linearized at the frame ``start``."""
     from ..analysis.numeric import identifiability
 
@@ -465,7 +481,7 @@ def _identifiability(robot, measure, data, start) -> dict:
 
     layout = ParameterLayout.for_robot(robot, base=True, tool=True)
     dp = layout.embedding(model_layout(robot, "frames")) @ start.dp
-    an = identifiability(layout, measure, Q=data.q, dp=dp)
+    an = identifiability(layout, measure, Q=data.q, dp=dp, prefer=keep)
     kept = an.reduced_layout
     dp_kept = dp[layout.indices(kept.names)]
     Js = scaled_jacobian(kinematics_for(kept).identification_jacobian(data.q, kept, measure, dp=dp_kept),
@@ -597,7 +613,7 @@ def run_real_study(doc, problem_path, outdir) -> dict:
         "initial_frames": {"method": spec.initial_frames,
                            **{m: st.to_json(nominal) for m, st in starts.items()}},
         "cross_validation": {"loo": spec.loo, "kfold": spec.kfold, "seed": spec.seed},
-        "identifiability": {m: _identifiability(robot, m, data, starts[m]) for m in spec.measures},
+        "identifiability": {m: _identifiability(robot, m, data, starts[m], spec.keep) for m in spec.measures},
         "models": models,
         "best": None if best is None else {"label": best["label"], "measure": best["measure"],
                                            "loo_position_rms": _headline(best)},

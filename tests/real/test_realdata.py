@@ -123,6 +123,8 @@ BAD = [
     (lambda d: d["models"].append(dict(d["models"][0])), "field 'models[6].label': duplicated label 'frames-only'"),
     (lambda d: d.update(cross_validation={"loo": False}), "field 'cross_validation': enable loo or give kfold"),
     (lambda d: d.update(robot="nope.yaml"), "field 'robot': file not found"),
+    (lambda d: d.update(keep=["d1", "d9"]), "field 'keep[1]': unknown parameter 'd9' (known: d1, theta1"),
+    (lambda d: d.update(keep="d1"), "field 'keep': expected a non-empty list of parameter names"),
 ]
 
 
@@ -144,3 +146,29 @@ def test_mapping_naming_a_missing_column(study, doc, tmp_path):
     with pytest.raises(DataError, match=r"field 'zz': missing column named by the column mapping"):
         run_real_study(bad, PROBLEM, tmp_path / "out")
     assert not (tmp_path / "out").exists()
+
+
+def test_keep_moves_the_redundancy_to_the_frames(doc, tmp_path):
+    """keep: [d1, theta1] keeps joint 1; by default the camera frame keeps base_z / base_yaw."""
+    small = copy.deepcopy(doc)
+    small["models"] = [m for m in doc["models"] if m["label"] == "frames-only"]
+    small["measures"] = ["pose"]
+    small["cross_validation"] = {"kfold": 2}
+    default = run_real_study(small, PROBLEM, tmp_path / "a")["identifiability"]["pose"]
+    kept = run_real_study({**small, "keep": ["d1", "theta1"]}, PROBLEM, tmp_path / "b")["identifiability"]["pose"]
+    assert {"d1", "theta1"} <= set(default["dropped"]) and {"base_z", "base_yaw"} <= set(default["kept"])
+    assert {"base_z", "base_yaw"} <= set(kept["dropped"]) and {"d1", "theta1"} <= set(kept["kept"])
+    assert kept["rank"] == default["rank"] == 28
+
+
+def test_start_frames_come_from_the_training_fold_only(study):
+    """No held-out measurement enters a fold's start: it is the closed form on the fold's data."""
+    from optcal.problem.frame_start import frame_start
+
+    spec, robot, data = study
+    train = data.subset(list(range(1, data.n_poses)))
+    fit = fit_model(robot, _model(spec, "reduced"), "pose", train, spec.rotation_scale, spec.iterations)
+    own = frame_start(fit.problem.layout, train, "pose")
+    full = frame_start(fit.problem.layout, data, "pose")
+    np.testing.assert_array_equal(fit.problem.frame_start.dp, own.dp)
+    assert np.max(np.abs(own.dp - full.dp)) > 1e-6
