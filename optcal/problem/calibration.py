@@ -130,7 +130,7 @@ class CalibrationProblem:
             check_keep(layout, formulation.keep, f"formulation {formulation.kind}, field 'keep'")
         from .frame_start import problem_start  # the closed-form base/tool start
 
-        self.frame_start = problem_start(layout, ms, measure, formulation, start)
+        self.frame_start = problem_start(layout, ms, measure, start)
         if formulation.kind in ("reduced", "constrained") and formulation.constraints is None:
             self.variable_layout = self.analysis.reduced_layout if formulation.kind == "reduced" else layout
         else:

@@ -269,7 +269,7 @@ def frame_start(layout, measurements, measure: str = "position") -> FrameStart:
 START_CHOICES = ("closed-form", "nominal")
 
 
-def problem_start(layout, measurements, measure: str, formulation, start="closed-form") -> FrameStart:
+def problem_start(layout, measurements, measure: str, start="closed-form") -> FrameStart:
     """The :class:`FrameStart` a :class:`~optcal.problem.CalibrationProblem` uses.
 
     Parameters

@@ -572,7 +572,7 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     nominal = load_robot(spec.robot_path)
     data = read_data(spec, nominal)
     robot = nominal
-    starts = {m: problem_start(model_layout(robot, "frames"), data, m, None, _START[spec.initial_frames])
+    starts = {m: problem_start(model_layout(robot, "frames"), data, m, _START[spec.initial_frames])
               for m in spec.measures}
     models = []
     for measure in spec.measures:
