@@ -276,3 +276,17 @@ def test_a_bound_named_on_a_frame_is_kept():
     names = problem.variable_layout.names
     assert problem.upper[names.index("base_x")] == 0.5 and problem.upper[names.index("d2")] == 0.001
     assert problem.x0[names.index("base_x")] == -0.5  # the start is clipped into the user's box
+
+
+def test_keep_joint_one_carries_the_frame_when_asked():
+    """``keep=(d1, theta1)`` (``--keep``): the start's base_z / base_yaw, now redundant, are moved
+    onto d1 / theta1 through the analysis' combinations, and the fit is still exact (DH)."""
+    robot, tl, dp, Q = truth("ur10e", family=True)
+    ms = simulate_measurements(tl, Q, dp)
+    layout = ParameterLayout.for_robot(robot, base=True, tool=True)
+    problem = CalibrationProblem(layout, ms, "pose", Formulation("reduced", keep=("d1", "theta1")))
+    assert {"base_z", "base_yaw"} <= set(problem.analysis.dropped)
+    res = get_solver("gauss-newton").solve(problem, {"max_iter": 50})
+    assert res.status is Status.CONVERGED and res.residual.max < 1e-11
+    est = dict(zip(layout.names, res.dp))
+    assert abs(est["theta1"]) > 2.0 and abs(est["d1"]) > 0.2     # 135 deg and the 0.3 m height
