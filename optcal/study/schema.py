@@ -537,16 +537,22 @@ def _poses(ctx, data, fieldname, robot, default_count) -> PoseSource:
 
 def _bounds(ctx, value, fieldname, layout):
     """``bounds``: one number (file units of each parameter) or ``{name|kind|length|angle: b}``
-    -> ``((name, bound), ...)`` in the robot file's units (what :class:`Formulation` takes)."""
+    -> ``((name, bound), ...)`` in the robot file's units (what :class:`Formulation` takes).
+
+    The base/tool frames are nuisance parameters: one number and the ``length`` / ``angle``
+    groups bound the robot's error parameters only; a frame is bounded when named
+    (``base_x: 5``)."""
+    joint = [n for n, frame in zip(layout.names, layout.frame_mask) if not frame]
     if not isinstance(value, dict):
         b = ctx.number(value, fieldname, lo=0.0, lo_open=True)
-        return tuple((n, b) for n in layout.names)
+        return tuple((n, b) for n in joint)
     keys = tuple(layout.names) + tuple(sorted({split_name(n)[0] for n in layout.names})) + ("angle", "length")
     ctx.mapping(value, fieldname, keys)
     table = {k: ctx.number(v, f"{fieldname}.{k}", lo=0.0, lo_open=True) for k, v in value.items()}
     out = []
     for n in layout.names:
-        b = next((table[k] for k in (n,) + _kind_groups(n) if k in table), None)
+        keys = (n,) + (_kind_groups(n) if n in joint else ())
+        b = next((table[k] for k in keys if k in table), None)
         if b is not None:
             out.append((n, b))
     return tuple(out)

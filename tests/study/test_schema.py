@@ -178,3 +178,18 @@ def test_pose_file_errors_name_row_and_column(tmp_path):
     spec = load_problem(path)
     assert spec.calibration.count == 8
     assert spec.calibration.poses[1][2] == pytest.approx(20 * math.pi / 180)
+
+
+def test_bounds_leave_the_frames_free_unless_named(tmp_path):
+    """Issue 11 item 2: one bound, and the length / angle groups, act on the joint parameters;
+    a frame parameter is bounded only when named."""
+    def bounds(value):
+        doc = small_problem(base=True, tool=True,
+                            grid=[{"formulation": "bounded", "solver": "ipopt", "bounds": value}])
+        return dict(parse_problem(doc, tmp_path / "x.yaml").grid[0].bounds)
+
+    one = bounds(0.5)
+    assert one["d1"] == 0.5 and not any(n.startswith(("base_", "tool_")) for n in one)
+    groups = bounds({"length": 0.5, "angle": 0.1, "base_x": 3.0})
+    assert groups["a2"] == 0.5 and groups["alpha2"] == 0.1 and groups["base_x"] == 3.0
+    assert "base_y" not in groups and "tool_yaw" not in groups
