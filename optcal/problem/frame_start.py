@@ -154,7 +154,9 @@ def _hand_eye_rotations(RA, RT, RX_file):
     """``(R_B, R_X)`` with ``R_B R_Ai R_X ~ R_Ti`` (Kronecker least squares, then Procrustes)."""
     m = len(RA)
     I3 = np.eye(3)
-    K = np.concatenate([np.hstack([np.kron(RA[i].T, I3), -np.kron(I3, RT[i])]) for i in range(m)])
+    kron_A = np.einsum("mca,bd->mabcd", RA, I3).reshape(m, 9, 9)      # kron(R_Ai^T, I) per pose
+    kron_T = np.einsum("ac,mbd->mabcd", I3, RT).reshape(m, 9, 9)      # kron(I, R_Ti)
+    K = np.concatenate([kron_A, -kron_T], axis=2).reshape(9 * m, 18)
     _, s, Vt = np.linalg.svd(K)
     if m >= 2 and s[-2] > RANK_RTOL * s[0] * 1e3:
         v = Vt[-1]
