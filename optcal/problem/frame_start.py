@@ -64,6 +64,11 @@ SWEEPS = 200
 RANK_RTOL = 1e-10
 """Relative singular-value tolerance of the closed-form linear systems."""
 
+HAND_EYE_RTOL = 1e-7
+"""The Kronecker system of the rotations determines them when its second-smallest singular value
+is above this (relative); below, all rotations share one axis (a SCARA, a planar arm) and the
+tool keeps the file's rotation."""
+
 
 @dataclass(frozen=True, eq=False)
 class FrameStart:
@@ -157,8 +162,8 @@ def _hand_eye_rotations(RA, RT, RX_file):
     kron_A = np.einsum("mca,bd->mabcd", RA, I3).reshape(m, 9, 9)      # kron(R_Ai^T, I) per pose
     kron_T = np.einsum("ac,mbd->mabcd", I3, RT).reshape(m, 9, 9)      # kron(I, R_Ti)
     K = np.concatenate([kron_A, -kron_T], axis=2).reshape(9 * m, 18)
-    _, s, Vt = np.linalg.svd(K)
-    if m >= 2 and s[-2] > RANK_RTOL * s[0] * 1e3:
+    _, s, Vt = np.linalg.svd(K, full_matrices=False)
+    if m >= 2 and s[-2] > HAND_EYE_RTOL * s[0]:   # a one-dimensional null space: unique solution
         v = Vt[-1]
         RB = v[:9].reshape(3, 3, order="F")
         V = v[9:].reshape(3, 3, order="F")
