@@ -77,7 +77,8 @@ class FrameStart:
     Attributes
     ----------
     dp : ndarray, shape ``(n,)``
-        Start errors of the layout (frame entries: start minus file frame; joints: 0).
+        Start errors of the layout (frame entries: start minus file frame, angles wrapped into
+        ``[-pi, pi)``; joints: 0).
     base, tool : Frame or None
         The start frames (internal units), None when that frame is not solved for.
     method : str
@@ -268,6 +269,8 @@ def frame_start(layout, measurements, measure: str = "position") -> FrameStart:
         width = 6 if pose else 3
         p[kb + 6:kb + 6 + width] = tool.values()[:width]
     dp = p[list(layout.columns)] - p0[list(layout.columns)]
+    # every roll/pitch/yaw is 2 pi periodic: the smallest difference to the file's angle
+    dp = np.where(layout.angle_mask, np.mod(dp + np.pi, 2.0 * np.pi) - np.pi, dp)
     rms = float(np.sqrt(np.mean(np.sum(((B @ A @ X)[:, :3, 3] - Y) ** 2, axis=1))))
     return FrameStart(dp, base if solve_base else None, tool if solve_tool else None,
                       "hand-eye" if pose else "registration", rms)

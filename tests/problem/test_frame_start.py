@@ -290,3 +290,20 @@ def test_keep_joint_one_carries_the_frame_when_asked():
     assert res.status is Status.CONVERGED and res.residual.max < 1e-11
     est = dict(zip(layout.names, res.dp))
     assert abs(est["theta1"]) > 2.0 and abs(est["d1"]) > 0.2     # 135 deg and the 0.3 m height
+
+
+def test_start_angles_are_the_smallest_difference_to_the_file():
+    """A file yaw of 170 deg and a true yaw of -175 deg: the start error is +15 deg, not -345 deg,
+    so a bound the user puts on base_yaw is met by the right frame."""
+    robot, tl, dp, Q = truth("ur10e", family=True)
+    base, _ = far_frames(robot)
+    true_base = Frame(base.xyz, (0.0, 0.0, math.radians(-175)))
+    true_robot = tl.robot.replace(base=true_base)
+    ms = simulate_measurements(ParameterLayout.for_robot(true_robot, base=True, tool=True), Q, dp)
+    nominal = robot.replace(base=Frame(base.xyz, (0.0, 0.0, math.radians(170))), tool=tl.robot.tool)
+    layout = ParameterLayout.for_robot(nominal, base=True, tool=True)
+    start = frame_start(layout, ms, "pose")
+    assert start.dp[layout.index("base_yaw")] == pytest.approx(math.radians(15), abs=0.01)
+    bounded = CalibrationProblem(layout, ms, "pose", Formulation("bounded", bounds={"base_yaw": 0.3}))
+    res = get_solver("ipopt").solve(bounded, {"max_iter": 100})
+    assert res.residual.max < 1e-3    # the joint errors (1 mm) are free; the frame is the right one
