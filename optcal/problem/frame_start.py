@@ -34,7 +34,10 @@ Pose data (rotations first, then translations):
   robot-world/hand-eye problem ``AX = YB`` (Kronecker least squares; Shah, "Solving the
   robot-world/hand-eye calibration problem using the Kronecker product", J. Mech. Rob. 2013),
   polished by alternating orthogonal Procrustes on ``sum ||R_B R_Ai R_X - R_Ti||_F^2``. Then
-  ``t_Ti - R_B t_Ai = t_B + R_B R_Ai t_X`` by linear least squares;
+  ``t_Ti - R_B t_Ai = t_B + R_B R_Ai t_X`` by linear least squares. When every ``R_Ai`` turns
+  about one axis (SCARA, planar arms) the rotations leave ``R_B`` free about that axis, so a
+  second candidate takes ``R_B`` from the positions' registration (and ``R_X`` by Procrustes);
+  the candidate with the lower pose cost is the start;
 * base only / tool only: one orthogonal Procrustes problem, then linear least squares.
 
 Every rotation of any size is found (no iteration starts from the file's rotation). A frame is
@@ -64,10 +67,6 @@ SWEEPS = 200
 RANK_RTOL = 1e-10
 """Relative singular-value tolerance of the closed-form linear systems."""
 
-HAND_EYE_RTOL = 1e-7
-"""The Kronecker system of the rotations determines them when its second-smallest singular value
-is above this (relative); below, all rotations share one axis (a SCARA, a planar arm) and the
-tool keeps the file's rotation."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,23 +155,21 @@ def _position_both(RA, tA, Y, tX_file):
     return RB, tB, tX
 
 
-def _hand_eye_rotations(RA, RT, RX_file):
-    """``(R_B, R_X)`` with ``R_B R_Ai R_X ~ R_Ti`` (Kronecker least squares, then Procrustes)."""
+def _kronecker_rotations(RA, RT):
+    """``(R_B, R_X)`` of ``R_B R_Ai R_X = R_Ti`` by Kronecker least squares (module docstring)."""
     m = len(RA)
     I3 = np.eye(3)
     kron_A = np.einsum("mca,bd->mabcd", RA, I3).reshape(m, 9, 9)      # kron(R_Ai^T, I) per pose
     kron_T = np.einsum("ac,mbd->mabcd", I3, RT).reshape(m, 9, 9)      # kron(I, R_Ti)
     K = np.concatenate([kron_A, -kron_T], axis=2).reshape(9 * m, 18)
-    _, s, Vt = np.linalg.svd(K, full_matrices=False)
-    if m >= 2 and s[-2] > HAND_EYE_RTOL * s[0]:   # a one-dimensional null space: unique solution
-        v = Vt[-1]
-        RB = v[:9].reshape(3, 3, order="F")
-        V = v[9:].reshape(3, 3, order="F")
-        sign = np.sign(np.linalg.det(RB)) or 1.0
-        RB, RX = nearest_rotation(sign * RB), nearest_rotation(sign * V).T
-    else:  # rotations about one axis only: the file's tool rotation, then the base
-        RX = np.asarray(RX_file, dtype=float)
-        RB = nearest_rotation(np.einsum("mij,mkj->ik", RT, RA @ RX))
+    v = np.linalg.svd(K, full_matrices=False)[2][-1]
+    RB = v[:9].reshape(3, 3, order="F")
+    sign = np.sign(np.linalg.det(RB)) or 1.0
+    return nearest_rotation(sign * RB), nearest_rotation(sign * v[9:].reshape(3, 3, order="F")).T
+
+
+def _polish_rotations(RA, RT, RB, RX):
+    """Alternating Procrustes on ``sum ||R_B R_Ai R_X - R_Ti||_F^2`` from ``(R_B, R_X)``."""
     cost = np.inf
     for _ in range(SWEEPS):
         RB = nearest_rotation(np.einsum("mij,mkj->ik", RT, RA @ RX))
@@ -182,6 +179,32 @@ def _hand_eye_rotations(RA, RT, RX_file):
             break
         cost = new
     return RB, RX
+
+
+def _hand_eye(RA, tA, Y, RT, tX_file):
+    """Base and tool ``(R_B, t_B, R_X, t_X)`` from poses (module docstring).
+
+    Two candidate rotations, each polished: the Kronecker solution and, for chains whose
+    rotations share one axis (the rotations then leave ``R_B`` free about it), the base rotation
+    of the positions' registration; the one with the lower cost (position error plus the rotation
+    error times the spread of the positions, squared) wins."""
+    m = len(Y)
+    ell2 = float(np.mean(np.sum((Y - Y.mean(0)) ** 2, axis=1))) or 1.0
+    RB_pos = _position_both(RA, tA, Y, tX_file)[0]
+    candidates = [_kronecker_rotations(RA, RT),
+                  (RB_pos, nearest_rotation(np.einsum("mji,mjk->ik", RB_pos @ RA, RT)))]
+    best, best_cost = None, np.inf
+    for RB, RX in candidates:
+        RB, RX = _polish_rotations(RA, RT, RB, RX)
+        M = np.zeros((3 * m, 6))
+        M[:, :3] = np.tile(np.eye(3), (m, 1))
+        M[:, 3:] = (RB @ RA).reshape(3 * m, 3)
+        rhs = (Y - tA @ RB.T).reshape(-1)
+        t = _lstsq(M, rhs)
+        cost = float(np.sum((M @ t - rhs) ** 2)) + ell2 * float(np.sum((RB @ RA @ RX - RT) ** 2))
+        if cost < best_cost:
+            best, best_cost = (RB, t[:3], RX, t[3:]), cost
+    return best
 
 
 def _frame(R, t) -> Frame:
@@ -202,13 +225,7 @@ def _solve(A, B0, X0, Y, RT, solve_base: bool, solve_tool: bool):
             X[:3, 3] = _tool_offset(RA, tA, B0[:3, :3], B0[:3, 3], Y)
         return B, X
     if solve_base and solve_tool:
-        RB, RX = _hand_eye_rotations(RA, RT, X0[:3, :3])
-        m = len(Y)
-        M = np.zeros((3 * m, 6))
-        M[:, :3] = np.tile(np.eye(3), (m, 1))
-        M[:, 3:] = (RB @ RA).reshape(3 * m, 3)
-        t = _lstsq(M, (Y - tA @ RB.T).reshape(-1))
-        B[:3, :3], B[:3, 3], X[:3, :3], X[:3, 3] = RB, t[:3], RX, t[3:]
+        B[:3, :3], B[:3, 3], X[:3, :3], X[:3, 3] = _hand_eye(RA, tA, Y, RT, X0[:3, 3])
     elif solve_base:
         C = A @ X0
         RB = nearest_rotation(np.einsum("mij,mkj->ik", RT, C[:, :3, :3]))

@@ -76,13 +76,15 @@ def truth(name, seed=0, n_poses=40, measure="pose", family=False):
 
 # ---- the closed form itself -----------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["ur10e", "franka_panda"])
+@pytest.mark.parametrize("name", ["ur10e", "franka_panda", "adept_cobra600", "planar_3r"])
 @pytest.mark.parametrize("measure", ["position", "pose"])
 @pytest.mark.parametrize("which", ["both", "base", "tool"])
 @pytest.mark.parametrize("seed", range(3))
 def test_start_recovers_any_rotation_exactly(name, measure, which, seed):
     """Exact data of the nominal chain in random frames (any rotation, up to pi): the closed
-    form gives the frames to round-off; a frame not calibrated is held at the file's."""
+    form reproduces the measurements to round-off; a frame not calibrated is held at the file's.
+    The SCARA and the planar arm turn about one axis only (the rotations alone leave the base
+    free about it; the positions decide)."""
     robot = load_robot(ROBOTS / f"{name}.yaml")
     u = _unit(robot)
     rng = np.random.default_rng(seed)
