@@ -84,7 +84,7 @@ class FrameStart:
         ``'registration'`` (position data), ``'hand-eye'`` (pose data) or ``'nominal'``.
     position_rms : float or None
         RMS position error of the nominal chain in the start frames (robot length unit); None
-        for the ``'nominal'`` choice of :func:`problem_start` (not evaluated).
+        when no frame is solved for (not evaluated).
     """
 
     dp: np.ndarray
@@ -255,13 +255,16 @@ def frame_start(layout, measurements, measure: str = "position") -> FrameStart:
     Returns
     -------
     FrameStart
-        ``method='nominal'`` and ``dp = 0`` when no frame is solved for.
+        ``method='nominal'`` and ``dp = 0`` when no frame is solved for (or fewer than 3
+        measurements).
     """
     robot = layout.robot
     names = set(layout.names)
     pose = measure == "pose" and measurements.rotations is not None
     solve_base = set(BASE_NAMES) <= names
     solve_tool = set(TOOL_NAMES if pose else TOOL_NAMES[:3]) <= names
+    if not (solve_base or solve_tool) or measurements.n_poses < 3:
+        return FrameStart(np.zeros(layout.n), None, None, "nominal", None)
     p0 = layout.nominal_kinematic
     kin = kinematic_names(robot)
     kb = kin.index(BASE_NAMES[0])
@@ -272,10 +275,6 @@ def frame_start(layout, measurements, measure: str = "position") -> FrameStart:
     p_chain = p0.copy()
     p_chain[kb:] = 0.0
     A = fk(robot, Q, p_chain)                    # flange in the robot base, (M, 4, 4)
-    dp = np.zeros(layout.n)
-    if not (solve_base or solve_tool) or len(Q) < 3:
-        rms = float(np.sqrt(np.mean(np.sum(((B0 @ A @ X0)[:, :3, 3] - Y) ** 2, axis=1))))
-        return FrameStart(dp, None, None, "nominal", rms)
     RT = np.asarray(measurements.rotations, dtype=float) if pose else None
     B, X = _solve(A, B0, X0, Y, RT, solve_base, solve_tool)
     base, tool = _frame(B[:3, :3], B[:3, 3]), _frame(X[:3, :3], X[:3, 3])
