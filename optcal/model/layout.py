@@ -121,6 +121,71 @@ class ParameterLayout:
         return ParameterLayout(self.robot, tuple(self.names[k] for k in keep),
                                tuple(self.columns[k] for k in keep))
 
+    def select(self, params="all", fix=None, *, params_field: str = "option '--params'",
+               fix_field: str = "option '--fix'") -> "ParameterLayout":
+        """The layout of a user's choice of what to calibrate (``--params`` / ``--fix``).
+
+        ``params`` and ``fix`` are comma-separated lists (or sequences) of tokens; a token is a
+        parameter name (SPEC section 2) or a group:
+
+        * ``all``: every joint parameter and every calibrated frame parameter of this layout;
+        * ``offsets``: the joint offsets (``theta_i`` of revolute joints, ``d_i`` of prismatic
+          joints) and the calibrated frame parameters;
+        * ``frames``: the calibrated frame parameters (``base_*``, ``tool_*``) only.
+
+        The selection is the union of the ``params`` tokens minus the union of the ``fix``
+        tokens (fixed parameters stay at their nominal values); SPEC order is kept.
+
+        Parameters
+        ----------
+        params : str or sequence of str
+        fix : str or sequence of str, optional
+        params_field, fix_field : str
+            How the two inputs are named in error messages (an option, a problem-file field).
+
+        Raises
+        ------
+        ModelError
+            One line naming the field: an unknown name (frame names need the frame calibrated),
+            ``frames`` without a calibrated frame, an empty token, or an empty selection.
+        """
+        chosen = self._tokens(params, params_field)
+        fixed = self._tokens(fix, fix_field) if fix is not None else set()
+        names = [n for n in self.names if n in chosen and n not in fixed]
+        if not names:
+            raise ModelError(f"{params_field}: the selection leaves no parameter to calibrate")
+        return self.subset(names)
+
+    def _tokens(self, spec, field: str) -> set:
+        """Names of this layout a comma-separated selection ``spec`` stands for (see :meth:`select`)."""
+        tokens = [t.strip() for t in spec.split(",")] if isinstance(spec, str) else [str(t).strip() for t in spec]
+        frames = [n for n in self.names if n.startswith(("base_", "tool_"))]
+        out = set()
+        for tok in tokens:
+            if tok == "all":
+                out.update(self.names)
+            elif tok == "offsets":
+                out.update(frames)
+                out.update(n for n, kind, j in zip(self.names, self.kind_of, self.joint_of)
+                           if j and kind == ("d" if self.robot.joints[j - 1].type == "prismatic" else "theta"))
+            elif tok == "frames":
+                if not frames:
+                    raise ModelError(f"{field}: 'frames' selects nothing: no base or tool frame is "
+                                     f"calibrated (add --base and/or --tool)")
+                out.update(frames)
+            elif tok in self.names:
+                out.add(tok)
+            elif not tok:
+                raise ModelError(f"{field}: empty name in {spec!r}")
+            elif tok in BASE_NAMES or tok in TOOL_NAMES:
+                which = tok.split("_")[0]
+                raise ModelError(f"{field}: parameter '{tok}' belongs to the {which} frame, which is "
+                                 f"not calibrated (add --{which})")
+            else:
+                raise ModelError(f"{field}: unknown parameter '{tok}' (expected all, offsets, frames "
+                                 f"or names of robot '{self.robot.name}': {self.names[0]} ... {self.names[-1]})")
+        return out
+
     # ---- sizes and lookup ---------------------------------------------------------------
     def __len__(self) -> int:
         return len(self.names)

@@ -9,7 +9,10 @@ Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.base.Scale
    minimum-norm least-squares step on the identifiable subspace; directions below the
    tolerance (redundant parameters of ``full``) are not moved. When LAPACK's condition
    estimates show that no singular value is near the cut-off, the same step is computed by a
-   Cholesky or QR solve (:func:`truncated_svd_step`), which is much cheaper.
+   Cholesky or QR solve (:func:`truncated_svd_step`), which is much cheaper. At most the rank
+   the redundancy analysis found is kept (:func:`optcal.solvers.min_norm.rank_cap`): on
+   ``full`` the redundant directions stay at zero even where a moved model makes them weakly
+   identifiable (:mod:`optcal.solvers.min_norm`, issue 11).
 2. Backtracking (Armijo, factor 1/2, ``c = 1e-4``) on ``1/2 ||r||^2`` with the current IRLS
    weights; up to 40 halvings.
 3. Robust losses: the IRLS weights are refreshed after every step (:mod:`optcal.problem.robust`).
@@ -27,6 +30,7 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step
+from .min_norm import minimum_norm_step, rank_cap
 
 DEFAULT_RCOND = 1e-9
 ARMIJO_C = 1e-4
@@ -93,11 +97,12 @@ class GaussNewtonSolver(Solver):
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
 
     def _solve(self, problem, options, recorder):
-        rcond = float(options.extra.get("rcond", DEFAULT_RCOND))
+        rcond = float(options.extra.get("rcond", problem.formulation.rtol or DEFAULT_RCOND))
         space = ScaledSpace(problem)
         z = space.z(self.start(problem, options))
         rw = problem.robust_weights(space.x(z)) if problem.formulation.is_robust else None
         r, J = space.residual_and_jacobian(z, rw)
+        cap = rank_cap(problem, J, rcond) if all_finite(J) else None
         r0_norm = float(np.linalg.norm(r))
         rank = 0
 
@@ -109,7 +114,10 @@ class GaussNewtonSolver(Solver):
         for it in range(1, int(options.max_iter) + 1):
             if not all_finite(r, J):
                 return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
-            dz, rank = truncated_svd_step(J, r, rcond)
+            if cap is None or cap >= J.shape[1]:
+                dz, rank = truncated_svd_step(J, r, rcond)
+            else:
+                dz, rank = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)
             if dz is None:
                 return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             cost = 0.5 * float(r @ r)

@@ -10,8 +10,12 @@ eliminated), each iteration solves the damped problem
 ``rho = (cost - cost_new) / (predicted decrease)`` is positive. Nielsen's rule:
 ``mu *= max(1/3, 1 - (2 rho - 1)^3)``, ``nu = 2`` on success; ``mu *= nu``, ``nu *= 2`` on
 failure. Start ``mu = 1e-6 max diag(J^T J)`` (option ``extra={"mu0": ...}``, the relative factor).
-The damping keeps the step finite on rank-deficient problems (``full``): redundant directions
-are moved by ``O(mu)`` only. Robust losses: IRLS weights refreshed after each accepted step.
+On rank-deficient problems (``full``) the step is the truncated one of
+:func:`optcal.solvers.min_norm.minimum_norm_step` (at most the analysis' rank, at its ``rtol``,
+option ``extra={"rcond": ...}``): redundant directions are not moved at all, so LM ends at the
+same minimum-norm point as ``gauss-newton``. The stopping tests include Gauss-Newton's
+round-off floor (no decrease possible while the step is below ``sqrt(tol)`` relative), so both
+report the same status at the same point. Robust losses: IRLS weights refreshed after each accepted step.
 
 Stops: ``CONVERGED`` when an accepted step satisfies ``||dz|| <= tol (||z|| + tol)`` or the
 gradient ``||J^T r||_inf <= tol * max(1, cost)``; ``DIVERGED`` on non-finite values or when
@@ -23,8 +27,10 @@ from __future__ import annotations
 import numpy as np
 
 from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step
+from .min_norm import minimum_norm_step, rank_cap
 
 MU_MAX = 1e30
+DEFAULT_RCOND = 1e-9  # the redundancy analysis' default rtol
 MU0 = 1e-6  # relative initial damping; measured: 1e-3 and 1e-9 need more iterations
 
 
@@ -51,6 +57,9 @@ class LevenbergMarquardtSolver(Solver):
         r, J = space.residual_and_jacobian(z, rw)
         if not all_finite(r, J):
             return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian at the start", 0)
+        rcond = float(options.extra.get("rcond", problem.formulation.rtol or DEFAULT_RCOND))
+        cap = rank_cap(problem, J, rcond)
+        truncated = cap is not None and cap < J.shape[1]
         mu = float(options.extra.get("mu0", MU0)) * max(float(np.max(np.sum(J * J, axis=0))), 1e-300)
         nu = 2.0
         cost = 0.5 * float(r @ r)
@@ -60,7 +69,9 @@ class LevenbergMarquardtSolver(Solver):
             if float(np.max(np.abs(g))) <= options.tol * max(1.0, cost):
                 return Solution(space.x(z), Status.CONVERGED, "gradient below tolerance", it - 1,
                                 {"mu": mu, "accepted": accepted})
-            dz = damped_step(J, r, mu)
+            dz = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap, mu=mu)[0] if truncated else damped_step(J, r, mu)
+            if dz is None:
+                return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             predicted = -(float(g @ dz) + 0.5 * float(np.sum((J @ dz) ** 2)))
             r_new, J_new = space.residual_and_jacobian(z + dz, rw)
             c_new = 0.5 * float(r_new @ r_new) if all_finite(r_new) else np.inf
@@ -84,6 +95,10 @@ class LevenbergMarquardtSolver(Solver):
                 if predicted <= 0 and small_step(dz, z, np.sqrt(options.tol)):
                     return Solution(space.x(z), Status.CONVERGED, "no predicted decrease (round-off floor)",
                                     it, {"mu": mu, "accepted": accepted})
+                gn = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)[0]
+                if gn is not None and small_step(gn, z, np.sqrt(options.tol)):  # as gauss-newton's floor
+                    return Solution(space.x(z), Status.CONVERGED, "no decrease along the step at the "
+                                    "round-off floor", it, {"mu": mu, "accepted": accepted})
                 mu *= nu
                 nu *= 2.0
                 if mu > MU_MAX:
