@@ -18,10 +18,12 @@ from ..model import ParameterLayout, load_robot, save_robot
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
 from ..solvers import get_solver, solver_names
+from ..problem.variance_components import solve_weighted
+from . import identify_checks as checks
 from .common import format_table, print_json
 
 HELP = "identify kinematic errors from measurements and write the calibrated robot file"
-DEFAULT_SOLVER = "gauss-newton"
+DEFAULT_SOLVER = None  # by formulation: identify_checks.choose_solver
 DEFAULT_FORMULATION = "reduced"
 
 
@@ -31,7 +33,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
     parser.add_argument("--measure", choices=("position", "pose"), default="position")
     parser.add_argument("--formulation", choices=KINDS, default=DEFAULT_FORMULATION)
-    parser.add_argument("--solver", default=DEFAULT_SOLVER, help=f"one of {', '.join(solver_names())}")
+    parser.add_argument("--solver", default=DEFAULT_SOLVER,
+                        help=f"one of {', '.join(solver_names())} (default: gauss-newton, or the first "
+                             f"of clarabel, cvxpy, ipopt, scipy that supports the formulation)")
     parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
     parser.add_argument("--tool", action="store_true", help="calibrate the tool frame too")
     parser.add_argument("--lambda", dest="lam", default=None,
@@ -44,6 +48,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--max-iter", type=str, default="100", help="iteration limit (default 100)")
     parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    checks.add_arguments(parser)
 
 
 def _number(text, option, *, positive=False, integer=False):
@@ -72,21 +77,28 @@ def formulation_from_args(args) -> Formulation:
 
 def identify(args):
     """Run the identification of the parsed options; returns ``(result, problem, robot)``."""
+    checks.check_outputs(args)
     robot = load_robot(args.robot)
     mapping = load_mapping(args.mapping) if args.mapping else None
     ms = read_measurements_csv(args.data, robot, mapping)
-    layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
+    validation = checks.read_validation(args, robot, mapping)
+    layout = checks.selected_layout(ParameterLayout.for_robot(robot, base=args.base, tool=args.tool), args)
     formulation = formulation_from_args(args)
     max_iter = _number(args.max_iter, "--max-iter", positive=True, integer=True)
-    solver = get_solver(args.solver)
-    problem = CalibrationProblem(layout, ms, args.measure, formulation)
+    noise = checks.noise_from_args(args, robot)
+    extras = {"plausible": checks.plausible_size(args, robot)}
+    solver_name, extras["solver_note"] = checks.choose_solver(args.solver, formulation.kind, formulation.is_robust)
+    solver = get_solver(solver_name)
+    problem = CalibrationProblem(layout, ms, args.measure, formulation, noise=noise)
     check_units(problem)
     solver.check(problem)
-    options = {"max_iter": max_iter}
+    options = {"max_iter": max_iter, "validation": validation}
     if warm_start_wanted(problem):
         options["x0"] = position_warm_start(problem, max_iter)
-    result = solver.solve(problem, options)
-    return result, problem, robot
+    # stated noise, or rotation weight from variance-component estimation (re-solves)
+    result, problem, extras["noise"] = solve_weighted(
+        problem, lambda p, x0: solver.solve(p, options if x0 is None else {**options, "x0": x0}))
+    return result, problem, robot, extras
 
 
 def warm_start_wanted(problem) -> bool:
@@ -117,10 +129,15 @@ def position_warm_start(problem, max_iter: int):
 def run(args) -> int:
     import warnings
 
-    result, problem, robot = identify(args)
+    result, problem, robot, extras = identify(args)
     diagnostics = diagnose(problem)
-    for note in diagnostics:
+    notes = checks.check_warnings(problem, result, extras["plausible"])
+    ignored = checks.orientation_ignored(problem)
+    notes = diagnostics + ([ignored] if ignored else []) + notes
+    for note in notes:
         warnings.warn(note, OptcalWarning, stacklevel=1)
+    if args.residuals:
+        checks.write_residuals(args.residuals, problem, result)
     calibrated = result.calibrated_robot()
     save_robot(calibrated, args.output,
                header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
@@ -131,13 +148,17 @@ def run(args) -> int:
            "lambda_method": problem.lam_method,
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
                         "redundant": list(problem.analysis.dropped)},
-           "diagnostics": diagnostics}
+           "diagnostics": diagnostics, "warnings": notes, "solver_choice": extras["solver_note"],
+           "noise": extras["noise"].to_dict(robot),
+           "down_weighted_rows": checks.down_weighted_rows(problem, result),
+           "residuals_file": args.residuals}
     if args.json:
         print_json(out)
         return 0
     res = result.residual
+    note = f" ({extras['solver_note']})" if extras["solver_note"] else ""
     print(f"{robot.name}: {problem.n_poses} poses, {problem.measure}, formulation "
-          f"{problem.formulation.describe()}, solver {result.solver}")
+          f"{problem.formulation.describe()}, solver {result.solver}{note}")
     print(f"status: {result.status.value} ({result.reason}), {result.iterations} iterations, "
           f"{result.time_s * 1e3:.3g} ms")
     rows = [[name, value, result.layout.unit_of(name), result.std.get(name, float("nan"))]
@@ -148,5 +169,6 @@ def run(args) -> int:
     if res.rotation_rms is not None:
         print(f"residual rotation error ({robot.angle_unit}): rms {res.rotation_rms:.6g}, "
               f"mean {res.rotation_mean:.6g}, max {res.rotation_max:.6g}")
+    checks.print_extras(out, robot, result)
     print(f"wrote {args.output}")
     return 0

@@ -54,6 +54,7 @@ from ..errors import ProblemError, where
 from ..kinematics import MEASURES, kinematics_for, rows_per_pose
 from .backends import BACKENDS, make_backend
 from .formulation import Formulation
+from .noise import NoiseModel
 from .robust import irls_weights, robust_cost
 
 
@@ -79,6 +80,9 @@ class CalibrationProblem:
         ``ell`` of the rotation rows (default ``L``), ignored with covariances.
     analysis : Identifiability, optional
         A precomputed analysis of ``layout`` on these poses (reused, e.g. by :meth:`with_lambda`).
+    noise : NoiseModel, optional
+        Stated measurement uncertainties (:mod:`optcal.problem.noise`): with both, the rotation
+        scale is ``sigma_position / sigma_rotation`` (unless ``rotation_scale`` is given).
 
     Raises
     ------
@@ -87,7 +91,8 @@ class CalibrationProblem:
     """
 
     def __init__(self, layout, measurements, measure: str = "position", formulation=None, *,
-                 backend: str = "casadi", rotation_scale: float | None = None, analysis=None):
+                 backend: str = "casadi", rotation_scale: float | None = None, analysis=None,
+                 noise=None):
         if formulation is None:
             formulation = Formulation("reduced")
         elif isinstance(formulation, str):
@@ -98,6 +103,9 @@ class CalibrationProblem:
         self.formulation = formulation
         self.backend_name = backend
         self._analysis = analysis
+        self.noise = noise if noise is not None else NoiseModel()
+        if rotation_scale is None:
+            rotation_scale = self.noise.rotation_scale
         robot = layout.robot
         ms = measurements
         if measure not in MEASURES:
@@ -265,7 +273,8 @@ class CalibrationProblem:
             raise ProblemError(f"formulation {f.kind}: only regularized and bounded take a lambda")
         return CalibrationProblem(self.layout, self.measurements, self.measure,
                                   dataclasses.replace(f, lam=float(lam)), backend=self.backend_name,
-                                  rotation_scale=self.rotation_scale, analysis=self._analysis)
+                                  rotation_scale=self.rotation_scale, analysis=self._analysis,
+                                  noise=self.noise)
 
     def with_backend(self, backend: str) -> "CalibrationProblem":
         """The same problem evaluated by another back end."""
@@ -273,7 +282,8 @@ class CalibrationProblem:
         if self.lam_method is not None:
             f = dataclasses.replace(f, lam=self.lam)
         return CalibrationProblem(self.layout, self.measurements, self.measure, f, backend=backend,
-                                  rotation_scale=self.rotation_scale, analysis=self._analysis)
+                                  rotation_scale=self.rotation_scale, analysis=self._analysis,
+                                  noise=self.noise)
 
     # ---- vectors ------------------------------------------------------------------------
     @property

@@ -12,7 +12,11 @@ well-spread poses, and gross set-up errors are caught before they become a wrong
   the structural rank (200 poses spread over the limits); the parameters the data cannot
   separate are named;
 * **ill-conditioning**: the condition number of the scaled Jacobian of the identifiable
-  columns exceeds 1e6 (standard deviations then grow by that factor over the noise).
+  columns exceeds 1e6 (standard deviations then grow by that factor over the noise);
+* **rank-deficient variables** (every formulation whose variables keep redundant parameters:
+  ``full``, ``regularized``, ``bounded``, ``constrained`` with too few constraints): the rank and
+  condition number of the scaled Jacobian of the variables, the redundant parameters, and what
+  sets their values instead of the data (:func:`rank_warning`).
 
 Warnings are returned as one-line strings; the CLI prints them on stderr and puts them in the
 JSON under ``diagnostics``.
@@ -87,7 +91,41 @@ def diagnose(problem) -> list[str]:
         notes.append(f"the data determine {data.rank} of the {structural.rank} identifiable parameters "
                      f"(rank {data.rank} on these poses vs {structural.rank} on poses spread over the limits); "
                      f"not separable here: {', '.join(lost)}")
+    rank_note = rank_warning(problem)
+    if rank_note:
+        notes.append(rank_note)
     if data.condition_number > CONDITION_LIMIT:
         notes.append(f"condition number {data.condition_number:.3g} of the scaled identifiable columns exceeds "
                      f"{CONDITION_LIMIT:.0e}: noise is amplified by that much; add or spread poses")
     return notes
+
+
+_SET_BY = {
+    "full": "the minimum-norm steps of gauss-newton and levenberg-marquardt keep them at 0; other "
+            "solvers may move them anywhere along the null space",
+    "regularized": "their values come from the regularization (pulled toward 0), not from the data",
+    "bounded": "their values come from the bounds and the regularization, not from the data",
+    "constrained": "the constraints do not remove every redundant direction",
+}
+
+
+def rank_warning(problem) -> str | None:
+    """The rank / condition-number warning of a formulation whose variables are rank deficient.
+
+    The variables' scaled Jacobian on the calibration poses (the analysis' singular values) has
+    rank ``r`` below the number of free directions (``n_x`` minus the equality constraints):
+    its condition number is then above any limit (inf or ~1e16 and more from round-off).
+    ``reduced`` and the default ``constrained`` (redundant parameters held at 0) are never
+    rank deficient this way.
+    """
+    data = problem.analysis
+    kind = problem.kind
+    free = problem.n_x - int(problem.constraint_matrix.shape[0])
+    if kind == "reduced" or problem.n_x != problem.layout.n or free <= data.rank:
+        return None
+    s = np.asarray(data.singular_values, dtype=float)
+    cond = float(s[0] / s[-1]) if s.size and s[-1] > 0 else float("inf")
+    redundant = ", ".join(data.dropped) if data.dropped else "-"
+    return (f"formulation {kind}: rank {data.rank} of {free} free directions (condition number "
+            f"{cond:.3g} > {CONDITION_LIMIT:.0e}); not determined by the data: {redundant}; "
+            f"{_SET_BY.get(kind, _SET_BY['constrained'])}")

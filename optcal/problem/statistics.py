@@ -112,7 +112,9 @@ def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     """Gauss-Newton standard deviations on the identifiable subspace, file units.
 
     ``Cov = sigma^2 (J_K^T J_K)^{-1}`` with ``J_K`` the data Jacobian ``(n_data, n_x)`` on the
-    kept (identifiable) columns at ``x``, ``sigma^2 = ||r_data||^2 / (n_data - rank)``. These are
+    kept (identifiable) columns at ``x``, ``sigma^2 = ||r_data||^2 / (n_data - rank)`` (a posteriori),
+    or ``sigma_position^2`` when the problem's :class:`~optcal.problem.noise.NoiseModel` states it
+    (a priori; rotation rows are weighted ``sigma_position / sigma_rotation``). These are
     the standard deviations of the identifiable combinations (kept names).
 
     Returns
@@ -126,7 +128,11 @@ def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     dof = JK.shape[0] - len(cols)
     if dof <= 0:
         return {}
-    sigma2 = float(np.asarray(r_data) @ np.asarray(r_data)) / dof
+    stated = getattr(problem, "noise", None)
+    if stated is not None and stated.position is not None and problem.measurements.covariances is None:
+        sigma2 = float(stated.position) ** 2  # a-priori: rows are in position units (rotation rows x ell)
+    else:
+        sigma2 = float(np.asarray(r_data) @ np.asarray(r_data)) / dof
     try:
         cov = sigma2 * np.linalg.inv(JK.T @ JK)
     except np.linalg.LinAlgError:

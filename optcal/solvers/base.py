@@ -20,7 +20,9 @@ Subclass :class:`Solver`, set the class attributes and implement :meth:`Solver._
 :meth:`Solver.solve` (do not override) checks the formulation (``SolverError`` for an
 unsupported pair or a missing module), records the start as history entry 0 (``_solve``
 records one entry per iteration after it), times ``_solve``, replaces a non-finite final iterate
-by the best recorded one (status ``DIVERGED``), and builds the immutable :class:`Result`
+by the best recorded one (status ``DIVERGED``), turns ``CONVERGED`` into ``LOCAL_MINIMUM`` when
+the fit is far above the measurement noise (:func:`optcal.problem.noise.far_above_noise`; the
+same test for every back end), and builds the immutable :class:`Result`
 (parameters by name, identifiable combinations, residual statistics, condition number,
 standard deviations) with :func:`make_result`. ``_solve`` must not mutate the problem.
 
@@ -64,6 +66,9 @@ class Status(enum.Enum):
     SOLVER_FAILURE = "solver_failure"
     INFEASIBLE = "infeasible"
     TIME_LIMIT = "time_limit"
+    LOCAL_MINIMUM = "local_minimum"
+    """The solver stopped at a stationary point, but the fit is far above the measurement noise
+    (:func:`optcal.problem.noise.far_above_noise`): a wrong basin or a wrong set-up."""
 
     @property
     def ok(self) -> bool:
@@ -308,6 +313,12 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
         r, J = evaluated[0][:problem.n_data], evaluated[1][:problem.n_data]
     else:
         r, J = problem.data_residual_and_jacobian(x)
+    if status is Status.CONVERGED:
+        from ..problem.noise import far_above_noise
+
+        why = far_above_noise(problem, x)
+        if why is not None:
+            status, reason = Status.LOCAL_MINIMUM, f"{reason}; {why}"
     res = problem_residual_stats(problem, x)
     val = (residual_stats(layout, dp, validation, rotations=problem.measure == "pose"
                           and validation.rotations is not None) if validation is not None else None)

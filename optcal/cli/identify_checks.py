@@ -1,0 +1,213 @@
+"""What ``optcal identify`` (and ``analyze``) check and report beyond the fit (issue 11 items 4-7).
+
+* choice of what to calibrate: ``--params all|offsets|frames|NAME,...`` and ``--fix NAME,...``
+  (:meth:`optcal.model.ParameterLayout.select`), shared with ``analyze``;
+* the default solver of each formulation (:func:`choose_solver`);
+* stated noise ``--sigma-position``, ``--sigma-rotation`` (:class:`~optcal.problem.noise.NoiseModel`)
+  or the variance-component estimate (:mod:`optcal.problem.variance_components`);
+* plausibility limits ``--plausible-length``, ``--plausible-angle``
+  (:mod:`optcal.problem.plausibility`);
+* ``--validate OTHER.csv`` (held-out error), ``--residuals OUT.csv`` (per-pose residuals), the
+  rows a robust loss down-weighted, orientation columns ignored by ``--measure position``.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import DataError, ProblemError
+from ..io_atomic import check_output_file, write_text_atomic
+from ..problem.noise import NoiseModel, per_pose_errors
+from ..problem.plausibility import PlausibleSize, plausibility_warnings
+
+SOLVER_PREFERENCE = ("gauss-newton", "clarabel", "cvxpy", "ipopt", "scipy")
+"""Default solver: the first of these that supports the formulation (and the loss) and is installed."""
+
+
+def add_selection_arguments(parser) -> None:
+    """``--params`` and ``--fix`` (identify, analyze)."""
+    parser.add_argument("--params", default="all", metavar="SET",
+                        help="what to calibrate: all, offsets (joint offsets + calibrated frames), frames, "
+                             "or NAME,... (names and groups, comma-separated; default all)")
+    parser.add_argument("--fix", default=None, metavar="NAME,...",
+                        help="parameters (or groups) held at their nominal values")
+
+
+def add_arguments(parser) -> None:
+    """The identify options of this module (after :func:`add_selection_arguments`)."""
+    add_selection_arguments(parser)
+    parser.add_argument("--sigma-position", default=None, metavar="S",
+                        help="position noise, robot length unit per component (weights the rows, "
+                             "scales the std); default: estimated from the residuals")
+    parser.add_argument("--sigma-rotation", default=None, metavar="S",
+                        help="rotation noise, robot angle unit per component (pose data); default: "
+                             "estimated (variance-component estimation)")
+    parser.add_argument("--plausible-length", default=None, metavar="S",
+                        help="flag joint length errors above S (robot length unit; default 2%% of the "
+                             "characteristic length)")
+    parser.add_argument("--plausible-angle", default=None, metavar="S",
+                        help="flag joint angle errors above S (robot angle unit; default 2 deg)")
+    parser.add_argument("--validate", default=None, metavar="OTHER.csv",
+                        help="held-out measurements: report the calibrated model's error on them")
+    parser.add_argument("--residuals", default=None, metavar="OUT.csv",
+                        help="write the per-pose residuals of the calibration data")
+
+
+def positive_option(text, option) -> float | None:
+    """``None`` or the positive finite number ``text`` of ``option`` (ProblemError otherwise)."""
+    if text is None:
+        return None
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        raise ProblemError(f"option '{option}': expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ProblemError(f"option '{option}': expected a positive finite number, got {text!r}")
+    return v
+
+
+def selected_layout(layout, args):
+    """``layout`` narrowed by ``--params`` / ``--fix`` (ModelError with the option's name)."""
+    return layout.select(args.params, args.fix)
+
+
+def check_outputs(args) -> None:
+    """Refuse a ``--residuals`` path that is a folder or one of the inputs (before any work)."""
+    if args.residuals is None:
+        return
+    check_output_file(args.residuals)
+    from pathlib import Path
+
+    out = Path(args.residuals).resolve()
+    for option, path in (("robot", args.robot), ("data", args.data), ("--validate", args.validate),
+                         ("-o", args.output)):
+        if path is not None and Path(path).resolve() == out:
+            raise ProblemError(f"option '--residuals': '{args.residuals}' is also the {option} file "
+                               f"(an input is never overwritten)")
+
+
+def noise_from_args(args, robot) -> NoiseModel:
+    """The stated noise (internal units: length, radians)."""
+    sp = positive_option(args.sigma_position, "--sigma-position")
+    sr = positive_option(args.sigma_rotation, "--sigma-rotation")
+    if sr is not None and args.measure != "pose":
+        raise ProblemError("option '--sigma-rotation': only meaningful with --measure pose")
+    return NoiseModel(sp, None if sr is None else sr / robot.angle_factor)
+
+
+def plausible_size(args, robot) -> PlausibleSize:
+    return PlausibleSize.for_robot(robot, positive_option(args.plausible_length, "--plausible-length"),
+                                   positive_option(args.plausible_angle, "--plausible-angle"))
+
+
+def choose_solver(requested, kind: str, robust: bool):
+    """``(name, note)``: the requested solver, or the default for the formulation ``kind``.
+
+    The default is the first of :data:`SOLVER_PREFERENCE` whose ``supports`` declaration holds
+    ``kind`` (and robust losses, when asked) and whose modules are installed; ``note`` says so.
+    """
+    from ..solvers.registry import solver_class
+
+    if requested is not None:
+        return requested, None
+    for name in SOLVER_PREFERENCE:
+        cls = solver_class(name)
+        if kind in cls.supports and (cls.robust or not robust) and cls.available():
+            return name, f"default solver for the {kind} formulation"
+    raise ProblemError(f"option '--solver': no installed solver supports the {kind} formulation")
+
+
+def read_validation(args, robot, mapping):
+    """The ``--validate`` measurement set (orientation needed for pose data), or None."""
+    if args.validate is None:
+        return None
+    from ..data import read_measurements_csv
+
+    val = read_measurements_csv(args.validate, robot, mapping)
+    if args.measure == "pose" and val.rotations is None:
+        raise DataError(f"measurement file '{args.validate}', field 'rx': missing orientation columns "
+                        f"(--validate with --measure pose needs rx, ry, rz or qw, qx, qy, qz)")
+    return val
+
+
+def orientation_ignored(problem) -> str | None:
+    """Warning when the data hold orientations that ``--measure position`` does not fit."""
+    ms = problem.measurements
+    if problem.measure == "position" and ms.rotations is not None:
+        return (f"measurement file '{ms.source}': orientation columns are present but ignored with "
+                f"--measure position (add --measure pose to fit them)")
+    return None
+
+
+def down_weighted_rows(problem, result) -> list[int]:
+    """Data rows (1-based, as error messages number them) a robust loss counts less than the rest.
+
+    A pose is down-weighted when its whitened residual norm exceeds the loss scale (Huber weight
+    below 1, Cauchy weight below 1/2).
+    """
+    f = problem.formulation
+    if not f.is_robust:
+        return []
+    norms = problem.pose_norms(problem.data_residual(result.x))
+    return [int(i) + 1 for i in np.flatnonzero(norms > f.loss_scale)]
+
+
+def write_residuals(path, problem, result) -> None:
+    """Per-pose residuals of the calibration data as CSV, atomically.
+
+    Columns: ``row`` (data row, 1-based), ``ex, ey, ez`` (model minus measured position, robot
+    length unit), ``position_error`` (their norm); pose data add ``rotation_error`` (angle between
+    model and measured orientation, robot angle unit); robust losses add ``robust_weight``.
+    """
+    robot = problem.layout.robot
+    raw = problem.raw_residual(result.x)
+    pos, rot = per_pose_errors(problem, result.x)
+    cols = ["row", "ex", "ey", "ez", "position_error"]
+    table = [np.arange(1, problem.n_poses + 1), raw[:, 0], raw[:, 1], raw[:, 2], pos]
+    if rot is not None:
+        cols.append("rotation_error")
+        table.append(rot * robot.angle_factor)
+    if problem.formulation.is_robust:
+        cols.append("robust_weight")
+        table.append(problem.robust_weights(result.x))
+    lines = [",".join(cols)]
+    for k in range(problem.n_poses):
+        lines.append(",".join([str(k + 1)] + [repr(float(c[k])) for c in table[1:]]))
+    write_text_atomic(path, "\n".join(lines) + "\n")
+
+
+def check_warnings(problem, result, size: PlausibleSize) -> list[str]:
+    """Warnings about the result: local minimum, implausible errors, parameters at bounds, rows."""
+    notes = []
+    if result.status.value == "local_minimum":
+        notes.append(f"status local_minimum: {result.reason.split('; ')[-1]}")
+    notes += plausibility_warnings(problem, result, size)
+    rows = down_weighted_rows(problem, result)
+    if rows:
+        notes.append(f"{problem.formulation.loss} loss down-weighted {len(rows)} of {problem.n_poses} "
+                     f"rows: {', '.join(map(str, rows[:50]))}{' ...' if len(rows) > 50 else ''}")
+    return notes
+
+
+def print_extras(out: dict, robot, result) -> None:
+    """Human lines of the noise, validation and robust-loss parts of the identify JSON ``out``."""
+    noise = out["noise"]
+    if noise["sigma_position"] is not None:
+        line = f"noise ({noise['source']}): sigma position {noise['sigma_position']:.4g} {robot.length_unit}"
+        if noise["sigma_rotation"] is not None:
+            line += (f", sigma rotation {noise['sigma_rotation']:.4g} {robot.angle_unit} (rotation rows "
+                     f"weighted {noise['rotation_scale']:.4g} {robot.length_unit}/rad)")
+        print(line)
+    val = result.validation
+    if val is not None:
+        line = (f"validation ({val.n} held-out poses) position error ({robot.length_unit}): rms "
+                f"{val.rms:.6g}, mean {val.mean:.6g}, max {val.max:.6g}")
+        if val.rotation_rms is not None:
+            line += (f"; rotation ({robot.angle_unit}): rms {val.rotation_rms:.6g}, mean "
+                     f"{val.rotation_mean:.6g}, max {val.rotation_max:.6g}")
+        print(line)
+    if out["down_weighted_rows"]:
+        print(f"down-weighted rows: {', '.join(map(str, out['down_weighted_rows']))}")
+    if out["residuals_file"]:
+        print(f"wrote {out['residuals_file']}")

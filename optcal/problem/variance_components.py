@@ -1,0 +1,159 @@
+"""Position / rotation weighting from the fit's own residuals: variance-component estimation.
+
+Pose data have two groups of rows with different, usually unknown, noise: position rows
+(``sigma_p``, robot length unit) and rotation rows (``sigma_r``, radians). The problem weights a
+rotation row by ``ell`` (:attr:`CalibrationProblem.rotation_scale`), which is right when
+``ell = sigma_p / sigma_r``. A fixed ``ell = L`` (one radian as one characteristic length)
+over-weights rotations from a camera, whose rotations are the precise part.
+
+Estimation (Foerstner's simplified, iterated variance-component estimate; Foerstner 1979,
+"Ein Verfahren zur Schaetzung von Varianz- und Kovarianzkomponenten", AVN 86; Koch, "Parameter
+Estimation and Hypothesis Testing in Linear Models", section 3.6). At the solution ``x`` of the
+current weighting, with ``A`` the whitened data Jacobian on the identifiable columns and the hat
+matrix ``H = A (A^T A)^-1 A^T``, the redundancy numbers ``r_i = 1 - H_ii`` sum over group ``g``
+to ``R_g`` (``R_p + R_r = n_data - rank``), and
+
+    ``s_g^2 = ||v_g||^2 / R_g``          (``v_g`` the whitened residual rows of group ``g``)
+
+estimates the variance of group ``g``'s whitened rows: ``sigma_p^2`` for position rows and
+``ell^2 sigma_r^2`` for rotation rows. The new weight is ``ell = s_p / (s_r / ell)``; the problem
+is solved again from the previous solution until ``ell`` changes by less than :data:`RTOL`
+(relative) - a fixed point where each group's residual matches its redundancy. A stated
+``sigma`` is held, and only the other is estimated; with both stated nothing is estimated.
+Rows with covariances from the file are never re-weighted.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+RTOL = 1e-3
+MAX_ROUNDS = 12
+MIN_REDUNDANCY = 1.0
+
+
+@dataclass(frozen=True)
+class VarianceComponents:
+    """Noise levels behind a fit's weighting.
+
+    Attributes
+    ----------
+    sigma_position : float or None
+        Per position component, robot length unit.
+    sigma_rotation : float or None
+        Per rotation component, radians (pose data).
+    rotation_scale : float or None
+        Weight ``ell`` of the rotation rows used for the final fit (length per radian).
+    source : str
+        ``'stated'``, ``'estimated'`` (variance-component estimation), ``'a posteriori'``
+        (position data: the residual's variance factor) or ``'covariances'`` (from the file).
+    rounds : int
+        Fits made (1 when nothing was re-weighted).
+    converged : bool
+        The fixed point was reached within :data:`RTOL`.
+    redundancy : dict
+        ``{'position': R_p, 'rotation': R_r}`` at the final fit.
+    """
+
+    sigma_position: float | None
+    sigma_rotation: float | None
+    rotation_scale: float | None
+    source: str
+    rounds: int = 1
+    converged: bool = True
+    redundancy: dict = dataclasses.field(default_factory=dict)
+
+    def to_dict(self, robot) -> dict:
+        """JSON form, sigmas in the robot file's units."""
+        def fin(v, f=1.0):
+            return None if v is None or not math.isfinite(v) else float(v) * f
+
+        return {"source": self.source, "sigma_position": fin(self.sigma_position),
+                "sigma_rotation": fin(self.sigma_rotation, robot.angle_factor),
+                "rotation_scale": fin(self.rotation_scale), "rounds": self.rounds,
+                "converged": self.converged,
+                "redundancy": {k: fin(v) for k, v in self.redundancy.items()},
+                "units": {"sigma_position": robot.length_unit, "sigma_rotation": robot.angle_unit}}
+
+
+def group_variances(problem, x):
+    """``(s_p^2, s_r^2, R_p, R_r)`` of the whitened data rows at ``x`` (see the module docstring).
+
+    ``s_r^2`` and ``R_r`` are None for position data.
+    """
+    r, J = problem.data_residual_and_jacobian(x)
+    A = J[:, problem.kept_variable_indices]
+    Q, _ = np.linalg.qr(A)
+    h = np.sum(Q * Q, axis=1)  # diagonal of the hat matrix, (n_data,)
+    red = (1.0 - h).reshape(problem.n_poses, -1)
+    v2 = (r * r).reshape(problem.n_poses, -1)
+    R_p, S_p = float(red[:, :3].sum()), float(v2[:, :3].sum())
+    if problem.measure != "pose":
+        return S_p / max(R_p, 1e-300), None, R_p, None
+    R_r, S_r = float(red[:, 3:].sum()), float(v2[:, 3:].sum())
+    return S_p / max(R_p, 1e-300), S_r / max(R_r, 1e-300), R_p, R_r
+
+
+def with_rotation_scale(problem, rotation_scale: float):
+    """The same problem with rotation rows weighted ``rotation_scale`` (shares the analysis)."""
+    from .calibration import CalibrationProblem
+
+    return CalibrationProblem(problem.layout, problem.measurements, problem.measure, problem.formulation,
+                              backend=problem.backend_name, rotation_scale=rotation_scale,
+                              analysis=problem.analysis, noise=problem.noise)
+
+
+def solve_weighted(problem, solve, rebuild=with_rotation_scale):
+    """Solve ``problem`` with rotation rows weighted by the (stated or estimated) noise ratio.
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+        Its :attr:`noise` holds the stated sigmas (None = estimate).
+    solve : callable ``(problem, x0 or None) -> Result``
+    rebuild : callable ``(problem, rotation_scale) -> CalibrationProblem``
+        The same problem with another rotation weight (default :func:`with_rotation_scale`).
+
+    Returns
+    -------
+    result : Result
+        Of the final fit.
+    problem : CalibrationProblem
+        The final (re-weighted) problem.
+    components : VarianceComponents
+    """
+    noise = problem.noise
+    result = solve(problem, None)
+    if problem.measurements.covariances is not None:
+        return result, problem, VarianceComponents(None, None, None, "covariances")
+    s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
+    if problem.measure != "pose":
+        src = "stated" if noise.position is not None else "a posteriori"
+        sp = noise.position if noise.position is not None else math.sqrt(s_p2)
+        return result, problem, VarianceComponents(sp, None, None, src, redundancy={"position": R_p})
+    if noise.rotation_scale is not None:
+        return result, problem, VarianceComponents(noise.position, noise.rotation, problem.rotation_scale,
+                                                   "stated", redundancy={"position": R_p, "rotation": R_r})
+    rounds, converged = 1, False
+    while rounds < MAX_ROUNDS and result.status.ok and min(R_p, R_r) >= MIN_REDUNDANCY:
+        ell = problem.rotation_scale
+        sp = noise.position if noise.position is not None else math.sqrt(s_p2)
+        sr = noise.rotation if noise.rotation is not None else math.sqrt(s_r2) / ell
+        if not (sp > 0 and sr > 0 and math.isfinite(sp / sr)):
+            break
+        new = sp / sr
+        if abs(new - ell) <= RTOL * ell:
+            converged = True
+            break
+        problem = rebuild(problem, new)
+        result = solve(problem, result.x if result.x.shape == (problem.n_x,) else None)
+        rounds += 1
+        s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
+    ell = problem.rotation_scale
+    sp = noise.position if noise.position is not None else math.sqrt(s_p2)
+    sr = noise.rotation if noise.rotation is not None else math.sqrt(s_r2) / ell
+    return result, problem, VarianceComponents(sp, sr, ell, "estimated", rounds, converged,
+                                               {"position": R_p, "rotation": R_r})
