@@ -1,10 +1,11 @@
-"""``optcal analyze ROBOT.yaml [--measure position|pose] [--base] [--tool] [--poses K] [--seed S] [--json]``:
+"""``optcal analyze ROBOT.yaml [--measure position|pose] [--base] [--tool] [--params SET] [--fix NAMES] [--poses K] [--seed S] [--json]``:
 redundant parameters, identifiable combinations, the paper's rules and model completeness."""
 from __future__ import annotations
 
 from ..analysis.redundancy import analyze
 from ..errors import ProblemError
-from ..model import load_robot
+from ..model import ParameterLayout, load_robot
+from .identify_checks import add_selection_arguments
 from .common import format_table, print_json
 
 HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
@@ -22,6 +23,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=None,
                         help="relative rank tolerance (default 1e-9 of the largest singular value)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    add_selection_arguments(parser)
 
 
 def _combination_text(name: str, terms: dict) -> str:
@@ -101,8 +103,8 @@ def run(args) -> int:
     if args.rtol is not None and not (0.0 < args.rtol < 1.0):
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
     robot = load_robot(args.robot)
-    report = analyze(robot, args.measure, base=args.base, tool=args.tool, n_poses=args.poses,
-                     seed=args.seed, rtol=args.rtol)
+    layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
+    report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol)
     out = report.to_dict()
     if args.json:
         print_json(out)

@@ -382,14 +382,9 @@ def hand_eye_frames(robot, measurements, sweeps: int = 50):
 # ---- fitting one model ----------------------------------------------------------------------
 
 def model_layout(robot, parameters: str) -> ParameterLayout:
-    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ theta_i) or ``all``."""
-    full = ParameterLayout.for_robot(robot, base=True, tool=True)
-    if parameters == "all":
-        return full
-    names = list(FRAME_NAMES)
-    if parameters == "offsets":
-        names += [n for n in full.names if n.startswith("theta")]
-    return full.subset(names)
+    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ joint offsets) or ``all``
+    (:meth:`ParameterLayout.select`, the selection ``identify --params`` uses)."""
+    return ParameterLayout.for_robot(robot, base=True, tool=True).select(parameters, params_field="field 'parameters'")
 
 
 def _formulation(model: ModelSpec, layout, lam):

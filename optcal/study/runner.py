@@ -61,6 +61,7 @@ class _Context:
 
         self.spec = spec
         self.layout = spec.layout
+        self.calibration_layout = spec.calibration_layout  # params / fix of the problem file
         self.solvers = {e.solver: get_solver(e.solver) for e in spec.grid}
         self.formulations = {
             e.label: Formulation(e.formulation, lam=e.lam,
@@ -112,18 +113,21 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
 
     spec = ctx.spec
     layout = ctx.layout
+    cal_layout = ctx.calibration_layout
+    if cal_layout is not layout:
+        analysis = None  # the study's analysis is of every parameter
     opts = {"max_iter": spec.iterations, "validation": data.validation if history else None,
             "extra": dict(entry.options)}
     if spec.tolerance is not None:
         opts["tol"] = spec.tolerance
     try:
-        problem = CalibrationProblem(layout, data.calibration, spec.measure, ctx.formulations[entry.label],
+        problem = CalibrationProblem(cal_layout, data.calibration, spec.measure, ctx.formulations[entry.label],
                                      backend=spec.backend,
                                      analysis=analysis if entry.rtol is None else None)
         result = ctx.solvers[entry.solver].solve(problem, SolveOptions(**opts))
     except OptcalError as exc:
         return {"label": entry.label, "status": "error", "reason": str(exc).splitlines()[0]}
-    dp = np.asarray(result.dp, dtype=float)
+    dp = layout.embedding(cal_layout) @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
     ok = bool(np.all(np.isfinite(dp)))
     vec = position_errors(spec, layout.expand(dp), data.validation) if ok else None
     out = {

@@ -37,7 +37,7 @@ DISTRIBUTIONS = ("uniform", "normal", "gaussian")  # gaussian = normal
 SWEEPS = ("noise_scale", "calibration_poses")
 ANALYSES = ("study", "trial")
 
-TOP_KEYS = ("name", "description", "kind", "robot", "measure", "base", "tool", "true_errors",
+TOP_KEYS = ("name", "description", "kind", "robot", "measure", "base", "tool", "params", "fix", "true_errors",
             "calibration", "validation", "noise", "grid", "iterations", "tolerance", "trials",
             "seed", "backend", "sweep", "report", "analysis", "reference")
 GRID_KEYS = ("formulation", "solver", "label", "lambda", "bounds", "loss", "loss_scale", "rtol",
@@ -225,6 +225,9 @@ class StudySpec:
         Trials (the first ones) whose per-iteration validation error is recorded.
     reference : tuple of (name, value)
         Published figures to compare with (copied to results.json and the report).
+    params, fix : str or None
+        What is calibrated (``params: all|offsets|frames|NAME,...``, ``fix: NAME,...``,
+        :meth:`ParameterLayout.select`); the true errors stay on every parameter.
     document : str
         The parsed document as JSON (recorded in results.json).
     """
@@ -254,11 +257,20 @@ class StudySpec:
     history_trials: int = 20
     reference: tuple = ()
     document: str = field(repr=False, default="{}")
+    params: str = "all"
+    fix: str | None = None
 
     @cached_property
     def layout(self) -> ParameterLayout:
         """The error parameters under study (joints, plus base/tool frames when calibrated)."""
         return ParameterLayout.for_robot(self.robot, base=self.base, tool=self.tool)
+
+    @cached_property
+    def calibration_layout(self) -> ParameterLayout:
+        """The parameters identified (:attr:`layout` narrowed by ``params`` / ``fix``)."""
+        if self.params == "all" and self.fix is None:
+            return self.layout
+        return self.layout.select(self.params, self.fix)
 
     @cached_property
     def fingerprint(self) -> str:
@@ -743,6 +755,7 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     base = ctx.boolean(doc.get("base", False), "base")
     tool = ctx.boolean(doc.get("tool", False), "tool")
     layout = ParameterLayout.for_robot(robot, base=base, tool=tool)
+    params, fix = _selection(ctx, doc, layout)
 
     cal = doc.get("calibration")
     measured = None
@@ -791,4 +804,22 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
         base=base, tool=tool, true_errors=true_errors, calibration=calibration, validation=validation,
         noise=noise, grid=grid, iterations=iterations, tolerance=tolerance, trials=trials, seed=seed,
         backend=backend, cases=cases, sweep_key=sweep_key, measured=measured, figures=figures,
-        analysis=analysis, history_trials=history_trials, reference=reference, document=json.dumps(doc, sort_keys=True, default=str))
+        analysis=analysis, history_trials=history_trials, reference=reference, document=json.dumps(doc, sort_keys=True, default=str),
+        params=params, fix=fix)
+
+
+def _selection(ctx, doc, layout):
+    """``params`` / ``fix`` of a problem file as comma-joined strings, checked on ``layout``."""
+    out = []
+    for key, default in (("params", "all"), ("fix", None)):
+        value = doc.get(key, default)
+        if isinstance(value, list) and value and all(isinstance(v, str) for v in value):
+            value = ",".join(value)
+        if value is not None and not (isinstance(value, str) and value.strip()):
+            ctx.fail(key, f"expected a name list (all, offsets, frames or NAME,...), got {_show(value)}")
+        out.append(value)
+    try:
+        layout.select(out[0], out[1], params_field=ctx.loc("params"), fix_field=ctx.loc("fix"))
+    except ModelError as exc:
+        raise ProblemError(str(exc)) from None
+    return out[0], out[1]
