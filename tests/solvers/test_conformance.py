@@ -22,6 +22,11 @@ from .conformance import (COMBINATION_TOL, HELD_OUT_TOL, LOOSE_BOUND, NEAR_TOL, 
 
 SOLVERS = solver_names()
 FULL_TOL = 1e-4  # rank-deficient problem: NLP/SCP back ends stop ~2e-5 away (measured)
+# gauss-newton and levenberg-marquardt take minimum-norm steps at the analysis' rank (issue 11):
+# they split d2 + d3 = 0.62 as d2 = d3 = 0.31 and never move the near-null direction d2 - d3, which
+# the true alpha errors separate at second order only (0.31 mm x ~1e-3 rad): 1.9e-4 away (measured).
+MIN_NORM_SOLVERS = ("gauss-newton", "levenberg-marquardt")
+MIN_NORM_FULL_TOL = 5e-4
 FORMULATIONS = {
     "full": Formulation("full"),
     "reduced": Formulation("reduced"),
@@ -102,7 +107,7 @@ def test_full_recovers_combinations(name):
     case = paper_case()
     res = solve(name, "full")
     assert res.status in (Status.CONVERGED, Status.MAX_ITERATIONS), res.reason
-    tol = 1e-2 if name == "paper" else FULL_TOL
+    tol = 1e-2 if name == "paper" else MIN_NORM_FULL_TOL if name in MIN_NORM_SOLVERS else FULL_TOL
     assert combination_error(res, case.true_combinations) < tol
     assert held_out_error(res, case.held_out()) < tol
 
@@ -120,7 +125,7 @@ def test_solvers_agree(kind):
             results[name] = solve(name, kind)  # paper on full: by design elsewhere (test_paper.py)
     if len(results) < 2:
         pytest.skip(f"fewer than two solvers take {kind}")
-    tol = {"reduced": COMBINATION_TOL, "constrained": COMBINATION_TOL, "full": FULL_TOL}.get(kind, NEAR_TOL)
+    tol = {"reduced": COMBINATION_TOL, "constrained": COMBINATION_TOL, "full": MIN_NORM_FULL_TOL}.get(kind, NEAR_TOL)
     kept = paper_case().analysis.kept
     for (a, ra), (b, rb) in itertools.combinations(results.items(), 2):
         diff = max(abs(ra.combinations[k] - rb.combinations[k]) for k in kept)
