@@ -16,6 +16,8 @@ commands:
     identify: [identify, good/robot.yaml, "{file}", -o, "{out}/existing", --json]
   mapping:
     identify: [identify, good/robot.yaml, good/data.csv, --mapping, "{file}", -o, "{out}/existing"]
+  validate:  # held-out measurements (identify --validate) are read like the calibration data
+    identify: [identify, good/robot.yaml, good/data.csv, --validate, "{file}", -o, "{out}/existing", --json]
   ur:
     ur-import: [ur-import, "{file}", --nominal, ../../yaml_robots/ur10e.yaml, -o, "{out}/existing", --json]
   problem:
@@ -63,6 +65,10 @@ cases:
     mappings/no_units.yaml: "field 'length_unit': required (units are declared, never guessed)"
     mappings/bad_orientation_kind.yaml: "field 'orientation_kind': expected one of rpy, rotvec, quaternion, got 'euler'"
     mappings/wrong_joint_count.yaml: "field 'joints': 5 columns, robot 't' has 6 joints"
+  validate:
+    csv/missing_column_z.csv: "field 'z': missing column"
+    csv/nan_row3_q2.csv: "row 3, field 'q2': expected a finite number, got 'nan'"
+    csv/joint_out_of_limits_row7_q3.csv: "row 7, field 'q3': joint 3 value 75 deg is outside the limits [-60, 60] deg"
   ur:
     ur/truncated.conf: "field 'delta_a': missing in section [mounting]"
     ur/delta_a_five_values.conf: "line 4, field 'delta_a': 5 values, but delta_theta has 6"
@@ -86,4 +92,7 @@ cases:
     problems/unknown_parameter.yaml: "field 'true_errors.values.theta9': unknown key"
     problems/zero_trials.yaml: "field 'trials': expected an integer >= 1, got 0"
     problems/count_text.yaml: "field 'calibration.count': expected an integer, got 'thirty'"
+    problems/unknown_params.yaml: "field 'params': unknown parameter 'd9'"
+    problems/fix_not_names.yaml: "field 'fix': expected a name list (all, offsets, frames or NAME,...), got 3"
+    problems/params_frames_no_frame.yaml: "field 'params': 'frames' selects nothing"
     problems/too_few_poses.yaml: "field 'calibration.count': 3 poses x 3 position rows = 9 equations < 24 parameters"
