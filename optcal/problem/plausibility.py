@@ -26,6 +26,9 @@ from ..errors import ProblemError
 LENGTH_FRACTION = 0.02
 ANGLE_DEG = 2.0
 AT_BOUND_RTOL = 1e-6
+_HINT = {"full": "redundant directions move freely in full (try --formulation reduced)",
+         "reduced": "a measurement frame absorbed by a joint (calibrate the frames: --base, --tool) "
+                    "or a wrong robot file"}
 
 
 @dataclass(frozen=True)
@@ -86,8 +89,7 @@ def plausibility_warnings(problem, result, size: PlausibleSize) -> list[str]:
         robot = layout.robot
         notes.append(f"implausible joint errors (above {size.length:.4g} {robot.length_unit} or "
                      f"{size.angle * robot.angle_factor:.4g} {robot.angle_unit}): "
-                     f"{show(big, result.parameters)}; check for redundant parameters (--formulation "
-                     f"reduced), frames absorbed by joints, or the robot file")
+                     f"{show(big, result.parameters)}; {_HINT.get(problem.kind, _HINT['reduced'])}")
     at_bound = parameters_at_bounds(problem, result.x)
     if at_bound:
         values = problem.variable_layout.by_name(result.x)
