@@ -95,15 +95,18 @@ def _kept(s, rcond: float, rank: int | None) -> int:
 def rank_cap(problem, Jz, rcond: float) -> int | None:
     """Most singular values a step on ``problem`` may use: the rank the analysis allows.
 
-    ``None`` (no cap beyond ``rcond``) when regularization rows make the system full rank;
-    otherwise the numeric rank of the start's scaled Jacobian ``Jz`` ``(n_rows, n_z)`` at
-    ``rcond``, and, when the variables are the whole layout (``full``, ``bounded``), at most the
-    redundancy analysis' rank.
+    ``None`` (no cap beyond ``rcond``) when the system has full rank by construction:
+    regularization rows (``lam > 0``), or no more free directions than the analysis' rank
+    (``reduced``, the default ``constrained``). When the variables are the whole layout
+    (``full``, ``bounded``), the redundancy analysis' rank on the calibration poses; otherwise
+    (user constraints) the numeric rank of the start's scaled Jacobian ``Jz`` ``(n_rows, n_z)``
+    at ``rcond``.
     """
-    if problem.lam > 0:
+    n_z = Jz.shape[1]
+    if problem.lam > 0 or n_z <= problem.analysis.rank:
         return None
+    if problem.n_x == problem.layout.n and not problem.has_constraints:
+        return int(problem.analysis.rank)
     s = np.linalg.svd(triangular_factor(Jz, np.zeros(Jz.shape[0]))[0], compute_uv=False)
     k = _kept(s, rcond, None)
-    if problem.n_x == problem.layout.n and not problem.has_constraints:
-        k = min(k, problem.analysis.rank)
-    return k
+    return k if k < n_z else None
