@@ -65,3 +65,30 @@ def test_far_measurement_frame_is_not_a_unit_mix_up():
     dp[layout.index("base_x")], dp[layout.index("base_yaw")] = 20.0, 1.0
     ms = simulate_measurements(layout, uniform_poses(robot, 30, seed=0), dp, rotations=False)
     check_units(CalibrationProblem(layout, ms, "position", "reduced"))
+
+
+FORMULATIONS = {"full": "full", "reduced": "reduced", "constrained": "constrained",
+                "regularized": {"kind": "regularized", "lam": 1e-3},
+                "bounded": {"kind": "bounded", "bounds": 1.0}}
+
+
+@pytest.mark.parametrize("kind", list(FORMULATIONS))
+def test_rank_and_condition_diagnostics_on_every_formulation(paper_robot, kind):
+    """Issue 11 item 5b: the rank warning names the redundant parameters wherever they are
+    variables; the condition-number warning of clustered poses fires on every formulation."""
+    from optcal.problem import Formulation
+
+    spec = FORMULATIONS[kind]
+    f = Formulation(spec) if isinstance(spec, str) else Formulation(**spec)
+    layout = ParameterLayout.for_robot(paper_robot)
+    ms = simulate_measurements(layout, uniform_poses(paper_robot, 60, seed=0), np.zeros(layout.n), rotations=False)
+    notes = diagnose(CalibrationProblem(layout, ms, "position", f))
+    rank_notes = [n for n in notes if n.startswith(f"formulation {kind}: rank 19 of 24")]
+    if kind in ("full", "regularized", "bounded"):
+        assert len(rank_notes) == 1 and all(n in rank_notes[0] for n in ("d2", "theta5", "d5", "theta6", "alpha6")), notes
+    else:
+        assert notes == [], notes  # reduced and the default constrained are full rank
+    Q = uniform_poses(paper_robot, 1, seed=1) + np.random.default_rng(0).normal(0, 1e-4, (40, 6))
+    ms = simulate_measurements(layout, Q, np.zeros(layout.n), rotations=False)
+    notes = diagnose(CalibrationProblem(layout, ms, "position", f))
+    assert any("condition number" in n and "exceeds 1e+06" in n for n in notes), notes
