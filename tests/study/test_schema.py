@@ -178,3 +178,22 @@ def test_pose_file_errors_name_row_and_column(tmp_path):
     spec = load_problem(path)
     assert spec.calibration.count == 8
     assert spec.calibration.poses[1][2] == pytest.approx(20 * math.pi / 180)
+
+
+def test_params_and_fix_calibrate_a_subset_on_full_truth(tmp_path):
+    """Problem files take ``params`` / ``fix`` (issue 11 item 4): the true errors stay on every
+    parameter, only the selection is identified, the fixed ones are reported as 0."""
+    from optcal.study.runner import run_trial
+
+    spec = parse_problem(small_problem(params="offsets,d1", fix=["theta6"]), tmp_path / "x.yaml")
+    assert spec.layout.n == 24
+    assert spec.calibration_layout.names == ("d1", "theta1", "theta2", "theta3", "theta4", "theta5")
+    rec = run_trial(spec, 0, 0)
+    entry = rec["entries"][0]
+    assert entry["status"] == "converged", entry
+    dp = dict(zip(spec.layout.names, entry["dp"]))
+    assert all(dp[n] == 0.0 for n in spec.layout.names if n not in spec.calibration_layout.names)
+    assert abs(dp["d1"] - 0.5) < 0.5 and dp["theta1"] != 0.0
+    assert len(rec["true_errors"]) == 24
+    with pytest.raises(ProblemError, match=r"field 'fix': unknown parameter 'theta9'"):
+        parse_problem(small_problem(fix="theta9"), tmp_path / "x.yaml")
