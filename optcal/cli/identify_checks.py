@@ -83,8 +83,8 @@ def check_outputs(args) -> None:
     for option, path in (("robot", args.robot), ("data", args.data), ("--validate", args.validate),
                          ("-o", args.output)):
         if path is not None and Path(path).resolve() == out:
-            raise ProblemError(f"option '--residuals': '{args.residuals}' is also the {option} file "
-                               f"(an input is never overwritten)")
+            raise ProblemError(f"option '--residuals': '{args.residuals}' is also the {option} file; "
+                               f"give the residuals a file of their own")
 
 
 def noise_from_args(args, robot) -> NoiseModel:
