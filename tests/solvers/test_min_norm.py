@@ -79,3 +79,18 @@ def test_gauss_newton_and_lm_end_at_the_same_point_with_the_same_status():
     lm = get_solver("levenberg-marquardt").solve(problem)
     assert gn.status is lm.status is Status.CONVERGED
     np.testing.assert_allclose(lm.x, gn.x, atol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["full", "reduced", "constrained", "regularized"])
+def test_lm_reports_the_status_of_gauss_newton_at_the_same_point(kind):
+    """Issue 11 item 5e, on noise-free data (an exact fit: the round-off floor) and noisy data."""
+    from optcal.problem import Formulation
+
+    f = Formulation(kind, lam=1e-6) if kind == "regularized" else Formulation(kind)
+    for noise in (0.0, 0.02):
+        problem, _ = _fanuc_problem(noise=noise, seed=5)
+        problem = CalibrationProblem(problem.layout, problem.measurements, "position", f)
+        gn = get_solver("gauss-newton").solve(problem, {"max_iter": 200})
+        lm = get_solver("levenberg-marquardt").solve(problem, {"max_iter": 200})
+        assert gn.status is lm.status is Status.CONVERGED, (noise, gn.reason, lm.reason)
+        np.testing.assert_allclose(lm.dp, gn.dp, atol=1e-6)
