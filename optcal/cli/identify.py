@@ -7,6 +7,8 @@ chosen formulation, solves it with the chosen back end, writes the calibrated ro
 (``--json``) or a table. A run that does not converge still writes the best iterate (always
 finite) and reports its status; bad input exits with status 2 and writes nothing. Pose data with
 a calibrated base or tool frame start from a position-only fit (:func:`warm_start_wanted`).
+What to calibrate (``--params``, ``--fix``), the default solver, noise weighting, plausibility,
+``--validate`` and ``--residuals`` live in :mod:`optcal.cli.identify_checks`.
 """
 from __future__ import annotations
 
@@ -76,7 +78,9 @@ def formulation_from_args(args) -> Formulation:
 
 
 def identify(args):
-    """Run the identification of the parsed options; returns ``(result, problem, robot)``."""
+    """Run the identification of the parsed options; returns ``(result, problem, robot, extras)``
+    with ``extras`` the checks' inputs and outputs (:mod:`optcal.cli.identify_checks`): plausible
+    sizes, the default-solver note and the noise (:class:`VarianceComponents`)."""
     checks.check_outputs(args)
     robot = load_robot(args.robot)
     mapping = load_mapping(args.mapping) if args.mapping else None

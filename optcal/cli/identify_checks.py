@@ -49,7 +49,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--plausible-angle", default=None, metavar="S",
                         help="flag joint angle errors above S (robot angle unit; default 2 deg)")
     parser.add_argument("--validate", default=None, metavar="OTHER.csv",
-                        help="held-out measurements: report the calibrated model's error on them")
+                        help="held-out measurements (read like DATA.csv, same --mapping): report the "
+                             "calibrated model's error on them")
     parser.add_argument("--residuals", default=None, metavar="OUT.csv",
                         help="write the per-pose residuals of the calibration data")
 
