@@ -195,7 +195,8 @@ def print_extras(out: dict, robot, result) -> None:
     """Human lines of the noise, validation and robust-loss parts of the identify JSON ``out``."""
     noise = out["noise"]
     if noise["sigma_position"] is not None:
-        line = f"noise ({noise['source']}): sigma position {noise['sigma_position']:.4g} {robot.length_unit}"
+        how = noise["source"] if noise["converged"] else f"{noise['source']}, not converged in {noise['rounds']} fits"
+        line = f"noise ({how}): sigma position {noise['sigma_position']:.4g} {robot.length_unit}"
         if noise["sigma_rotation"] is not None:
             line += (f", sigma rotation {noise['sigma_rotation']:.4g} {robot.angle_unit} (rotation rows "
                      f"weighted {noise['rotation_scale']:.4g} {robot.length_unit}/rad)")
