@@ -1,11 +1,13 @@
 # FANUC LR Mate 200iD (7 kg, reach 717 mm): standard DH, mm/deg.
-# Source of the dimensions: FANUC "LR Mate 200iD" data sheet (reach 717 mm) and the joint
-#   origins of the ROS-Industrial fanuc_lrmate200id_support URDF (lrmate200id_macro.xacro):
+# Source: the joint origins and limits of the ROS-Industrial URDF (ros-industrial/fanuc,
+#   fanuc_lrmate200id_support/urdf/lrmate200id_macro.xacro), matching FANUC's data sheet:
 #   axis 2 330 mm above the mounting face and 50 mm forward of axis 1, axis 2-3 330 mm,
-#   axis 4 35 mm above axis 3, axis 3 to wrist centre 335 mm, wrist centre to flange 80 mm.
-#   Axis ranges after the data sheet's motion ranges (J1 340, J2 245, J4 380, J5 250, J6 720 deg):
-#   J1 +-170, J2 -100..+145, J4 +-190, J5 +-125, J6 +-360 deg. FANUC states J3 in its coupled
-#   J2/J3 convention; the DH range of joint 3 below is our choice. Frame assignment is our own.
+#   axis 4 35 mm above axis 3, axis 3 to wrist centre 335 mm, wrist centre to flange 80 mm;
+#   limits (rad in the URDF) J1 +-2.965, J2 -1.745..2.531, J4 +-3.315, J5 +-2.18, J6 +-6.285,
+#   i.e. +-170, -100..+145, +-190, +-125, +-360 deg. The URDF's J3 range (-140..+280 deg) is in
+#   FANUC's coupled J2/J3 convention; the DH range of joint 3 below (+-140) is our choice.
+# Frame 0 is the URDF base_link (mounting face); FANUC's world frame (the URDF 'base') is 330 mm
+#   higher. Frame assignment is our own.
 # Axes 2 and 3 are parallel (alpha2 = 0): the standard DH d2 and d3 are redundant (only
 #   d2 + d3 is identifiable), which the `full` formulation must handle (issue 11).
 # q here is the DH joint angle, not FANUC's coupled J3 (the DH q3 is J3 relative to J2's arm).
