@@ -88,7 +88,7 @@ def far_above_noise(problem, x) -> str | None:
     str or None
         A one-line reason, e.g. ``"median rotation error 179 deg (pose 3 at 180 deg) ..."``.
     """
-    noise = getattr(problem, "noise", None) or NoiseModel()
+    noise = problem.noise
     robot = problem.layout.robot
     pos, rot = per_pose_errors(problem, x)
     if not (np.all(np.isfinite(pos)) and (rot is None or np.all(np.isfinite(rot)))):

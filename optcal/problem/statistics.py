@@ -128,9 +128,9 @@ def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     dof = JK.shape[0] - len(cols)
     if dof <= 0:
         return {}
-    stated = getattr(problem, "noise", None)
-    if stated is not None and stated.position is not None and problem.measurements.covariances is None:
-        sigma2 = float(stated.position) ** 2  # a-priori: rows are in position units (rotation rows x ell)
+    stated = problem.noise.position
+    if stated is not None and problem.measurements.covariances is None:
+        sigma2 = float(stated) ** 2  # a-priori: rows are in position units (rotation rows x ell)
     else:
         sigma2 = float(np.asarray(r_data) @ np.asarray(r_data)) / dof
     try:
