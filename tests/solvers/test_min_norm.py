@@ -94,3 +94,21 @@ def test_lm_reports_the_status_of_gauss_newton_at_the_same_point(kind):
         lm = get_solver("levenberg-marquardt").solve(problem, {"max_iter": 200})
         assert gn.status is lm.status is Status.CONVERGED, (noise, gn.reason, lm.reason)
         np.testing.assert_allclose(lm.dp, gn.dp, atol=1e-6)
+
+
+def test_user_constraints_that_leave_redundancy_get_the_numeric_rank_cap():
+    """constrained with C holding only d2 = 0: d5, theta5, theta6, alpha6 stay redundant."""
+    from optcal.problem import Formulation
+
+    problem, _ = _fanuc_problem(seed=2)
+    C = np.zeros((1, problem.layout.n))
+    C[0, problem.layout.index("d2")] = 1.0
+    problem = CalibrationProblem(problem.layout, problem.measurements, "position",
+                                 Formulation("constrained", constraints=C))
+    for solver in ("gauss-newton", "levenberg-marquardt"):
+        res = get_solver(solver).solve(problem)
+        assert res.status is Status.CONVERGED, res.reason
+        assert abs(res.parameters["d2"]) < 1e-9
+        assert max(abs(v) for v in res.parameters.values()) < 1.5, res.parameters
+    gn = get_solver("gauss-newton").solve(problem)
+    assert gn.stats["rank"] == 19  # 22 without the cap: weakly identifiable directions were moved
