@@ -171,7 +171,7 @@ class ParameterLayout:
             elif tok == "frames":
                 if not frames:
                     raise ModelError(f"{field}: 'frames' selects nothing: no base or tool frame is "
-                                     f"calibrated (add --base and/or --tool)")
+                                     f"calibrated (add --base and/or --tool; base: true / tool: true in a problem file)")
                 out.update(frames)
             elif tok in self.names:
                 out.add(tok)
@@ -180,7 +180,7 @@ class ParameterLayout:
             elif tok in BASE_NAMES or tok in TOOL_NAMES:
                 which = tok.split("_")[0]
                 raise ModelError(f"{field}: parameter '{tok}' belongs to the {which} frame, which is "
-                                 f"not calibrated (add --{which})")
+                                 f"not calibrated (add --{which}; {which}: true in a problem file)")
             else:
                 raise ModelError(f"{field}: unknown parameter '{tok}' (expected all, offsets, frames "
                                  f"or names of robot '{self.robot.name}': {self.names[0]} ... {self.names[-1]})")

@@ -121,7 +121,7 @@ def test_params_and_fix_select_the_layout(capsys, tmp_path, position_csv):
 @pytest.mark.parametrize("extra,fragment", [
     (["--params", "d9"], "option '--params': unknown parameter 'd9'"),
     (["--params", "d1,,a2"], "option '--params': empty name in 'd1,,a2'"),
-    (["--fix", "tool_x"], "option '--fix': parameter 'tool_x' belongs to the tool frame, which is not calibrated (add --tool)"),
+    (["--fix", "tool_x"], "option '--fix': parameter 'tool_x' belongs to the tool frame, which is not calibrated (add --tool"),
     (["--params", "frames"], "option '--params': 'frames' selects nothing"),
     (["--params", "theta2", "--fix", "theta2"], "option '--params': the selection leaves no parameter"),
     (["--sigma-position", "-1"], "option '--sigma-position': expected a positive finite number, got '-1'"),
