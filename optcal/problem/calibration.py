@@ -60,6 +60,7 @@ from ..errors import ProblemError, where
 from ..kinematics import MEASURES, kinematics_for, rows_per_pose
 from .backends import BACKENDS, make_backend
 from .formulation import Formulation
+from .noise import NoiseModel
 from .robust import irls_weights, robust_cost
 
 
@@ -85,6 +86,9 @@ class CalibrationProblem:
         ``ell`` of the rotation rows (default ``L``), ignored with covariances.
     analysis : Identifiability, optional
         A precomputed analysis of ``layout`` on these poses (reused, e.g. by :meth:`with_lambda`).
+    noise : NoiseModel, optional
+        Stated measurement uncertainties (:mod:`optcal.problem.noise`): with both, the rotation
+        scale is ``sigma_position / sigma_rotation`` (unless ``rotation_scale`` is given).
     start : {'closed-form', 'nominal'} or FrameStart
         Start of the base/tool frames: the closed-form estimate on these measurements (default),
         the file's frames, or a ready :class:`~optcal.problem.frame_start.FrameStart`.
@@ -97,7 +101,7 @@ class CalibrationProblem:
 
     def __init__(self, layout, measurements, measure: str = "position", formulation=None, *,
                  backend: str = "casadi", rotation_scale: float | None = None, analysis=None,
-                 start="closed-form"):
+                 noise=None, start="closed-form"):
         if formulation is None:
             formulation = Formulation("reduced")
         elif isinstance(formulation, str):
@@ -108,6 +112,9 @@ class CalibrationProblem:
         self.formulation = formulation
         self.backend_name = backend
         self._analysis = analysis
+        self.noise = noise if noise is not None else NoiseModel()
+        if rotation_scale is None:
+            rotation_scale = self.noise.rotation_scale
         robot = layout.robot
         ms = measurements
         if measure not in MEASURES:
@@ -284,7 +291,7 @@ class CalibrationProblem:
         return CalibrationProblem(self.layout, self.measurements, self.measure,
                                   dataclasses.replace(f, lam=float(lam)), backend=self.backend_name,
                                   rotation_scale=self.rotation_scale, analysis=self._analysis,
-                                  start=self.frame_start)
+                                  noise=self.noise, start=self.frame_start)
 
     def with_backend(self, backend: str) -> "CalibrationProblem":
         """The same problem evaluated by another back end."""
@@ -293,7 +300,7 @@ class CalibrationProblem:
             f = dataclasses.replace(f, lam=self.lam)
         return CalibrationProblem(self.layout, self.measurements, self.measure, f, backend=backend,
                                   rotation_scale=self.rotation_scale, analysis=self._analysis,
-                                  start=self.frame_start)
+                                  noise=self.noise, start=self.frame_start)
 
     # ---- vectors ------------------------------------------------------------------------
     @property
