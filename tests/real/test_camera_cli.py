@@ -4,8 +4,8 @@
 bare nominal file (no base/tool in it), leave-one-out on the 23 measurements:
 
 - ``--formulation regularized`` (``--lambda gcv``), pose data: held-out position error no worse
-  than the frames-only fit of the same data and weighting (the frames are free of the Tikhonov
-  term; before, the term pulled the camera frame towards the file's: 47 mm held out);
+  than the frames-only fits (``--params frames``, pose and position data); the frames are free
+  of the Tikhonov term (before, it pulled the camera frame towards the file's: 47 mm held out);
 - position data: the same regularized fit is held out within 15 % of frames-only (GCV on 22
   poses picks a small lambda on 3 of the 23 folds, measured 4.43 mm vs 4.04 mm);
 - in every fold ``d1`` and ``theta1`` stay at their nominal values (the base frame keeps the
@@ -24,10 +24,8 @@ import yaml
 from optcal.cli import main
 from optcal.data import load_mapping, read_measurements_csv
 from optcal.kinematics import kinematics_for
-from optcal.model import ParameterLayout, load_robot
+from optcal.model import load_robot
 from optcal.model.layout import kinematic_vector
-from optcal.problem import CalibrationProblem
-from optcal.solvers import get_solver
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOT = REPO / "yaml_robots" / "ur10e.yaml"
@@ -70,37 +68,23 @@ def _loo_cli(capsys, setup, *options):
     return np.array(errors), np.array(joint1)
 
 
-def _loo_frames_only(setup, measure):
-    """Frames-only held-out position errors through the API (12 frame parameters, same data)."""
-    tmp, mapping, robot, ms = setup
-    layout = ParameterLayout.for_robot(robot, base=True, tool=True)
-    frames = layout.subset([n for n in layout.names if n.startswith(("base_", "tool_"))])
-    errors = []
-    for k in range(ms.n_poses):
-        train = ms.subset([i for i in range(ms.n_poses) if i != k])
-        problem = CalibrationProblem(frames, train, measure, "full")
-        res = get_solver("gauss-newton").solve(problem, {"max_iter": 100})
-        T = problem.predict_poses(res.x, ms.q[k:k + 1])
-        errors.append(np.linalg.norm(T[0, :3, 3] - ms.positions[k]))
-    return np.array(errors)
-
-
 def _rms(e):
     return float(np.sqrt(np.mean(e ** 2)))
 
 
 def test_regularized_gcv_pose_loo_no_worse_than_frames_only(capsys, setup):
     e, joint1 = _loo_cli(capsys, setup, "--measure", "pose", "--formulation", "regularized", "--lambda", "gcv")
-    frames = _loo_frames_only(setup, "pose")
+    frames = _loo_cli(capsys, setup, "--measure", "pose", "--params", "frames")[0]
+    frames_position = _loo_cli(capsys, setup, "--measure", "position", "--params", "frames")[0]
     print(f"\nUR10e camera, pose, LOO position RMS: regularized (gcv) {_rms(e) * 1e3:.3f} mm, "
-          f"frames only {_rms(frames) * 1e3:.3f} mm")
-    assert _rms(e) <= _rms(frames)
+          f"frames only {_rms(frames) * 1e3:.3f} mm (position fit {_rms(frames_position) * 1e3:.3f} mm)")
+    assert _rms(e) <= min(_rms(frames), _rms(frames_position))
     assert np.all(np.abs(joint1[:, 0]) < 1e-3) and np.all(np.abs(joint1[:, 1]) < 1e-3)   # d1 (m), theta1 (rad)
 
 
 def test_regularized_gcv_position_loo_near_frames_only(capsys, setup):
     e, joint1 = _loo_cli(capsys, setup, "--measure", "position", "--formulation", "regularized", "--lambda", "gcv")
-    frames = _loo_frames_only(setup, "position")
+    frames = _loo_cli(capsys, setup, "--measure", "position", "--params", "frames")[0]
     print(f"\nUR10e camera, position, LOO position RMS: regularized (gcv) {_rms(e) * 1e3:.3f} mm, "
           f"frames only {_rms(frames) * 1e3:.3f} mm")
     assert _rms(e) <= 1.15 * _rms(frames)
