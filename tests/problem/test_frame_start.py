@@ -214,32 +214,35 @@ def test_far_frames_cold_start_is_what_failed():
 
 # ---- one case through the CLI ---------------------------------------------------------------------
 
-def test_far_frames_from_bare_nominal_cli(tmp_path, capsys):
-    robot, tl, dp, Q = truth("franka_panda", seed=4, family=True)
-    ms = simulate_measurements(tl, Q, dp)
-    bare = tmp_path / "panda_bare.yaml"
+@pytest.mark.parametrize("name, measure", [("franka_panda", "pose"), ("ur10e", "position")])
+def test_far_frames_from_bare_nominal_cli(tmp_path, capsys, name, measure):
+    robot, tl, dp, Q = truth(name, seed=4, measure=measure, family=True)
+    pose = measure == "pose"
+    ms = simulate_measurements(tl, Q, dp, rotations=pose)
+    bare = tmp_path / "bare.yaml"
     from optcal.model import save_robot
 
     save_robot(robot, bare)
     data = tmp_path / "data.csv"
     write_measurements_csv(data, robot, ms)
     out = tmp_path / "cal.yaml"
-    code = main(["identify", str(bare), str(data), "--measure", "pose", "--base", "--tool", "-o", str(out), "--json"])
+    code = main(["identify", str(bare), str(data), "--measure", measure, "--base", "--tool", "-o", str(out),
+                 "--json"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     doc = json.loads(captured.out)
-    assert doc["status"] == "converged" and doc["start"]["method"] == "hand-eye"
+    assert doc["status"] == "converged" and doc["start"]["method"] == ("hand-eye" if pose else "registration")
     cal = load_robot(out)
     assert cal.base is not None and cal.tool is not None
     layout = ParameterLayout.for_robot(robot, base=True, tool=True)
     values = layout.from_file([doc["parameters"][n] for n in layout.names])
     from optcal.problem.statistics import residual_stats
 
-    res = residual_stats(layout, values, ms, rotations=True)
-    _check_far_frames(robot, tl, dp, layout, layout.names, values, res, "pose", family=True)
+    res = residual_stats(layout, values, ms, rotations=pose)
+    _check_far_frames(robot, tl, dp, layout, layout.names, values, res, measure, family=True)
     # the written file alone reproduces the measurements
     T = kinematics_for(cal).fk(ms.q, kinematic_vector(cal))
-    np.testing.assert_allclose(T[:, :3, 3], ms.positions, atol=1e-8)
+    np.testing.assert_allclose(T[:, :3, 3], ms.positions, atol=1e-8 * _unit(robot))
 
 
 # ---- frames are nuisance parameters -------------------------------------------------------------
