@@ -46,7 +46,8 @@ frame held (partly) fixed keeps the file's values.
 
 The start is expressed as **errors** of the layout (:attr:`FrameStart.dp`, ``p = p0 + E dp``
 with ``p0`` the file's kinematic vector): ``dp`` of ``base_*`` / ``tool_*`` is the start frame
-minus the file's frame, joint errors are 0. So the robot file stays the reference of every
+minus the file's frame (roll/pitch/yaw: the smallest difference, each angle being 2 pi
+periodic), joint errors are 0. So the robot file stays the reference of every
 error, a bound or prior a user puts on a frame parameter is relative to the file's frame, and the
 calibrated robot file carries the full frames (:meth:`ParameterLayout.apply`).
 """
