@@ -2,7 +2,7 @@
 reproducibility (versions, seeds) and timings."""
 from __future__ import annotations
 
-from .figures import best_entry, reference_case
+from .selection import best_entry, reference_case
 from .tables import combination_table, error_table, fmt, markdown_table, parameter_table
 
 FIGURE_TITLES = {

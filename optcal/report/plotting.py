@@ -1,0 +1,72 @@
+"""Shared matplotlib helpers of the report figures (Agg canvas, no pyplot global state).
+
+Every figure module builds its figure with :func:`figure` / :func:`axes`, colours entries with
+:func:`color` and returns :func:`png` bytes; the callers write them with ``io_atomic``.
+"""
+from __future__ import annotations
+
+import io
+import math
+
+import numpy as np
+
+MARKERS = {"full": "o", "reduced": "s", "constrained": "^", "regularized": "D", "bounded": "v"}
+"""Marker per formulation (figures that mix formulations)."""
+
+FILLED = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "p", "h", "*")
+"""Distinct markers, cycled for entries beyond the formulation markers."""
+
+
+def figure(figsize=(7, 4.2)):
+    """A figure on matplotlib's Agg canvas (no pyplot, no global back-end state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def axes(figsize=(7, 4.2)):
+    """``(figure, one axes)``."""
+    fig = figure(figsize)
+    return fig, fig.subplots()
+
+
+def png(fig) -> bytes:
+    """The figure as PNG bytes (no timestamp metadata: identical reruns give identical files)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
+    return buf.getvalue()
+
+
+def color(k: int, n: int):
+    """Colour ``k`` of ``n``: the default cycle up to 10 entries, tab20 beyond."""
+    if n <= 10:
+        return f"C{k}"
+    import matplotlib
+
+    return matplotlib.colormaps["tab20"](k % 20)
+
+
+def marker(k: int) -> str:
+    """Marker ``k`` of :data:`FILLED` (cycled)."""
+    return FILLED[k % len(FILLED)]
+
+
+def legend(ax, n: int, **kwargs) -> None:
+    """Legend inside for a few entries, outside on the right for many."""
+    if n <= 6:
+        ax.legend(fontsize=8, **kwargs)
+    else:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kwargs)
+
+
+def positive(values):
+    """``values`` with None / non-positive entries as NaN (log axes)."""
+    return [v if v is not None and v > 0 else np.nan for v in values]
+
+
+def fmt_num(v) -> str:
+    """Three significant digits, ``-`` for None / non-finite."""
+    return "-" if v is None or not math.isfinite(v) else f"{v:.3g}"
