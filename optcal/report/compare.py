@@ -108,7 +108,8 @@ def sentence(v: Verdict | None, fmt, unit: str, what: str = "mean error") -> str
         return (f"Best: **{v.label}**, {what} {fmt(v.mean)} {unit}, {fmt(v.margin_se)} standard errors "
                 f"below the runner-up {v.runner_up} ({CRITERION}).")
     others = len(v.tied) - 1
-    shown = ", ".join(v.tied[:6]) + (", ..." if len(v.tied) > 6 else "")
+    rest = [t for t in v.tied if t != v.label]
+    shown = ", ".join(rest[:6]) + (", ..." if len(rest) > 6 else "")
     return (f"Tie: **{v.label}** has the lowest {what} ({fmt(v.mean)} {unit}) but {others} other "
             f"entr{'y is' if others == 1 else 'ies are'} within the trial-to-trial spread ({shown}; "
             f"{CRITERION}).")

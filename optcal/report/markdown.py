@@ -2,8 +2,10 @@
 reproducibility (versions, seeds) and timings."""
 from __future__ import annotations
 
-from .selection import best_entry, reference_case
-from .tables import combination_table, error_table, fmt, markdown_table, parameter_table
+from .compare import judge, sentence, trial_items
+from .reference import reference_table
+from .selection import case_entries, reference_case
+from .tables import combination_table, error_table, fmt, markdown_table, parameter_table, rotation_table
 
 FIGURE_TITLES = {
     "error_vs_iteration.png": "Mean validation error versus iteration (paper Figures 7 and 9)",
@@ -59,13 +61,19 @@ def render_report(results, timings=None, figures=()) -> str:
         if len(results["cases"]) > 1:
             lines += [f"### {case['label']}", ""]
         lines += [error_table(results, case["label"]), ""]
-        best = best_entry(results, ci)
-        if best is not None:
-            lines += [f"Best: **{best['label']}**, mean error {fmt(case['before']['mean']['mean'])} → "
-                      f"{fmt(best['after']['mean'])} {unit}.", ""]
-    if results.get("reference"):
-        lines += ["Published reference figures (from the problem file):", "",
-                  markdown_table(["figure", "value"], [[k, fmt(v)] for k, v in results["reference"].items()]), ""]
+        verdict = judge(trial_items(case_entries(results, ci)))
+        if verdict is not None:
+            lines += [f"Mean error before calibration {fmt(case['before']['mean']['mean'])} {unit}. "
+                      + sentence(verdict, fmt, unit), ""]
+        rot = rotation_table(results, case["label"])
+        if rot:
+            lines += ["Validation orientation error (pose measurements): angle of R_model^T R_true at the "
+                      "validation poses, degrees, mean ± std over trials.", "", rot, ""]
+    ref_table = reference_table(results)
+    if ref_table:
+        lines += ["## Published figures beside optcal's", "",
+                  "The problem file's reference figures (robot file units) and optcal's number for the same "
+                  "quantity in this run.", "", ref_table, ""]
     ref = reference_case(results)
     if results["cases"][ref]["true_errors"].get("mean"):
         where = f" ({results['cases'][ref]['label']})" if len(results["cases"]) > 1 else ""

@@ -117,3 +117,29 @@ def combination_table(results, case_index: int = 0) -> str:
         row += [fmt((e["combinations"].get("trial0") or {}).get(kept)) for e in entries]
         rows.append(row)
     return markdown_table(headers, rows, ["l", "l"] + ["r"] * (len(headers) - 2))
+
+
+def rotation_table(results, case: str | None = None) -> str:
+    """Validation orientation error (deg) before and after per entry of ``case`` (pose studies);
+    '' when no entry has one."""
+    rows = []
+    deg = 180.0 / math.pi
+
+    def pm(stats):
+        if not stats or stats.get("mean") is None:
+            return "-"
+        scaled = {**stats, "mean": stats["mean"] * deg, "std": (stats.get("std") or 0.0) * deg}
+        return _pm(scaled)
+
+    for e in results["entries"]:
+        rot = e.get("rotation")
+        if rot is None or (case is not None and e["case"] != case):
+            continue
+        a, b = rot["after"], rot["before"]
+        rows.append([e["label"], pm(b["mean"]), pm(a["mean"]), fmt((a["mean"].get("p95") or 0.0) * deg
+                                                                   if a["mean"].get("p95") is not None else None),
+                     pm(a["max"]), pm(a["rms"])])
+    if not rows:
+        return ""
+    return markdown_table(["formulation/solver", "before mean (deg)", "after mean (deg)", "after p95 (deg)",
+                           "after max (deg)", "after RMS (deg)"], rows)

@@ -32,7 +32,7 @@ from .. import __version__
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from .schema import StudySpec
-from .simulate import position_errors, simulate_trial
+from .simulate import position_errors, rotation_errors, simulate_trial
 from .stats import error_summary, mean_curve, parameter_stats, summarize
 
 JOURNAL = "journal"
@@ -130,6 +130,7 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
     dp = layout.embedding(cal_layout) @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
     ok = bool(np.all(np.isfinite(dp)))
     vec = position_errors(spec, layout.expand(dp), data.validation) if ok else None
+    rot = rotation_errors(spec, layout.expand(dp), data.validation) if ok else None
     out = {
         "label": entry.label, "status": result.status.value, "reason": result.reason,
         "iterations": int(result.iterations),
@@ -141,6 +142,8 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
         "lambda": float(result.lam),
         "time_s": float(result.time_s),
     }
+    if rot is not None:  # pose data: validation orientation error (rad)
+        out["after_rotation"] = error_summary(rot)
     if ok:
         out["_vectors"] = vec
     return out
@@ -187,6 +190,9 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
               "true_combinations": None,
               "before": error_summary(np.linalg.norm(before_vec, axis=1)),
               "entries": entries}
+    before_rot = rotation_errors(spec, layout.nominal_kinematic, data.validation)
+    if before_rot is not None:
+        record["before_rotation"] = error_summary(before_rot)
     if analysis is not None and data.dp_true is not None:
         kept_idx = layout.indices(analysis.kept)
         comb = analysis.combination @ data.dp_true
@@ -456,8 +462,23 @@ def _entry_summary(spec, case_index, entry, records) -> dict:
                          **parameter_stats([[p["combinations"].get(k) for k in names_c] for _, p in good],
                                            names_c)},
         "per_trial": {"after_mean": [None if p.get("after") is None else p["after"]["mean"] for p in parts]},
+        "rotation": _rotation_summary(records, parts),
     }
     return out
+
+
+def _rotation_summary(records, parts):
+    """Validation orientation error (rad) before / after over trials, pose studies only (else None):
+    ``{"unit": "rad", "before": {mean, max, rms: summarize}, "after": {...}, "per_trial_after_mean"}``."""
+    if not any("before_rotation" in r for r in records):
+        return None
+    after = [p["after_rotation"] for p in parts if p.get("after_rotation") is not None]
+    return {"unit": "rad",
+            "before": {k: summarize([r["before_rotation"][k] for r in records if "before_rotation" in r])
+                       for k in ("mean", "max", "rms")},
+            "after": {k: summarize([a[k] for a in after]) for k in ("mean", "max", "rms")},
+            "per_trial_after_mean": [None if p.get("after_rotation") is None else p["after_rotation"]["mean"]
+                                     for p in parts]}
 
 
 def aggregate(spec: StudySpec, records) -> dict:

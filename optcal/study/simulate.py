@@ -173,3 +173,14 @@ def _split_trial(spec: StudySpec, trial: int) -> TrialData:
 def position_errors(spec: StudySpec, p, validation: MeasurementSet) -> np.ndarray:
     """Position error vectors ``f(Q_val, p) - y_val`` ``(V, 3)`` of the model ``p`` ``(n_kin,)``."""
     return fk(spec.robot, validation.q, p)[:, :3, 3] - validation.positions
+
+
+def rotation_errors(spec: StudySpec, p, validation: MeasurementSet):
+    """Orientation error angles ``(V,)`` (rad) of the model ``p`` ``(n_kin,)`` at the validation
+    poses: the angle of ``R(Q_val, p)^T R_val``; None when the validation set has no orientations."""
+    if validation.rotations is None:
+        return None
+    from ..kinematics.transforms import rotation_angle
+
+    R = fk(spec.robot, validation.q, p)[:, :3, :3]
+    return np.abs(rotation_angle(R, np.asarray(validation.rotations, dtype=float).reshape(-1, 3, 3)))
