@@ -87,12 +87,17 @@ Results (``OUTDIR/results.json``, robot length unit and radians unless stated)::
      "best": {"label", "measure", "loo_position_rms"} | null,
      "frames_only": {measure: {"loo_position_rms", "kfold_position_rms"}},
      "reference": {...},
-     "checks": {"best_beats_peer_loo": bool | null, "best_not_worse_than_frames_only": bool | null}}
+     "checks": {"best_beats_peer_loo": bool | null, "best_not_worse_than_frames_only": bool | null},
+     "calibrated": {"file": "calibrated.yaml", "label", "measure", "position_rms"}}
 
 The wall time goes to ``OUTDIR/timings.json`` so that ``results.json`` is bit-identical across runs.
 
 ``best`` is the non-frames-only model with the lowest LOO position RMS (k-fold when LOO is
-off). ``OUTDIR/report.md`` shows the same tables in mm and degrees.
+off). The chosen model (``best``, or the frames-only model when there is no other) fitted on all
+the data is written as a robot file, ``OUTDIR/calibrated.yaml`` (the measurement frame as its
+base); ``calibrated.position_rms`` is its in-sample position RMS. ``OUTDIR/report.md`` and
+``OUTDIR/figures/heldout_position_error.png`` (:mod:`optcal.report.real_data`) show the same
+tables in mm and degrees.
 """
 from __future__ import annotations
 
@@ -105,9 +110,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import OptcalError, ProblemError
-from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
+from ..io_atomic import write_json_atomic
 from ..kinematics import kinematics_for
-from ..model import ParameterLayout, load_robot
+from ..model import ParameterLayout, load_robot, save_robot
 from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle
 from ..problem.frame_start import problem_start
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
@@ -120,6 +125,8 @@ PARAMETER_SETS = ("frames", "offsets", "all")
 FORMULATIONS = ("full", "reduced", "constrained", "regularized", "bounded")
 FRAME_NAMES = BASE_NAMES + TOOL_NAMES
 _START = {"hand_eye": "closed-form", "nominal": "nominal"}   # initial_frames -> CalibrationProblem start
+CALIBRATED = "calibrated.yaml"
+"""File name (under OUTDIR) of the chosen model's calibrated robot file."""
 
 
 # ---- the problem file ------------------------------------------------------------------------
@@ -496,10 +503,13 @@ def _stats(e, f=1.0):
     return {"rms": float(np.sqrt(np.mean(e ** 2))) * f, "mean": float(np.mean(e)) * f, "max": float(np.max(e)) * f}
 
 
-def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec) -> dict:
-    """In-sample fit and cross-validated held-out errors of one model (one results.json entry)."""
+def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec, fits=None) -> dict:
+    """In-sample fit and cross-validated held-out errors of one model (one results.json entry);
+    the in-sample :class:`Fit` goes to ``fits[(label, measure)]`` when ``fits`` is given."""
     start = _START[spec.initial_frames]
     fit = fit_model(robot, model, measure, data, spec.rotation_scale, spec.iterations, spec.seed, start)
+    if fits is not None:
+        fits[(model.label, measure)] = fit
     res = fit.result
     e, a = pose_errors(fit.predict(data.q), data)
 
@@ -569,14 +579,14 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     robot = nominal
     starts = {m: problem_start(model_layout(robot, "frames"), data, m, _START[spec.initial_frames])
               for m in spec.measures}
-    models = []
+    models, fits = [], {}
     for measure in spec.measures:
         if measure == "pose" and data.rotations is None:
             raise ProblemError(f"{KIND} '{problem_path}', field 'measures': pose fits need orientations in "
                                f"the data ('{spec.data_path}')")
         for model in spec.models:
             try:
-                models.append(evaluate_model(robot, model, measure, data, spec))
+                models.append(evaluate_model(robot, model, measure, data, spec, fits))
             except OptcalError as exc:
                 raise type(exc)(f"{KIND} '{problem_path}', model '{model.label}' ({measure}): "
                                 f"{str(exc).splitlines()[0]}") from None
@@ -594,6 +604,8 @@ def run_real_study(doc, problem_path, outdir) -> dict:
                                                         ref["loo"]["position_errors"])
     candidates = [m for m in models if m["parameters"] != "frames"]
     best = min(candidates, key=_headline) if candidates else None
+    chosen = best if best is not None else min(models, key=_headline)
+    chosen_fit = fits[(chosen["label"], chosen["measure"])]
     checks = {"best_beats_peer_loo": None, "best_not_worse_than_frames_only": None}
     if best is not None:
         if "peer_loo" in spec.reference:
@@ -613,81 +625,19 @@ def run_real_study(doc, problem_path, outdir) -> dict:
         "best": None if best is None else {"label": best["label"], "measure": best["measure"],
                                            "loo_position_rms": _headline(best)},
         "frames_only": frames_only, "reference": dict(spec.reference), "checks": checks,
+        "calibrated": {"file": CALIBRATED, "label": chosen["label"], "measure": chosen["measure"],
+                       "position_rms": chosen["in_sample"]["position"]["rms"]},
     }
     from ..cli.common import to_jsonable
+    from ..report.real_data import write_real_data_report
 
     results = to_jsonable(results)
     outdir = Path(outdir)
     write_json_atomic(outdir / "results.json", results)  # no wall time inside: bit-identical reruns
     write_json_atomic(outdir / "timings.json", {"time_s": time.perf_counter() - start})
-    write_text_atomic(outdir / "report.md", render_report(results, nominal))
-    from ..report.figures import plot_real_data
-
-    png = plot_real_data(results, 1000.0 if nominal.length_unit == "m" else 1.0)
-    if png is not None:
-        write_bytes_atomic(outdir / "figures" / "heldout_position_error.png", png)
+    save_robot(chosen_fit.result.calibrated_robot(), outdir / CALIBRATED,
+               header=f"calibrated by optcal run {Path(problem_path).name}: model {chosen['label']} "
+                      f"({chosen['measure']}), all {data.n_poses} measurements of {spec.data_path.name}, "
+                      f"status {chosen['status']}")
+    write_real_data_report(results, outdir, CALIBRATED)
     return results
-
-
-# ---- report --------------------------------------------------------------------------------
-
-def render_report(results: dict, robot) -> str:
-    """Markdown tables of a real-data study (mm and degrees when the robot is in metres)."""
-    lf = 1000.0 if robot.length_unit == "m" else 1.0
-    lu = "mm"
-    af = 180.0 / math.pi
-
-    def cell(stats, f):
-        return "-" if stats is None else f"{stats['rms'] * f:.3f}"
-
-    def pm(stats, f):
-        return "-" if stats is None else f"{stats['rms'] * f:.3f} ± {stats['rms_se'] * f:.2f}"
-
-    def paired(v):
-        if v is None:
-            return "-"
-        return f"{v['mean_sq_diff'] * lf * lf:+.2f} ± {v['se'] * lf * lf:.2f}"
-
-    lines = [f"# {results['name']}: held-out errors on measured data", "",
-             results.get("description", "").strip(), "",
-             f"Data: `{results['data']['file']}` ({results['data']['n']} measurements), robot {results['robot']}. "
-             f"Cross-validation: leave-one-out={results['cross_validation']['loo']}, "
-             f"k-fold={results['cross_validation']['kfold']} (seed {results['cross_validation']['seed']}). "
-             f"'± se' is the standard error of the RMS estimate; 'vs frames-only' is the paired mean of "
-             f"e^2 - e_frames^2 over the LOO held-out points ({lu}^2, negative = better).", "",
-             f"| model | measure | formulation | n_x | in-sample pos RMS ({lu}) | LOO pos RMS ({lu}) | "
-             f"5-fold pos RMS ({lu}) | vs frames-only ({lu}^2) | in-sample rot RMS (deg) | LOO rot RMS (deg) | "
-             f"k-fold rot RMS (deg) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for m in results["models"]:
-        loo, kf = m["loo"] or {}, m["kfold"] or {}
-        lines.append(f"| {m['label']} | {m['measure']} | {m['formulation']} | {m['n_x']} | "
-                     f"{cell(m['in_sample']['position'], lf)} | {pm(loo.get('position'), lf)} | "
-                     f"{cell(kf.get('position'), lf)} | {paired(m.get('vs_frames_only'))} | "
-                     f"{cell(m['in_sample']['rotation'], af)} | "
-                     f"{cell(loo.get('rotation'), af)} | {cell(kf.get('rotation'), af)} |")
-    lines.append("")
-    if results["best"]:
-        b = results["best"]
-        lines.append(f"Best: **{b['label']}** ({b['measure']}), held-out position RMS "
-                     f"{b['loo_position_rms'] * lf:.3f} {lu}. Checks: {results['checks']}.")
-    if results["reference"]:
-        lines += ["", "Reference figures: " + ", ".join(f"{k} = {v * lf:.3f} {lu}"
-                                                        for k, v in results["reference"].items()) + "."]
-    lines += ["", "## Identifiability", ""]
-    for meas, an in results["identifiability"].items():
-        lines.append(f"- {meas}: rank {an['rank']} of {an['n_parameters']} parameters; redundant: "
-                     f"{', '.join(an['dropped'])}; condition number of the kept columns "
-                     f"{an['condition_number']:.3g}; weakest direction (s_min/s_max "
-                     f"{an['weakest_direction']['singular_value_ratio']:.2g}): "
-                     + ", ".join(f"{v:+.2f} {k}" for k, v in an['weakest_direction']['components'].items())
-                     + ".")
-    lines += ["", "## What the data determines (identifiable parameters, estimate / std, file units)", ""]
-    for m in results["models"]:
-        if m["parameters"] == "frames":
-            continue
-        det = ", ".join(f"{k} = {m['estimates'][k]:.3g} ± {m['std'][k]:.2g}" for k in m["determined"])
-        lines.append(f"- {m['label']} ({m['measure']}): determined (|estimate| > 2 std): "
-                     f"{det or 'none'}; not determined: {len(m['undetermined'])} parameters.")
-    lines.append("")
-    return "\n".join(lines)
