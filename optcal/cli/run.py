@@ -93,7 +93,8 @@ def _interruptible(executor, work):
 def _run_pose_selection(doc, args, outdir) -> int:
     """A ``kind: pose_selection`` file (:mod:`optcal.study.pose_selection`)."""
     from ..study import make_executor
-    from ..study.pose_selection import main_table, run_pose_selection_study
+    from ..report.pose_selection import main_table
+    from ..study.pose_selection import run_pose_selection_study
 
     executor = make_executor(args.workers, args.dask)
     results = _interruptible(executor, lambda: run_pose_selection_study(

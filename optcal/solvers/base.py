@@ -269,6 +269,19 @@ class Result:
         """The robot with the identified errors (``layout.apply(dp)``)."""
         return self.layout.apply(self.dp)
 
+    def __repr__(self) -> str:
+        """A few lines: status, iterations, cost and residual, parameter counts (never the arrays)."""
+        res = self.residual
+        unit = getattr(getattr(self.layout, "robot", None), "length_unit", "")
+        rot = "" if res.rotation_rms is None else f", rotation rms {res.rotation_rms:.4g}"
+        free = len(self.combinations) or len(self.x)
+        return (f"<Result {self.solver} / {self.formulation} ({self.measure}): {self.status.value} after "
+                f"{self.iterations} iterations\n"
+                f"  cost {self.cost:.4g}; residual on {res.n} poses: position rms {res.rms:.4g} {unit}, "
+                f"max {res.max:.4g}{rot}\n"
+                f"  {len(self.dp)} parameters, {len(self.x)} variables, {free} identifiable; "
+                f"reason: {self.reason}>")
+
     def to_json(self) -> dict:
         """The SPEC section 4 ``optcal identify`` JSON (plain types; non-finite -> None)."""
         def fin(v):

@@ -59,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
+from ..io_atomic import write_json_atomic
 from ..model.layout import is_angle
 from .schema import _Ctx, parse_problem
 from .stats import summarize
@@ -70,9 +70,9 @@ PASSED = ("name", "description", "robot", "measure", "base", "tool", "true_error
 OWN = ("kind", "pose_counts", "methods", "candidates", "margin", "index_trials", "report")
 SET_HERE = ("calibration", "sweep", "analysis")
 DEFAULT_GRID = [{"formulation": "reduced", "solver": "gauss-newton"}]
-FIGURE = "pose_selection.png"
 MEASURES = ("position", "length", "angle")
-"""Per-trial error measures: held-out mean position error, RMS length / angle combination error."""
+"""Per-trial error measures: held-out mean position error, RMS length / angle combination error;
+pose measurements add ``rotation``, the held-out mean orientation error (rad)."""
 
 
 # ---- the problem file ----------------------------------------------------------------------
@@ -232,12 +232,16 @@ def trial_measures(records) -> dict:
     -------
     dict
         ``{"position": [...], "length": [...], "angle": [...]}`` (lists of float or None),
-        see :data:`MEASURES`.
+        see :data:`MEASURES`, and ``"rotation"`` (rad) for pose measurements.
     """
     records = sorted(records, key=lambda r: r["trial"])
     pos = [None if r["entries"][0].get("after") is None else r["entries"][0]["after"]["mean"] for r in records]
     comb = [combination_errors(r) for r in records]
-    return {"position": pos, "length": [c[0] for c in comb], "angle": [c[1] for c in comb]}
+    out = {"position": pos, "length": [c[0] for c in comb], "angle": [c[1] for c in comb]}
+    if any("before_rotation" in r for r in records):  # pose measurements
+        out["rotation"] = [None if r["entries"][0].get("after_rotation") is None
+                           else r["entries"][0]["after_rotation"]["mean"] for r in records]
+    return out
 
 
 def set_indices(spec, case_index: int, trials: int) -> dict:
@@ -292,15 +296,26 @@ def _method_results(study: dict, executor, outdir: Path, resume: bool, progress:
     return out
 
 
-def all_set_indices(study: dict) -> dict:
+def all_set_indices(study: dict, progress: bool = False) -> dict:
     """:func:`set_indices` of every (method, pose count), ``{(method position, case): dict}``.
 
     Run before the trials: the designed sets computed here stay in
     :mod:`optcal.study.simulate`'s design cache, which forked worker processes inherit.
+    ``progress``: a tqdm bar on stderr (pose designs take seconds each).
     """
+    import sys
+
+    from tqdm import tqdm
+
     n = study["index_trials"]
-    return {(m, ci): set_indices(spec, ci, n) if n else None
-            for m, spec in enumerate(study["specs"]) for ci in range(len(spec.cases))}
+    tasks = [(m, ci) for m, spec in enumerate(study["specs"]) for ci in range(len(spec.cases))]
+    out = {}
+    with tqdm(total=len(tasks), desc="pose sets (indices)", unit="set", file=sys.stderr,
+              disable=not progress or not n) as bar:
+        for m, ci in tasks:
+            out[(m, ci)] = set_indices(study["specs"][m], ci, n) if n else None
+            bar.update()
+    return out
 
 
 def _row(study, m, ci, results, by_case, base_measures, indices) -> dict:
@@ -314,7 +329,7 @@ def _row(study, m, ci, results, by_case, base_measures, indices) -> dict:
            "position_max": entry["after"]["stats"]["max"],
            "indices": indices[(m, ci)]}
     if m > 0:
-        row["vs_random"] = {k: paired(measures[k], base_measures[ci][k]) for k in MEASURES}
+        row["vs_random"] = {k: paired(measures[k], base_measures[ci][k]) for k in measures}
     return row
 
 
@@ -354,6 +369,8 @@ def combine(study: dict, per_method, indices: dict, problem_path) -> dict:
         "identifiable": [n for n in spec.layout.names if n in base_results["cases"][0]["true_combinations"]["mean"]],
         "combinations_consistent": _consistent(per_method),
         "before": base_results["cases"][0]["before"]["mean"],
+        "before_rotation": ((base_results["entries"][0].get("rotation") or {}).get("before") or {}).get("mean"),
+        "measures": list(base_measures[0]),
         "rows": rows,
     }
 
@@ -389,7 +406,7 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
     own = executor is None
     if own:
         executor = make_executor(n_tasks=study["specs"][0].trials * len(study["counts"]))
-    indices = all_set_indices(study)
+    indices = all_set_indices(study, progress)
     try:
         per_method = _method_results(study, executor, outdir, resume, progress)
     finally:
@@ -397,133 +414,13 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
             executor.close()
     results = combine(study, per_method, indices, problem_path)
     write_json_atomic(outdir / "results.json", results)
-    figures = []
-    if study["figures"]:
-        write_bytes_atomic(outdir / "figures" / FIGURE, plot_pose_selection(results))
-        figures.append(FIGURE)
-    write_text_atomic(outdir / "report.md", render_report(results, figures))
+    from ..report.pose_selection import write_pose_selection_report
+
+    write_pose_selection_report(results, outdir, study["figures"])
     write_json_atomic(outdir / "timings.json", {"elapsed_s": time.perf_counter() - start,
                                                 "executor": getattr(executor, "name", "?"),
                                                 "workers": int(getattr(executor, "workers", 1))})
     return results
 
 
-# ---- report --------------------------------------------------------------------------------
-def _band(ax, xs, stats, color, label):
-    """Mean line and 5-95 % band of :func:`~optcal.study.stats.summarize` dicts versus ``xs``."""
-    mean = [s["mean"] if s["mean"] is not None else np.nan for s in stats]
-    lo = [s["p5"] if s["p5"] is not None else np.nan for s in stats]
-    hi = [s["p95"] if s["p95"] is not None else np.nan for s in stats]
-    ax.plot(xs, mean, "o-", ms=4, color=color, label=label)
-    ax.fill_between(xs, lo, hi, color=color, alpha=0.18, linewidth=0)
-
-
-def plot_pose_selection(results: dict) -> bytes:
-    """Held-out position error and combination errors versus pose count, per method.
-
-    Log-log; lines are means over trials, bands the 5-95 % range over trials.
-
-    Returns
-    -------
-    bytes
-        PNG.
-    """
-    from ..report.figures import _color, _figure, _png
-
-    fig = _figure((13, 4.2))
-    axes = fig.subplots(1, 3, gridspec_kw={"wspace": 0.3})
-    units = {"position": results["length_unit"], "length": results["length_unit"], "angle": results["angle_unit"]}
-    titles = {"position": "held-out mean position error", "length": "length combinations, RMS error",
-              "angle": "angle combinations, RMS error"}
-    methods = results["methods"]
-    for ax, key in zip(axes, MEASURES):
-        for k, m in enumerate(methods):
-            rows = [r for r in results["rows"] if r["method"] == m]
-            _band(ax, [r["count"] for r in rows], [r[key] for r in rows], _color(k, len(methods)), m)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("calibration poses")
-        ax.set_ylabel(units[key])
-        ax.set_title(titles[key], fontsize=9)
-        ax.grid(True, which="both", alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f"{results['problem']['name']}: {results['trials']} trials, mean and 5-95 % band", fontsize=9)
-    return _png(fig)
-
-
-def _pm(stats) -> str:
-    from ..report.tables import fmt
-
-    if stats is None or stats.get("mean") is None:
-        return "-"
-    return f"{fmt(stats['mean'], 3)} ± {fmt(stats['std'], 2)}"
-
-
-def _index_names(results) -> list:
-    used = [m.split("-")[-1] for m in results["methods"] if m != "random"]
-    return sorted(set(["O1"] + used)) + ["condition_number"]
-
-
-def main_table(results) -> str:
-    """Markdown table: pose count x method, errors (mean ± std, p95) and index means."""
-    from ..report.tables import fmt, markdown_table
-
-    lu, au = results["length_unit"], results["angle_unit"]
-    names = _index_names(results)
-    headers = ["poses", "method", f"position ({lu})", f"p95 ({lu})", f"length comb. RMS ({lu})",
-               f"angle comb. RMS ({au})"] + [n.replace("condition_number", "cond") for n in names]
-    rows = []
-    for r in results["rows"]:
-        idx = r["indices"] or {}
-        rows.append([r["count"], r["method"], _pm(r["position"]), fmt(r["position"]["p95"], 3), _pm(r["length"]),
-                     _pm(r["angle"])] + [fmt((idx.get(n) or {}).get("mean"), 3) for n in names])
-    return markdown_table(headers, rows, ["r", "l"] + ["r"] * (len(headers) - 2))
-
-
-def comparison_table(results) -> str:
-    """Markdown table: paired ratios to random (mean / mean) and fractions of trials won."""
-    from ..report.tables import fmt, markdown_table
-
-    headers = ["poses", "method"] + [f"{k} ratio (wins)" for k in MEASURES]
-    rows = []
-    for r in results["rows"]:
-        if "vs_random" in r:
-            rows.append([r["count"], r["method"]] + [f"{fmt(r['vs_random'][k]['ratio'], 3)} "
-                                                     f"({fmt(r['vs_random'][k]['wins'], 2)})" for k in MEASURES])
-    return markdown_table(headers, rows, ["r", "l", "r", "r", "r"])
-
-
-def render_report(results: dict, figures=()) -> str:
-    """``report.md`` of a pose-selection study."""
-    from ..report.markdown import report_header
-
-    p = results["problem"]
-    before = results["before"]
-    lines = report_header("Pose-selection study", results)
-    lines += [f"- robot: {results['robot']} (`{p.get('robot_file')}`), {results['measure']} measurements, "
-              f"identification {results['solver']}",
-              f"- {results['trials']} trials (common random numbers: the same true errors, noise streams and "
-              f"{results['validation_poses']} validation poses in trial k for every method; fresh random "
-              f"set / {results['candidates']} candidates per trial)",
-              f"- held-out mean position error before calibration: {_pm(before)} {results['length_unit']}",
-              f"- identifiable combinations ({len(results['identifiable'])}): {', '.join(results['identifiable'])}"
-              + ("" if results["combinations_consistent"] else " (WARNING: differ between methods)"),
-              f"- indices: means over the first {results['index_trials']} trials' pose sets (scaled, reduced "
-              f"Jacobian; docs/observability.md)", "",
-              "## Errors versus pose count", "",
-              "Mean ± std over trials of each trial's held-out mean position error, its 95th percentile over "
-              "trials, and the RMS error of the identifiable combinations (lengths, angles).", "",
-              main_table(results), "",
-              "## Paired comparison with random poses", "",
-              "Ratio of the method's mean to random's mean (same trials, same noise), and in parentheses "
-              "the fraction of trials where the method's error is below random's.", "",
-              comparison_table(results), ""]
-    for name in figures:
-        lines += [f"![{name}](figures/{name})", ""]
-    lines += [f"optcal {results['optcal_version']}, seed {results['seeds']['seed']}; per-method runner outputs "
-              f"in `runs/`.", ""]
-    return "\n".join(lines)
-
-
-__all__ = ["combine", "parse_pose_selection", "plot_pose_selection", "render_report",
-           "run_pose_selection_study", "trial_measures"]
+__all__ = ["combine", "parse_pose_selection", "run_pose_selection_study", "trial_measures"]
