@@ -266,7 +266,7 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
     n = len(entries)
     fig, ax = axes((8, 1.0 + 0.32 * n))
     pos = np.arange(n)[::-1]
-    ax.boxplot(list(vals), positions=pos, vert=False, whis=(5, 95), widths=0.6, showfliers=False,
+    ax.boxplot(list(vals), positions=pos, orientation="horizontal", whis=(5, 95), widths=0.6, showfliers=False,
                medianprops={"color": "k"})
     rng = np.random.default_rng(0)   # jitter only: fixed, so reruns give the same PNG
     for k, (p, v) in enumerate(zip(pos, vals)):
