@@ -191,7 +191,7 @@ def compare(numeric: Identifiability, analytic: AnalyticResult) -> Agreement:
 
 def analyze(robot_or_layout, measure: str = "position", *, base: bool = False, tool: bool = False,
             free=None, n_poses: int = 200, seed=0, rtol: float | None = None, Q=None,
-            with_completeness: bool = True, prefer=None) -> RedundancyReport:
+            with_completeness: bool = True, prefer=None, progress=None) -> RedundancyReport:
     """Numeric and analytic redundancy analysis, their cross-check and model completeness.
 
     Parameters
@@ -209,6 +209,9 @@ def analyze(robot_or_layout, measure: str = "position", *, base: bool = False, t
         Also run :func:`optcal.analysis.completeness.completeness`.
     prefer : sequence of str, optional
         Parameters kept first (``--keep``), validated against the layout.
+    progress : callable, optional
+        ``progress(stage: str)`` after each of the three stages (numeric rank, analytic rules,
+        completeness), e.g. to advance a progress bar.
 
     Returns
     -------
@@ -225,7 +228,11 @@ def analyze(robot_or_layout, measure: str = "position", *, base: bool = False, t
         layout = robot_or_layout
     if prefer is not None:
         prefer = check_keep(layout, prefer)
+    step = progress or (lambda stage: None)
     num = identifiability(layout, measure, Q=Q, n_poses=n_poses, seed=seed, rtol=rtol, prefer=prefer)
+    step("numeric rank")
     ana = analytic_redundancy(layout, measure, prefer)
+    step("analytic rules")
     comp = completeness(layout.robot, n_poses=n_poses, seed=seed, rtol=rtol) if with_completeness else None
+    step("completeness")
     return RedundancyReport(num, ana, compare(num, ana), comp, seed)

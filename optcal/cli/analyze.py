@@ -108,8 +108,15 @@ def run(args) -> int:
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
     robot = load_robot(args.robot)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
-    report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,
-                     prefer=keep_from_args(args))
+    import sys
+
+    from tqdm import tqdm
+
+    with tqdm(total=3, desc="analyze", unit="stage", file=sys.stderr, leave=False,
+              disable=True if args.json else None) as bar:   # None: shown only on a terminal
+        report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,
+                         prefer=keep_from_args(args),
+                         progress=lambda stage: (bar.set_postfix_str(stage), bar.update()))
     out = report.to_dict()
     if args.json:
         print_json(out)

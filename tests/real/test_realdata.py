@@ -22,7 +22,8 @@ import pytest
 import yaml
 
 from optcal.errors import DataError, ProblemError
-from optcal.model import load_robot
+from optcal.kinematics.vectorized import fk
+from optcal.model import ParameterLayout, load_robot
 from optcal.study.crossval import cross_validate, loo_splits
 from optcal.study.realdata import fit_model, parse_real_study, read_data, run_real_study
 
@@ -99,6 +100,17 @@ def test_run_real_study_writes_results(study, doc, tmp_path):
     assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 5000
     assert "time_s" not in on_disk  # wall time lives in timings.json: results.json is reproducible
     assert (tmp_path / "out" / "timings.json").is_file()
+    # the chosen model's calibrated robot file loads and reproduces its in-sample error
+    assert out["calibrated"]["label"] == "regularized" and out["calibrated"]["file"] == "calibrated.yaml"
+    cal = load_robot(tmp_path / "out" / "calibrated.yaml")
+    data = read_data(parse_real_study(small, PROBLEM), cal)
+    T = fk(cal, data.q, ParameterLayout.for_robot(cal).nominal_kinematic)
+    rms = float(np.sqrt(np.mean(np.sum((T[:, :3, 3] - data.positions) ** 2, axis=1))))
+    assert rms == pytest.approx(out["calibrated"]["position_rms"], rel=1e-9)
+    assert rms == pytest.approx(reg["in_sample"]["position"]["rms"], rel=1e-12)
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "{'" not in report and "| best model's held-out RMS below the peer tool's" in report
+    assert "`calibrated.yaml`" in report
 
 
 # ---------------------------------------------------------------- schema errors (no data needed)
