@@ -7,12 +7,10 @@ None; :func:`write_figures` writes those that have data. The figures themselves 
 """
 from __future__ import annotations
 
-from pathlib import Path
-
-from ..io_atomic import write_bytes_atomic
 from .figures_errors import plot_iterations, plot_per_sample, plot_spatial
 from .figures_study import (plot_lambda_path, plot_monte_carlo, plot_singular_values, plot_solvers,
                             plot_sweep)
+from .output import write_pngs
 from .plotting import fmt_num
 from .selection import best_entry, reference_case
 
@@ -31,16 +29,7 @@ FIGURES = {
 
 def write_figures(results, figdir, timings=None) -> list[str]:
     """Write every figure that has data to ``figdir``; returns the file names written."""
-    written = []
-    for name, fn in FIGURES.items():
-        data = fn(results, timings)
-        path = Path(figdir) / name
-        if data is not None:
-            write_bytes_atomic(path, data)
-            written.append(name)
-        else:
-            path.unlink(missing_ok=True)  # a figure of an earlier study in the same folder
-    return written
+    return write_pngs(figdir, {name: fn(results, timings) for name, fn in FIGURES.items()})
 
 
 __all__ = ["FIGURES", "best_entry", "fmt_num", "plot_iterations", "plot_lambda_path", "plot_monte_carlo",

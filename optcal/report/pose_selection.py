@@ -8,10 +8,8 @@ in rad for pose measurements) and paired comparisons with random poses (``vs_ran
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
-from ..io_atomic import write_bytes_atomic, write_text_atomic
 from .markdown import report_header
+from .output import drawn, write_outputs
 from .plotting import color, figure, png
 from .tables import fmt, markdown_table
 
@@ -155,12 +153,7 @@ def write_pose_selection_report(results, outdir, figures: bool = True) -> dict:
     Returns
     -------
     dict
-        ``{"report": path, "figures": [paths]}``.
+        ``{"report": path, "figures": [paths]}`` (:func:`optcal.report.output.write_outputs`).
     """
-    outdir = Path(outdir)
-    names = []
-    if figures:
-        write_bytes_atomic(outdir / "figures" / FIGURE, plot_pose_selection(results))
-        names.append(FIGURE)
-    write_text_atomic(outdir / "report.md", render_pose_selection_report(results, names))
-    return {"report": str(outdir / "report.md"), "figures": [str(outdir / "figures" / n) for n in names]}
+    pngs = {FIGURE: plot_pose_selection(results)} if figures else {}
+    return write_outputs(outdir, render_pose_selection_report(results, drawn(pngs)), pngs)

@@ -6,14 +6,12 @@ lengths are shown in mm when the robot file is in metres, angles in degrees.
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
 import numpy as np
 
-from ..io_atomic import write_bytes_atomic, write_text_atomic
 from .compare import judge
+from .output import drawn, write_outputs
 from .plotting import axes, color, png
-from .tables import fmt, markdown_table
+from .tables import markdown_table
 
 FIGURE = "heldout_position_error.png"
 DEG = 180.0 / math.pi
@@ -223,13 +221,7 @@ def write_real_data_report(results, outdir, calibrated=None) -> dict:
     Returns
     -------
     dict
-        ``{"report": path, "figures": [paths]}``.
+        ``{"report": path, "figures": [paths]}`` (:func:`optcal.report.output.write_outputs`).
     """
-    outdir = Path(outdir)
-    figures = []
-    data = plot_real_data(results)
-    if data is not None:
-        write_bytes_atomic(outdir / "figures" / FIGURE, data)
-        figures.append(FIGURE)
-    write_text_atomic(outdir / "report.md", render_real_data_report(results, figures, calibrated))
-    return {"report": str(outdir / "report.md"), "figures": [str(outdir / "figures" / n) for n in figures]}
+    pngs = {FIGURE: plot_real_data(results)}
+    return write_outputs(outdir, render_real_data_report(results, drawn(pngs), calibrated), pngs)
