@@ -58,7 +58,7 @@ def summary(results, outdir, written, timings) -> dict:
 def _run_real(doc, args, outdir) -> int:
     from ..study.realdata import run_real_study
 
-    out = run_real_study(doc, args.problem, outdir)
+    out = run_real_study(doc, args.problem, outdir, progress=_progress(args))
     if args.json:
         print_json(out)
         return 0

@@ -552,7 +552,7 @@ def _headline(entry):
     return cvres["position"]["rms"]
 
 
-def run_real_study(doc, problem_path, outdir) -> dict:
+def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     """Run a ``kind: real_data`` problem file; write ``OUTDIR/results.json`` and ``OUTDIR/report.md``.
 
     Parameters
@@ -562,6 +562,8 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     problem_path : str or Path
         Its path (relative paths inside are resolved against its folder).
     outdir : str or Path
+    progress : bool
+        Show a tqdm bar on stderr, one step per (measure, model) fit with its cross-validation.
 
     Returns
     -------
@@ -580,16 +582,24 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     starts = {m: problem_start(model_layout(robot, "frames"), data, m, _START[spec.initial_frames])
               for m in spec.measures}
     models, fits = [], {}
-    for measure in spec.measures:
-        if measure == "pose" and data.rotations is None:
-            raise ProblemError(f"{KIND} '{problem_path}', field 'measures': pose fits need orientations in "
-                               f"the data ('{spec.data_path}')")
-        for model in spec.models:
-            try:
-                models.append(evaluate_model(robot, model, measure, data, spec, fits))
-            except OptcalError as exc:
-                raise type(exc)(f"{KIND} '{problem_path}', model '{model.label}' ({measure}): "
-                                f"{str(exc).splitlines()[0]}") from None
+    if "pose" in spec.measures and data.rotations is None:
+        raise ProblemError(f"{KIND} '{problem_path}', field 'measures': pose fits need orientations in "
+                           f"the data ('{spec.data_path}')")
+    import sys
+
+    from tqdm import tqdm
+
+    with tqdm(total=len(spec.measures) * len(spec.models), desc=spec.name, unit="model", file=sys.stderr,
+              disable=not progress) as bar:
+        for measure in spec.measures:
+            for model in spec.models:
+                bar.set_postfix_str(f"{model.label} ({measure})")
+                try:
+                    models.append(evaluate_model(robot, model, measure, data, spec, fits))
+                except OptcalError as exc:
+                    raise type(exc)(f"{KIND} '{problem_path}', model '{model.label}' ({measure}): "
+                                    f"{str(exc).splitlines()[0]}") from None
+                bar.update()
     frames_only = {}
     for entry in models:
         if entry["parameters"] == "frames" and entry["measure"] not in frames_only:
