@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from .plotting import axes, color, figure, legend, marker, png, positive
+from .reference import error_levels
 from .selection import best_entry, case_entries, case_suffix
 
 
@@ -28,7 +29,8 @@ def _padded(curve, n: int) -> list:
 def plot_iterations(results, case_index: int = 0) -> bytes | None:
     """Paper Figures 7/9: mean validation position error after each iteration.
 
-    Trial 0 (solid, markers) and the mean over the first ``history_trials`` trials (dashed)
+    The problem file's published mean errors (before / after, :func:`.reference.error_levels`)
+    are dotted horizontal lines. Trial 0 (solid, markers) and the mean over the first ``history_trials`` trials (dashed)
     are drawn over the same iterations, ``0 .. max`` of both: a curve that stopped early keeps
     its last value.
     """
@@ -47,6 +49,11 @@ def plot_iterations(results, case_index: int = 0) -> bytes | None:
                 label=e["label"])
         if hm:
             ax.plot(range(n), positive(_padded(hm, n)), "--", lw=lw, color=c, alpha=0.75)
+    levels = error_levels(results)
+    for key, value, _ in levels:   # the published figures, beside optcal's curves
+        ax.axhline(value, color="0.35", ls=":", lw=1.2)
+        ax.annotate(f"{key} = {value:g}", (0.99, value), xycoords=("axes fraction", "data"), ha="right",
+                    va="bottom", fontsize=7, color="0.25")
     ax.set_yscale("log")
     ax.set_xlabel("iteration")
     ax.set_ylabel(f"mean validation position error ({results['length_unit']})")
@@ -58,7 +65,7 @@ def plot_iterations(results, case_index: int = 0) -> bytes | None:
         title += "\nsolid: trial 0, dashed: mean over trials (a stopped run keeps its last value)"
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    legend(ax, len(entries))
+    legend(ax, len(entries), outside=bool(levels))   # outside: the reference labels stay readable
     return png(fig)
 
 
@@ -133,7 +140,7 @@ def plot_spatial(results, case_index: int = 0) -> bytes | None:
             ax.tick_params(labelsize=7)
             ax.set_title(f"{title}: x{name} projection", fontsize=9)
             ax.grid(True, alpha=0.3)
-        fig.colorbar(sc, ax=list(row), shrink=0.9, label=f"position error ({unit})")
+        fig.colorbar(sc, ax=list(row), shrink=0.9, label=f"position error ({unit})", format="%.3g")  # no offset text
     fig.suptitle(f"{results['problem']['name']}{case_suffix(results, case_index)}: error at the validation "
                  f"positions (trial 0)", fontsize=10)
     return png(fig)

@@ -51,11 +51,26 @@ def _log_limits(lo, hi, pad=0.15):
     return 10 ** (lo - pad * span), 10 ** (hi + pad * span)
 
 
-def _label_log_ticks(axis) -> None:
-    """Label the minor ticks of a log axis that spans less than ~2 decades (no bare axis)."""
-    from matplotlib.ticker import LogFormatterSciNotation
+def value_axis(ax, which: str, lo: float, hi: float) -> bool:
+    """Scale of a value axis (``which`` 'x' or 'y') that holds ``[lo, hi]`` (> 0), with labelled ticks.
 
-    axis.set_minor_formatter(LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+    Less than a decade: linear with about five ticks labelled ``%.3g`` (no offset text);
+    otherwise log. Returns True for log.
+    """
+    from matplotlib.ticker import FormatStrFormatter, MaxNLocator
+
+    axis = ax.xaxis if which == "x" else ax.yaxis
+    setlim = ax.set_xlim if which == "x" else ax.set_ylim
+    if hi < 10 * lo:
+        pad = 0.08 * (hi - lo) or 0.05 * hi
+        (ax.set_xscale if which == "x" else ax.set_yscale)("linear")
+        setlim(max(lo - pad, 0.0), hi + pad)
+        axis.set_major_locator(MaxNLocator(5))
+        axis.set_major_formatter(FormatStrFormatter("%.3g"))
+        return False
+    (ax.set_xscale if which == "x" else ax.set_yscale)("log")
+    setlim(*_log_limits(lo, hi))
+    return True
 
 
 def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
@@ -93,10 +108,7 @@ def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
             t_all += [lo_t, hi_t]
     pos = [v for v in lo_all + hi_all if v and v > 0]
     if pos:
-        ax_err.set_xscale("log")
-        ax_err.set_xlim(*_log_limits(min(pos), max(pos)))
-        if math.log10(max(pos) / min(pos)) < 2:
-            _label_log_ticks(ax_err.xaxis)
+        value_axis(ax_err, "x", min(pos), max(pos))
     ax_err.set_yticks(y, [e["label"] for e in entries], fontsize=8)
     ax_err.set_ylim(-0.7, n - 0.3)
     ax_err.tick_params(axis="x", labelsize=7, which="both")
@@ -104,8 +116,7 @@ def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
                       f"marker: mean over {results['trials']} trials, thick: ± std, thin: min-max", fontsize=8)
     ax_err.grid(True, which="both", axis="x", alpha=0.3)
     if t_all:
-        ax_t.set_xscale("log")
-        ax_t.set_xlim(*_log_limits(min(t_all), max(t_all)))
+        value_axis(ax_t, "x", min(t_all), max(t_all))
         ax_t.set_xlabel("solver time per identification (ms)\nmarker: median, line: 5-95 % of trials", fontsize=8)
     else:
         ax_t.text(0.5, 0.5, "no timings", transform=ax_t.transAxes, ha="center", fontsize=8)
@@ -243,7 +254,6 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
         return None
     entries, vals = zip(*keep)
     allv = np.concatenate(vals)
-    lim = _log_limits(allv.min(), allv.max(), 0.05)
     unit = results["length_unit"]
     title = f"{results['problem']['name']}: distribution over {results['trials']} trials"
     if len(entries) <= HISTOGRAM_ENTRIES:
@@ -251,15 +261,17 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
 
         fig = figure((7, 1.1 + 1.5 * len(entries)))
         axs = np.atleast_1d(fig.subplots(len(entries), 1, sharex=True, gridspec_kw={"hspace": 0.15}))
-        bins = np.logspace(math.log10(lim[0]), math.log10(lim[1]), bin_count(allv.size // len(entries)) + 1)
+        log = value_axis(axs[-1], "x", allv.min(), allv.max())
+        lim = axs[-1].get_xlim()
+        n_bins = bin_count(allv.size // len(entries))
+        bins = (np.logspace(math.log10(lim[0]), math.log10(lim[1]), n_bins + 1) if log
+                else np.linspace(allv.min(), allv.max() + 1e-12 * abs(allv.max()), n_bins + 1))
         for k, (ax, e, v) in enumerate(zip(axs, entries, vals)):
             ax.hist(v, bins=bins, color=color(k, len(entries)), alpha=0.8, edgecolor="k", linewidth=0.4)
-            ax.set_xscale("log")
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylabel("trials", fontsize=8)
             ax.text(0.99, 0.9, e["label"], transform=ax.transAxes, ha="right", va="top", fontsize=8)
             ax.grid(True, which="both", alpha=0.3)
-        axs[-1].set_xlim(*lim)
         axs[-1].set_xlabel(f"mean validation error after ({unit})")
         axs[0].set_title(title, fontsize=9)
         return png(fig)
@@ -272,10 +284,7 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
     for k, (p, v) in enumerate(zip(pos, vals)):
         if v.size <= 200:
             ax.plot(v, p + rng.uniform(-0.18, 0.18, v.size), ".", ms=3, color=color(k, n), alpha=0.7)
-    ax.set_xscale("log")
-    ax.set_xlim(*lim)
-    if math.log10(lim[1] / lim[0]) < 2:
-        _label_log_ticks(ax.xaxis)
+    value_axis(ax, "x", allv.min(), allv.max())
     ax.tick_params(axis="x", labelsize=7, which="both")
     ax.set_yticks(pos, [e["label"] for e in entries], fontsize=8)
     ax.set_xlabel(f"mean validation error after ({unit}); box: quartiles, whiskers: 5-95 %, dots: trials")

@@ -54,9 +54,9 @@ def marker(k: int) -> str:
     return FILLED[k % len(FILLED)]
 
 
-def legend(ax, n: int, **kwargs) -> None:
-    """Legend inside for a few entries, outside on the right for many."""
-    if n <= 6:
+def legend(ax, n: int, outside: bool = False, **kwargs) -> None:
+    """Legend inside for a few entries, outside on the right for many (or when ``outside``)."""
+    if n <= 6 and not outside:
         ax.legend(fontsize=8, **kwargs)
     else:
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kwargs)

@@ -108,3 +108,14 @@ def reference_table(results) -> str:
         rows.append([key, fmt(value), text, label or "-", why(results, kind, key)])
     return markdown_table(["published figure", "paper", "optcal", "optcal entry", "why they differ"], rows,
                           ["l", "r", "r", "l", "l"])
+
+
+def error_levels(results) -> list:
+    """``[(key, value, kind)]`` of the reference figures that are mean validation errors
+    (kind ``before`` / ``after``), for drawing beside optcal's curves."""
+    out = []
+    for key, value in (results.get("reference") or {}).items():
+        kind = optcal_value(results, key)[0]
+        if kind in ("before", "after"):
+            out.append((key, float(value), kind))
+    return out
