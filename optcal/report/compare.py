@@ -95,8 +95,10 @@ def trial_items(entries):
     return out
 
 
-def sentence(v: Verdict | None, fmt, unit: str, what: str = "mean error") -> str:
-    """One Markdown sentence for a :class:`Verdict` (``fmt`` formats numbers)."""
+def sentence(v: Verdict | None, fmt, unit: str, what: str = "mean error", criterion: bool = True) -> str:
+    """One Markdown sentence for a :class:`Verdict` (``fmt`` formats numbers); ``criterion``:
+    state :data:`CRITERION` in it (off when the report states it once)."""
+    crit = f" ({CRITERION})" if criterion else ""
     if v is None:
         return ""
     if v.kind == "only":
@@ -105,11 +107,10 @@ def sentence(v: Verdict | None, fmt, unit: str, what: str = "mean error") -> str
         return (f"Lowest: **{v.label}**, {what} {fmt(v.mean)} {unit} (one trial: no trial-to-trial "
                 f"spread to call it best).")
     if v.kind == "best":
-        return (f"Best: **{v.label}**, {what} {fmt(v.mean)} {unit}, {fmt(v.margin_se)} standard errors "
-                f"below the runner-up {v.runner_up} ({CRITERION}).")
+        return (f"Best: **{v.label}**, {what} {fmt(v.mean)} {unit}, {v.margin_se:.1f} standard errors "
+                f"below the runner-up {v.runner_up}{crit}.")
     others = len(v.tied) - 1
     rest = [t for t in v.tied if t != v.label]
     shown = ", ".join(rest[:6]) + (", ..." if len(rest) > 6 else "")
     return (f"Tie: **{v.label}** has the lowest {what} ({fmt(v.mean)} {unit}) but {others} other "
-            f"entr{'y is' if others == 1 else 'ies are'} within the trial-to-trial spread ({shown}; "
-            f"{CRITERION}).")
+            f"entr{'y is' if others == 1 else 'ies are'} within the trial-to-trial spread ({shown}){crit}.")

@@ -2,7 +2,7 @@
 reproducibility (versions, seeds) and timings."""
 from __future__ import annotations
 
-from .compare import judge, sentence, trial_items
+from .compare import CRITERION, judge, sentence, trial_items
 from .reference import reference_table
 from .selection import case_entries, reference_case
 from .tables import combination_table, error_table, fmt, markdown_table, parameter_table, rotation_table
@@ -56,7 +56,7 @@ def render_report(results, timings=None, figures=()) -> str:
     lines += ["## Validation position error", "",
               f"Mean / max / RMS of the position error norm at the validation poses ({unit}); "
               "`a ± s` is the mean and standard deviation over trials, p50 / p95 percentiles of the "
-              "per-trial mean.", ""]
+              "per-trial mean. " + CRITERION[0].upper() + CRITERION[1:] + ".", ""]
     for ci, case in enumerate(results["cases"]):
         if len(results["cases"]) > 1:
             lines += [f"### {case['label']}", ""]
@@ -64,7 +64,7 @@ def render_report(results, timings=None, figures=()) -> str:
         verdict = judge(trial_items(case_entries(results, ci)))
         if verdict is not None:
             lines += [f"Mean error before calibration {fmt(case['before']['mean']['mean'])} {unit}. "
-                      + sentence(verdict, fmt, unit), ""]
+                      + sentence(verdict, fmt, unit, criterion=False), ""]
         rot = rotation_table(results, case["label"])
         if rot:
             lines += ["Validation orientation error (pose measurements): angle of R_model^T R_true at the "
