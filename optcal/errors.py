@@ -6,6 +6,10 @@ number, got 'abc'``). The command line prints that line and exits with status 2.
 """
 from __future__ import annotations
 
+MAX_MESSAGE = 1000
+"""Longest error message (characters): longer ones are shortened, so a huge value in a file
+never floods the terminal."""
+
 
 class OptcalError(Exception):
     """Base class of every error caused by the user's input (CLI exit status 2).
@@ -16,6 +20,8 @@ class OptcalError(Exception):
 
     def __init__(self, message: str = "", *args):
         text = str(message).replace("\r", "\\r").replace("\n", "\\n")
+        if len(text) > MAX_MESSAGE:  # a value shown in a message is never a whole file
+            text = f"{text[:MAX_MESSAGE - 60]}... ({len(text)} characters, shortened)"
         super().__init__(text, *args)
 
 
@@ -33,6 +39,14 @@ class ProblemError(OptcalError):
 
 class SolverError(OptcalError):
     """A solver cannot run the requested formulation or failed irrecoverably."""
+
+
+class EnvError(Exception):
+    """The machine, not the input, stopped the command: disk full, read-only folder, no
+    permission (CLI exit status 1, one line naming the path; not an internal error)."""
+
+    def __init__(self, message: str = "", *args):
+        super().__init__(str(message).replace("\r", "\\r").replace("\n", "\\n"), *args)
 
 
 class OptcalWarning(UserWarning):

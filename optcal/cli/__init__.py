@@ -12,8 +12,8 @@ import os
 import sys
 import warnings
 
-from ..errors import OptcalError, OptcalWarning
-from ..io_atomic import check_output_file
+from ..errors import EnvError, OptcalError, OptcalWarning
+from ..io_atomic import check_command_output
 
 COMMANDS = {
     "info": "optcal.cli.info",
@@ -63,13 +63,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
     try:
-        output = getattr(args, "output", None)
-        if output is not None and args.command != "run":  # run's -o is a folder
-            check_output_file(output)  # fail before any work, not after a solve
+        check_command_output(args, folder=args.command == "run")  # before any work; run's -o is a folder
         return int(args._run(args) or 0)
     except OptcalError as exc:
         print(f"optcal: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return 2
+    except EnvError as exc:  # disk full, read-only folder: one line naming the path
+        print(f"optcal: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("optcal: interrupted", file=sys.stderr)
         return 130

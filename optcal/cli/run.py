@@ -113,9 +113,11 @@ def _run_pose_selection(doc, args, outdir) -> int:
 
 
 def run(args) -> int:
-    from ..model.robot_file import safe_load_yaml
+    from ..io_yaml import safe_load_yaml
     from ..report import write_report
     from ..study import make_executor, parse_problem, run_study
+    from ..study.output_set import OutputSet
+    from ..study.runner import study_inputs
 
     outdir = _outdir(args.output)
     doc = safe_load_yaml(args.problem, "problem file")
@@ -128,14 +130,16 @@ def run(args) -> int:
         spec = spec.with_trials(args.trials)
     if args.workers is not None and args.workers < 1:
         raise ProblemError(f"--workers: expected an integer >= 1, got {args.workers}")
-    executor = make_executor(args.workers, args.dask, n_tasks=spec.trials * len(spec.cases))
-    (outdir / "report.md").unlink(missing_ok=True)  # rewritten when the study finishes
-    done = _interruptible(executor, lambda: run_study(spec, outdir, executor=executor, resume=args.resume,
-                                                       progress=_progress(args)))
-    if done is None:
-        return 130
-    results, timings = done
-    written = write_report(results, outdir, timings, figures=spec.figures)
+    with OutputSet(outdir, study_inputs(spec)) as outputs:  # the previous set stays until the end
+        executor = make_executor(args.workers, args.dask, n_tasks=spec.trials * len(spec.cases))
+        done = _interruptible(executor, lambda: run_study(spec, outdir, executor=executor, resume=args.resume,
+                                                           progress=_progress(args), outputs=outputs))
+        if done is None:
+            return 130
+        results, timings = done
+        staged = write_report(results, outputs.start(), timings, figures=spec.figures)
+        outputs.commit()
+    written = {"report": outputs.final(staged["report"]), "figures": [outputs.final(f) for f in staged["figures"]]}
     if args.json:
         print_json(summary(results, outdir, written, timings))
         return 0

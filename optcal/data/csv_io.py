@@ -141,7 +141,7 @@ class ColumnMapping:
 
 def load_mapping(path) -> ColumnMapping:
     """Read a :class:`ColumnMapping` from a YAML file (keys at top level or under ``mapping:``)."""
-    from ..model.robot_file import safe_load_yaml
+    from ..io_yaml import safe_load_yaml
 
     try:
         data = safe_load_yaml(path, "column mapping file")

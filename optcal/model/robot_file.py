@@ -1,7 +1,7 @@
 """Read and write robot files (SPEC section 1) with strict validation.
 
-Only a safe YAML loader is used (no Python objects, no expressions); duplicated keys are
-errors. Every message names the file, the joint (1-based) and the field.
+Files are parsed by optcal's one safe YAML loader (:mod:`optcal.io_yaml`: YAML 1.2 numbers,
+no Python objects, duplicated keys and alias bombs refused). Every message names the file, the joint (1-based) and the field.
 """
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import numpy as np
 import yaml
 
 from ..errors import ModelError, OptcalWarning, where
-from ..io_read import read_text
+from ..io_yaml import safe_load_yaml
 from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, Frame, Joint, Robot
 
 KIND = "robot file"
@@ -21,45 +21,10 @@ TOP_KEYS = ("name", "convention", "units", "joints", "base", "tool")
 JOINT_KEYS = ("type", "d", "theta", "a", "alpha", "beta", "limits")
 FRAME_KEYS = ("xyz", "rpy")
 MAX_JOINTS = 64
+MAX_REACH_M = 100.0
+"""Largest sum of the link lengths ``|d| + |a|`` and the base/tool offsets, in metres. No serial
+arm or gantry reaches that far; a file declared in m beyond it most likely holds mm values."""
 _DEG = math.pi / 180.0
-
-
-class _UniqueKeySafeLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicated mapping keys."""
-
-
-def _construct_mapping(loader, node, deep=False):
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicated key '{key}'", key_node.start_mark)
-        seen.add(key)
-    return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
-
-
-_UniqueKeySafeLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-def safe_load_yaml(path, kind: str):
-    """Parse a YAML file safely; errors become one line naming ``kind`` and file.
-
-    Raises
-    ------
-    OptcalError subclass (ModelError for robot files)
-    """
-    from ..errors import ProblemError
-
-    err = ModelError if kind == KIND else ProblemError
-    text = read_text(path, kind, err)
-    try:
-        return yaml.load(text, Loader=_UniqueKeySafeLoader)  # noqa: S506 - SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        line = f", line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise err(f"{kind} '{path}'{line}: malformed YAML ({problem})") from None
 
 
 _EXPONENT_LITERAL = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
@@ -183,7 +148,19 @@ def parse_robot(data, path="<robot>") -> Robot:
     parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
     base = _frame(data["base"], path, "base", angle) if data.get("base") is not None else None
     tool = _frame(data["tool"], path, "tool", angle) if data.get("tool") is not None else None
+    _check_reach(parsed, base, tool, units["length"], path)
     return Robot(name.strip(), conv, units["length"], units["angle"], parsed, base, tool, str(path))
+
+
+def _check_reach(joints, base, tool, length_unit, path) -> None:
+    """ModelError when the arm is longer than :data:`MAX_REACH_M` (mm values in an m file)."""
+    reach = sum(abs(j.d) + abs(j.a) for j in joints)
+    reach += sum(math.hypot(*f.xyz) for f in (base, tool) if f is not None)
+    limit = MAX_REACH_M * (1000.0 if length_unit == "mm" else 1.0)
+    if reach > limit:
+        raise ModelError(f"{where(KIND, path, field='units.length')}: the link lengths add up to "
+                         f"{reach:.6g} {length_unit}, more than {limit:g} {length_unit} "
+                         f"({MAX_REACH_M:g} m); are the values in {'mm' if length_unit == 'm' else 'another unit'}?")
 
 
 def load_robot(path) -> Robot:

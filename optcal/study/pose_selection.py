@@ -382,10 +382,13 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
         What ``results.json`` holds.
     """
     from .executors import make_executor
+    from .output_set import OutputSet
+    from .runner import study_inputs
 
     start = time.perf_counter()
     study = parse_pose_selection(doc, problem_path, trials)
     outdir = Path(outdir)
+    outputs = OutputSet(outdir, [problem_path, *study_inputs(study["specs"][0])])
     own = executor is None
     if own:
         executor = make_executor(n_tasks=study["specs"][0].trials * len(study["counts"]))
@@ -396,15 +399,18 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
         if own:
             executor.close()
     results = combine(study, per_method, indices, problem_path)
-    write_json_atomic(outdir / "results.json", results)
-    figures = []
-    if study["figures"]:
-        write_bytes_atomic(outdir / "figures" / FIGURE, plot_pose_selection(results))
-        figures.append(FIGURE)
-    write_text_atomic(outdir / "report.md", render_report(results, figures))
-    write_json_atomic(outdir / "timings.json", {"elapsed_s": time.perf_counter() - start,
-                                                "executor": getattr(executor, "name", "?"),
-                                                "workers": int(getattr(executor, "workers", 1))})
+    with outputs:
+        stage = outputs.start()
+        write_json_atomic(stage / "results.json", results)
+        figures = []
+        if study["figures"]:
+            write_bytes_atomic(stage / "figures" / FIGURE, plot_pose_selection(results))
+            figures.append(FIGURE)
+        write_text_atomic(stage / "report.md", render_report(results, figures))
+        write_json_atomic(stage / "timings.json", {"elapsed_s": time.perf_counter() - start,
+                                                   "executor": getattr(executor, "name", "?"),
+                                                   "workers": int(getattr(executor, "workers", 1))})
+        outputs.commit()
     return results
 
 

@@ -582,8 +582,11 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     ------
     ProblemError, DataError, ModelError, SolverError
     """
+    from .output_set import OutputSet
+
     start = time.perf_counter()
     spec = parse_real_study(doc, problem_path)
+    outputs = OutputSet(outdir, [problem_path, spec.robot_path, spec.data_path])
     nominal = load_robot(spec.robot_path)
     data = read_data(spec, nominal)
     if spec.initial_frames == "hand_eye":
@@ -639,15 +642,17 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     from ..cli.common import to_jsonable
 
     results = to_jsonable(results)
-    outdir = Path(outdir)
-    write_json_atomic(outdir / "results.json", results)  # no wall time inside: bit-identical reruns
-    write_json_atomic(outdir / "timings.json", {"time_s": time.perf_counter() - start})
-    write_text_atomic(outdir / "report.md", render_report(results, nominal))
     from ..report.figures import plot_real_data
 
-    png = plot_real_data(results, 1000.0 if nominal.length_unit == "m" else 1.0)
-    if png is not None:
-        write_bytes_atomic(outdir / "figures" / "heldout_position_error.png", png)
+    with outputs:
+        stage = outputs.start()
+        write_json_atomic(stage / "results.json", results)  # no wall time inside: bit-identical reruns
+        write_json_atomic(stage / "timings.json", {"time_s": time.perf_counter() - start})
+        write_text_atomic(stage / "report.md", render_report(results, nominal))
+        png = plot_real_data(results, 1000.0 if nominal.length_unit == "m" else 1.0)
+        if png is not None:
+            write_bytes_atomic(stage / "figures" / "heldout_position_error.png", png)
+        outputs.commit()
     return results
 
 

@@ -9,9 +9,15 @@ from the journal equals the one computed.
 
 Journal (``OUTDIR/journal/``)
     ``meta.json`` names the study fingerprint (:attr:`StudySpec.fingerprint`); every finished
-    chunk of trials is written atomically as ``c<case>-t<first>-<last>.json``. An interrupted
-    run keeps these files; ``resume=True`` reads them (if the fingerprint matches) and runs only
-    the missing trials. A fresh run clears the journal first.
+    chunk of trials is written atomically as ``c<case>-t<first>-<last>.json`` and carries the
+    fingerprint and a checksum of its records. An interrupted run keeps these files;
+    ``resume=True`` reads them and runs only the missing trials, and refuses (naming it) a chunk
+    whose fingerprint or checksum does not match. A fresh run clears the journal first.
+
+Outputs
+    ``results.json`` and ``timings.json`` (and the caller's report and figures) are staged and
+    swapped in when the study has finished (:mod:`optcal.study.output_set`), so a study that
+    fails late leaves the previous results of its folder as they were.
 
 Reproducibility
     ``results.json`` is built from the records sorted by (case, trial); it holds no wall times,
@@ -31,6 +37,7 @@ import numpy as np
 from .. import __version__
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
+from ..io_read import read_text
 from .schema import StudySpec
 from .simulate import position_errors, simulate_trial
 from .stats import error_summary, mean_curve, parameter_stats, summarize
@@ -234,7 +241,15 @@ def run_chunk(spec: StudySpec, chunk) -> list:
 # ---- journal ---------------------------------------------------------------------------------
 
 class Journal:
-    """Finished trials of a study under ``OUTDIR/journal`` (see the module docstring)."""
+    """Finished trials of a study under ``OUTDIR/journal`` (see the module docstring).
+
+    A chunk file holds ``{"format", "fingerprint", "checksum", "records"}``: the study's
+    :attr:`~optcal.study.schema.StudySpec.fingerprint` (problem, robot, data, settings and the
+    seeds every trial's seeds derive from) and the SHA-256 of its records, so :meth:`load`
+    refuses, naming the file, a chunk of another study, a hand-edited one or a foreign file.
+    """
+
+    FORMAT = 2
 
     def __init__(self, outdir, spec: StudySpec):
         self.dir = Path(outdir) / JOURNAL
@@ -243,43 +258,78 @@ class Journal:
     def _chunk_files(self):
         return sorted(self.dir.glob("c*-t*.json")) if self.dir.is_dir() else []
 
+    def _refuse(self, f, why):
+        raise ProblemError(f"--resume: journal chunk '{f}' {why}; run without --resume (it starts "
+                           f"afresh) or use another -o")
+
     def clear(self) -> None:
-        for f in self._chunk_files():
-            f.unlink()
-        meta = self.dir / "meta.json"
-        if meta.exists():
-            meta.unlink()
+        for f in self._chunk_files() + [self.dir / "meta.json"]:
+            if f.is_symlink() or (f.exists() and not f.is_file()):
+                raise ProblemError(f"output folder '{self.dir.parent}': '{JOURNAL}/{f.name}' is not a "
+                                   f"regular file; remove it or choose another -o")
+            f.unlink(missing_ok=True)
 
     def start(self) -> None:
         write_json_atomic(self.dir / "meta.json", {"fingerprint": self.spec.fingerprint,
                                                    "optcal": __version__, "problem": self.spec.name})
 
     def load(self) -> dict:
-        """``{(case, trial): record}`` of a previous run of the same study."""
+        """``{(case, trial): record}`` of a previous run of the same study.
+
+        Raises
+        ------
+        ProblemError
+            The journal belongs to another problem or settings, or a chunk is unreadable, of
+            another study, or modified (its checksum does not match).
+        """
         meta = self.dir / "meta.json"
-        if not meta.exists():
-            return {}
-        try:
-            info = json.loads(meta.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return {}
-        if info.get("fingerprint") != self.spec.fingerprint:
-            raise ProblemError(f"--resume: '{self.dir}' holds trials of a different problem or "
-                               f"settings; run without --resume (it starts afresh) or use another -o")
-        out = {}
-        for f in self._chunk_files():
+        chunks = self._chunk_files()
+        if meta.exists():
             try:
-                records = json.loads(f.read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                continue  # written atomically, so only a foreign file can be unreadable
-            for r in records:
+                info = json.loads(read_text(meta, "journal file", ProblemError, limit=2**20))
+            except ValueError:
+                info = None
+            if not isinstance(info, dict) or info.get("fingerprint") != self.spec.fingerprint:
+                raise ProblemError(f"--resume: '{self.dir}' holds trials of a different problem or "
+                                   f"settings; run without --resume (it starts afresh) or use another -o")
+        out = {}
+        for f in chunks:
+            for r in self._read_chunk(f):
                 out[(int(r["case"]), int(r["trial"]))] = r
         return out
+
+    def _read_chunk(self, f) -> list:
+        try:
+            doc = json.loads(read_text(f, "journal chunk", ProblemError))
+        except ValueError:
+            self._refuse(f, "is not valid JSON")
+        if not isinstance(doc, dict) or doc.get("format") != self.FORMAT or "records" not in doc:
+            self._refuse(f, "is not a journal chunk of this optcal version")
+        if doc.get("fingerprint") != self.spec.fingerprint:
+            self._refuse(f, "belongs to another problem, settings or seeds (fingerprint differs)")
+        records = doc["records"]
+        if doc.get("checksum") != _checksum(records):
+            self._refuse(f, "was modified after it was written (checksum differs)")
+        for r in records:
+            if not (isinstance(r, dict) and isinstance(r.get("case"), int) and isinstance(r.get("trial"), int)
+                    and 0 <= r["case"] < len(self.spec.cases) and r["trial"] >= 0):
+                self._refuse(f, "holds a trial that is not of this study")
+        return records
 
     def write(self, records) -> None:
         c = records[0]["case"]
         first, last = records[0]["trial"], records[-1]["trial"]
-        write_json_atomic(self.dir / f"c{c:03d}-t{first:07d}-{last:07d}.json", records)
+        write_json_atomic(self.dir / f"c{c:03d}-t{first:07d}-{last:07d}.json",
+                          {"format": self.FORMAT, "fingerprint": self.spec.fingerprint,
+                           "checksum": _checksum(records), "records": records})
+
+
+def _checksum(records) -> str:
+    """SHA-256 of the canonical JSON of ``records``."""
+    import hashlib
+
+    text = json.dumps(records, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 # ---- running ---------------------------------------------------------------------------------
@@ -299,7 +349,8 @@ def chunk_tasks(tasks, n_workers: int, max_chunk: int = 25) -> list:
     return chunks
 
 
-def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False):
+def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False,
+              outputs=None):
     """Run (or resume) a study and write ``results.json`` and ``timings.json`` under ``outdir``.
 
     Parameters
@@ -312,6 +363,10 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
         Keep the trials of the journal and run only the missing ones.
     progress : bool
         Show a tqdm progress bar on stderr.
+    outputs : OutputSet, optional
+        Stage ``results.json`` and ``timings.json`` in this set and leave the commit to the
+        caller (who adds the report). Default: a set of ``outdir`` committed here; either way the
+        previous results of ``outdir`` are replaced only when the study has finished.
 
     Returns
     -------
@@ -329,7 +384,12 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
 
     from .executors import make_executor
 
+    from .output_set import OutputSet
+
     outdir = Path(outdir)
+    own_outputs = outputs is None
+    if own_outputs:
+        outputs = OutputSet(outdir, study_inputs(spec))
     journal = Journal(outdir, spec)
     done = journal.load() if resume else {}
     own_executor = executor is None
@@ -340,8 +400,6 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
         prepare()
     if not resume:
         journal.clear()
-    for stale in ("results.json", "timings.json"):  # never leave results of an earlier run beside new trials
-        (outdir / stale).unlink(missing_ok=True)
     journal.start()
     all_tasks = [(c, t) for c in range(len(spec.cases)) for t in range(spec.trials)]
     tasks = [t for t in all_tasks if t not in done]
@@ -377,9 +435,20 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
     records = [done[t] for t in all_tasks]
     results = aggregate(spec, records)
     timings = timing_summary(spec, records, elapsed, executor, len(tasks))
-    write_json_atomic(outdir / "results.json", results)
-    write_json_atomic(outdir / "timings.json", timings)
+    stage = outputs.start()
+    write_json_atomic(stage / "results.json", results)
+    write_json_atomic(stage / "timings.json", timings)
+    if own_outputs:
+        outputs.commit()
     return results, timings
+
+
+def study_inputs(spec: StudySpec) -> list:
+    """The files a study reads (problem, robot, measurement file), for the output checks."""
+    files = [spec.path, spec.robot.source]
+    if spec.measured is not None:
+        files.append(spec.measured.source)
+    return [f for f in files if f]
 
 
 # ---- aggregation -----------------------------------------------------------------------------

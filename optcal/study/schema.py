@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import DataError, ModelError, ProblemError, where
 from ..model import ParameterLayout, load_robot
 from ..model.layout import is_angle, split_name
-from ..model.robot_file import safe_load_yaml
+from ..io_yaml import safe_load_yaml
 from ..problem.backends import BACKENDS
 from ..problem.formulation import KINDS as FORMULATIONS
 from ..problem.formulation import LAMBDA_METHODS as LAMBDA_WORDS
@@ -262,8 +262,11 @@ class StudySpec:
 
     @cached_property
     def fingerprint(self) -> str:
-        """SHA-256 of everything that determines the results (not the trial count)."""
-        spec = replace(self, trials=0, path="")
+        """SHA-256 of everything that determines the results: the problem, the robot, the data,
+        the settings and the seeds from which every trial's seeds derive (not the trial count,
+        and no file path, so a run from another working directory has the same fingerprint)."""
+        measured = None if self.measured is None else replace(self.measured, source="")
+        spec = replace(self, trials=0, path="", robot=self.robot.replace(source=None), measured=measured)
         return hashlib.sha256(repr(spec).encode("utf-8")).hexdigest()
 
     def with_trials(self, trials: int) -> "StudySpec":

@@ -79,11 +79,11 @@ class InterruptAfter(SerialExecutor):
 def test_interrupt_keeps_finished_trials_and_resume_is_identical(problem, serial, tmp_path):
     spec = load_problem(problem)
     assert len(chunk_tasks([(0, t) for t in range(6)], 1)) == 3  # chunks of 2 trials
-    (tmp_path / "results.json").write_text("{}")  # of an earlier run: must not survive beside new trials
+    (tmp_path / "results.json").write_text("{}")  # of an earlier run: kept until the new one finishes
     with pytest.raises(StudyInterrupted) as exc:
         run_study(spec, tmp_path, executor=InterruptAfter(2))
     assert (exc.value.done, exc.value.total) == (4, 6)
-    assert not (tmp_path / "results.json").exists()
+    assert (tmp_path / "results.json").read_text() == "{}"  # issue 12: replaced only by a finished run
     assert len(list((tmp_path / "journal").glob("c*-t*.json"))) == 2
     _, timings = run_study(spec, tmp_path, executor=SerialExecutor(), resume=True)
     assert timings["trials_run"] == 2
