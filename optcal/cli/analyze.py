@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..analysis.redundancy import analyze
 from ..errors import ProblemError
+from ..limits import MAX_POSES, MAX_SEED, check_count
 from ..model import load_robot
 from .common import format_table, print_json
 
@@ -96,8 +97,8 @@ def _print_report(out: dict) -> None:
 
 
 def run(args) -> int:
-    if args.poses < 1:
-        raise ProblemError(f"option --poses: expected a positive number of poses, got {args.poses}")
+    check_count(args.poses, "--poses", MAX_POSES, ProblemError)
+    check_count(args.seed, "--seed", MAX_SEED, ProblemError, minimum=0)
     if args.rtol is not None and not (0.0 < args.rtol < 1.0):
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
     robot = load_robot(args.robot)

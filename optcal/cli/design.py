@@ -16,6 +16,7 @@ from ..analysis.design import design_poses, median_indices, random_baseline
 from ..analysis.observability import INDEX_NAMES, check_index_name
 from ..data.poses_csv import read_poses_csv, write_poses_csv
 from ..errors import ProblemError
+from ..limits import MAX_CANDIDATES, MAX_RANDOM_SETS, MAX_SEED
 from ..model import ParameterLayout, load_robot
 from .common import format_table, print_json
 
@@ -48,7 +49,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", metavar="POSES.csv", help="pose file to write")
 
 
-def _number(option: str, text, kind=float, minimum=None):
+def _number(option: str, text, kind=float, minimum=None, maximum=None):
     """Parse one option value; :class:`ProblemError` naming the option otherwise."""
     try:
         v = kind(text)
@@ -59,6 +60,8 @@ def _number(option: str, text, kind=float, minimum=None):
         raise ProblemError(f"option {option}: expected a finite number, got {text!r}")
     if minimum is not None and v < minimum:
         raise ProblemError(f"option {option}: expected at least {minimum}, got {text!r}")
+    if maximum is not None and v > maximum:
+        raise ProblemError(f"option {option}: expected at most {maximum}, got {text!r}")
     return v
 
 
@@ -80,14 +83,14 @@ def _options(args) -> dict:
         v = [_number("--box", t) for t in args.box]
         box = (v[:3], v[3:])
     return {
-        "count": _number("--count", args.count, int, 1),
-        "candidates": _number("--candidates", args.candidates, int, 1)
+        "count": _number("--count", args.count, int, 1, MAX_CANDIDATES),
+        "candidates": _number("--candidates", args.candidates, int, 1, MAX_CANDIDATES)
         if args.candidates is not None else DEFAULT_CANDIDATES,
-        "seed": _number("--seed", args.seed, int, 0),
+        "seed": _number("--seed", args.seed, int, 0, MAX_SEED),
         "margin": _number("--margin", args.margin),
         "reach": tuple(_number("--reach", t) for t in args.reach) if args.reach is not None else None,
         "box": box,
-        "random_sets": _number("--random-sets", args.random_sets, int, 1),
+        "random_sets": _number("--random-sets", args.random_sets, int, 1, MAX_RANDOM_SETS),
     }
 
 
@@ -97,6 +100,8 @@ def run(args) -> int:
     robot = load_robot(args.robot)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
     candidates = read_poses_csv(args.poses, robot) if args.poses is not None else opt["candidates"]
+    if args.poses is not None and len(candidates) > MAX_CANDIDATES:
+        raise ProblemError(f"pose file '{args.poses}': {len(candidates)} poses, at most {MAX_CANDIDATES} candidates")
     sel = design_poses(layout, opt["count"], index=args.index, measure=args.measure, candidates=candidates,
                        seed=opt["seed"], margin=opt["margin"], reach=opt["reach"], box=opt["box"])
     if args.output is not None:

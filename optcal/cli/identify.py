@@ -13,7 +13,9 @@ from __future__ import annotations
 import math
 
 from ..data import load_mapping, read_measurements_csv
+from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
+from ..limits import MAX_ITERATIONS, check_count
 from ..model import ParameterLayout, load_robot, save_robot
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
@@ -77,7 +79,9 @@ def identify(args):
     ms = read_measurements_csv(args.data, robot, mapping)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
     formulation = formulation_from_args(args)
-    max_iter = _number(args.max_iter, "--max-iter", positive=True, integer=True)
+    max_iter = check_count(_number(args.max_iter, "--max-iter", positive=True, integer=True), "--max-iter",
+                           MAX_ITERATIONS, ProblemError)
+    check_pose_count(ms, layout, args.measure)
     solver = get_solver(args.solver)
     problem = CalibrationProblem(layout, ms, args.measure, formulation)
     check_units(problem)

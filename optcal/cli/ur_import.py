@@ -8,17 +8,19 @@ poses of the raw and the written model over random joint vectors.
 """
 from __future__ import annotations
 
-import yaml
-
 from ..data.ur_calibration import (apply_ur_calibration, flange_difference, identifiable_combinations,
                                    largest_parameters, parallel_links, read_ur_calibration, well_conditioned)
-from ..errors import DataError
+from ..errors import DataError, ModelError
+from ..io_yaml import load_yaml_text
+from ..limits import MAX_SAMPLES, MAX_SEED, check_count
 from ..io_atomic import write_text_atomic
 from ..model import dump_robot, load_robot, parse_robot
 from .common import format_table, print_json
 
 HELP = "import a Universal Robots calibration.conf as an equivalent, well-conditioned robot file"
 
+CALIBRATED = "calibrated model"
+"""Name of the built model in messages (it is not a file yet)."""
 POSITION_TOL_M = 1e-12
 """Required flange agreement, metres (1e-9 mm), unless the raw model's own round-off is larger."""
 ROTATION_TOL = 1e-12
@@ -60,7 +62,12 @@ def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int 
               f"{', '.join(map(str, converted)) or '(none)'}\n"
               f"(see optcal/data/ur_calibration.py and docs/real_data.md).")
     text = dump_robot(model, header)
-    written = parse_robot(yaml.safe_load(text), output)
+    try:
+        written = parse_robot(load_yaml_text(text, "robot file", CALIBRATED), CALIBRATED)
+    except ModelError as exc:  # the deltas made an invalid robot: blame the calibration file
+        detail = str(exc).removeprefix(f"robot file '{CALIBRATED}', ")
+        raise DataError(f"UR calibration file '{calibration}': nominal '{nominal_path}' + deltas is not a "
+                        f"valid robot ({detail})") from None
     dpos, drot = flange_difference(raw, written, samples, seed)
     scale = max(abs(v) for j in raw.joints for v in (j.d, j.a))
     pos_tol = max(POSITION_TOL_M / nominal.meters_per_length_unit, 1e-14 * scale)
@@ -86,8 +93,8 @@ def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int 
 
 
 def run(args) -> int:
-    if args.samples < 1:
-        raise DataError(f"--samples: expected a positive number of joint vectors, got {args.samples}")
+    check_count(args.samples, "--samples", MAX_SAMPLES, DataError)
+    check_count(args.seed, "--seed", MAX_SEED, DataError, minimum=0)
     text, report = ur_import(args.calibration, args.nominal, args.output, args.samples, args.seed)
     write_text_atomic(args.output, text)
     if args.json:

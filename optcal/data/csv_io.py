@@ -128,7 +128,9 @@ class ColumnMapping:
         elif "orientation_kind" in data:
             raise DataError(f"{where(MAPPING_KIND, source, field='orientation')}: required with "
                             f"'orientation_kind'")
-        return cls(joints=names("joints"), position=names("position", 3),
+        joints, position = names("joints"), names("position", 3)
+        _check_distinct(source, (("joints", joints), ("position", position), ("orientation", orientation or ())))
+        return cls(joints=joints, position=position,
                    length_unit=choice("length_unit", tuple(LENGTH_UNITS)),
                    joint_unit=choice("joint_unit", tuple(ANGLE_UNITS)), orientation=orientation,
                    orientation_kind=kind, orientation_unit=choice("orientation_unit", tuple(ANGLE_UNITS), "rad"),
@@ -137,6 +139,18 @@ class ColumnMapping:
     def columns(self) -> tuple:
         """Every column the mapping reads."""
         return self.joints + self.position + (self.orientation or ())
+
+
+def _check_distinct(source, groups) -> None:
+    """DataError naming the mapping field when a column is named twice (one column, one quantity)."""
+    first = {}
+    for key, cols in groups:
+        for c in cols:
+            if c in first:
+                other = "" if first[c] == key else f" (also in '{first[c]}')"
+                raise DataError(f"{where(MAPPING_KIND, source, field=key)}: column '{c}' is named twice"
+                                f"{other}; each column holds one quantity")
+            first[c] = key
 
 
 def load_mapping(path) -> ColumnMapping:
@@ -165,7 +179,8 @@ def spec_mapping(robot, header, source: str = "<csv>") -> ColumnMapping:
     required = [f"q{i}" for i in range(1, n + 1)] + ["x", "y", "z"]
     for c in required:
         if c not in cols:
-            raise DataError(f"{where(KIND, source, field=c)}: missing column (header: {', '.join(header)})")
+            raise DataError(f"{where(KIND, source, field=c)}: missing column (SPEC section 3 needs "
+                            f"{', '.join(required)}; the header has {len(header)} columns)")
     sets = {"rotvec": ("rx", "ry", "rz"), "quaternion": ("qw", "qx", "qy", "qz")}
     present = {k: [c for c in v if c in cols] for k, v in sets.items()}
     full = [k for k, v in sets.items() if len(present[k]) == len(v)]
@@ -240,7 +255,7 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
     for c in mapping.columns():
         if c not in header:
             raise DataError(f"{where(KIND, path, field=c)}: missing column named by the "
-                            f"{MAPPING_KIND} '{mapping.source}' (header: {', '.join(header)})")
+                            f"{MAPPING_KIND} '{mapping.source}' (the header has {len(header)} columns)")
     vals = _parse(rows, header, path, list(mapping.columns()))
     n = robot.n_joints
     length = LENGTH_UNITS[mapping.length_unit] / robot.meters_per_length_unit  # robot units per file unit

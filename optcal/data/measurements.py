@@ -163,3 +163,24 @@ def simulate_measurements(layout, q, dp, *, rotations: bool = True, position_noi
         if rotation_noise:
             rot = rot @ Rotation.from_rotvec(rng.normal(0.0, rotation_noise, (len(q), 3))).as_matrix()
     return MeasurementSet(q, pos, rot, source=source)
+
+
+def check_pose_count(ms: MeasurementSet, layout, measure: str) -> None:
+    """DataError naming the measurement file when its poses give fewer equations than parameters.
+
+    Parameters
+    ----------
+    ms : MeasurementSet
+    layout : ParameterLayout
+        The parameters to identify (``layout.n`` of them).
+    measure : {'position', 'pose'}
+        3 or 6 equations per pose.
+    """
+    from ..errors import DataError, where
+
+    rows = 3 if measure == "position" else 6
+    m = len(ms.q)
+    if m * rows < layout.n:
+        raise DataError(f"{where('measurement file', ms.source)}: {m} poses x {rows} {measure} rows = "
+                        f"{m * rows} equations < {layout.n} parameters of robot file "
+                        f"'{layout.robot.source}' (use at least {-(-layout.n // rows)} poses)")

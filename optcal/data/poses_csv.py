@@ -104,7 +104,7 @@ def parse_joint_rows(rows: list[list[str]], robot: Robot, path=None, *, kind: st
     for name in joint_columns(robot):
         if name not in header:
             raise DataError(f"{where(kind, path, field=name)}: missing column (the robot has "
-                            f"{robot.n_joints} joints; header has {', '.join(header)})")
+                            f"{robot.n_joints} joints; the header has {len(header)} columns)")
         cols.append(header.index(name))
     data = [(r, row) for r, row in enumerate(rows[1:], start=1) if row]
     if not data:

@@ -118,6 +118,13 @@ class URCalibration:
 
 # ---- reading -------------------------------------------------------------------------------
 
+MAX_DELTA = 1e4
+"""Largest magnitude of a delta (m or rad). Real deltas of nearly parallel UR links reach hundreds
+of metres (robot B: ``d2 = +303 m``); 1e4 leaves room and keeps the raw model finite."""
+MAX_BYTES = 2**20
+"""Largest calibration file read (1 MiB; a real one is about 1 KiB)."""
+
+
 def _loc(path, line=None, key=None) -> str:
     parts = [f"{KIND} '{path}'"]
     if line is not None:
@@ -144,6 +151,9 @@ def _parse_list(value: str, path, line: int, key: str) -> tuple[float, ...]:
             v = None
         if v is None or not math.isfinite(v):
             raise DataError(f"{_loc(path, line, key)}, value {k}: expected a finite number, got {text!r}")
+        if abs(v) > MAX_DELTA:
+            raise DataError(f"{_loc(path, line, key)}, value {k}: |{v:g}| is larger than {MAX_DELTA:g} "
+                            f"(m or rad); not a controller calibration")
         out.append(v)
     return tuple(out)
 
@@ -213,7 +223,7 @@ def parse_ur_calibration(text: str, path="<calibration.conf>") -> URCalibration:
 
 def read_ur_calibration(path) -> URCalibration:
     """Read a controller ``calibration.conf`` (see :func:`parse_ur_calibration`)."""
-    return parse_ur_calibration(read_text(path, KIND), path)
+    return parse_ur_calibration(read_text(path, KIND, limit=MAX_BYTES), path)
 
 
 # ---- the raw controller model --------------------------------------------------------------

@@ -91,6 +91,7 @@ class GaussNewtonSolver(Solver):
 
     name = "gauss-newton"
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
+    EXTRA_OPTIONS = ("rcond",)  # extra= keys it reads (checked by problem files)
 
     def _solve(self, problem, options, recorder):
         rcond = float(options.extra.get("rcond", DEFAULT_RCOND))

@@ -42,6 +42,7 @@ class LevenbergMarquardtSolver(Solver):
 
     name = "levenberg-marquardt"
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
+    EXTRA_OPTIONS = ("mu0",)  # extra= keys it reads (checked by problem files)
 
     def _solve(self, problem, options, recorder):
         space = ScaledSpace(problem)

@@ -54,6 +54,7 @@ class PaperSolver(Solver):
 
     name = "paper"
     supports = frozenset({"full", "reduced"})
+    EXTRA_OPTIONS = ("jacobian",)  # extra= keys it reads (checked by problem files)
 
     def _solve(self, problem, options, recorder):
         mode = options.extra.get("jacobian", "nominal")

@@ -36,6 +36,7 @@ class ScipySolver(Solver):
 
     name = "scipy"
     supports = frozenset({"full", "reduced", "constrained", "regularized", "bounded"})
+    EXTRA_OPTIONS = ("method",)  # extra= keys it reads (checked by problem files)
     requires = ("scipy",)
     STATUS_MAP = STATUS_MAP
 

@@ -183,8 +183,11 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
         except OptcalError:
             analysis = None
     before_vec = position_errors(spec, layout.nominal_kinematic, data.validation)
+    _check_finite_data(spec, case, trial, data, before_vec)
     history = trial < spec.history_trials
     entries = [_solve_entry(ctx, e, data, analysis, history) for e in spec.grid]
+    for k, e in enumerate(entries):
+        _check_finite_entry(spec, case, trial, spec.grid[k], e)
     record = {"case": int(case_index), "trial": int(trial),
               "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
               "true_combinations": None,
@@ -215,6 +218,31 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     for e in entries:
         e.pop("_vectors", None)
     return _clean(record)
+
+
+def _trial_error(spec, case, trial, fieldname, what) -> ProblemError:
+    return ProblemError(f"problem file '{spec.path}', field '{fieldname}': {what} are not finite in "
+                        f"trial {trial} (case {case.label}); use smaller values")
+
+
+def _check_finite_data(spec, case, trial, data, before_vec) -> None:
+    """ProblemError at the first trial whose simulated data are not finite, naming the field."""
+    if data.dp_true is not None and not np.all(np.isfinite(data.dp_true)):
+        raise _trial_error(spec, case, trial, "true_errors", "the true errors")
+    for name, ms in (("calibration", data.calibration), ("validation", data.validation)):
+        arrays = [ms.q, ms.positions] + ([] if ms.rotations is None else [ms.rotations])
+        if not all(np.all(np.isfinite(a)) for a in arrays):
+            raise _trial_error(spec, case, trial, "noise" if spec.measured is None else name,
+                               f"the simulated {name} measurements")
+    if not np.all(np.isfinite(before_vec)):
+        raise _trial_error(spec, case, trial, "true_errors", "the validation errors of the nominal robot")
+
+
+def _check_finite_entry(spec, case, trial, entry, part) -> None:
+    """ProblemError when a grid entry's lambda or errors after calibration overflow."""
+    values = [part.get("lambda", 0.0)] + list((part.get("after") or {}).values())
+    if not all(math.isfinite(v) for v in values if isinstance(v, float)):
+        raise _trial_error(spec, case, trial, "grid", f"the results of entry '{entry.label}' (lambda or errors)")
 
 
 def _clean(obj):

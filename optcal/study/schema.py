@@ -25,6 +25,7 @@ from ..errors import DataError, ModelError, ProblemError, where
 from ..model import ParameterLayout, load_robot
 from ..model.layout import is_angle, split_name
 from ..io_yaml import safe_load_yaml
+from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES, MAX_SEED, MAX_TRIALS, MAX_VALUE
 from ..problem.backends import BACKENDS
 from ..problem.formulation import KINDS as FORMULATIONS
 from ..problem.formulation import LAMBDA_METHODS as LAMBDA_WORDS
@@ -270,8 +271,8 @@ class StudySpec:
         return hashlib.sha256(repr(spec).encode("utf-8")).hexdigest()
 
     def with_trials(self, trials: int) -> "StudySpec":
-        if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-            raise ProblemError(f"--trials: expected an integer >= 1, got {trials!r}")
+        if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_TRIALS:
+            raise ProblemError(f"--trials: expected an integer from 1 to {MAX_TRIALS}, got {trials!r}")
         return replace(self, trials=int(trials))
 
     def stream_seed(self, stream: str) -> list[int]:
@@ -309,6 +310,8 @@ class _Ctx:
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
             self.fail(fieldname, f"expected a finite number, got {_show(value)}")
         v = float(value)
+        if abs(v) > MAX_VALUE:
+            self.fail(fieldname, f"|{v:g}| is larger than {MAX_VALUE:g}; check the units")
         if lo is not None and (v <= lo if lo_open else v < lo):
             self.fail(fieldname, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {_show(value)}")
         if hi is not None and v > hi:
@@ -508,7 +511,7 @@ def _poses(ctx, data, fieldname, robot, default_count) -> PoseSource:
         return PoseSource(count=default_count)
     ctx.mapping(data, fieldname, ("count", "sampler", "seed", "margin", "file", "index", "candidates", "vary"))
     sampler = ctx.choice(data.get("sampler", "uniform"), f"{fieldname}.sampler", SAMPLERS)
-    seed = ctx.integer(data["seed"], f"{fieldname}.seed", lo=0) if "seed" in data else None
+    seed = ctx.integer(data["seed"], f"{fieldname}.seed", lo=0, hi=MAX_SEED) if "seed" in data else None
     margin = ctx.number(data.get("margin", 0.0), f"{fieldname}.margin", lo=0.0, hi=0.49)
     vary = ctx.boolean(data.get("vary", True), f"{fieldname}.vary")
     poses = index = None
@@ -521,12 +524,12 @@ def _poses(ctx, data, fieldname, robot, default_count) -> PoseSource:
     else:
         if "file" in data:
             ctx.fail(f"{fieldname}.file", f"only the csv sampler reads a file (sampler is {sampler})")
-        count = ctx.integer(data.get("count", default_count), f"{fieldname}.count", lo=1, hi=1_000_000)
+        count = ctx.integer(data.get("count", default_count), f"{fieldname}.count", lo=1, hi=MAX_POSES)
     if sampler == "design":
         if "index" not in data:
             ctx.fail(f"{fieldname}.index", "missing (the design sampler needs an index, e.g. O1)")
         index = ctx.string(data["index"], f"{fieldname}.index")
-        candidates = ctx.integer(data.get("candidates", 1000), f"{fieldname}.candidates", lo=count)
+        candidates = ctx.integer(data.get("candidates", 1000), f"{fieldname}.candidates", lo=count, hi=MAX_CANDIDATES)
     else:
         for key in ("index", "candidates"):
             if key in data:
@@ -579,9 +582,30 @@ def _check_solver(ctx, name, fieldname, formulation) -> str:
     return name
 
 
+def _check_options(ctx, name, options, fieldname) -> None:
+    """Refuse ``options`` the solver ``name`` does not read, or values it would refuse."""
+    from ..errors import SolverError
+    from ..solvers import solver_class
+    from ..solvers.base import parse_extra
+
+    cls = solver_class(name)
+    declared = {**getattr(cls, "COMMON_OPTIONS", {}), **getattr(cls, "QP_OPTIONS", {}), **getattr(cls, "OPTIONS", {})}
+    known = sorted(set(declared) | set(getattr(cls, "EXTRA_OPTIONS", ())))
+    for key in options:
+        if key not in known:
+            ctx.fail(_join(fieldname, _text(key)), f"unknown option of solver '{name}' (known: "
+                                                   f"{', '.join(known) or 'none'})")
+    try:
+        parse_extra(name, {k: v for k, v in options.items() if k in declared}, declared)
+    except SolverError as exc:
+        ctx.fail(fieldname, str(exc).splitlines()[0])
+
+
 def _grid(ctx, data, layout) -> tuple:
     if not isinstance(data, list) or not data:
         ctx.fail("grid", f"expected a non-empty list of {{formulation, solver}} entries, got {_show(data)}")
+    if len(data) > MAX_LIST:
+        ctx.fail("grid", f"{len(data)} entries, at most {MAX_LIST}")
     entries, labels = [], set()
     for i, item in enumerate(data, start=1):
         fld = f"grid[{i}]"
@@ -614,8 +638,10 @@ def _grid(ctx, data, layout) -> tuple:
         loss = ctx.choice(item.get("loss", "linear"), f"{fld}.loss", LOSSES)
         loss_scale = ctx.number(item.get("loss_scale", 1.0), f"{fld}.loss_scale", lo=0.0, lo_open=True)
         rtol = ctx.number(item["rtol"], f"{fld}.rtol", lo=0.0, lo_open=True) if "rtol" in item else None
-        options = _plain(ctx.mapping(item.get("options", {}), f"{fld}.options",
-                                     tuple(item.get("options", {}) or ())))
+        raw_options = ctx.mapping(item.get("options", {}) or {}, f"{fld}.options", tuple(item.get("options") or ()))
+        for s in solvers:
+            _check_options(ctx, s, raw_options, f"{fld}.options")
+        options = _plain(raw_options)
         base_label = ctx.string(item["label"], f"{fld}.label") if "label" in item else form
         for lam in parsed_lams:
             for s in solvers:
@@ -637,8 +663,8 @@ def _sweep(ctx, data):
     if len(data) != 1:
         ctx.fail("sweep", f"expected exactly one of {', '.join(SWEEPS)}")
     key, values = next(iter(data.items()))
-    if not isinstance(values, list) or not values:
-        ctx.fail(f"sweep.{key}", f"expected a non-empty list, got {_show(values)}")
+    if not isinstance(values, list) or not values or len(values) > MAX_LIST:
+        ctx.fail(f"sweep.{key}", f"expected a list of 1 to {MAX_LIST} values, got {_show(values)}")
     cases = []
     for k, v in enumerate(values):
         fld = f"sweep.{key}[{k}]"
@@ -772,15 +798,15 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     iterations = ctx.integer(doc.get("iterations", 20), "iterations", lo=1, hi=10_000)
     tolerance = (ctx.number(doc["tolerance"], "tolerance", lo=0.0, lo_open=True)
                  if doc.get("tolerance") is not None else None)
-    trials = ctx.integer(doc.get("trials", 1), "trials", lo=1, hi=10_000_000)
-    seed = ctx.integer(doc.get("seed", 0), "seed", lo=0)
+    trials = ctx.integer(doc.get("trials", 1), "trials", lo=1, hi=MAX_TRIALS)
+    seed = ctx.integer(doc.get("seed", 0), "seed", lo=0, hi=MAX_SEED)
     backend = ctx.choice(doc.get("backend", "casadi"), "backend", BACKENDS)
     sweep_key, cases = _sweep(ctx, doc.get("sweep"))
     if sweep_key == "calibration_poses" and measured is not None:
         ctx.fail("sweep.calibration_poses", "not available with measured data")
     report = ctx.mapping(doc.get("report", {}) or {}, "report", ("figures", "history_trials"))
     figures = ctx.boolean(report.get("figures", True), "report.figures")
-    history_trials = ctx.integer(report.get("history_trials", 20), "report.history_trials", lo=0)
+    history_trials = ctx.integer(report.get("history_trials", 20), "report.history_trials", lo=0, hi=MAX_TRIALS)
     analysis = ctx.choice(doc.get("analysis", "study"), "analysis", ANALYSES)
     ref = doc.get("reference") or {}
     if not isinstance(ref, dict):

@@ -248,7 +248,7 @@ def test_pose_csv_values_are_in_robot_units(paper_robot):
 @pytest.mark.parametrize("body, message", [
     ("", "pose file '{p}', row 0: missing header row (expected columns q1, q2, q3, q4, q5, q6)"),
     ("q1,q2,q3,q4,q5\n0,0,0,0,0\n",
-     "pose file '{p}', field 'q6': missing column (the robot has 6 joints; header has q1, q2, q3, q4, q5)"),
+     "pose file '{p}', field 'q6': missing column (the robot has 6 joints; the header has 5 columns)"),
     ("q1,q2,q3,q4,q5,q6\n", "pose file '{p}': no data rows"),
     ("q1,q2,q3,q3,q4,q5,q6\n0,0,0,0,0,0,0\n", "pose file '{p}', field 'q3': duplicate column in the header"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,0,0,0\n",
