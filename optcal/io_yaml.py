@@ -42,7 +42,8 @@ _STR = "tag:yaml.org,2002:str"
 _INT = "tag:yaml.org,2002:int"
 _YAML11_ONLY = (
     (re.compile(r"[-+]?0[0-9]+"), "a YAML 1.1 octal number ({yaml11}) and a YAML 1.2 decimal one"),
-    (re.compile(r"[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?"), "a YAML 1.1 sexagesimal number ({yaml11})"),
+    (re.compile(r"[-+]?[1-9][0-9_]*(:[0-5]?[0-9])+|[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+\.[0-9_]*"),
+     "a YAML 1.1 sexagesimal number ({yaml11})"),
     (re.compile(r"[-+]?[0-9][0-9_]*_[0-9_]*(\.[0-9_]*)?([eE][-+]?[0-9]+)?"), "a YAML 1.1 number with '_'"),
     (re.compile(r"[-+]?0b[01_]+"), "a YAML 1.1 binary number"),
 )

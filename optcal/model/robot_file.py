@@ -158,9 +158,9 @@ def _check_reach(joints, base, tool, length_unit, path) -> None:
     reach += sum(math.hypot(*f.xyz) for f in (base, tool) if f is not None)
     limit = MAX_REACH_M * (1000.0 if length_unit == "mm" else 1.0)
     if reach > limit:
-        hint = "are the values in mm?" if length_unit == "m" else f"({MAX_REACH_M:g} m); is the unit right?"
+        hint = "are the values in mm?" if length_unit == "m" else f"{MAX_REACH_M:g} m, is the unit right?"
         raise ModelError(f"{where(KIND, path, field='units.length')}: the link lengths add up to "
-                         f"{reach:.6g} {length_unit}, more than {limit:g} {length_unit} {hint}")
+                         f"{reach:.6g} {length_unit}, more than {limit:g} {length_unit}; {hint}")
 
 
 def load_robot(path) -> Robot:

@@ -664,7 +664,7 @@ def _sweep(ctx, data):
         ctx.fail("sweep", f"expected exactly one of {', '.join(SWEEPS)}")
     key, values = next(iter(data.items()))
     if not isinstance(values, list) or not values or len(values) > MAX_LIST:
-        ctx.fail(f"sweep.{key}", f"expected a list of 1 to {MAX_LIST} values, got {_show(values)}")
+        ctx.fail(f"sweep.{key}", f"expected a non-empty list (at most {MAX_LIST} values), got {_show(values)}")
     cases = []
     for k, v in enumerate(values):
         fld = f"sweep.{key}[{k}]"

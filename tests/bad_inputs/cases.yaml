@@ -3,7 +3,10 @@
 # that reads that kind of file on it (templates below) and checks: exit status 2, one stderr
 # line naming the file and holding the fragment, no traceback, no output created or changed.
 # Paths are relative to this folder; {file} is the case's file, {out} a fresh output folder
-# that already holds the file 'existing' (which must stay unchanged).
+# that already holds the file 'existing' (which must stay unchanged). {problem_naming_robot} and
+# {problem_naming_mapping} are a problem file (good/problem.yaml) written for the case that names
+# the case's file as its robot or as the column mapping of its measurements (issue 12: robot and
+# mapping files are read by 'run' too).
 commands:
   robot:
     info: [info, "{file}"]
@@ -12,10 +15,12 @@ commands:
     design: [design, "{file}", --count, "25", --candidates, "200", -o, "{out}/existing"]
     export-urdf: [export-urdf, "{file}", -o, "{out}/existing"]
     ur-import: [ur-import, good/ur.conf, --nominal, "{file}", -o, "{out}/existing"]
+    run: [run, "{problem_naming_robot}", -o, "{out}/study", --quiet]
   csv:
     identify: [identify, good/robot.yaml, "{file}", -o, "{out}/existing", --json]
   mapping:
     identify: [identify, good/robot.yaml, good/data.csv, --mapping, "{file}", -o, "{out}/existing"]
+    run: [run, "{problem_naming_mapping}", -o, "{out}/study", --quiet]
   ur:
     ur-import: [ur-import, "{file}", --nominal, ../../yaml_robots/ur10e.yaml, -o, "{out}/existing", --json]
   problem:
@@ -41,6 +46,18 @@ cases:
     robots/missing_theta_j5.yaml: "joint 5, field 'theta': missing"
     robots/python_tag.yaml: "malformed YAML (could not determine a constructor"
     robots/bad_tool_frame.yaml: "field 'tool.xyz': expected a list of 3 numbers, got [0, 0]"
+    # issue 12: YAML 1.1 number forms, alias bombs, nesting, huge integers, keys, units
+    robots/octal_d1.yaml: "field 'joints[1].d': '0615' is a YAML 1.1 octal number (397)"
+    robots/sexagesimal_theta2.yaml: "field 'joints[2].theta': '-1:30' is a YAML 1.1 sexagesimal number (-90)"
+    robots/underscore_a2.yaml: "field 'joints[2].a': '7_05' is a YAML 1.1 number with '_'"
+    robots/billion_laughs.yaml: "aliases expand to more than 100000 values"
+    robots/deep_nesting.yaml: "nested deeper than 64 levels"
+    robots/huge_integer_d4.yaml: "field 'joints[4].d': integer of 5000 digits"
+    robots/mixed_key_types.yaml: "field 'units': key '1' is not a string"
+    robots/recursive_alias.yaml: "recursive alias"
+    robots/duplicated_joint_key_j3.yaml: "malformed YAML (duplicated key 'a')"
+    robots/metres_holding_mm.yaml: "field 'units.length': the link lengths add up to 2295 m, more than 100 m"
+    robots/not_utf8.yaml: "cannot read (not UTF-8 text"
   robot_locked:  # a valid file, but no calibration can identify a joint that never moves
     robots/locked_joint_j5.yaml: "joint 5, field 'limits': the joint never moves"
   csv:
@@ -58,11 +75,19 @@ cases:
     csv/duplicate_column.csv: "field 'x': duplicate column in the header"
     csv/positions_in_metres.csv: "measured positions are 0.001 times the model's"
     csv/quaternion_not_unit_row3.csv: "row 3, field 'qw': quaternion norm 0.905538514 is not 1"
+    csv/one_pose.csv: "1 poses x 3 position rows = 3 equations < 24 parameters"
+    csv/not_utf8.csv: "cannot read (not UTF-8 text"
   mapping:
     mappings/missing_column.yaml: "field 'zz': missing column named by the column mapping"
     mappings/no_units.yaml: "field 'length_unit': required (units are declared, never guessed)"
     mappings/bad_orientation_kind.yaml: "field 'orientation_kind': expected one of rpy, rotvec, quaternion, got 'euler'"
     mappings/wrong_joint_count.yaml: "field 'joints': 5 columns, robot 't' has 6 joints"
+    mappings/repeated_position.yaml: "field 'position': column 'x' is named twice"
+    mappings/duplicate_joint_columns.yaml: "field 'joints': column 'q2' is named twice"
+    mappings/joint_as_position.yaml: "field 'position': column 'x' is named twice (also in 'joints')"
+    mappings/duplicated_key.yaml: "malformed YAML (duplicated key 'length_unit')"
+    mappings/octal_unit.yaml: "field 'joint_unit': '010' is a YAML 1.1 octal number (8)"
+    mappings/billion_laughs.yaml: "aliases expand to more than 100000 values"
   ur:
     ur/truncated.conf: "field 'delta_a': missing in section [mounting]"
     ur/delta_a_five_values.conf: "line 4, field 'delta_a': 5 values, but delta_theta has 6"
@@ -71,6 +96,8 @@ cases:
     ur/missing_delta_d.conf: "field 'delta_d': missing in section [mounting]"
     ur/nan_delta_d.conf: "line 5, field 'delta_d', value 1: expected a finite number, got 'nan'"
     ur/malformed.conf: "missing section [mounting]"
+    ur/huge_delta_d.conf: "line 5, field 'delta_d', value 1: |4e+12| is larger than 10000"
+    ur/not_utf8.conf: "cannot read (not UTF-8 text"
   problem:
     problems/malformed_yaml.yaml: "line 4: malformed YAML"
     problems/python_tag.yaml: "malformed YAML (could not determine a constructor"
@@ -87,3 +114,15 @@ cases:
     problems/zero_trials.yaml: "field 'trials': expected an integer >= 1, got 0"
     problems/count_text.yaml: "field 'calibration.count': expected an integer, got 'thirty'"
     problems/too_few_poses.yaml: "field 'calibration.count': 3 poses x 3 position rows = 9 equations < 24 parameters"
+    problems/octal_seed.yaml: "field 'seed': '0615' is a YAML 1.1 octal number (397)"
+    problems/sexagesimal_count.yaml: "field 'calibration.count': '1:30' is a YAML 1.1 sexagesimal number (90)"
+    problems/huge_integer_seed.yaml: "field 'seed': integer of 5000 digits"
+    problems/deep_nesting.yaml: "nested deeper than 64 levels"
+    problems/billion_laughs.yaml: "aliases expand to more than 100000 values"
+    problems/mixed_option_keys.yaml: "field 'grid[1].options': key '1' is not a string"
+    problems/unknown_grid_option.yaml: "field 'grid[1].options.rcondd': unknown option of solver 'gauss-newton'"
+    problems/huge_noise.yaml: "field 'noise.measurement.half_width': |1e+308| is larger than 1e+09"
+    problems/huge_lambda.yaml: "field 'grid[1].lambda': |1e+308| is larger than 1e+09"
+    problems/huge_trials.yaml: "field 'trials': expected an integer <= 100000"
+    problems/huge_candidates.yaml: "field 'calibration.candidates': expected an integer <= 200000"
+    problems/repeated_mapping_columns.yaml: "field 'position': column 'x' is named twice"

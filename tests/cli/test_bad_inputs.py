@@ -1,4 +1,4 @@
-"""The bad-input corpus (issue 7 item 1): every CLI command on every case.
+"""The bad-input corpus (issues 7 and 12): every CLI command that reads a kind of file on every case.
 
 Each case must give exit status 2 and exactly one stderr line that names the file and holds
 the expected fragment (``tests/bad_inputs/cases.yaml``), no traceback, and no output file
@@ -38,13 +38,28 @@ def test_corpus_size():
             assert (HERE / file).is_file(), file
 
 
+def _problem_naming(file, tmp_path, role) -> Path:
+    """good/problem.yaml, rewritten to name ``file`` as its robot or its measurements' mapping."""
+    doc = yaml.safe_load((HERE / "good" / "problem.yaml").read_text())
+    doc["robot"] = str(HERE / ("good/robot.yaml" if role == "mapping" else file))
+    if role == "mapping":
+        for key in ("true_errors", "noise", "validation"):
+            doc.pop(key)
+        doc["calibration"] = {"measurements": {"file": str(HERE / "good" / "data.csv"), "mapping": str(HERE / file)}}
+    path = tmp_path / f"problem_naming_{role}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
 @pytest.mark.parametrize("file,fragment,template", list(_cases()))
 def test_bad_input(tmp_path, monkeypatch, capsys, file, fragment, template):
     monkeypatch.chdir(HERE)
     out = tmp_path / "out"
     out.mkdir()
     (out / "existing").write_text(SENTINEL)
-    argv = [a.format(file=file, out=out) for a in template]
+    names = {f"problem_naming_{role}": _problem_naming(file, tmp_path, role)
+             for role in ("robot", "mapping") if f"{{problem_naming_{role}}}" in template}
+    argv = [a.format(file=file, out=out, **names) for a in template]
     code = main(argv)
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()

@@ -97,4 +97,4 @@ def test_bad_problem_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys):
     assert "file not found" in capsys.readouterr().err
     good = write_problem(tmp_path, name="good.yaml")
     assert main(["run", str(good), "-o", str(out), "--trials", "0"]) == 2
-    assert "--trials: expected an integer >= 1, got 0" in capsys.readouterr().err
+    assert "--trials: expected an integer from 1 to 100000, got 0" in capsys.readouterr().err

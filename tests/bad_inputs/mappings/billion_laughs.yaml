@@ -1,0 +1,11 @@
+mapping:
+  x0: &a ["q", "q", "q", "q", "q", "q", "q", "q", "q"]
+  x1: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]
+  x2: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]
+  x3: &d [*c, *c, *c, *c, *c, *c, *c, *c, *c]
+  x4: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d]
+  x5: &f [*e, *e, *e, *e, *e, *e, *e, *e, *e]
+  x6: &g [*f, *f, *f, *f, *f, *f, *f, *f, *f]
+  x7: &h [*g, *g, *g, *g, *g, *g, *g, *g, *g]
+  x8: &i [*h, *h, *h, *h, *h, *h, *h, *h, *h]
+  x9: &j [*i, *i, *i, *i, *i, *i, *i, *i, *i]
