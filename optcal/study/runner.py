@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..errors import OptcalError, ProblemError
+from ..errors import DataError, OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from ..io_read import read_text
 from .schema import StudySpec
@@ -168,7 +168,7 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     ctx = _context(spec)
     layout = ctx.layout
     case = spec.cases[case_index]
-    data = simulate_trial(spec, trial, case)
+    data = _simulate(spec, case, trial)
     trial_analysis = None
     if spec.analysis == "trial" or trial == 0:
         try:
@@ -225,15 +225,20 @@ def _trial_error(spec, case, trial, fieldname, what) -> ProblemError:
                         f"trial {trial} (case {case.label}); use smaller values")
 
 
+def _simulate(spec, case, trial):
+    """:func:`simulate_trial`, whose non-finite measurements (a DataError of MeasurementSet) are
+    blamed on the problem file's noise and true errors."""
+    try:
+        return simulate_trial(spec, trial, case)
+    except DataError:
+        raise _trial_error(spec, case, trial, "noise", "the simulated measurements (noise plus the "
+                                                        "true errors' motion)") from None
+
+
 def _check_finite_data(spec, case, trial, data, before_vec) -> None:
     """ProblemError at the first trial whose simulated data are not finite, naming the field."""
     if data.dp_true is not None and not np.all(np.isfinite(data.dp_true)):
         raise _trial_error(spec, case, trial, "true_errors", "the true errors")
-    for name, ms in (("calibration", data.calibration), ("validation", data.validation)):
-        arrays = [ms.q, ms.positions] + ([] if ms.rotations is None else [ms.rotations])
-        if not all(np.all(np.isfinite(a)) for a in arrays):
-            raise _trial_error(spec, case, trial, "noise" if spec.measured is None else name,
-                               f"the simulated {name} measurements")
     if not np.all(np.isfinite(before_vec)):
         raise _trial_error(spec, case, trial, "true_errors", "the validation errors of the nominal robot")
 
