@@ -202,8 +202,9 @@ def load_yaml_text(text: str, kind: str, path, err=None):
         One line naming ``kind``, ``path``, the line and, where known, the field.
     """
     err = err or _error_class(kind)
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)  # checks the characters already
         root = loader.get_single_node()
         if root is None:
             return None
@@ -222,7 +223,8 @@ def load_yaml_text(text: str, kind: str, path, err=None):
     except (ValueError, TypeError, OverflowError) as exc:  # e.g. an explicit !!int tag on text
         raise err(f"{kind} '{path}': malformed YAML ({type(exc).__name__}: {str(exc)[:120]})") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def safe_load_yaml(path, kind: str, err=None):

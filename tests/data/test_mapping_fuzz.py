@@ -1,0 +1,61 @@
+"""Fuzzing column mapping files (issue 12): random mutations of a valid mapping never give
+anything but a valid MeasurementSet read through it or a one-line OptcalError naming a file."""
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from optcal.data import load_mapping, read_measurements_csv
+from optcal.errors import OptcalError
+from optcal.model import load_robot
+
+from ..model.test_robot_fuzz import _mutate, _paths
+
+HERE = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+ROBOT = load_robot(HERE / "robot.yaml")
+MAPPING = {"joints": ["q1", "q2", "q3", "q4", "q5", "q6"], "position": ["x", "y", "z"],
+           "length_unit": "mm", "joint_unit": "deg"}
+COLUMNS = ["q1", "q2", "q3", "q4", "q5", "q6", "x", "y", "z"]
+VALUES = st.one_of(st.none(), st.booleans(), st.integers(-10, 10), st.floats(allow_nan=True),
+                   st.sampled_from(COLUMNS + ["m", "mm", "deg", "rad", "rpy", "rotvec", "quaternion", "", "é"]),
+                   st.lists(st.sampled_from(COLUMNS + ["qq", ""]), max_size=7),
+                   st.dictionaries(st.sampled_from(["joints", "position", "mapping"]), st.integers(), max_size=2))
+TEXT_EDITS = st.sampled_from(["", "&a ", "*a", "<<: {}", "0615", "-1:30", "!!python/none", "[", "{", "'",
+                              "\t", "1_0", "9" * 40, ": :", "\x00"])
+
+
+@st.composite
+def mutated(draw):
+    doc = copy.deepcopy(MAPPING)
+    if draw(st.booleans()):
+        doc = {"mapping": doc}
+    for _ in range(draw(st.integers(1, 3))):
+        path = draw(st.sampled_from(list(_paths(doc))))
+        doc = _mutate(doc, path, draw(st.sampled_from(["delete", "replace", "insert"])), draw(VALUES))
+    text = yaml.safe_dump(doc, allow_unicode=True)
+    if draw(st.booleans()):  # raw text edits: YAML-level hostility
+        k = draw(st.integers(0, len(text)))
+        text = text[:k] + draw(TEXT_EDITS) + text[k:]
+    return text
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(text=mutated())
+def test_mutated_mapping_files(tmp_path_factory, text):
+    path = tmp_path_factory.mktemp("mapfuzz") / "mapping.yaml"
+    path.write_text(text, encoding="utf-8")
+    try:
+        mapping = load_mapping(path)
+        ms = read_measurements_csv(HERE / "data.csv", ROBOT, mapping)
+    except OptcalError as exc:
+        msg = str(exc)
+        assert msg and "\n" not in msg and ("mapping.yaml" in msg or "data.csv" in msg), msg
+        return
+    cols = mapping.columns()
+    assert len(set(cols)) == len(cols)  # one column, one quantity
+    assert np.all(np.isfinite(ms.q)) and np.all(np.isfinite(ms.positions))
