@@ -61,6 +61,7 @@ import numpy as np
 
 from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
 from ..model.layout import is_angle
+from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES
 from .schema import _Ctx, parse_problem
 from .stats import summarize
 
@@ -100,7 +101,9 @@ def _pose_counts(ctx: _Ctx, value) -> list:
     """``pose_counts``: unique positive integers, ascending."""
     if not isinstance(value, list) or not value:
         ctx.fail("pose_counts", f"expected a non-empty list of pose counts, got {value!r}")
-    counts = [ctx.integer(v, f"pose_counts[{k}]", lo=1) for k, v in enumerate(value)]
+    if isinstance(value, list) and len(value) > MAX_LIST:
+        ctx.fail("pose_counts", f"{len(value)} values, at most {MAX_LIST}")
+    counts = [ctx.integer(v, f"pose_counts[{k}]", lo=1, hi=MAX_POSES) for k, v in enumerate(value)]
     if len(set(counts)) != len(counts):
         ctx.fail("pose_counts", "duplicate values")
     return sorted(counts)
@@ -176,7 +179,7 @@ def parse_pose_selection(doc, path, trials: int | None = None) -> dict:
     ctx.choice(doc.get("kind"), "kind", ("pose_selection",))
     counts = _pose_counts(ctx, doc["pose_counts"])
     methods = _methods(ctx, doc["methods"])
-    candidates = ctx.integer(doc.get("candidates", 2000), "candidates", lo=max(counts), hi=1_000_000)
+    candidates = ctx.integer(doc.get("candidates", 2000), "candidates", lo=max(counts), hi=MAX_CANDIDATES)
     margin = ctx.number(doc.get("margin", 0.0), "margin", lo=0.0, hi=0.49)
     report = ctx.mapping(doc.get("report", {}) or {}, "report", ("figures",))
     figures = ctx.boolean(report.get("figures", True), "report.figures")
