@@ -70,3 +70,28 @@ def test_bad_input(tmp_path, monkeypatch, capsys, file, fragment, template):
     assert Path(file).name in lines[0], lines[0]
     assert sorted(p.name for p in out.iterdir()) == ["existing"]
     assert (out / "existing").read_text() == SENTINEL
+
+
+@pytest.mark.parametrize("role", ["robot", "measurements", "poses", "mapping"])
+def test_problem_files_do_not_echo_the_files_they_name(tmp_path, capsys, role):
+    """A problem file naming some other file by its absolute path: the error names that file but
+    never shows its first line (issue 12)."""
+    secret = tmp_path / "secret.txt"
+    secret.write_text("SECRET-first-line:token,abc\nSECRET-second,line\n")
+    doc = yaml.safe_load((HERE / "good" / "problem.yaml").read_text())
+    doc["robot"] = str(secret if role == "robot" else HERE / "good" / "robot.yaml")
+    if role in ("measurements", "mapping"):
+        for key in ("true_errors", "noise", "validation"):
+            doc.pop(key)
+        files = {"file": str(secret if role == "measurements" else HERE / "good" / "data.csv")}
+        if role == "mapping":
+            files["mapping"] = str(secret)
+        doc["calibration"] = {"measurements": files}
+    elif role == "poses":
+        doc["calibration"] = {"sampler": "csv", "file": str(secret)}
+    problem = tmp_path / "problem.yaml"
+    problem.write_text(yaml.safe_dump(doc))
+    assert main(["run", str(problem), "-o", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(secret) in err[0], err
+    assert "SECRET" not in err[0], err
