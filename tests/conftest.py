@@ -4,6 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "yaml_robots"
@@ -24,3 +25,22 @@ def paper_robot():
 @pytest.fixture(scope="session")
 def shared_real():
     return SHARED_REAL
+
+
+FUZZ_SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+"""Hypothesis settings shared by the fuzz tests (example counts are set per test)."""
+
+
+def load_or_one_line_error(tmp_path_factory, name: str, text: str, load):
+    """Write ``text`` to a fresh file ``name`` and return ``load(path)``, or None when it raises an
+    OptcalError whose message is one line naming the file (any other outcome fails the test)."""
+    from optcal.errors import OptcalError
+
+    path = tmp_path_factory.mktemp("fuzz") / name
+    path.write_text(text, encoding="utf-8")
+    try:
+        return load(path)
+    except OptcalError as exc:
+        msg = str(exc)
+        assert msg and "\n" not in msg and name in msg, msg
+        return None

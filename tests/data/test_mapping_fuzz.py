@@ -7,13 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from optcal.data import load_mapping, read_measurements_csv
 from optcal.errors import OptcalError
 from optcal.model import load_robot
 
+from ..conftest import FUZZ_SETTINGS, load_or_one_line_error
 from ..model.test_robot_fuzz import _mutate, _paths
 
 HERE = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
@@ -44,18 +45,22 @@ def mutated(draw):
     return text
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def _read(path):
+    mapping = load_mapping(path)
+    try:
+        return mapping, read_measurements_csv(HERE / "data.csv", ROBOT, mapping)
+    except OptcalError as exc:  # a valid mapping the data do not fit: blamed on data or mapping
+        assert "data.csv" in str(exc) or "mapping.yaml" in str(exc), str(exc)
+        return None
+
+
+@settings(max_examples=120, **FUZZ_SETTINGS)
 @given(text=mutated())
 def test_mutated_mapping_files(tmp_path_factory, text):
-    path = tmp_path_factory.mktemp("mapfuzz") / "mapping.yaml"
-    path.write_text(text, encoding="utf-8")
-    try:
-        mapping = load_mapping(path)
-        ms = read_measurements_csv(HERE / "data.csv", ROBOT, mapping)
-    except OptcalError as exc:
-        msg = str(exc)
-        assert msg and "\n" not in msg and ("mapping.yaml" in msg or "data.csv" in msg), msg
+    out = load_or_one_line_error(tmp_path_factory, "mapping.yaml", text, _read)
+    if out is None:
         return
+    mapping, ms = out
     cols = mapping.columns()
     assert len(set(cols)) == len(cols)  # one column, one quantity
     assert np.all(np.isfinite(ms.q)) and np.all(np.isfinite(ms.positions))

@@ -6,12 +6,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from optcal.data.ur_calibration import MAX_DELTA, apply_ur_calibration, read_ur_calibration
-from optcal.errors import OptcalError
 from optcal.model import load_robot
+
+from ..conftest import FUZZ_SETTINGS, load_or_one_line_error
 
 REPO = Path(__file__).resolve().parents[2]
 GOOD = (REPO / "tests" / "bad_inputs" / "good" / "ur.conf").read_text().splitlines()
@@ -44,18 +45,17 @@ def mutated(draw):
     return "\n".join(lines) + "\n"
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def _import(path):
+    cal = read_ur_calibration(path)
+    return cal, apply_ur_calibration(NOMINAL, cal)
+
+
+@settings(max_examples=150, **FUZZ_SETTINGS)
 @given(text=mutated())
 def test_mutated_ur_calibration_files(tmp_path_factory, text):
-    path = tmp_path_factory.mktemp("urfuzz") / "calibration.conf"
-    path.write_text(text, encoding="utf-8")
-    try:
-        cal = read_ur_calibration(path)
-        raw = apply_ur_calibration(NOMINAL, cal)
-    except OptcalError as exc:
-        msg = str(exc)
-        assert msg and "\n" not in msg and "calibration.conf" in msg, msg
-        return
-    for key in ("delta_theta", "delta_a", "delta_d", "delta_alpha"):
-        assert all(math.isfinite(v) and abs(v) <= MAX_DELTA for v in getattr(cal, key))
-    assert raw.n_joints == NOMINAL.n_joints
+    imported = load_or_one_line_error(tmp_path_factory, "calibration.conf", text, _import)
+    if imported is not None:  # finite, bounded deltas and a model of the nominal's joints
+        cal, raw = imported
+        deltas = [v for key in ("delta_theta", "delta_a", "delta_d", "delta_alpha") for v in getattr(cal, key)]
+        assert all(math.isfinite(v) and abs(v) <= MAX_DELTA for v in deltas)
+        assert raw.n_joints == NOMINAL.n_joints
