@@ -347,6 +347,8 @@ class _Ctx:
         p = Path(name)
         if not p.is_absolute():
             p = Path(self.path).parent / p
+        if p.exists() and not p.is_file():
+            self.fail(fieldname, f"{_text(name)!r} is not a regular file (a folder, FIFO or device)")
         if not p.is_file():
             self.fail(fieldname, f"file not found: {_text(name)!r} (paths are relative to the problem file)")
         return p

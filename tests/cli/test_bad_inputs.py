@@ -95,3 +95,42 @@ def test_problem_files_do_not_echo_the_files_they_name(tmp_path, capsys, role):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(secret) in err[0], err
     assert "SECRET" not in err[0], err
+
+
+def _special_cases():
+    for kind, templates in SPEC["commands"].items():
+        for name, template in templates.items():
+            for special in ("fifo", "/dev/zero"):
+                yield pytest.param(template, special, id=f"{name}:{kind}:{special}")
+
+
+@pytest.mark.parametrize("template,special", list(_special_cases()))
+def test_fifo_and_device_inputs_are_refused_without_blocking(tmp_path, monkeypatch, capsys, template, special):
+    """Every command, every kind of input file: a FIFO or /dev/zero is refused at once (issue 12)."""
+    import os
+    import signal
+
+    monkeypatch.chdir(HERE)
+    out = tmp_path / "out"
+    out.mkdir()
+    file = special
+    if special == "fifo":
+        file = str(tmp_path / "input.fifo")
+        os.mkfifo(file)
+    names = {f"problem_naming_{role}": _problem_naming(file, tmp_path, role)
+             for role in ("robot", "mapping") if f"{{problem_naming_{role}}}" in template}
+
+    def blocked(signum, frame):
+        raise TimeoutError(f"blocked on {file}")
+
+    previous = signal.signal(signal.SIGALRM, blocked)
+    signal.alarm(30)
+    try:
+        code = main([a.format(file=file, out=out, **names) for a in template])
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "not a regular file" in err[0] and Path(file).name in err[0], err
+    assert list(out.iterdir()) == []
