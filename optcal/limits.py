@@ -8,7 +8,7 @@ from __future__ import annotations
 
 MAX_TRIALS = 100_000
 """Monte Carlo trials of a study (``trials``, ``run --trials``)."""
-MAX_POSES = 100_000
+MAX_POSES = 20_000
 """Poses of one set: ``analyze --poses``, calibration / validation ``count`` of a problem file."""
 MAX_CANDIDATES = 200_000
 """Candidate poses of a pose design (``design --candidates``, rows of ``design --poses``,

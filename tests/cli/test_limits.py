@@ -1,0 +1,36 @@
+"""Every count option is bounded (issue 12): one line naming the option and its maximum, exit 2,
+before any work (no MemoryError, no hang)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from optcal import limits
+from optcal.cli import main
+
+GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+UR10E = Path(__file__).resolve().parents[2] / "yaml_robots" / "ur10e.yaml"
+R, D, C, P = (str(GOOD / n) for n in ("robot.yaml", "data.csv", "ur.conf", "problem.yaml"))
+
+CASES = [
+    (["run", P, "-o", "{out}/study", "--trials", str(limits.MAX_TRIALS + 1)], "--trials", limits.MAX_TRIALS),
+    (["design", R, "--count", "25", "--candidates", str(limits.MAX_CANDIDATES + 1)], "--candidates",
+     limits.MAX_CANDIDATES),
+    (["design", R, "--count", str(limits.MAX_CANDIDATES + 1)], "--count", limits.MAX_CANDIDATES),
+    (["design", R, "--count", "25", "--random-sets", "1000000000"], "--random-sets", limits.MAX_RANDOM_SETS),
+    (["analyze", R, "--poses", "1000000000"], "--poses", limits.MAX_POSES),
+    (["analyze", R, "--seed", "-1"], "--seed", limits.MAX_SEED),
+    (["ur-import", C, "--nominal", str(UR10E), "-o", "{out}/x.yaml", "--samples", "1000000000"], "--samples",
+     limits.MAX_SAMPLES),
+    (["identify", R, D, "-o", "{out}/x.yaml", "--max-iter", str(limits.MAX_ITERATIONS + 1)], "--max-iter",
+     limits.MAX_ITERATIONS),
+]
+
+
+@pytest.mark.parametrize("argv,option,maximum", CASES, ids=[f"{c[0][0]}{c[1]}" for c in CASES])
+def test_count_options_are_bounded(tmp_path, capsys, argv, option, maximum):
+    code = main([a.format(out=tmp_path) for a in argv])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and option in err[0] and str(maximum) in err[0], err
+    assert list(tmp_path.iterdir()) == []
