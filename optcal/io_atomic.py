@@ -92,19 +92,28 @@ def check_output(path, inputs=(), *, folder: bool = False) -> None:
 
 
 def check_command_output(args, *, folder: bool = False) -> None:
-    """The output checks of a parsed command line: ``args.output`` against every other string
-    option (the input files), then a writability probe (:func:`probe_writable`)."""
-    output = getattr(args, "output", None)
-    if output is None:
-        return
-    inputs = [v for k, v in vars(args).items() if k != "output" and isinstance(v, str)]
-    check_output(output, inputs, folder=folder)
-    probe_writable(output, folder=folder)
+    """The output checks of a parsed command line, before any work.
+
+    The outputs are the options named by ``args._outputs`` (default ``("output",)``; a command
+    with more, e.g. a residual file, declares them with ``parser.set_defaults(_outputs=(...))``);
+    every other string option is an input. Each output is checked against the inputs and the
+    other outputs (:func:`check_output`), then its folder is probed (:func:`probe_writable`).
+    ``folder=True``: ``args.output`` is a folder (``optcal run``).
+    """
+    names = getattr(args, "_outputs", ("output",))
+    outputs = [(n, getattr(args, n, None)) for n in names if getattr(args, n, None) is not None]
+    inputs = [v for k, v in vars(args).items() if k not in names and isinstance(v, str)]
+    for k, (name, path) in enumerate(outputs):
+        others = [p for _, p in outputs[:k]]
+        check_output(path, inputs, folder=folder and name == "output")
+        if any(str(path) == str(p) or _same_file(path, p) for p in others):
+            raise OptcalError(f"output '{path}': named twice; give each output its own name")
+        probe_writable(path, folder=folder and name == "output")
 
 
-def check_output_file(path) -> None:
-    """:func:`check_output` without inputs (kept for callers of the earlier name)."""
-    check_output(path)
+def check_output_file(path, inputs=()) -> None:
+    """:func:`check_output` of one output file (for outputs beyond ``-o``)."""
+    check_output(path, inputs)
 
 
 def probe_writable(path, *, folder: bool = False) -> None:

@@ -123,3 +123,20 @@ def test_read_only_folder_is_found_before_the_work(tmp_path, capsys, monkeypatch
     assert code == 1 and len(err) == 1 and f"cannot write in '{tmp_path}'" in err[0], err
     assert "Read-only file system" in err[0] and "internal error" not in err[0]
     assert not (tmp_path / "study").exists() and not (tmp_path / "out.file").exists()
+
+
+def test_commands_can_declare_more_outputs(tmp_path, inputs):
+    """A second output option (declared with set_defaults(_outputs=...)) gets the same checks."""
+    import argparse
+
+    from optcal.errors import OptcalError
+    from optcal.io_atomic import check_command_output
+
+    def args(**kw):
+        return argparse.Namespace(robot=str(inputs["robot"]), _outputs=("output", "residuals"), **kw)
+
+    check_command_output(args(output=str(tmp_path / "a.yaml"), residuals=str(tmp_path / "r.csv")))
+    with pytest.raises(OptcalError, match="is also the input"):
+        check_command_output(args(output=str(tmp_path / "a.yaml"), residuals=str(inputs["robot"])))
+    with pytest.raises(OptcalError, match="named twice"):
+        check_command_output(args(output=str(tmp_path / "a.yaml"), residuals=str(tmp_path / "a.yaml")))
