@@ -15,7 +15,7 @@ import math
 from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
-from ..limits import MAX_ITERATIONS, check_count
+from ..limits import MAX_ITERATIONS, MAX_VALUE, check_count
 from ..model import ParameterLayout, load_robot, save_robot
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
@@ -57,6 +57,8 @@ def _number(text, option, *, positive=False, integer=False):
     if not math.isfinite(v) or (positive and v <= 0):
         raise ProblemError(f"option '{option}': expected a {'positive ' if positive else ''}finite "
                            f"number, got {text!r}")
+    if abs(v) > MAX_VALUE:
+        raise ProblemError(f"option '{option}': |{v:g}| is larger than {MAX_VALUE:g}")
     return v
 
 

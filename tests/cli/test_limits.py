@@ -25,6 +25,9 @@ CASES = [
      limits.MAX_SAMPLES),
     (["identify", R, D, "-o", "{out}/x.yaml", "--max-iter", str(limits.MAX_ITERATIONS + 1)], "--max-iter",
      limits.MAX_ITERATIONS),
+    (["identify", R, D, "-o", "{out}/x.yaml", "--formulation", "regularized", "--lambda", "1e308"], "--lambda",
+     "1e+09"),
+    (["identify", R, D, "-o", "{out}/x.yaml", "--loss", "huber", "--loss-scale", "1e300"], "--loss-scale", "1e+09"),
 ]
 
 
