@@ -98,6 +98,7 @@ cases:
     ur/malformed.conf: "missing section [mounting]"
     ur/huge_delta_d.conf: "line 5, field 'delta_d', value 1: |4e+12| is larger than 10000"
     ur/not_utf8.conf: "cannot read (not UTF-8 text"
+    ur/delta_d_km_arm.conf: "+ deltas is not a valid robot (field 'units.length': the link lengths add up to 4001.78 m"
   problem:
     problems/malformed_yaml.yaml: "line 4: malformed YAML"
     problems/python_tag.yaml: "malformed YAML (could not determine a constructor"

@@ -140,3 +140,14 @@ def test_commands_can_declare_more_outputs(tmp_path, inputs):
         check_command_output(args(output=str(tmp_path / "a.yaml"), residuals=str(inputs["robot"])))
     with pytest.raises(OptcalError, match="named twice"):
         check_command_output(args(output=str(tmp_path / "a.yaml"), residuals=str(tmp_path / "a.yaml")))
+
+
+def test_json_writing_never_fails_on_non_finite_values(tmp_path):
+    import json
+    import math
+
+    from optcal.io_atomic import write_json_atomic
+
+    path = tmp_path / "r.json"
+    write_json_atomic(path, {"a": math.inf, "b": [1.0, -math.inf, math.nan], "c": {"d": 2.5}})
+    assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None, None], "c": {"d": 2.5}}
