@@ -6,7 +6,7 @@ number, got 'abc'``). The command line prints that line and exits with status 2.
 """
 from __future__ import annotations
 
-MAX_MESSAGE = 1000
+MAX_MESSAGE = 2000
 """Longest error message (characters): longer ones are shortened, so a huge value in a file
 never floods the terminal."""
 

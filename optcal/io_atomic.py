@@ -96,13 +96,16 @@ def check_command_output(args, *, folder: bool = False) -> None:
 
     The outputs are the options named by ``args._outputs`` (default ``("output",)``; a command
     with more, e.g. a residual file, declares them with ``parser.set_defaults(_outputs=(...))``);
-    every other string option is an input. Each output is checked against the inputs and the
+    the inputs are the options named by ``args._inputs`` (``set_defaults(_inputs=(...))``;
+    default: every other string option). Each output is checked against the inputs and the
     other outputs (:func:`check_output`), then its folder is probed (:func:`probe_writable`).
     ``folder=True``: ``args.output`` is a folder (``optcal run``).
     """
     names = getattr(args, "_outputs", ("output",))
     outputs = [(n, getattr(args, n, None)) for n in names if getattr(args, n, None) is not None]
-    inputs = [v for k, v in vars(args).items() if k not in names and isinstance(v, str)]
+    declared = getattr(args, "_inputs", None)
+    inputs = [v for k, v in vars(args).items() if isinstance(v, str) and k not in names
+              and (declared is None or k in declared)]
     for k, (name, path) in enumerate(outputs):
         others = [p for _, p in outputs[:k]]
         check_output(path, inputs, folder=folder and name == "output")

@@ -26,6 +26,7 @@ DEFAULT_RANDOM_SETS = 25
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot", "poses"))  # the files the output must not be (io_atomic)
     parser.add_argument("robot", help="robot file (YAML)")
     parser.add_argument("--count", metavar="N", help="number of poses to select (required)")
     parser.add_argument("--candidates", metavar="M",

@@ -18,6 +18,7 @@ POSITION_TOL_M = 1e-9
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot",))  # the files the output must not be (io_atomic)
     parser.add_argument("robot", help="robot file (YAML)")
     parser.add_argument("-o", "--output", required=True, help="URDF file to write")
     parser.add_argument("--name", default=None, help="URDF robot name (default: the robot's name)")

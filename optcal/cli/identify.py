@@ -28,6 +28,7 @@ DEFAULT_FORMULATION = "reduced"
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot", "data", "mapping"))  # the files the output must not be (io_atomic)
     parser.add_argument("robot", help="robot file (YAML)")
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")

@@ -18,6 +18,7 @@ HELP = "run a study file from problems/: simulate, identify, report (results.jso
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("problem",))  # the files the output must not be (io_atomic)
     parser.add_argument("problem", help="problem (study) file (YAML)")
     parser.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     parser.add_argument("--workers", type=int, default=None, metavar="N",

@@ -28,6 +28,7 @@ ROTATION_TOL = 1e-12
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("calibration", "nominal"))  # the files the output must not be (io_atomic)
     parser.add_argument("calibration", help="controller calibration.conf ([mounting] section)")
     parser.add_argument("--nominal", required=True, help="nominal robot file (standard DH, e.g. yaml_robots/ur10e.yaml)")
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")

@@ -151,3 +151,12 @@ def test_json_writing_never_fails_on_non_finite_values(tmp_path):
     path = tmp_path / "r.json"
     write_json_atomic(path, {"a": math.inf, "b": [1.0, -math.inf, math.nan], "c": {"d": 2.5}})
     assert json.loads(path.read_text()) == {"a": None, "b": [1.0, None, None], "c": {"d": 2.5}}
+
+
+def test_options_that_are_not_files_are_not_inputs(tmp_path, capsys, inputs, monkeypatch):
+    """An output named like a word option (``--measure position``) is no 'input' clash."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "position").write_text("an old output\n")
+    code = main(["identify", str(inputs["robot"]), str(inputs["data"]), "--measure", "position", "-o", "position"])
+    assert code == 0, capsys.readouterr().err
+    assert (tmp_path / "position").read_text().startswith("# calibrated by optcal identify")
