@@ -178,3 +178,25 @@ def test_non_finite_trial_data_name_the_field(folder, monkeypatch):
         runner.run_trial(spec, 0, 2)
     with pytest.raises(ProblemError, match=r"field 'grid': the results of entry"):
         runner._check_finite_entry(spec, spec.cases[0], 0, spec.grid[0], {"lambda": float("inf"), "after": None})
+
+
+def test_disk_full_during_a_study_is_one_line_and_keeps_the_previous_set(folder, capsys, monkeypatch):
+    import errno
+    import os
+
+    import optcal.io_atomic as io_atomic
+
+    out = folder / "out"
+    assert _run(capsys, "study/problem.yaml", "-o", out)[0] == 0
+    before = (out / "results.json").read_bytes()
+    real_replace = os.replace
+
+    def full(src, dst):
+        if Path(dst).name == "report.md":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(io_atomic.os, "replace", full)
+    code, err = _run(capsys, "study/problem.yaml", "-o", out, "--trials", "2")  # other results
+    assert code == 1 and len(err) == 1 and "No space left on device" in err[0] and "report.md" in err[0], err
+    assert (out / "results.json").read_bytes() == before and not (out / ".staging").exists()
