@@ -146,7 +146,7 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
     }
     if ok:
         out["_vectors"] = vec
-    return out
+    return _mark_non_finite(out)
 
 
 def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
@@ -186,8 +186,6 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     _check_finite_data(spec, case, trial, data, before_vec)
     history = trial < spec.history_trials
     entries = [_solve_entry(ctx, e, data, analysis, history) for e in spec.grid]
-    for k, e in enumerate(entries):
-        _check_finite_entry(spec, case, trial, spec.grid[k], e)
     record = {"case": int(case_index), "trial": int(trial),
               "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
               "true_combinations": None,
@@ -243,11 +241,17 @@ def _check_finite_data(spec, case, trial, data, before_vec) -> None:
         raise _trial_error(spec, case, trial, "true_errors", "the validation errors of the nominal robot")
 
 
-def _check_finite_entry(spec, case, trial, entry, part) -> None:
-    """ProblemError when a grid entry's lambda or errors after calibration overflow."""
-    values = [part.get("lambda", 0.0)] + list((part.get("after") or {}).values())
-    if not all(math.isfinite(v) for v in values if isinstance(v, float)):
-        raise _trial_error(spec, case, trial, "grid", f"the results of entry '{entry.label}' (lambda or errors)")
+def _mark_non_finite(part: dict) -> dict:
+    """A grid entry's part whose lambda or errors after calibration overflowed (a diverged solve):
+    status ``error`` with the reason, no estimate; counted in the entry's status, left out of its
+    statistics. Returns ``part``."""
+    values = [part.get("lambda")] + list((part.get("after") or {}).values())
+    if all(math.isfinite(v) for v in values if isinstance(v, float)):
+        return part
+    part.update(status="error", reason="not finite after calibration (lambda or errors overflow)",
+                after=None, dp=None)
+    part.pop("_vectors", None)
+    return part
 
 
 def _clean(obj):

@@ -176,8 +176,11 @@ def test_non_finite_trial_data_name_the_field(folder, monkeypatch):
     with pytest.raises(ProblemError, match=r"problem file .*problem.yaml', field 'noise': the simulated "
                                            r"measurements .* are not finite in trial 2 \(case base\)"):
         runner.run_trial(spec, 0, 2)
-    with pytest.raises(ProblemError, match=r"field 'grid': the results of entry"):
-        runner._check_finite_entry(spec, spec.cases[0], 0, spec.grid[0], {"lambda": float("inf"), "after": None})
+
+    diverged = {"status": "converged", "lambda": 0.0, "after": {"mean": 1.0, "max": float("inf"), "rms": 2.0},
+                "dp": [1.0], "_vectors": []}
+    assert runner._mark_non_finite(diverged) == {"status": "error", "lambda": 0.0, "after": None, "dp": None,
+                                                 "reason": "not finite after calibration (lambda or errors overflow)"}
 
 
 def test_disk_full_during_a_study_is_one_line_and_keeps_the_previous_set(folder, capsys, monkeypatch):
