@@ -640,7 +640,8 @@ def _grid(ctx, data, layout) -> tuple:
         loss = ctx.choice(item.get("loss", "linear"), f"{fld}.loss", LOSSES)
         loss_scale = ctx.number(item.get("loss_scale", 1.0), f"{fld}.loss_scale", lo=0.0, lo_open=True)
         rtol = ctx.number(item["rtol"], f"{fld}.rtol", lo=0.0, lo_open=True) if "rtol" in item else None
-        raw_options = ctx.mapping(item.get("options", {}) or {}, f"{fld}.options", tuple(item.get("options") or ()))
+        raw_options = item.get("options") or {}
+        ctx.mapping(raw_options, f"{fld}.options", tuple(raw_options) if isinstance(raw_options, dict) else ())
         for s in solvers:
             _check_options(ctx, s, raw_options, f"{fld}.options")
         options = _plain(raw_options)
