@@ -127,3 +127,4 @@ cases:
     problems/huge_trials.yaml: "field 'trials': expected an integer <= 100000"
     problems/huge_candidates.yaml: "field 'calibration.candidates': expected an integer <= 200000"
     problems/repeated_mapping_columns.yaml: "field 'position': column 'x' is named twice"
+    problems/options_not_a_mapping.yaml: "field 'grid[1].options': expected a mapping, got 5"
