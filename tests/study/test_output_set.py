@@ -13,7 +13,6 @@ from optcal.cli import main
 from optcal.errors import ProblemError
 from optcal.study import SerialExecutor, load_problem, run_study
 
-from .test_schema import write_problem
 
 GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
 
