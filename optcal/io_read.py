@@ -60,6 +60,19 @@ def read_bytes(path, kind: str, err=DataError, limit: int = MAX_BYTES) -> bytes:
     return data
 
 
+def file_sha256(path) -> str | None:
+    """SHA-256 (hex) of the regular file ``path`` for provenance records, or None when it cannot be
+    read (it is never a reason to fail a finished study)."""
+    import hashlib
+
+    from .errors import OptcalError
+
+    try:
+        return hashlib.sha256(read_bytes(path, "file")).hexdigest()
+    except OptcalError:
+        return None
+
+
 def read_text(path, kind: str, err=DataError, limit: int = MAX_BYTES) -> str:
     """The UTF-8 text of ``path`` (a leading BOM is dropped); see :func:`read_bytes`."""
     data = read_bytes(path, kind, err, limit)

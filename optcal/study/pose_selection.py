@@ -61,6 +61,7 @@ import numpy as np
 
 from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
 from ..model.layout import is_angle
+from ..io_read import file_sha256
 from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES
 from .schema import _Ctx, parse_problem
 from .stats import summarize
@@ -333,17 +334,12 @@ def _consistent(per_method, rtol: float = 1e-9) -> bool:
 
 def combine(study: dict, per_method, indices: dict, problem_path) -> dict:
     """``results.json`` of the study from each method's runner output (see the module docstring)."""
-    import hashlib
-
     base_results = per_method[0][0]
     base_measures = [trial_measures(per_method[0][1][ci]) for ci in range(len(study["counts"]))]
     rows = [_row(study, m, ci, res, by_case, base_measures, indices)
             for ci in range(len(study["counts"])) for m, (res, by_case) in enumerate(per_method)]
     spec = study["specs"][0]
-    try:
-        digest = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
-    except OSError:
-        digest = None
+    digest = file_sha256(problem_path)
     return {
         "optcal_version": base_results["optcal_version"], "versions": base_results["versions"],
         "problem": {"name": study["name"], "kind": "pose_selection", "file": str(problem_path), "sha256": digest,

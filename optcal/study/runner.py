@@ -37,7 +37,7 @@ import numpy as np
 from .. import __version__
 from ..errors import DataError, OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
-from ..io_read import read_text
+from ..io_read import file_sha256, read_text
 from .schema import StudySpec
 from .simulate import position_errors, simulate_trial
 from .stats import error_summary, mean_curve, parameter_stats, summarize
@@ -506,12 +506,7 @@ def versions() -> dict:
 
 
 def _problem_info(spec: StudySpec) -> dict:
-    import hashlib
-
-    try:
-        digest = hashlib.sha256(Path(spec.path).read_bytes()).hexdigest()
-    except OSError:
-        digest = None
+    digest = file_sha256(spec.path)
     layout = spec.layout
     return {"name": spec.name, "description": spec.description, "file": spec.path, "sha256": digest,
             "robot": spec.robot.name, "robot_file": spec.robot.source, "measure": spec.measure,
