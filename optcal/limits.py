@@ -10,6 +10,8 @@ MAX_TRIALS = 100_000
 """Monte Carlo trials of a study (``trials``, ``run --trials``)."""
 MAX_POSES = 20_000
 """Poses of one set: ``analyze --poses``, calibration / validation ``count`` of a problem file."""
+MAX_MEASUREMENTS = 1_000_000
+"""Data rows of a measurement file (the file itself is at most 256 MiB, :data:`optcal.io_read.MAX_BYTES`)."""
 MAX_CANDIDATES = 200_000
 """Candidate poses of a pose design (``design --candidates``, rows of ``design --poses``,
 ``candidates`` of a problem file)."""

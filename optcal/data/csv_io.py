@@ -36,6 +36,7 @@ import numpy as np
 from ..errors import DataError, OptcalError, where
 from ..io_atomic import write_text_atomic
 from ..io_read import read_csv_rows
+from ..limits import MAX_MEASUREMENTS
 from ..kinematics.transforms import rpy_to_matrix
 from .measurements import MeasurementSet
 
@@ -208,6 +209,8 @@ def _read_rows(path):
         raise DataError(f"{where(KIND, path, field=dup)}: duplicate column in the header")
     if len(rows) == 1:
         raise DataError(f"{where(KIND, path)}: no data rows")
+    if len(rows) - 1 > MAX_MEASUREMENTS:
+        raise DataError(f"{where(KIND, path)}: {len(rows) - 1} data rows, at most {MAX_MEASUREMENTS}")
     return header, rows[1:]
 
 

@@ -37,3 +37,13 @@ def test_count_options_are_bounded(tmp_path, capsys, argv, option, maximum):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and option in err[0] and str(maximum) in err[0], err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_measurement_rows_are_bounded(tmp_path, monkeypatch):
+    from optcal.data import csv_io
+    from optcal.errors import DataError
+    from optcal.model import load_robot
+
+    monkeypatch.setattr(csv_io, "MAX_MEASUREMENTS", 5)
+    with pytest.raises(DataError, match=r"measurement file .*data.csv': 12 data rows, at most 5"):
+        csv_io.read_measurements_csv(D, load_robot(R))
