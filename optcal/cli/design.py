@@ -101,8 +101,6 @@ def run(args) -> int:
     robot = load_robot(args.robot)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
     candidates = read_poses_csv(args.poses, robot) if args.poses is not None else opt["candidates"]
-    if args.poses is not None and len(candidates) > MAX_CANDIDATES:
-        raise ProblemError(f"pose file '{args.poses}': {len(candidates)} poses, at most {MAX_CANDIDATES} candidates")
     sel = design_poses(layout, opt["count"], index=args.index, measure=args.measure, candidates=candidates,
                        seed=opt["seed"], margin=opt["margin"], reach=opt["reach"], box=opt["box"])
     if args.output is not None:

@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import DataError, where
 from ..io_read import read_csv_rows
 from ..io_atomic import write_text_atomic
+from ..limits import MAX_CANDIDATES
 from ..model.robot import Robot
 
 KIND = "pose file"
@@ -73,6 +74,8 @@ def read_poses_csv(path, robot: Robot) -> np.ndarray:
         One line naming the file, the row and the column (see the module docstring).
     """
     rows = read_csv_rows(path, KIND)
+    if len(rows) - 1 > MAX_CANDIDATES:
+        raise DataError(f"{where(KIND, path)}: {len(rows) - 1} rows, at most {MAX_CANDIDATES} poses")
     return parse_joint_rows(rows, robot, path, kind=KIND)
 
 

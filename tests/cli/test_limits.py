@@ -47,3 +47,15 @@ def test_measurement_rows_are_bounded(tmp_path, monkeypatch):
     monkeypatch.setattr(csv_io, "MAX_MEASUREMENTS", 5)
     with pytest.raises(DataError, match=r"measurement file .*data.csv': 12 data rows, at most 5"):
         csv_io.read_measurements_csv(D, load_robot(R))
+
+
+def test_pose_file_rows_are_bounded(tmp_path, monkeypatch):
+    from optcal.data import poses_csv
+    from optcal.errors import DataError
+    from optcal.model import load_robot
+
+    path = tmp_path / "poses.csv"
+    path.write_text("q1,q2,q3,q4,q5,q6\n" + "0,0,0,0,0,0\n" * 4)
+    monkeypatch.setattr(poses_csv, "MAX_CANDIDATES", 3)
+    with pytest.raises(DataError, match=r"pose file .*poses.csv': 4 rows, at most 3 poses"):
+        poses_csv.read_poses_csv(path, load_robot(R))
