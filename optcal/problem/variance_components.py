@@ -103,7 +103,7 @@ def with_rotation_scale(problem, rotation_scale: float):
 
     return CalibrationProblem(problem.layout, problem.measurements, problem.measure, problem.formulation,
                               backend=problem.backend_name, rotation_scale=rotation_scale,
-                              analysis=problem.analysis, noise=problem.noise)
+                              analysis=problem.analysis, noise=problem.noise, start=problem.frame_start)
 
 
 def solve_weighted(problem, solve, rebuild=with_rotation_scale):

@@ -40,7 +40,7 @@ ANALYSES = ("study", "trial")
 
 TOP_KEYS = ("name", "description", "kind", "robot", "measure", "base", "tool", "params", "fix", "true_errors",
             "calibration", "validation", "noise", "grid", "iterations", "tolerance", "trials",
-            "seed", "backend", "sweep", "report", "analysis", "reference")
+            "seed", "backend", "sweep", "report", "analysis", "reference", "keep")
 GRID_KEYS = ("formulation", "solver", "label", "lambda", "bounds", "loss", "loss_scale", "rtol",
              "options")
 LENGTH_UNITS = {"mm": 1.0, "m": 1000.0}          # value in mm per unit
@@ -229,6 +229,9 @@ class StudySpec:
     params, fix : str or None
         What is calibrated (``params: all|offsets|frames|NAME,...``, ``fix: NAME,...``,
         :meth:`ParameterLayout.select`); the true errors stay on every parameter.
+    keep : tuple of str or None
+        Parameters the redundancy analysis keeps first (``keep: [d1, theta1]``; default: the
+        base/tool frames, then joints from the last to the first).
     document : str
         The parsed document as JSON (recorded in results.json).
     """
@@ -257,6 +260,7 @@ class StudySpec:
     analysis: str = "study"
     history_trials: int = 20
     reference: tuple = ()
+    keep: tuple | None = None
     document: str = field(repr=False, default="{}")
     params: str = "all"
     fix: str | None = None
@@ -553,16 +557,22 @@ def _poses(ctx, data, fieldname, robot, default_count) -> PoseSource:
 
 def _bounds(ctx, value, fieldname, layout):
     """``bounds``: one number (file units of each parameter) or ``{name|kind|length|angle: b}``
-    -> ``((name, bound), ...)`` in the robot file's units (what :class:`Formulation` takes)."""
+    -> ``((name, bound), ...)`` in the robot file's units (what :class:`Formulation` takes).
+
+    The base/tool frames are nuisance parameters: one number and the ``length`` / ``angle``
+    groups bound the robot's error parameters only; a frame is bounded when named
+    (``base_x: 5``)."""
+    joint = [n for n, frame in zip(layout.names, layout.frame_mask) if not frame]
     if not isinstance(value, dict):
         b = ctx.number(value, fieldname, lo=0.0, lo_open=True)
-        return tuple((n, b) for n in layout.names)
+        return tuple((n, b) for n in joint)
     keys = tuple(layout.names) + tuple(sorted({split_name(n)[0] for n in layout.names})) + ("angle", "length")
     ctx.mapping(value, fieldname, keys)
     table = {k: ctx.number(v, f"{fieldname}.{k}", lo=0.0, lo_open=True) for k, v in value.items()}
     out = []
     for n in layout.names:
-        b = next((table[k] for k in (n,) + _kind_groups(n) if k in table), None)
+        keys = (n,) + (_kind_groups(n) if n in joint else ())
+        b = next((table[k] for k in keys if k in table), None)
         if b is not None:
             out.append((n, b))
     return tuple(out)
@@ -747,6 +757,18 @@ def load_problem(path, document=None) -> StudySpec:
     return parse_problem(doc, path)
 
 
+def _keep(ctx, value, layout):
+    """``keep: [NAME, ...]`` -> tuple of names of the layout (None when absent)."""
+    if value is None:
+        return None
+    if not isinstance(value, list) or not value:
+        ctx.fail("keep", f"expected a non-empty list of parameter names, got {_show(value)}")
+    for k, name in enumerate(value):
+        if name not in layout.names:
+            ctx.fail(f"keep[{k}]", f"unknown parameter {_show(name)} (known: {', '.join(layout.names)})")
+    return tuple(value)
+
+
 def _check_pose_counts(ctx, robot, measure, base, tool, count, cases, measured) -> None:
     """Every calibration set must give at least as many equations as parameters (as identify)."""
     n = ParameterLayout.for_robot(robot, base=base, tool=tool).n
@@ -829,6 +851,8 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
         ctx.fail("reference", f"expected a mapping of name: number, got {_show(ref)}")
     reference = tuple((ctx.string(k, f"reference.{_text(k)}"), ctx.number(v, f"reference.{_text(k)}"))
                       for k, v in ref.items())
+    cal_layout = layout if params == "all" and fix is None else layout.select(params, fix)
+    keep = _keep(ctx, doc.get("keep"), cal_layout)
     if check_pose_counts:
         _check_pose_counts(ctx, robot, measure, base, tool, calibration.count, cases, measured is not None)
     return StudySpec(
@@ -836,7 +860,8 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
         base=base, tool=tool, true_errors=true_errors, calibration=calibration, validation=validation,
         noise=noise, grid=grid, iterations=iterations, tolerance=tolerance, trials=trials, seed=seed,
         backend=backend, cases=cases, sweep_key=sweep_key, measured=measured, figures=figures,
-        analysis=analysis, history_trials=history_trials, reference=reference, document=json.dumps(doc, sort_keys=True, default=str),
+        analysis=analysis, history_trials=history_trials, reference=reference, keep=keep,
+        document=json.dumps(doc, sort_keys=True, default=str),
         params=params, fix=fix)
 
 

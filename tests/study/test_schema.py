@@ -197,3 +197,18 @@ def test_params_and_fix_calibrate_a_subset_on_full_truth(tmp_path):
     assert len(rec["true_errors"]) == 24
     with pytest.raises(ProblemError, match=r"field 'fix': unknown parameter 'theta9'"):
         parse_problem(small_problem(fix="theta9"), tmp_path / "x.yaml")
+
+
+def test_bounds_leave_the_frames_free_unless_named(tmp_path):
+    """Issue 11 item 2: one bound, and the length / angle groups, act on the joint parameters;
+    a frame parameter is bounded only when named."""
+    def bounds(value):
+        doc = small_problem(base=True, tool=True,
+                            grid=[{"formulation": "bounded", "solver": "ipopt", "bounds": value}])
+        return dict(parse_problem(doc, tmp_path / "x.yaml").grid[0].bounds)
+
+    one = bounds(0.5)
+    assert one["d1"] == 0.5 and not any(n.startswith(("base_", "tool_")) for n in one)
+    groups = bounds({"length": 0.5, "angle": 0.1, "base_x": 3.0})
+    assert groups["a2"] == 0.5 and groups["alpha2"] == 0.1 and groups["base_x"] == 3.0
+    assert "base_y" not in groups and "tool_yaw" not in groups
