@@ -16,6 +16,7 @@ from ..analysis.design import design_poses, median_indices, random_baseline
 from ..analysis.observability import INDEX_NAMES, check_index_name
 from ..data.poses_csv import read_poses_csv, write_poses_csv
 from ..errors import ProblemError
+from ..limits import MAX_CANDIDATES, MAX_RANDOM_SETS, MAX_SEED
 from ..model import ParameterLayout, load_robot
 from .common import format_table, print_json
 
@@ -25,6 +26,7 @@ DEFAULT_RANDOM_SETS = 25
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot", "poses"))  # the files the output must not be (io_atomic)
     parser.add_argument("robot", help="robot file (YAML)")
     parser.add_argument("--count", metavar="N", help="number of poses to select (required)")
     parser.add_argument("--candidates", metavar="M",
@@ -48,7 +50,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", metavar="POSES.csv", help="pose file to write")
 
 
-def _number(option: str, text, kind=float, minimum=None):
+def _number(option: str, text, kind=float, minimum=None, maximum=None):
     """Parse one option value; :class:`ProblemError` naming the option otherwise."""
     try:
         v = kind(text)
@@ -59,6 +61,8 @@ def _number(option: str, text, kind=float, minimum=None):
         raise ProblemError(f"option {option}: expected a finite number, got {text!r}")
     if minimum is not None and v < minimum:
         raise ProblemError(f"option {option}: expected at least {minimum}, got {text!r}")
+    if maximum is not None and v > maximum:
+        raise ProblemError(f"option {option}: expected at most {maximum}, got {text!r}")
     return v
 
 
@@ -80,14 +84,14 @@ def _options(args) -> dict:
         v = [_number("--box", t) for t in args.box]
         box = (v[:3], v[3:])
     return {
-        "count": _number("--count", args.count, int, 1),
-        "candidates": _number("--candidates", args.candidates, int, 1)
+        "count": _number("--count", args.count, int, 1, MAX_CANDIDATES),
+        "candidates": _number("--candidates", args.candidates, int, 1, MAX_CANDIDATES)
         if args.candidates is not None else DEFAULT_CANDIDATES,
-        "seed": _number("--seed", args.seed, int, 0),
+        "seed": _number("--seed", args.seed, int, 0, MAX_SEED),
         "margin": _number("--margin", args.margin),
         "reach": tuple(_number("--reach", t) for t in args.reach) if args.reach is not None else None,
         "box": box,
-        "random_sets": _number("--random-sets", args.random_sets, int, 1),
+        "random_sets": _number("--random-sets", args.random_sets, int, 1, MAX_RANDOM_SETS),
     }
 
 

@@ -18,7 +18,9 @@ import math
 
 from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
+from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
+from ..limits import MAX_ITERATIONS, MAX_VALUE, check_count
 from ..model import ParameterLayout, load_robot, save_robot
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
@@ -33,6 +35,7 @@ DEFAULT_FORMULATION = "reduced"
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot", "data", "mapping", "validate"))  # the files -o must not be (io_atomic)
     parser.add_argument("robot", help="robot file (YAML)")
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
@@ -68,6 +71,8 @@ def _number(text, option, *, positive=False, integer=False):
     if not math.isfinite(v) or (positive and v <= 0):
         raise ProblemError(f"option '{option}': expected a {'positive ' if positive else ''}finite "
                            f"number, got {text!r}")
+    if abs(v) > MAX_VALUE:
+        raise ProblemError(f"option '{option}': |{v:g}| is larger than {MAX_VALUE:g}")
     return v
 
 
@@ -107,7 +112,9 @@ def identify(args):
     formulation = formulation_from_args(args)
     if formulation.keep is not None:
         check_keep(layout, formulation.keep)
-    max_iter = _number(args.max_iter, "--max-iter", positive=True, integer=True)
+    max_iter = check_count(_number(args.max_iter, "--max-iter", positive=True, integer=True), "--max-iter",
+                           MAX_ITERATIONS, ProblemError)
+    check_pose_count(ms, layout, args.measure)
     noise = checks.noise_from_args(args, robot)
     extras = {"plausible": checks.plausible_size(args, robot)}
     solver_name, extras["solver_note"] = checks.choose_solver(args.solver, formulation.kind, formulation.is_robust)

@@ -574,8 +574,11 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     ------
     ProblemError, DataError, ModelError, SolverError
     """
+    from .output_set import OutputSet
+
     start = time.perf_counter()
     spec = parse_real_study(doc, problem_path)
+    outputs = OutputSet(outdir, [problem_path, spec.robot_path, spec.data_path])
     nominal = load_robot(spec.robot_path)
     data = read_data(spec, nominal)
     robot = nominal
@@ -642,12 +645,14 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     from ..report.real_data import write_real_data_report
 
     results = to_jsonable(results)
-    outdir = Path(outdir)
-    write_json_atomic(outdir / "results.json", results)  # no wall time inside: bit-identical reruns
-    write_json_atomic(outdir / "timings.json", {"time_s": time.perf_counter() - start})
-    save_robot(chosen_fit.result.calibrated_robot(), outdir / CALIBRATED,
-               header=f"calibrated by optcal run {Path(problem_path).name}: model {chosen['label']} "
-                      f"({chosen['measure']}), all {data.n_poses} measurements of {spec.data_path.name}, "
-                      f"status {chosen['status']}")
-    write_real_data_report(results, outdir, CALIBRATED)
+    with outputs:
+        stage = outputs.start()
+        write_json_atomic(stage / "results.json", results)  # no wall time inside: bit-identical reruns
+        write_json_atomic(stage / "timings.json", {"time_s": time.perf_counter() - start})
+        save_robot(chosen_fit.result.calibrated_robot(), stage / CALIBRATED,
+                   header=f"calibrated by optcal run {Path(problem_path).name}: model {chosen['label']} "
+                          f"({chosen['measure']}), all {data.n_poses} measurements of {spec.data_path.name}, "
+                          f"status {chosen['status']}")
+        write_real_data_report(results, stage, CALIBRATED)
+        outputs.commit()
     return results
