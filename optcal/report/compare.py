@@ -107,8 +107,10 @@ def sentence(v: Verdict | None, fmt, unit: str, what: str = "mean error", criter
         return (f"Lowest: **{v.label}**, {what} {fmt(v.mean)} {unit} (one trial: no trial-to-trial "
                 f"spread to call it best).")
     if v.kind == "best":
-        return (f"Best: **{v.label}**, {what} {fmt(v.mean)} {unit}, {v.margin_se:.1f} standard errors "
-                f"below the runner-up {v.runner_up}{crit}.")
+        margin = ("" if not math.isfinite(v.margin_se) else f"{v.margin_se:.1f} standard errors ")
+        spread = " (no trial-to-trial spread)" if not margin else ""
+        return (f"Best: **{v.label}**, {what} {fmt(v.mean)} {unit}, {margin}below the runner-up "
+                f"{v.runner_up}{spread}{crit}.")
     others = len(v.tied) - 1
     rest = [t for t in v.tied if t != v.label]
     shown = ", ".join(rest[:6]) + (", ..." if len(rest) > 6 else "")

@@ -22,16 +22,10 @@ from __future__ import annotations
 import re
 
 from .selection import case_entries, reference_case
-from .tables import fmt, markdown_table
+from .tables import fmt, markdown_table, pm
 
 FORMULATION_WORDS = (("non_redundant", "reduced"), ("reduced", "reduced"), ("constrained", "constrained"),
                      ("regularized", "regularized"), ("bounded", "bounded"), ("full", "full"))
-
-
-def _pm(stats) -> str:
-    if not stats or stats.get("mean") is None:
-        return "-"
-    return f"{fmt(stats['mean'])} ± {fmt(stats['std'], 2)}" if stats.get("n", 1) > 1 else fmt(stats["mean"])
 
 
 def _formulation(key: str):
@@ -49,14 +43,14 @@ def optcal_value(results, key: str):
     entries = case_entries(results, ci)
     k = key.lower()
     if "before" in k:
-        return "before", _pm(case["before"]["mean"]), None
+        return "before", pm(case["before"]["mean"]), None
     if "after" in k:
         form = _formulation(k)
         pool = [e for e in entries if e["after"]["mean"] is not None and (form is None or e["formulation"] == form)]
         if not pool:
             return None, "-", None
         e = min(pool, key=lambda x: x["after"]["mean"])
-        return "after", _pm(e["after"]["stats"]["mean"]), e["label"]
+        return "after", pm(e["after"]["stats"]["mean"]), e["label"]
     names = results.get("parameters") or []
     m = re.search(r"(?:^|_)([a-z]+\d+)_combined", k)
     if m and m.group(1) in names:

@@ -39,7 +39,9 @@ def markdown_table(headers, rows, align=None) -> str:
     return "\n".join(lines)
 
 
-def _pm(stats) -> str:
+def pm(stats) -> str:
+    """``mean ± std`` of a :func:`optcal.study.stats.summarize` dict (the mean alone for one
+    value, ``-`` for none)."""
     if not stats or stats.get("mean") is None:
         return "-"
     if stats.get("n", 1) > 1:
@@ -57,8 +59,8 @@ def error_table(results, case: str | None = None) -> str:
         a = e["after"]["stats"]
         b = e["before"]["stats"]
         status = ", ".join(f"{k} {v}" for k, v in e["status"].items())
-        rows.append([e["label"], _pm(b["mean"]), _pm(a["mean"]), fmt(a["mean"].get("p50")),
-                     fmt(a["mean"].get("p95")), _pm(a["max"]), _pm(a["rms"]), _pm(e["iterations"]), status])
+        rows.append([e["label"], pm(b["mean"]), pm(a["mean"]), fmt(a["mean"].get("p50")),
+                     fmt(a["mean"].get("p95")), pm(a["max"]), pm(a["rms"]), pm(e["iterations"]), status])
     headers = ["formulation/solver", f"before mean ({unit})", f"after mean ({unit})", "after p50",
                "after p95", f"after max ({unit})", f"after RMS ({unit})", "iterations", "status"]
     return markdown_table(headers, rows, ["l"] + ["r"] * 7 + ["l"])
@@ -125,20 +127,19 @@ def rotation_table(results, case: str | None = None) -> str:
     rows = []
     deg = 180.0 / math.pi
 
-    def pm(stats):
+    def in_deg(stats):
         if not stats or stats.get("mean") is None:
             return "-"
-        scaled = {**stats, "mean": stats["mean"] * deg, "std": (stats.get("std") or 0.0) * deg}
-        return _pm(scaled)
+        return pm({**stats, "mean": stats["mean"] * deg, "std": (stats.get("std") or 0.0) * deg})
 
     for e in results["entries"]:
         rot = e.get("rotation")
         if rot is None or (case is not None and e["case"] != case):
             continue
         a, b = rot["after"], rot["before"]
-        rows.append([e["label"], pm(b["mean"]), pm(a["mean"]), fmt((a["mean"].get("p95") or 0.0) * deg
-                                                                   if a["mean"].get("p95") is not None else None),
-                     pm(a["max"]), pm(a["rms"])])
+        p95 = a["mean"].get("p95")
+        rows.append([e["label"], in_deg(b["mean"]), in_deg(a["mean"]), fmt(None if p95 is None else p95 * deg),
+                     in_deg(a["max"]), in_deg(a["rms"])])
     if not rows:
         return ""
     return markdown_table(["formulation/solver", "before mean (deg)", "after mean (deg)", "after p95 (deg)",
