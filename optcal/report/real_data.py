@@ -204,13 +204,15 @@ def plot_real_data(results) -> bytes | None:
         err = [0.0 if s is None else s.get("rms_se", 0.0) * lf for s in stats] if k == 1 else None
         ax.bar(x + (k - 1) * width, vals, width, yerr=err, capsize=2, label=name, color=color(k, 3))
     held_out_refs = {k: v for k, v in (results.get("reference") or {}).items() if "loo" in k}
+    styles = ("--", ":", "-.", (0, (5, 1, 1, 1)))
     for k, (name, value) in enumerate(sorted(held_out_refs.items(), key=lambda kv: kv[1])):
-        ax.axhline(value * lf, ls="--", lw=0.9, color="0.35")
-        ax.annotate(f"{name} {value * lf:.2f}", (-0.6 + 4 * k, value * lf), fontsize=7, ha="left", va="bottom")
+        ax.axhline(value * lf, ls=styles[k % len(styles)], lw=1.1, color=f"0.{2 + 2 * (k % 3)}",
+                   label=f"published: {name} {value * lf:.2f} {unit}")
     ax.set_xticks(x, labels, fontsize=7, rotation=45, ha="right")
     ax.set_ylabel(f"position RMS ({unit})")
-    ax.set_title(f"{results.get('name', '')}: in-sample vs held-out position error", fontsize=9)
-    ax.legend(fontsize=8)
+    ax.set_title(f"{results.get('name', '')}: in-sample vs held-out position error (LOO: ± standard error)",
+                 fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(axis="y", alpha=0.3)
     return png(fig)
 

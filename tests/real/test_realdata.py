@@ -111,6 +111,14 @@ def test_run_real_study_writes_results(study, doc, tmp_path):
     report = (tmp_path / "out" / "report.md").read_text()
     assert "{'" not in report and "| best model's held-out RMS below the peer tool's" in report
     assert "`calibrated.yaml`" in report
+    # the calibrated file is one of the output set's files: another study in the folder removes it
+    from optcal.cli import main
+
+    from ..study.test_schema import write_problem
+
+    assert main(["run", str(write_problem(tmp_path, trials=1)), "-o", str(tmp_path / "out"), "--workers", "1",
+                 "--json"]) == 0
+    assert not (tmp_path / "out" / "calibrated.yaml").exists()
 
 
 # ---------------------------------------------------------------- schema errors (no data needed)
