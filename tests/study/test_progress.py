@@ -1,5 +1,6 @@
 """Long studies show progress on request (the CLI asks only on a terminal, never with --quiet or
---json): the pose-set designs of a pose-selection study and the model fits of a real-data study."""
+--json): the pose-set designs of a pose-selection study, the model fits of a real-data study and
+the stages of the redundancy analysis (optcal analyze)."""
 from __future__ import annotations
 
 import copy
@@ -35,3 +36,11 @@ def test_real_data_fits_show_progress_only_when_asked(tmp_path, capsys):
     run_real_study(small, problem, tmp_path / "shown", progress=True)
     err = capsys.readouterr().err
     assert "ur10e-camera" in err and "2/2" in err
+
+
+def test_analyze_reports_each_stage(paper_robot):
+    from optcal.analysis.redundancy import analyze
+
+    stages = []
+    report = analyze(paper_robot, "position", n_poses=50, progress=stages.append)
+    assert stages == ["numeric rank", "analytic rules", "completeness"] and report.numeric.rank == 19
