@@ -125,3 +125,22 @@ def test_result_repr_is_short(study):
     text = repr(result)
     assert len(text.splitlines()) <= 4 and len(text) < 500 and "array" not in text and "[" not in text
     assert result.status.value in text and f"{result.iterations} iterations" in text and "24 parameters" in text
+
+
+def test_pose_selection_with_pose_data_reports_orientation_error(tmp_path):
+    from optcal.study.pose_selection import run_pose_selection_study
+
+    from ..study.test_pose_selection import small_doc, write
+
+    doc = small_doc(measure="pose", pose_counts=[8], trials=2, index_trials=1)
+    doc["noise"]["rotation"] = {"distribution": "normal", "sigma": 0.005, "unit": "deg"}
+    res = run_pose_selection_study(doc, write(tmp_path, doc), tmp_path / "out", executor=None)
+    assert res["measures"] == ["position", "length", "angle", "rotation"]
+    assert res["before_rotation"]["n"] == 2 and res["before_rotation"]["mean"] > 0
+    for row in res["rows"]:
+        assert row["rotation"]["n"] == 2 and 0 < row["rotation"]["mean"] < res["before_rotation"]["mean"]
+    assert "rotation" in res["rows"][1]["vs_random"]
+    on_disk = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert on_disk["rows"][0]["rotation"] == res["rows"][0]["rotation"]
+    text = (tmp_path / "out" / "report.md").read_text()
+    assert "orientation (deg)" in text and "orientation error before calibration" in text
