@@ -55,7 +55,8 @@ def value_axis(ax, which: str, lo: float, hi: float) -> bool:
     """Scale of a value axis (``which`` 'x' or 'y') that holds ``[lo, hi]`` (> 0), with labelled ticks.
 
     Less than a decade: linear with about five ticks labelled ``%.3g`` (no offset text);
-    otherwise log. Returns True for log.
+    otherwise log, with labelled ticks at 1, 2 and 5 x 10^k up to three decades. Returns True
+    for log.
     """
     from matplotlib.ticker import FormatStrFormatter, MaxNLocator
 
@@ -70,6 +71,12 @@ def value_axis(ax, which: str, lo: float, hi: float) -> bool:
         return False
     (ax.set_xscale if which == "x" else ax.set_yscale)("log")
     setlim(*_log_limits(lo, hi))
+    if hi < 1000 * lo:   # up to three decades: ticks at 1, 2, 5 x 10^k, all labelled
+        from matplotlib.ticker import LogLocator, NullFormatter
+
+        axis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FormatStrFormatter("%.3g"))
+        axis.set_minor_formatter(NullFormatter())
     return True
 
 
