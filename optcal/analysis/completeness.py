@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 
 from ..model.layout import ParameterLayout
-from ..model.robot import Robot
+from ..model.robot import URDF, Robot
 from .numeric import identifiability
 from .rules import ANGLE_TOL, LENGTH_RTOL
 
@@ -122,6 +122,8 @@ def parallel_pairs(robot: Robot) -> list[ParallelPair]:
         Base to tip.
     """
     out = []
+    if robot.convention == URDF:  # joint origins are a complete model: no beta to add
+        return out
     for k in range(1, robot.n_joints):
         row = k if robot.convention == "dh" else k + 1
         joint = robot.joints[row - 1]

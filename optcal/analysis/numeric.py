@@ -52,7 +52,7 @@ import scipy.linalg
 from ..errors import ProblemError, where
 from ..kinematics import kinematics_for, rows_per_pose, scaled_jacobian
 from ..kinematics.sampling import uniform_poses
-from ..model.layout import ParameterLayout, split_name
+from ..model.layout import ParameterLayout
 
 DEFAULT_RTOL = 1e-9
 """Default relative rank tolerance: singular values below ``DEFAULT_RTOL * s_max`` are zero."""
@@ -60,7 +60,8 @@ DEFAULT_RTOL = 1e-9
 COEFFICIENT_RTOL = 1e-9
 """Combination coefficients below this (relative to the kept column, scaled units) are zero."""
 
-JOINT_FIELD_PREFERENCE = ("a", "alpha", "beta", "d", "theta")
+JOINT_FIELD_PREFERENCE = ("a", "alpha", "beta", "d", "theta",
+                          "x", "y", "z", "roll", "pitch", "yaw", "offset")  # DH, then joint-origin fields
 """Within one joint, parameters earlier in this tuple are kept first."""
 
 SIGNIFICANT_DIGITS = 12
@@ -193,7 +194,7 @@ def preference_order(layout: ParameterLayout) -> list[int]:
     n_joints = layout.robot.n_joints
 
     def key(k):
-        kind, joint = split_name(layout.names[k])
+        kind, joint = layout.kind_of[k], layout.joint_of[k]
         if kind.startswith("tool_"):
             return (0, 0, k)
         if kind.startswith("base_"):

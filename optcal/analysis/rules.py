@@ -57,8 +57,11 @@ import numpy as np
 import scipy.linalg
 
 from ..model.layout import ParameterLayout
-from ..model.robot import Robot
+from ..model.robot import URDF, Robot
 from .numeric import file_unit_combinations, select_basis
+
+NOT_APPLICABLE_URDF = "analytic rules: not applicable (URDF)"
+"""Note of :func:`analytic_redundancy` for joint-origin robots: the rules are DH-only."""
 
 ANGLE_TOL = 1e-9
 """``|sin alpha| <= ANGLE_TOL``: the axes are taken as parallel (alpha = 0 or 180 deg)."""
@@ -458,6 +461,8 @@ def analytic_redundancy(layout: ParameterLayout, measure: str) -> AnalyticResult
     AnalyticResult
     """
     robot = layout.robot
+    if robot.convention == URDF:  # the rules are derived for DH link parameters (paper eq. 4)
+        return AnalyticResult(layout, measure, False, (NOT_APPLICABLE_URDF,), {})
     covered, notes = coverage(robot, measure, base=layout.calibrates_base, tool=layout.calibrates_tool)
     instances = rule_instances(robot, measure) if robot.convention == "dh" else {}
     for name, rels in instances.items():

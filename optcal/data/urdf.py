@@ -124,6 +124,9 @@ class UrdfJoint:
     origin: np.ndarray
     axis: np.ndarray
     limits: tuple[float, float] | None
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """The origin's numbers as written in the file (metres, radians)."""
 
 
 @dataclass(frozen=True)
@@ -180,7 +183,7 @@ def _floats(text, n, loc) -> np.ndarray:
     return np.array(vals)
 
 
-def _joint(el, path) -> UrdfJoint:
+def _joint(el, path, strict_origin: bool = False) -> UrdfJoint:
     name = el.get("name")
     loc = f"{KIND} '{path}', joint '{name}'"
     if not name:
@@ -190,6 +193,9 @@ def _joint(el, path) -> UrdfJoint:
     if parent is None or child is None or not parent.get("link") or not child.get("link"):
         raise DataError(f"{loc}: expected <parent link=...> and <child link=...>")
     o = el.find("origin")
+    if o is None and strict_origin:
+        raise DataError(f"{loc}, field 'origin': missing (optcal calibrates joint origins; write "
+                        f"<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/> for the identity)")
     xyz = _floats(o.get("xyz", "0 0 0"), 3, f"{loc}, field 'origin.xyz'") if o is not None else np.zeros(3)
     rpy = _floats(o.get("rpy", "0 0 0"), 3, f"{loc}, field 'origin.rpy'") if o is not None else np.zeros(3)
     a = el.find("axis")
@@ -199,15 +205,58 @@ def _joint(el, path) -> UrdfJoint:
         raise DataError(f"{loc}, field 'axis.xyz': zero axis")
     lim = el.find("limit")
     limits = None
+    if lim is None and strict_origin and jtype in ("revolute", "prismatic"):
+        raise DataError(f"{loc}, field 'limit': missing (required for {jtype} joints)")
     if lim is not None and jtype in ("revolute", "prismatic"):
         limits = (float(_floats(lim.get("lower", "0"), 1, f"{loc}, field 'limit.lower'")[0]),
                   float(_floats(lim.get("upper", "0"), 1, f"{loc}, field 'limit.upper'")[0]))
+    if limits is not None and limits[0] > limits[1]:
+        raise DataError(f"{loc}, field 'limit': lower limit {limits[0]:g} is above upper limit {limits[1]:g}")
     return UrdfJoint(name, jtype, parent.get("link"), child.get("link"),
-                     homogeneous(rpy_to_matrix(rpy), xyz), axis / norm if norm else axis, limits)
+                     homogeneous(rpy_to_matrix(rpy), xyz), axis / norm if norm else axis, limits,
+                     tuple(float(v) for v in xyz), tuple(float(v) for v in rpy))
+
+
+MAX_BYTES = 50_000_000
+"""Largest URDF optcal reads (a xacro-expanded robot with every mesh reference is ~1 MB)."""
+
+
+def check_xml(text: str, path) -> None:
+    """Refuse documents optcal does not parse: too large, or with a DOCTYPE (entities).
+
+    URDF has no use for a document type declaration; refusing it means no entity is ever
+    expanded (no "billion laughs", no external entities).
+
+    Raises
+    ------
+    DataError
+    """
+    if len(text) > MAX_BYTES:
+        raise DataError(f"{KIND} '{path}': larger than {MAX_BYTES // 1_000_000} MB")
+    import xml.parsers.expat
+
+    def refuse(*_args):
+        raise _Doctype()
+
+    parser = xml.parsers.expat.ParserCreate()
+    parser.StartDoctypeDeclHandler = refuse
+    parser.EntityDeclHandler = refuse
+    try:
+        parser.Parse(text, True)
+    except _Doctype:
+        raise DataError(f"{KIND} '{path}', line {parser.CurrentLineNumber}: a DOCTYPE or ENTITY "
+                        f"declaration is not allowed in a URDF") from None
+    except xml.parsers.expat.ExpatError as exc:
+        raise DataError(f"{KIND} '{path}', line {exc.lineno}: malformed XML "
+                        f"({xml.parsers.expat.ErrorString(exc.code)})") from None
+
+
+class _Doctype(Exception):
+    pass
 
 
 def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
-                     tip_link: str | None = None) -> UrdfChain:
+                     tip_link: str | None = None, strict: bool = False) -> UrdfChain:
     """The serial chain ``base_link -> tip_link`` of a URDF document.
 
     Parameters
@@ -224,6 +273,7 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
         link with two parent joints, unknown links, a floating/planar joint or a mimic joint
         on the chain.
     """
+    check_xml(text, path)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -236,7 +286,7 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     links = {el.get("name") for el in root.findall("link")}
     elements = {}
     for el in root.findall("joint"):
-        j = _joint(el, path)
+        j = _joint(el, path, strict)
         if j.child in by_child:
             raise DataError(f"{KIND} '{path}', joint '{j.name}': link '{j.child}' already has parent joint "
                             f"'{by_child[j.child].name}'")
@@ -247,17 +297,17 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     if base_link is None:
         roots = sorted(ln for ln in links if ln not in by_child)
         if len(roots) != 1:
-            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({', '.join(roots)}); give base_link")
+            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({', '.join(roots)}); give base_link (--chain BASE_LINK:TIP_LINK)")
         base_link = roots[0]
     if tip_link is None:
         leaves = sorted(ln for ln in links if ln not in parents and _reaches(ln, base_link, by_child))
         if len(leaves) != 1:
             raise DataError(f"{KIND} '{path}': the tree below '{base_link}' has {len(leaves)} leaf links "
-                            f"({', '.join(leaves)}); give tip_link")
+                            f"({', '.join(leaves)}); give tip_link (--chain BASE_LINK:TIP_LINK)")
         tip_link = leaves[0]
     for ln in (base_link, tip_link):
         if ln not in links:
-            raise DataError(f"{KIND} '{path}': no link named '{ln}'")
+            raise DataError(f"{KIND} '{path}': no link named '{ln}' (links: {_few(sorted(links))})")
     chain = []
     link = tip_link
     while link != base_link:
@@ -274,6 +324,10 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     return UrdfChain(str(path), base_link, tip_link, tuple(reversed(chain)))
 
 
+def _few(names, k: int = 8) -> str:
+    return ", ".join(names[:k]) + (f", ... ({len(names)} in all)" if len(names) > k else "")
+
+
 def _reaches(link: str, base: str, by_child: dict) -> bool:
     seen = set()
     while link != base:
@@ -284,9 +338,10 @@ def _reaches(link: str, base: str, by_child: dict) -> bool:
     return True
 
 
-def read_urdf_chain(path, base_link: str | None = None, tip_link: str | None = None) -> UrdfChain:
+def read_urdf_chain(path, base_link: str | None = None, tip_link: str | None = None,
+                    strict: bool = False) -> UrdfChain:
     """Read a URDF file's serial chain (see :func:`parse_urdf_chain`)."""
-    return parse_urdf_chain(read_text(path, KIND), path, base_link, tip_link)
+    return parse_urdf_chain(read_text(path, KIND), path, base_link, tip_link, strict)
 
 
 def urdf_difference(robot: Robot, chain: UrdfChain, count: int = 200, seed=0) -> tuple[float, float]:

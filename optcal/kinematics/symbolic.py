@@ -24,7 +24,8 @@ import casadi as ca
 import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_vector
-from ..model.robot import Robot
+from ..model.robot import URDF, Robot
+from .joint_origin import sx_chain
 from .transforms import sx_frame, sx_link
 
 MEASURES = ("position", "pose")
@@ -38,10 +39,25 @@ def rows_per_pose(measure: str) -> int:
 def symbolic_fk(robot: Robot, q, p, *, base: bool = True, tool: bool = True):
     """Symbolic ``T_base_tool`` (SX 4x4) for symbols ``q`` (n_joints) and ``p`` (n_kin).
 
+    DH/MDH robots chain link transforms (paper eq. 4); joint-origin robots chain joint origins
+    and axis motions (:mod:`optcal.kinematics.joint_origin`).
+
     With ``base=False`` (``tool=False``) the base (tool) frame is the robot's fixed frame as a
     numeric constant and the matching entries of ``p`` are not used: the expression, and its
     Jacobian, are then three times cheaper.
     """
+    if robot.convention == URDF:
+        T, k = sx_chain(robot, q, p)
+    else:
+        T, k = _dh_chain(robot, q, p)
+    fixed = kinematic_vector(robot)
+    base_T = sx_frame(*[(p if base else fixed)[k + m] for m in range(6)])
+    tool_T = sx_frame(*[(p if tool else fixed)[k + 6 + m] for m in range(6)])
+    return base_T @ T @ tool_T
+
+
+def _dh_chain(robot: Robot, q, p):
+    """``A_1 ... A_N`` (SX 4x4) of a DH/MDH robot and the index in ``p`` after the joint rows."""
     k = 0
     T = None
     for i, joint in enumerate(robot.joints):
@@ -55,10 +71,7 @@ def symbolic_fk(robot: Robot, q, p, *, base: bool = True, tool: bool = True):
             d = d + q[i]
         A = sx_link(robot.convention, d, theta, a, alpha, beta)
         T = A if T is None else T @ A
-    fixed = kinematic_vector(robot)
-    base_T = sx_frame(*[(p if base else fixed)[k + m] for m in range(6)])
-    tool_T = sx_frame(*[(p if tool else fixed)[k + 6 + m] for m in range(6)])
-    return base_T @ T @ tool_T
+    return T, k
 
 
 def _vee_skew(M):

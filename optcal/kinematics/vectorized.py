@@ -15,13 +15,16 @@ through ``o_{i-1}``, beta about y after ``Rx Tx``, theta and d about/along the f
 Base rpy act about ``Rz(yaw)Ry(pitch) e_x``, ``Rz(yaw) e_y``, ``e_z`` through the base
 origin; tool parameters likewise in the flange frame. Rotation rows are returned in the end
 (tool) frame, ``delta = R_E^T d omega``, matching :class:`~optcal.kinematics.RobotKinematics`.
+Joint-origin (URDF) robots: origin x, y, z, yaw, pitch, roll act along/about the parent frame's
+axes, the joint and its offset about/along the joint axis (:mod:`optcal.kinematics.joint_origin`).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..model.layout import kinematic_vector
-from ..model.robot import Robot
+from ..model.robot import URDF, Robot
+from .joint_origin import chain_joints
 
 _EX, _EY, _EZ = np.eye(3)
 
@@ -53,6 +56,28 @@ class _Chain:
             self.axes.append((column, False, axis, None))
         self.o = self.o + axis * amount
 
+    def _world(self, u_local):
+        return self.c[0] * u_local[0] + self.c[1] * u_local[1] + self.c[2] * u_local[2]
+
+    def translate_axis(self, column, u_local, amount):
+        """Translate along the unit axis ``u_local`` (3,) of the current frame."""
+        axis = self._world(u_local)
+        if column in self.wanted:
+            self.axes.append((column, False, axis, None))
+        self.o = self.o + axis * amount
+
+    def rotate_axis(self, column, u_local, angle):
+        """Rotate about the unit axis ``u_local`` (3,) of the current frame through its origin (Rodrigues)."""
+        u = self._world(u_local)
+        if column in self.wanted:
+            self.axes.append((column, True, u, self.o))
+        cs, sn = np.cos(angle), np.sin(angle)
+        new = []
+        for c in self.c:
+            cross = np.stack([u[1] * c[2] - u[2] * c[1], u[2] * c[0] - u[0] * c[2], u[0] * c[1] - u[1] * c[0]])
+            new.append(c * cs + cross * sn + u * (u * c).sum(axis=0) * (1.0 - cs))
+        self.c = new
+
     def rotate(self, column, k, angle):
         if column in self.wanted:
             self.axes.append((column, True, self.c[k], self.o))
@@ -62,6 +87,30 @@ class _Chain:
         self.c = list(self.c)
         self.c[i] = cs * ci + sn * cj
         self.c[j] = cs * cj - sn * ci
+
+
+def _dh_joints(ch, robot: Robot, rows, Q) -> None:
+    """Advance the chain through the DH / MDH joint rows (see the module docstring)."""
+    for i, (j, (k, vals)) in enumerate(zip(robot.joints, rows)):
+        d, theta, a, alpha = vals[:4]
+        if j.is_revolute:
+            theta = theta + Q[:, i]
+        else:
+            d = d + Q[:, i]
+        if robot.convention == "dh":
+            ch.translate(k, 2, d)
+            ch.rotate(k + 1, 2, theta)
+            ch.translate(k + 2, 0, a)
+            ch.rotate(k + 3, 0, alpha)
+            if j.beta is not None:
+                ch.rotate(k + 4, 1, vals[4])
+        else:
+            ch.rotate(k + 3, 0, alpha)
+            ch.translate(k + 2, 0, a)
+            if j.beta is not None:
+                ch.rotate(k + 4, 1, vals[4])
+            ch.rotate(k + 1, 2, theta)
+            ch.translate(k, 2, d)
 
 
 def fk_and_jacobian(robot: Robot, Q, p, *, want_jacobian: bool = True, columns=None,
@@ -99,26 +148,10 @@ def fk_and_jacobian(robot: Robot, Q, p, *, want_jacobian: bool = True, columns=N
     ch.rotate(kb + 5, 2, base[5])
     ch.rotate(kb + 4, 1, base[4])
     ch.rotate(kb + 3, 0, base[3])
-    for i, (j, (k, vals)) in enumerate(zip(robot.joints, rows)):
-        d, theta, a, alpha = vals[:4]
-        if j.is_revolute:
-            theta = theta + Q[:, i]
-        else:
-            d = d + Q[:, i]
-        if robot.convention == "dh":
-            ch.translate(k, 2, d)
-            ch.rotate(k + 1, 2, theta)
-            ch.translate(k + 2, 0, a)
-            ch.rotate(k + 3, 0, alpha)
-            if j.beta is not None:
-                ch.rotate(k + 4, 1, vals[4])
-        else:
-            ch.rotate(k + 3, 0, alpha)
-            ch.translate(k + 2, 0, a)
-            if j.beta is not None:
-                ch.rotate(k + 4, 1, vals[4])
-            ch.rotate(k + 1, 2, theta)
-            ch.translate(k, 2, d)
+    if robot.convention == URDF:
+        chain_joints(ch, robot, rows, Q)
+    else:
+        _dh_joints(ch, robot, rows, Q)
     for c, k in zip(range(kb + 6, kb + 9), range(3)):
         ch.translate(c, k, tool[k])
     ch.rotate(kb + 11, 2, tool[5])

@@ -3,7 +3,8 @@
 Two vectors exist:
 
 * the **kinematic vector** ``p`` of a robot, shape ``(n_kin,)``: every DH/MDH value of every
-  joint (``d, theta, a, alpha[, beta]``), then the base frame ``(x, y, z, roll, pitch, yaw)``
+  joint (``d, theta, a, alpha[, beta]``; for a joint-origin (URDF) robot ``x, y, z, roll, pitch,
+  yaw, offset``, :mod:`optcal.model.urdf_robot`), then the base frame ``(x, y, z, roll, pitch, yaw)``
   and the tool frame ``(x, y, z, roll, pitch, yaw)`` (identity where the file has none). The
   CasADi kinematics take this vector, so it never changes shape with the calibration set-up.
 * the **error vector** ``dp`` of a :class:`ParameterLayout`, shape ``(n,)``: the errors of the
@@ -21,7 +22,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from ..errors import ModelError
-from .robot import FRAME_FIELDS, Frame, Joint, Robot
+from .robot import FRAME_FIELDS, Frame, Robot
 
 BASE_NAMES = tuple(f"base_{f}" for f in FRAME_FIELDS)
 TOOL_NAMES = tuple(f"tool_{f}" for f in FRAME_FIELDS)
@@ -31,8 +32,31 @@ _ANGLE_FIELDS = {"theta", "alpha", "beta", "roll", "pitch", "yaw"}
 @lru_cache(maxsize=256)
 def kinematic_names(robot: Robot) -> tuple[str, ...]:
     """Names of the kinematic vector: joint parameters, then base, then tool. Shape ``(n_kin,)``."""
-    names = [f"{f}{i}" for i, j in enumerate(robot.joints, start=1) for f in j.field_names()]
+    names = [j.parameter_name(f, i) for i, j in enumerate(robot.joints, start=1) for f in j.field_names()]
     return tuple(names) + BASE_NAMES + TOOL_NAMES
+
+
+@lru_cache(maxsize=256)
+def parameter_table(robot: Robot) -> dict:
+    """``{name: (field, joint, is_angle)}`` for every kinematic-vector name of ``robot``.
+
+    ``joint`` is 1-based (0 for base/tool); ``field`` is the DH field (``'theta'``), the
+    joint-origin field (``'yaw'``, ``'offset'``) or ``'base_x'`` ... ``'tool_yaw'``. Works for DH
+    and joint-origin robots alike (joint-origin names are ``'<joint>.<field>'``).
+    """
+    table = {}
+    for i, j in enumerate(robot.joints, start=1):
+        angles = j.angle_fields()
+        for f in j.field_names():
+            table[j.parameter_name(f, i)] = (f, i, f in angles)
+    for n in BASE_NAMES + TOOL_NAMES:
+        table[n] = (n, 0, n.split("_")[-1] in _ANGLE_FIELDS)
+    return table
+
+
+def offset_names(robot: Robot) -> tuple[str, ...]:
+    """Names of the joint offsets (the field added to q: theta / d for DH, ``.offset`` for URDF)."""
+    return tuple(j.parameter_name(j.offset_field(), i) for i, j in enumerate(robot.joints, start=1))
 
 
 def kinematic_vector(robot: Robot) -> np.ndarray:
@@ -49,15 +73,28 @@ def _kinematic_vector(robot: Robot) -> np.ndarray:
 
 
 def split_name(name: str) -> tuple[str, int]:
-    """``'theta3' -> ('theta', 3)``; ``'base_x' -> ('base_x', 0)``; ``'tool_yaw' -> ('tool_yaw', 0)``."""
+    """``'theta3' -> ('theta', 3)``; ``'base_x' -> ('base_x', 0)``; ``'tool_yaw' -> ('tool_yaw', 0)``.
+
+    A joint-origin name ``'elbow_joint.yaw'`` gives ``('yaw', 0)``: its joint index needs the
+    robot (:func:`parameter_table`, :attr:`ParameterLayout.joint_of`).
+    """
     if name.startswith(("base_", "tool_")):
         return name, 0
+    if "." in name:
+        return name.rsplit(".", 1)[1], 0
     head = name.rstrip("0123456789")
     return head, int(name[len(head):])
 
 
-def is_angle(name: str) -> bool:
-    """True when the parameter ``name`` is an angle (stored in radians)."""
+def is_angle(name: str, robot: Robot | None = None) -> bool:
+    """True when the parameter ``name`` is an angle (stored in radians).
+
+    The robot is needed for a joint-origin ``'.offset'`` (an angle for revolute joints only).
+    """
+    if robot is not None:
+        entry = parameter_table(robot).get(name)
+        if entry is not None:
+            return entry[2]
     kind, _ = split_name(name)
     return kind.split("_")[-1] in _ANGLE_FIELDS
 
@@ -154,19 +191,22 @@ class ParameterLayout:
     @cached_property
     def angle_mask(self) -> np.ndarray:
         """True for angle parameters, shape ``(n,)``."""
-        mask = np.array([is_angle(n) for n in self.names], dtype=bool)
+        mask = np.array([is_angle(n, self.robot) for n in self.names], dtype=bool)
         mask.flags.writeable = False  # shared, cached
         return mask
 
     @cached_property
     def joint_of(self) -> tuple[int, ...]:
         """1-based joint of each parameter (0 for base/tool)."""
-        return tuple(split_name(n)[1] for n in self.names)
+        table = parameter_table(self.robot)
+        return tuple(table[n][1] if n in table else split_name(n)[1] for n in self.names)
 
     @cached_property
     def kind_of(self) -> tuple[str, ...]:
-        """Field of each parameter: 'd', 'theta', 'a', 'alpha', 'beta', 'base_x', ..."""
-        return tuple(split_name(n)[0] for n in self.names)
+        """Field of each parameter: 'd', 'theta', 'a', 'alpha', 'beta', 'base_x', ... ('x', 'yaw', 'offset' ...
+        for joint-origin robots)."""
+        table = parameter_table(self.robot)
+        return tuple(table[n][0] if n in table else split_name(n)[0] for n in self.names)
 
     # ---- vectors ------------------------------------------------------------------------
     @property
@@ -233,7 +273,7 @@ class ParameterLayout:
 
     def unit_of(self, name: str) -> str:
         """Unit of parameter ``name`` in the robot file ('mm', 'm', 'deg' or 'rad')."""
-        return self.robot.angle_unit if is_angle(name) else self.robot.length_unit
+        return self.robot.angle_unit if is_angle(name, self.robot) else self.robot.length_unit
 
     def column_scales(self, length: float | None = None) -> np.ndarray:
         """Column scaling ``s`` making angle and length columns comparable, shape ``(n,)``.
@@ -269,10 +309,8 @@ def robot_from_kinematic(robot: Robot, p, *, base: bool = False, tool: bool = Fa
     joints, k = [], 0
     for j in robot.joints:
         n = len(j.field_names())
-        vals = p[k:k + n]
+        joints.append(j.with_values(p[k:k + n]))
         k += n
-        joints.append(Joint(j.type, float(vals[0]), float(vals[1]), float(vals[2]), float(vals[3]),
-                            float(vals[4]) if j.beta is not None else None, j.limits))
     base_vals, tool_vals = p[k:k + 6], p[k + 6:k + 12]
 
     def frame(vals, present, wanted):

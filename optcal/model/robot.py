@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 LENGTH_UNITS = ("mm", "m")
 ANGLE_UNITS = ("deg", "rad")
 CONVENTIONS = ("dh", "mdh")
+URDF = "urdf"
+"""Convention of a joint-origin robot (URDF joint model, :mod:`optcal.model.urdf_robot`)."""
 JOINT_TYPES = ("revolute", "prismatic")
 DH_FIELDS = ("d", "theta", "a", "alpha", "beta")
 FRAME_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -55,6 +57,28 @@ class Joint:
         vals = (self.d, self.theta, self.a, self.alpha)
         return vals + ((self.beta,) if self.beta is not None else ())
 
+    # ---- the joint-description interface shared with urdf_robot.OriginJoint ------------
+    def parameter_name(self, field: str, index: int) -> str:
+        """SPEC section 2 name of ``field`` of this joint, 1-based ``index``: ``'theta3'``."""
+        return f"{field}{index}"
+
+    def angle_fields(self) -> frozenset:
+        """Fields of this joint that are angles."""
+        return frozenset(("theta", "alpha", "beta"))
+
+    def offset_field(self) -> str:
+        """The field added to the joint value q (the joint offset)."""
+        return "theta" if self.is_revolute else "d"
+
+    def with_values(self, vals) -> "Joint":
+        """A copy with the values of :meth:`field_names` replaced (internal units)."""
+        beta = float(vals[4]) if self.beta is not None else None
+        return Joint(self.type, float(vals[0]), float(vals[1]), float(vals[2]), float(vals[3]), beta, self.limits)
+
+    def reach(self) -> float:
+        """Length this link adds to the arm (``sqrt(a^2 + d^2)``), length unit."""
+        return math.hypot(self.a, self.d)
+
 
 @dataclass(frozen=True)
 class Frame:
@@ -81,7 +105,8 @@ class Robot:
     Attributes
     ----------
     name : str
-    convention : {'dh', 'mdh'}
+    convention : {'dh', 'mdh', 'urdf'}
+        'urdf': joint-origin description (joints are :class:`~optcal.model.urdf_robot.OriginJoint`).
     length_unit : {'mm', 'm'}
     angle_unit : {'deg', 'rad'}
     joints : tuple of Joint
@@ -100,6 +125,8 @@ class Robot:
     base: Frame | None = None
     tool: Frame | None = None
     source: str | None = field(default=None, compare=False)
+    chain: tuple[str, str] | None = field(default=None, compare=False)
+    """``(base_link, tip_link)`` of the URDF chain a joint-origin robot came from, else None."""
 
     @property
     def n_joints(self) -> int:
@@ -127,12 +154,12 @@ class Robot:
     def characteristic_length(self) -> float:
         """Length scale L of the arm, in its length unit.
 
-        The sum over joints of ``sqrt(a^2 + d^2)``, plus the stroke ``max(|lo|, |hi|)`` of each
+        The sum over joints of ``sqrt(a^2 + d^2)`` (the origin offset for a joint-origin robot), plus the stroke ``max(|lo|, |hi|)`` of each
         prismatic joint, plus the base/tool offsets. Used to make angle and length Jacobian
         columns comparable (an angle error of 1 rad moves a point at distance L by L). A chain
         with no length at all (a pure rotation stack) gets 1 m.
         """
-        total = sum(math.hypot(j.a, j.d) for j in self.joints)
+        total = sum(j.reach() for j in self.joints)
         total += sum(max(abs(j.limits[0]), abs(j.limits[1])) for j in self.joints if not j.is_revolute)
         for frame in (self.base, self.tool):
             if frame is not None:

@@ -14,10 +14,12 @@ import yaml
 
 from ..errors import ModelError, OptcalWarning, where
 from ..io_read import read_text
-from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, Frame, Joint, Robot
+from . import urdf_robot_file as urdf_file
+from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, URDF, Frame, Joint, Robot
 
 KIND = "robot file"
 TOP_KEYS = ("name", "convention", "units", "joints", "base", "tool")
+URDF_SUFFIXES = (".urdf", ".xml")
 JOINT_KEYS = ("type", "d", "theta", "a", "alpha", "beta", "limits")
 FRAME_KEYS = ("xyz", "rpy")
 MAX_JOINTS = 64
@@ -154,7 +156,8 @@ def parse_robot(data, path="<robot>") -> Robot:
     """
     if not isinstance(data, dict):
         raise ModelError(f"{where(KIND, path)}: expected a mapping at the top level, got {type(data).__name__}")
-    _check_keys(data, TOP_KEYS, where(KIND, path))
+    conv = data.get("convention")
+    _check_keys(data, urdf_file.TOP_KEYS if conv == URDF else TOP_KEYS, where(KIND, path))
     for key in ("name", "convention", "units", "joints"):
         if key not in data:
             raise ModelError(f"{where(KIND, path, field=key)}: missing")
@@ -162,8 +165,8 @@ def parse_robot(data, path="<robot>") -> Robot:
     if not isinstance(name, str) or not name.strip():
         raise ModelError(f"{where(KIND, path, field='name')}: expected a non-empty string, got {name!r}")
     conv = data["convention"]
-    if conv not in CONVENTIONS:
-        raise ModelError(f"{where(KIND, path, field='convention')}: expected dh or mdh, got {conv!r}")
+    if conv not in CONVENTIONS + (URDF,):
+        raise ModelError(f"{where(KIND, path, field='convention')}: expected dh, mdh or urdf, got {conv!r}")
     units = data["units"]
     if not isinstance(units, dict):
         raise ModelError(f"{where(KIND, path, field='units')}: expected {{length: mm|m, angle: deg|rad}}, got {units!r}")
@@ -180,23 +183,45 @@ def parse_robot(data, path="<robot>") -> Robot:
         raise ModelError(f"{where(KIND, path, field='joints')}: expected a list of joints, got {type(joints).__name__}")
     if not 1 <= len(joints) <= MAX_JOINTS:
         raise ModelError(f"{where(KIND, path, field='joints')}: expected 1 to {MAX_JOINTS} joints, got {len(joints)}")
-    parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
+    if conv == URDF:
+        parsed = urdf_file.parse_origin_joints(joints, path, angle, _check_keys, number, _vector3)
+    else:
+        parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
     base = _frame(data["base"], path, "base", angle) if data.get("base") is not None else None
     tool = _frame(data["tool"], path, "tool", angle) if data.get("tool") is not None else None
-    return Robot(name.strip(), conv, units["length"], units["angle"], parsed, base, tool, str(path))
+    chain = urdf_file.parse_chain(data.get("chain"), path) if conv == URDF else None
+    return Robot(name.strip(), conv, units["length"], units["angle"], parsed, base, tool, str(path), chain)
 
 
-def load_robot(path) -> Robot:
-    """Read and validate a robot file.
+def is_urdf_path(path) -> bool:
+    """True when ``path`` names a URDF (``.urdf`` / ``.xml``) rather than a robot YAML file."""
+    return str(path).lower().endswith(URDF_SUFFIXES)
+
+
+def load_robot(path, chain=None) -> Robot:
+    """Read and validate a robot file: robot YAML (DH, MDH or joint-origin) or a URDF.
 
     Parameters
     ----------
     path : str or Path
+    chain : str or (str, str), optional
+        URDF only: ``'BASE_LINK:TIP_LINK'`` (default: the root link to the single leaf).
 
     Returns
     -------
     Robot
+
+    Raises
+    ------
+    ModelError, DataError
+        One line naming the file and the joint / field.
     """
+    if is_urdf_path(path):
+        from .urdf_robot import robot_from_urdf
+
+        return robot_from_urdf(path, chain)
+    if chain is not None:
+        raise ModelError(f"option --chain: only for URDF robots, and '{path}' is a robot YAML file")
     return parse_robot(safe_load_yaml(path, KIND), path)
 
 
@@ -216,6 +241,9 @@ def _file_number(internal: float, factor: float) -> float:
 def robot_to_dict(robot: Robot, comment_free: bool = True) -> dict:
     """The robot file document of ``robot`` (file units; reads back to an equal Robot)."""
     angle = _DEG if robot.angle_unit == "deg" else 1.0
+    doc = urdf_file.origin_robot_to_dict(robot, _file_number) if robot.convention == URDF else None
+    if doc is not None:
+        return _with_frames(doc, robot, angle)
     joints = []
     for j in robot.joints:
         jf = angle if j.is_revolute else 1.0
@@ -227,6 +255,10 @@ def robot_to_dict(robot: Robot, comment_free: bool = True) -> dict:
         joints.append(row)
     doc = {"name": robot.name, "convention": robot.convention,
            "units": {"length": robot.length_unit, "angle": robot.angle_unit}, "joints": joints}
+    return _with_frames(doc, robot, angle)
+
+
+def _with_frames(doc: dict, robot: Robot, angle: float) -> dict:
     for key, frame in (("base", robot.base), ("tool", robot.tool)):
         if frame is not None:
             doc[key] = {"xyz": [float(v) for v in frame.xyz],

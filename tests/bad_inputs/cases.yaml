@@ -26,7 +26,7 @@ cases:
     robots/missing_units.yaml: "field 'units': missing"
     robots/missing_angle_unit.yaml: "field 'units.angle': missing (deg or rad)"
     robots/unknown_length_unit.yaml: "field 'units.length': expected mm or m, got 'inch'"
-    robots/unknown_convention.yaml: "field 'convention': expected dh or mdh, got 'denavit'"
+    robots/unknown_convention.yaml: "field 'convention': expected dh, mdh or urdf, got 'denavit'"
     robots/non_numeric_alpha.yaml: "joint 2, field 'alpha': expected a finite number, got 'zero'"
     robots/nan_d4.yaml: "joint 4, field 'd': expected a finite number, got nan"
     robots/inf_a3.yaml: "joint 3, field 'a': expected a finite number, got inf"

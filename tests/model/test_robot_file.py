@@ -30,7 +30,7 @@ BAD = [
     ("missing_units", GOOD.replace("units: {length: mm, angle: deg}\n", ""), "field 'units': missing"),
     ("missing_angle_unit", GOOD.replace(", angle: deg", ""), "field 'units.angle': missing"),
     ("bad_unit", GOOD.replace("length: mm", "length: inch"), "field 'units.length': expected mm or m, got 'inch'"),
-    ("bad_convention", GOOD.replace("convention: dh", "convention: dhx"), "field 'convention': expected dh or mdh"),
+    ("bad_convention", GOOD.replace("convention: dh", "convention: dhx"), "field 'convention': expected dh, mdh or urdf"),
     ("zero_joints", GOOD.split("joints:")[0] + "joints: []\n", "expected 1 to 64 joints, got 0"),
     ("non_numeric", GOOD.replace("alpha: 0,", "alpha: abc,"), "joint 2, field 'alpha': expected a finite number, got 'abc'"),
     ("nan", GOOD.replace("d: 615", "d: .nan"), "joint 1, field 'd': expected a finite number, got nan"),

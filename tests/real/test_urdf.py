@@ -87,7 +87,7 @@ def test_bad_urdf_messages(tmp_path):
            '<joint name="j2" type="fixed"><parent link="a"/><child link="c"/></joint></robot>')
     with pytest.raises(DataError) as exc:
         parse_urdf_chain(two, "t.urdf")
-    assert str(exc.value) == "URDF file 't.urdf': the tree below 'a' has 2 leaf links (b, c); give tip_link"
+    assert str(exc.value) == "URDF file 't.urdf': the tree below 'a' has 2 leaf links (b, c); give tip_link (--chain BASE_LINK:TIP_LINK)"
     nums = two.replace('<child link="b"/>', '<child link="b"/><origin xyz="0 zero 0"/>')
     with pytest.raises(DataError) as exc:
         parse_urdf_chain(nums, "t.urdf", tip_link="b")
