@@ -27,7 +27,9 @@ Identifiable parameters (the preference)
 
     1. tool frame parameters (``tool_x ... tool_yaw``),
     2. joints from the last to the first; within one joint ``a, alpha, beta, d, theta``,
-    3. base frame parameters (``base_x ... base_yaw``).
+    3. base frame parameters (``base_x ... base_yaw``); for joint-origin (URDF) robots the base
+       frame comes right after the tool frame, so the measurement frame is not written into the
+       robot's joint origins.
 
     So the later joint keeps the parameter and the earlier one is declared redundant (the
     paper's choice: ``d2`` is redundant with ``d3``, eq. 27, 42), and a joint's ``a``/``alpha``
@@ -197,8 +199,8 @@ def preference_order(layout: ParameterLayout) -> list[int]:
         kind, joint = layout.kind_of[k], layout.joint_of[k]
         if kind.startswith("tool_"):
             return (0, 0, k)
-        if kind.startswith("base_"):
-            return (2, 0, k)
+        if kind.startswith("base_"):  # a joint-origin robot keeps the measurement frame out of its URDF
+            return (0, 1, k) if layout.robot.convention == "urdf" else (2, 0, k)
         return (1, n_joints - joint, JOINT_FIELD_PREFERENCE.index(kind))
 
     return sorted(range(layout.n), key=key)

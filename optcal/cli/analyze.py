@@ -4,14 +4,13 @@ from __future__ import annotations
 
 from ..analysis.redundancy import analyze
 from ..errors import ProblemError
-from ..model import load_robot
-from .common import format_table, print_json
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
 
 HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("--measure", choices=("position", "pose"), default="position",
                         help="what is measured (default: position)")
     parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
@@ -100,7 +99,7 @@ def run(args) -> int:
         raise ProblemError(f"option --poses: expected a positive number of poses, got {args.poses}")
     if args.rtol is not None and not (0.0 < args.rtol < 1.0):
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     report = analyze(robot, args.measure, base=args.base, tool=args.tool, n_poses=args.poses,
                      seed=args.seed, rtol=args.rtol)
     out = report.to_dict()

@@ -16,8 +16,8 @@ from ..analysis.design import design_poses, median_indices, random_baseline
 from ..analysis.observability import INDEX_NAMES, check_index_name
 from ..data.poses_csv import read_poses_csv, write_poses_csv
 from ..errors import ProblemError
-from ..model import ParameterLayout, load_robot
-from .common import format_table, print_json
+from ..model import ParameterLayout
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
 
 HELP = "select calibration poses maximising an observability index (O1..O5)"
 DEFAULT_CANDIDATES = 10000
@@ -25,7 +25,7 @@ DEFAULT_RANDOM_SETS = 25
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("--count", metavar="N", help="number of poses to select (required)")
     parser.add_argument("--candidates", metavar="M",
                         help=f"number of random candidate poses within the limits (default {DEFAULT_CANDIDATES})")
@@ -94,7 +94,7 @@ def _options(args) -> dict:
 def run(args) -> int:
     t0 = time.perf_counter()
     opt = _options(args)
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
     candidates = read_poses_csv(args.poses, robot) if args.poses is not None else opt["candidates"]
     sel = design_poses(layout, opt["count"], index=args.index, measure=args.measure, candidates=candidates,

@@ -1,15 +1,21 @@
-"""``optcal export-urdf ROBOT.yaml -o robot.urdf [--json]``: a robot file as a URDF chain.
+"""``optcal export-urdf ROBOT.yaml -o robot.urdf [--json]``: a robot file as a URDF chain;
+``optcal export-urdf CAL --into ORIGINAL.urdf -o OUT.urdf``: a calibrated joint-origin robot
+written into its original URDF (only the calibrated joint origins change,
+:mod:`optcal.data.urdf_patch`).
 
 The URDF is read back by optcal's own URDF chain reader and its forward kinematics compared
 with the model's at random joint vectors before anything is written.
 """
 from __future__ import annotations
 
+import os
+import warnings
+
 from ..data.urdf import parse_urdf_chain, robot_to_urdf, urdf_difference
-from ..errors import DataError
-from ..io_atomic import write_text_atomic
-from ..model import load_robot
-from .common import print_json
+from ..errors import DataError, OptcalWarning
+from ..io_atomic import write_bytes_atomic, write_text_atomic
+from ..model.robot import URDF
+from .common import add_robot_argument, load_robot_arg, print_json
 
 HELP = "export a robot file (e.g. a calibrated one) as a URDF chain of joint origins and axes"
 
@@ -18,14 +24,43 @@ POSITION_TOL_M = 1e-9
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("-o", "--output", required=True, help="URDF file to write")
+    parser.add_argument("--into", default=None, metavar="ORIGINAL.urdf",
+                        help="write the calibrated joint origins into this URDF (every other element kept)")
     parser.add_argument("--name", default=None, help="URDF robot name (default: the robot's name)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def write_into(robot, original, output) -> dict:
+    """Write ``robot`` (joint-origin; DH robots are converted) into ``original`` as ``output``."""
+    from ..data.urdf_patch import export_into
+    from ..model.urdf_robot import to_joint_origin
+
+    if os.path.realpath(original) == os.path.realpath(output):
+        raise DataError(f"option -o: '{output}' is the original URDF; write the calibration to a new file")
+    data, report = export_into(to_joint_origin(robot), original)
+    write_bytes_atomic(output, data)
+    return report
+
+
 def run(args) -> int:
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
+    if args.into is not None:
+        report = {"robot": robot.name, "output": str(args.output), "into": str(args.into),
+                  **write_into(robot, args.into, args.output)}
+        for note in report["notes"]:
+            warnings.warn(note, OptcalWarning, stacklevel=1)
+        if args.json:
+            print_json(report)
+        else:
+            print(f"{robot.name}: wrote {args.output} from {args.into}: origins of {len(report['changed'])} "
+                  f"joint(s) changed ({', '.join(report['changed']) or 'none'}); re-read vs calibrated: "
+                  f"{report['max_position_diff']:.3g} m, {report['max_rotation_diff']:.3g} rad")
+        return 0
+    if robot.convention == URDF:
+        raise DataError(f"robot file '{args.robot}': a joint-origin robot is exported into its URDF: "
+                        f"give --into ORIGINAL.urdf")
     text = robot_to_urdf(robot, args.name)
     chain = parse_urdf_chain(text, args.output, "base_link", "tool0" if robot.tool is not None else "flange")
     dpos, drot = urdf_difference(robot, chain)

@@ -14,11 +14,12 @@ import math
 
 from ..data import load_mapping, read_measurements_csv
 from ..errors import OptcalWarning, ProblemError
-from ..model import ParameterLayout, load_robot, save_robot
+from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
 from ..solvers import get_solver, solver_names
-from .common import format_table, print_json
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
+from .robot_output import write_calibrated
 
 HELP = "identify kinematic errors from measurements and write the calibrated robot file"
 DEFAULT_SOLVER = "gauss-newton"
@@ -26,9 +27,10 @@ DEFAULT_FORMULATION = "reduced"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
-    parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
+    parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML, or .urdf: the input URDF with the "
+                             "calibrated joint origins)")
     parser.add_argument("--measure", choices=("position", "pose"), default="position")
     parser.add_argument("--formulation", choices=KINDS, default=DEFAULT_FORMULATION)
     parser.add_argument("--solver", default=DEFAULT_SOLVER, help=f"one of {', '.join(solver_names())}")
@@ -72,7 +74,7 @@ def formulation_from_args(args) -> Formulation:
 
 def identify(args):
     """Run the identification of the parsed options; returns ``(result, problem, robot)``."""
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     mapping = load_mapping(args.mapping) if args.mapping else None
     ms = read_measurements_csv(args.data, robot, mapping)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
@@ -122,9 +124,9 @@ def run(args) -> int:
     for note in diagnostics:
         warnings.warn(note, OptcalWarning, stacklevel=1)
     calibrated = result.calibrated_robot()
-    save_robot(calibrated, args.output,
-               header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
-                      f"formulation {problem.formulation.describe()}, status {result.status.value}")
+    urdf = write_calibrated(calibrated, args.output, args.robot,
+                            header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
+                                   f"formulation {problem.formulation.describe()}, status {result.status.value}")
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output),
            "n_poses": problem.n_poses, **result.to_json(),
            "warm_start": "position" if warm_start_wanted(problem) else None,
@@ -132,6 +134,8 @@ def run(args) -> int:
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
                         "redundant": list(problem.analysis.dropped)},
            "diagnostics": diagnostics}
+    if urdf is not None:
+        out["urdf"] = urdf
     if args.json:
         print_json(out)
         return 0

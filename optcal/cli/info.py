@@ -5,17 +5,47 @@ import numpy as np
 
 from ..kinematics import kinematics_for, matrix_to_rpy
 from ..kinematics.sampling import midpoint_pose
-from ..model import ParameterLayout, load_robot
-from .common import format_table, print_json
+from ..model import ParameterLayout
+from ..model.robot import URDF
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
 
 HELP = "show a robot file: joints, free error parameters, forward kinematics"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("--base", action="store_true", help="include base-frame parameters")
     parser.add_argument("--tool", action="store_true", help="include tool-frame parameters")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+ORIGIN_HEADERS = ("joint", "name", "type", "xyz", "rpy", "axis", "offset", "limits")
+
+
+def origin_joint_rows(robot) -> list[dict]:
+    """Per joint of a joint-origin robot: name, type, origin, axis, offset, limits (file units)."""
+    f = robot.angle_factor
+    rows = []
+    for i, j in enumerate(robot.joints, start=1):
+        jf = robot.joint_factor(i - 1)
+        rows.append({"joint": i, "name": j.name, "type": "continuous" if j.continuous else j.type,
+                     "xyz": list(j.xyz), "rpy": [v * f for v in j.rpy], "axis": list(j.axis),
+                     "offset": j.offset * jf, "limits": [j.limits[0] * jf, j.limits[1] * jf]})
+    return rows
+
+
+def dh_joint_rows(robot) -> list[dict]:
+    """Per joint of a DH/MDH robot: type, d, theta, a, alpha[, beta], limits (file units)."""
+    f = robot.angle_factor
+    rows = []
+    for i, j in enumerate(robot.joints, start=1):
+        jf = robot.joint_factor(i - 1)
+        row = {"joint": i, "type": j.type, "d": j.d, "theta": j.theta * f, "a": j.a, "alpha": j.alpha * f,
+               "limits": [j.limits[0] * jf, j.limits[1] * jf]}
+        if j.beta is not None:
+            row["beta"] = j.beta * f
+        rows.append(row)
+    return rows
 
 
 def robot_info(robot, base=False, tool=False) -> dict:
@@ -30,23 +60,18 @@ def robot_info(robot, base=False, tool=False) -> dict:
                         "xyz": T[:3, 3].tolist(),
                         "rpy": (matrix_to_rpy(T[:3, :3]) * robot.angle_factor).tolist(),
                         "T_base_tool": T.tolist()}
-    joints = []
-    for i, j in enumerate(robot.joints, start=1):
-        f = robot.angle_factor
-        jf = robot.joint_factor(i - 1)
-        row = {"joint": i, "type": j.type, "d": j.d, "theta": j.theta * f, "a": j.a, "alpha": j.alpha * f,
-               "limits": [j.limits[0] * jf, j.limits[1] * jf]}
-        if j.beta is not None:
-            row["beta"] = j.beta * f
-        joints.append(row)
-    return {"robot": robot.name, "convention": robot.convention,
-            "units": {"length": robot.length_unit, "angle": robot.angle_unit},
-            "joints": joints, "parameters": list(layout.names), "n_parameters": layout.n,
-            "characteristic_length": robot.characteristic_length(), "fk": poses}
+    joints = origin_joint_rows(robot) if robot.convention == URDF else dh_joint_rows(robot)
+    out = {"robot": robot.name, "convention": robot.convention,
+           "units": {"length": robot.length_unit, "angle": robot.angle_unit},
+           "joints": joints, "parameters": list(layout.names), "n_parameters": layout.n,
+           "characteristic_length": robot.characteristic_length(), "fk": poses}
+    if robot.chain is not None:
+        out["chain"] = {"base_link": robot.chain[0], "tip_link": robot.chain[1]}
+    return out
 
 
 def run(args) -> int:
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     info = robot_info(robot, args.base, args.tool)
     if args.json:
         print_json(info)
@@ -54,15 +79,28 @@ def run(args) -> int:
     u = info["units"]
     print(f"{robot.name}: {robot.n_joints} joints, convention {robot.convention}, "
           f"units {u['length']}/{u['angle']}")
+    if robot.convention == URDF:
+        rows = [[_vec(j[h]) if isinstance(j[h], list) else j[h] for h in ORIGIN_HEADERS] for j in info["joints"]]
+        print(format_table(ORIGIN_HEADERS, rows))
+        _print_tail(info, u)
+        return 0
     has_beta = any(j.beta is not None for j in robot.joints)
     headers = ["joint", "type", "d", "theta", "a", "alpha"] + (["beta"] if has_beta else []) + ["limits"]
     rows = [[j["joint"], j["type"], j["d"], j["theta"], j["a"], j["alpha"]]
             + ([j.get("beta", "-")] if has_beta else []) + [f"[{j['limits'][0]:g}, {j['limits'][1]:g}]"]
             for j in info["joints"]]
     print(format_table(headers, rows))
+    _print_tail(info, u)
+    return 0
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
+
+
+def _print_tail(info, u) -> None:
     print(f"\nerror parameters ({info['n_parameters']}): {' '.join(info['parameters'])}")
     for label, pose in info["fk"].items():
         xyz = ", ".join(f"{v:.6g}" for v in pose["xyz"])
         rpy = ", ".join(f"{v:.6g}" for v in pose["rpy"])
         print(f"FK at {label} pose: xyz = [{xyz}] {u['length']}, rpy = [{rpy}] {u['angle']}")
-    return 0

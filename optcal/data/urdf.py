@@ -297,13 +297,13 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     if base_link is None:
         roots = sorted(ln for ln in links if ln not in by_child)
         if len(roots) != 1:
-            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({', '.join(roots)}); give base_link (--chain BASE_LINK:TIP_LINK)")
+            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({_few(roots)}); give base_link (--chain BASE_LINK:TIP_LINK)")
         base_link = roots[0]
     if tip_link is None:
         leaves = sorted(ln for ln in links if ln not in parents and _reaches(ln, base_link, by_child))
         if len(leaves) != 1:
             raise DataError(f"{KIND} '{path}': the tree below '{base_link}' has {len(leaves)} leaf links "
-                            f"({', '.join(leaves)}); give tip_link (--chain BASE_LINK:TIP_LINK)")
+                            f"({_few(leaves)}); give tip_link (--chain BASE_LINK:TIP_LINK)")
         tip_link = leaves[0]
     for ln in (base_link, tip_link):
         if ln not in links:
