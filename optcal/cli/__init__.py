@@ -23,6 +23,7 @@ COMMANDS = {
     "design": "optcal.cli.design",
     "ur-import": "optcal.cli.ur_import",
     "export-urdf": "optcal.cli.export_urdf",
+    "compensate": "optcal.cli.compensate",
 }
 
 
