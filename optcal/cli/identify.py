@@ -14,12 +14,13 @@ import math
 
 from ..data import load_mapping, read_measurements_csv
 from ..errors import OptcalWarning, ProblemError
+from ..io_atomic import check_output_file
 from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
 from ..solvers import get_solver, solver_names
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
-from .robot_output import write_calibrated
+from .robot_output import add_ur_kinematics_argument, write_calibrated, write_ur_kinematics
 
 HELP = "identify kinematic errors from measurements and write the calibrated robot file"
 DEFAULT_SOLVER = "gauss-newton"
@@ -45,6 +46,7 @@ def add_arguments(parser) -> None:
                         help="robust-loss scale, robot length unit (default 1)")
     parser.add_argument("--max-iter", type=str, default="100", help="iteration limit (default 100)")
     parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts")
+    add_ur_kinematics_argument(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -119,6 +121,8 @@ def position_warm_start(problem, max_iter: int):
 def run(args) -> int:
     import warnings
 
+    if args.ur_kinematics is not None:
+        check_output_file(args.ur_kinematics)
     result, problem, robot = identify(args)
     diagnostics = diagnose(problem)
     for note in diagnostics:
@@ -136,6 +140,9 @@ def run(args) -> int:
            "diagnostics": diagnostics}
     if urdf is not None:
         out["urdf"] = urdf
+    if args.ur_kinematics is not None:
+        out["ur_kinematics"] = {"output": args.ur_kinematics, "kinematics": write_ur_kinematics(
+            calibrated, args.robot, args.ur_kinematics, args.ur_hash, f"calibrated by optcal identify from {args.data}")}
     if args.json:
         print_json(out)
         return 0

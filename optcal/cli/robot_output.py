@@ -36,3 +36,34 @@ def write_calibrated(calibrated, output, original, header: str) -> dict | None:
     for note in report["notes"]:
         warnings.warn(note, OptcalWarning, stacklevel=2)
     return report
+
+
+def add_ur_kinematics_argument(parser) -> None:
+    """``--ur-kinematics OUT.yaml`` and ``--ur-hash``: the UR ROS description's calibration file."""
+    parser.add_argument("--ur-kinematics", default=None, metavar="OUT.yaml",
+                        help="Universal Robots: also write the calibration YAML the UR ROS description loads "
+                             "(kinematics: shoulder ... wrist_3 {x, y, z, roll, pitch, yaw}, hash)")
+    parser.add_argument("--ur-hash", default=None, metavar="HASH",
+                        help="the 'hash' to write (the controller's calibration checksum; default: a digest)")
+
+
+def write_ur_kinematics(robot, original, path, hash_value=None, header: str | None = None) -> dict:
+    """Write the UR description's calibration YAML of ``robot``; returns ``{segment: {x..yaw}}``.
+
+    ``robot`` is a 6R standard-DH robot, or a joint-origin robot read from ``original`` (a UR URDF).
+    The base and tool frames are not part of that file (a note says so when they are set).
+    """
+    from ..data.ur_description import dump_ur_kinematics, segments_from_dh, segments_from_urdf
+    from ..io_atomic import write_text_atomic
+
+    if robot.convention == "urdf":
+        segments = segments_from_urdf(robot, original)
+    else:
+        segments = segments_from_dh(robot)
+    frames = [name for name, f in (("base", robot.base), ("tool", robot.tool))
+              if f is not None and any(v != 0.0 for v in f.values())]
+    if frames:
+        warnings.warn(f"--ur-kinematics: the {' and '.join(frames)} frame(s) are not part of the UR calibration "
+                      f"file and were not written to '{path}'", OptcalWarning, stacklevel=2)
+    write_text_atomic(path, dump_ur_kinematics(segments, hash_value, header))
+    return segments

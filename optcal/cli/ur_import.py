@@ -13,9 +13,10 @@ import yaml
 from ..data.ur_calibration import (apply_ur_calibration, flange_difference, identifiable_combinations,
                                    largest_parameters, parallel_links, read_ur_calibration, well_conditioned)
 from ..errors import DataError
-from ..io_atomic import write_text_atomic
+from ..io_atomic import check_output_file, write_text_atomic
 from ..model import dump_robot, load_robot, parse_robot
 from .common import format_table, print_json
+from .robot_output import add_ur_kinematics_argument, write_ur_kinematics
 
 HELP = "import a Universal Robots calibration.conf as an equivalent, well-conditioned robot file"
 
@@ -31,6 +32,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
     parser.add_argument("--samples", type=int, default=1000, help="random joint vectors for the check (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random joint vectors (default 0)")
+    add_ur_kinematics_argument(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -89,7 +91,18 @@ def run(args) -> int:
     if args.samples < 1:
         raise DataError(f"--samples: expected a positive number of joint vectors, got {args.samples}")
     text, report = ur_import(args.calibration, args.nominal, args.output, args.samples, args.seed)
+    written = None
+    if args.ur_kinematics is not None:  # checked before anything is written
+        from ..data.ur_description import segments_from_dh
+
+        check_output_file(args.ur_kinematics)
+        written = parse_robot(yaml.safe_load(text), args.output)
+        segments_from_dh(written)
     write_text_atomic(args.output, text)
+    if written is not None:
+        report["ur_kinematics"] = {"output": args.ur_kinematics, "kinematics": write_ur_kinematics(
+            written, None, args.ur_kinematics, args.ur_hash,
+            f"Universal Robots calibration {args.calibration} imported by optcal ur-import")}
     if args.json:
         print_json(report)
         return 0
