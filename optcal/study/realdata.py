@@ -6,7 +6,10 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     name: ur10e-camera                  # optional, default the file stem
     kind: real_data                     # required
     description: free text              # optional
-    robot: ../yaml_robots/ur10e.yaml    # nominal robot file (required)
+    robot: ../yaml_robots/ur10e.yaml    # nominal robot file (required): robot YAML or URDF
+    chain: base_footprint:arm_7_link    # URDF robots: BASE_LINK:TIP_LINK (optional, default root to leaf)
+    limit_margin: 0.001                 # optional: accept joint values this far beyond the limits
+                                        #   (robot angle / length unit; default 0)
     data: data/real/ur10_camera/calibration.csv   # measurement CSV (required)
     mapping: {...}                      # column mapping of optcal.data.csv_io (optional:
                                         #   without it the CSV must use SPEC section 3 columns)
@@ -17,7 +20,7 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     cross_validation: {loo: true, kfold: 5, seed: 0}   # at least one of loo / kfold (>= 2)
     models:                             # required, >= 1; labels unique
       - label: frames-only              # required
-        parameters: frames              # frames (base+tool only) | offsets (+ theta_i) | all
+        parameters: frames              # frames (base+tool only) | offsets (+ joint offsets) | all
         formulation: full               # full | reduced | constrained | regularized | bounded
         solver: gauss-newton            # default: gauss-newton (ipopt for bounded)
         lambda: 0.1                     # regularized/bounded: a number, or
@@ -104,11 +107,12 @@ from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
 from ..kinematics import kinematics_for, matrix_to_rpy
 from ..model import Frame, ParameterLayout, load_robot
-from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle, kinematic_vector
+from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle, kinematic_vector, offset_names
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
 
 KIND = "problem file"
-TOP_KEYS = ("name", "kind", "description", "robot", "data", "mapping", "measures", "initial_frames",
+TOP_KEYS = ("name", "kind", "description", "robot", "chain", "limit_margin", "data", "mapping", "measures",
+            "initial_frames",
             "rotation_scale", "iterations", "cross_validation", "models", "reference")
 MODEL_KEYS = ("label", "parameters", "formulation", "solver", "lambda", "prior", "bounds", "loss", "loss_scale")
 PARAMETER_SETS = ("frames", "offsets", "all")
@@ -152,6 +156,8 @@ class RealStudySpec:
     models: tuple
     reference: dict
     path: Path = Path("<problem>")
+    chain: str | None = None        # URDF robots: 'BASE_LINK:TIP_LINK'
+    limit_margin: float = 0.0       # joint values this far beyond the limits are accepted (robot units)
 
 
 def _fail(path, field, message):
@@ -313,8 +319,30 @@ def parse_real_study(doc, path) -> RealStudySpec:
     mapping = doc.get("mapping")
     if mapping is not None and not isinstance(mapping, (dict, str)):
         _fail(path, "mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
+    chain = doc.get("chain")
+    if chain is not None and (not isinstance(chain, str) or chain.count(":") != 1):
+        _fail(path, "chain", f"expected BASE_LINK:TIP_LINK (URDF robots), got {chain!r}")
+    margin = doc.get("limit_margin", 0.0)
+    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin < 1e9:
+        _fail(path, "limit_margin", f"expected a number >= 0 (robot units), got {margin!r}")
     return RealStudySpec(name.strip(), desc, file("robot"), file("data"), mapping, tuple(measures),
-                         init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path)
+                         init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path,
+                         chain, float(margin))
+
+
+def with_limit_margin(robot, margin: float):
+    """``robot`` with every joint range widened by ``margin`` (angle unit / length unit of the robot).
+
+    For data recorded slightly beyond a description's (soft) limits, declared in the problem file
+    (``limit_margin``) rather than dropping rows.
+    """
+    if margin == 0.0:
+        return robot
+    joints = []
+    for i, j in enumerate(robot.joints):
+        m = margin / robot.joint_factor(i)
+        joints.append(dataclasses.replace(j, limits=(j.limits[0] - m, j.limits[1] + m)))
+    return robot.replace(joints=tuple(joints))
 
 
 def read_data(spec: RealStudySpec, robot):
@@ -382,13 +410,14 @@ def hand_eye_frames(robot, measurements, sweeps: int = 50):
 # ---- fitting one model ----------------------------------------------------------------------
 
 def model_layout(robot, parameters: str) -> ParameterLayout:
-    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ theta_i) or ``all``."""
+    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ the joint offsets: theta_i / d_i of DH
+    joints, ``<joint>.offset`` of joint-origin joints) or ``all``."""
     full = ParameterLayout.for_robot(robot, base=True, tool=True)
     if parameters == "all":
         return full
     names = list(FRAME_NAMES)
     if parameters == "offsets":
-        names += [n for n in full.names if n.startswith("theta")]
+        names += [n for n in full.names if n in offset_names(robot)]
     return full.subset(names)
 
 
@@ -399,12 +428,12 @@ def _formulation(model: ModelSpec, layout, lam):
     if model.formulation in ("regularized", "bounded"):
         scaling = {n: 0.0 for n in layout.names if n in FRAME_NAMES}
         if model.prior is not None:
-            scaling.update({n: 1.0 / model.prior["angle" if is_angle(n) else "length"]
+            scaling.update({n: 1.0 / model.prior["angle" if is_angle(n, layout.robot) else "length"]
                             for n in layout.names if n not in FRAME_NAMES})
     bounds = None
     if model.formulation == "bounded":
-        bounds = {n: model.bounds["angle" if is_angle(n) else "length"] for n in layout.names
-                  if n not in FRAME_NAMES and ("angle" if is_angle(n) else "length") in model.bounds}
+        kind = {n: "angle" if is_angle(n, layout.robot) else "length" for n in layout.names}
+        bounds = {n: model.bounds[kind[n]] for n in layout.names if n not in FRAME_NAMES and kind[n] in model.bounds}
     return Formulation(model.formulation, lam=lam, scaling=scaling, bounds=bounds, loss=model.loss,
                        loss_scale=model.loss_scale)
 
@@ -584,7 +613,7 @@ def run_real_study(doc, problem_path, outdir) -> dict:
     """
     start = time.perf_counter()
     spec = parse_real_study(doc, problem_path)
-    nominal = load_robot(spec.robot_path)
+    nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)
     if spec.initial_frames == "hand_eye":
         base, tool = hand_eye_frames(nominal, data)
