@@ -179,7 +179,7 @@ def _floats(text, n, loc) -> np.ndarray:
     except ValueError:
         vals = None
     if vals is None or len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise DataError(f"{loc}: expected {n} finite numbers, got {text!r}")
+        raise DataError(f"{loc}: expected {'a finite number' if n == 1 else f'{n} finite numbers'}, got {text!r}")
     return np.array(vals)
 
 

@@ -12,6 +12,12 @@ commands:
     design: [design, "{file}", --count, "25", --candidates, "200", -o, "{out}/existing"]
     export-urdf: [export-urdf, "{file}", -o, "{out}/existing"]
     ur-import: [ur-import, good/ur.conf, --nominal, "{file}", -o, "{out}/existing"]
+  urdf_chain:  # a valid URDF, a bad --chain
+    info: [info, "{file}", --chain, "a:nowhere"]
+    analyze: [analyze, "{file}", --chain, "a:nowhere", --poses, "60"]
+    identify: [identify, "{file}", good/data.csv, --chain, "a:nowhere", -o, "{out}/existing"]
+    design: [design, "{file}", --chain, "a:nowhere", --count, "25", --candidates, "200", -o, "{out}/existing"]
+    compensate: [compensate, "{file}", "{file}", good/data.csv, --chain, "a:nowhere", -o, "{out}/existing"]
   csv:
     identify: [identify, good/robot.yaml, "{file}", -o, "{out}/existing", --json]
   mapping:
@@ -41,6 +47,17 @@ cases:
     robots/missing_theta_j5.yaml: "joint 5, field 'theta': missing"
     robots/python_tag.yaml: "malformed YAML (could not determine a constructor"
     robots/bad_tool_frame.yaml: "field 'tool.xyz': expected a list of 3 numbers, got [0, 0]"
+    urdf/malformed.urdf: "line 20: malformed XML (mismatched tag)"
+    urdf/missing_origin.urdf: "joint 'j2', field 'origin': missing"
+    urdf/branching.urdf: "the tree below 'a' has 2 leaf links (c, d); give tip_link (--chain BASE_LINK:TIP_LINK)"
+    urdf/nan_origin.urdf: "joint 'j1', field 'origin.xyz': expected 3 finite numbers, got '0 nan 0.1'"
+    urdf/inf_limit.urdf: "joint 'j1', field 'limit.upper': expected a finite number, got 'inf'"
+    urdf/doctype.urdf: "line 2: a DOCTYPE or ENTITY declaration is not allowed in a URDF"
+    urdf/zero_axis.urdf: "joint 'j1', field 'axis.xyz': zero axis"
+    urdf/missing_limit.urdf: "joint 'j1', field 'limit': missing (required for revolute joints)"
+    urdf/floating_joint.urdf: "joint 'j2', field 'type': 'floating' is not supported in a serial chain"
+  urdf_chain:
+    good/two_joint.urdf: "no link named 'nowhere' (links: a, b, c)"
   robot_locked:  # a valid file, but no calibration can identify a joint that never moves
     robots/locked_joint_j5.yaml: "joint 5, field 'limits': the joint never moves"
   csv:
