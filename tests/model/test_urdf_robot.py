@@ -1,0 +1,104 @@
+"""Joint-origin (URDF) robots behind the one Robot / ParameterLayout interface (issue 15 items 1-2)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from optcal.data.urdf import read_urdf_chain
+from optcal.errors import ModelError
+from optcal.kinematics import kinematics_for
+from optcal.kinematics.sampling import uniform_poses
+from optcal.model import ParameterLayout, dump_robot, kinematic_vector, load_robot, parse_robot
+from optcal.model.layout import offset_names
+from optcal.model.urdf_robot import to_dh, to_joint_origin
+
+from ..conftest import ROBOTS, SHARED_REAL, robot_files
+
+TIAGO = SHARED_REAL / "tiago_mocap" / "tiago_48_schunk.urdf"
+UR10 = SHARED_REAL / "ur10_camera" / "ur10_robot.urdf"
+
+
+def _max_fk_difference(a, b, n=50):
+    Q = uniform_poses(a, n, 3)
+    Ta = kinematics_for(a).fk(Q, kinematic_vector(a))
+    Tb = kinematics_for(b).fk(Q, kinematic_vector(b))
+    return float(np.abs(Ta - Tb).max())
+
+
+def test_tiago_chain_folds_fixed_joints_and_matches_the_urdf():
+    robot = load_robot(TIAGO, "base_footprint:wrist_ft_tool_link")
+    assert robot.convention == "urdf" and robot.length_unit == "m" and robot.angle_unit == "rad"
+    assert [j.name for j in robot.joints] == ["torso_lift_joint"] + [f"arm_{i}_joint" for i in range(1, 8)]
+    assert robot.joints[0].type == "prismatic" and robot.joints[0].limits == (0.0, 0.35)
+    assert robot.tool is not None  # the three fixed joints after arm_7_joint
+    chain = read_urdf_chain(TIAGO, "base_footprint", "wrist_ft_tool_link")
+    Q = uniform_poses(robot, 100, 0)
+    T = kinematics_for(robot).fk(Q, kinematic_vector(robot))
+    assert np.abs(T - chain.fk(Q)).max() < 1e-12  # optcal's CasADi model == composing the URDF joints
+
+
+def test_parameter_names_units_and_kinds():
+    robot = load_robot(TIAGO, "base_footprint:wrist_ft_tool_link")
+    layout = ParameterLayout.for_robot(robot, base=True)
+    assert layout.names[:7] == tuple(f"torso_lift_joint.{f}" for f in ("x", "y", "z", "roll", "pitch", "yaw",
+                                                                        "offset"))
+    assert layout.unit_of("torso_lift_joint.offset") == "m"       # prismatic offset: a length
+    assert layout.unit_of("arm_1_joint.offset") == "rad"
+    assert layout.unit_of("arm_1_joint.x") == "m"
+    k = layout.index("arm_3_joint.yaw")
+    assert layout.kind_of[k] == "yaw" and layout.joint_of[k] == 4
+    assert offset_names(robot)[1] == "arm_1_joint.offset"
+    assert layout.names[-6:] == ("base_x", "base_y", "base_z", "base_roll", "base_pitch", "base_yaw")
+
+
+def test_yaml_form_round_trip(tmp_path):
+    robot = load_robot(UR10, "base_link:tool0")
+    text = dump_robot(robot)
+    again = parse_robot(yaml.safe_load(text), tmp_path / "r.yaml")
+    assert again == robot and again.chain == ("base_link", "tool0")
+    assert "convention: urdf" in text
+
+
+@pytest.mark.parametrize("path", robot_files(), ids=lambda p: p.stem)
+def test_dh_to_joint_origin_and_back(path):
+    robot = load_robot(path)
+    origin = to_joint_origin(robot)
+    assert origin.convention == "urdf"
+    assert _max_fk_difference(robot, origin) < 1e-12 * max(1.0, robot.characteristic_length())
+    if any(j.beta is not None for j in robot.joints):
+        with pytest.raises(ModelError, match="no exact"):
+            to_dh(origin, robot.convention)
+        return
+    back = to_dh(origin, robot.convention)
+    assert _max_fk_difference(robot, back) < 1e-12 * max(1.0, robot.characteristic_length())
+
+
+def test_dh_round_trip_is_exact_for_the_ur10e():
+    robot = load_robot(ROBOTS / "ur10e.yaml")
+    back = to_dh(to_joint_origin(robot))
+    assert back == robot  # same DH table, bit for bit
+
+
+def test_joint_offset_goes_into_theta():
+    origin = to_joint_origin(load_robot(ROBOTS / "ur10e.yaml"))
+    layout = ParameterLayout.for_robot(origin)
+    shifted = layout.subset(["joint_3.offset"]).apply([0.01])
+    dh = to_dh(shifted)
+    assert abs(dh.joints[2].theta - 0.01) < 1e-15
+    assert _max_fk_difference(shifted, dh) < 1e-12
+
+
+def test_tilted_axis_has_no_dh_form():
+    robot = to_joint_origin(load_robot(ROBOTS / "ur10e.yaml"))
+    tilted = robot.replace(joints=(robot.joints[0].__class__(**{**robot.joints[0].__dict__,
+                                                                 "axis": (0.0, 0.6, 0.8)}),) + robot.joints[1:])
+    with pytest.raises(ModelError, match=r"joint 1 \('joint_1'\), field 'axis'"):
+        to_dh(tilted)
+
+
+def test_chain_option_errors():
+    with pytest.raises(ModelError, match="expected BASE_LINK:TIP_LINK"):
+        load_robot(UR10, "base_link")
+    with pytest.raises(ModelError, match="only for URDF robots"):
+        load_robot(ROBOTS / "ur10e.yaml", "a:b")
