@@ -20,6 +20,7 @@ from ..data import read_measurements_csv
 from ..errors import DataError
 from ..io_atomic import write_text_atomic
 from ..model import load_robot
+from ..model.robot_file import is_urdf_path
 from ..problem.compensation import compensate, offset_table
 from .common import format_table, print_json
 
@@ -32,7 +33,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("nominal", help="nominal robot file the controller uses (YAML or URDF)")
     parser.add_argument("targets", help="targets (CSV: q1..qN nominal commands, x, y, z [, orientation])")
     parser.add_argument("-o", "--output", required=True, help="commands file to write (CSV)")
-    parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK", help="URDF robots: the chain")
+    parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK", help="URDF robots: the chain (for whichever of the two is a URDF)")
     parser.add_argument("--keep-going", action="store_true",
                         help="write every row, flagging the ones that fail in the 'status' column")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -62,8 +63,8 @@ def _rows_text(rows) -> str:
 
 
 def run(args) -> int:
-    calibrated = load_robot(args.calibrated, args.chain)
-    nominal = load_robot(args.nominal, args.chain)
+    calibrated, nominal = (load_robot(p, args.chain if is_urdf_path(p) else None)
+                           for p in (args.calibrated, args.nominal))
     ms = read_measurements_csv(args.targets, nominal)
     pose = ms.rotations is not None
     comp = compensate(calibrated, nominal, ms.q, ms.positions, ms.rotations)
