@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 
 import numpy as np
 
@@ -33,7 +34,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("nominal", help="nominal robot file the controller uses (YAML or URDF)")
     parser.add_argument("targets", help="targets (CSV: q1..qN nominal commands, x, y, z [, orientation])")
     parser.add_argument("-o", "--output", required=True, help="commands file to write (CSV)")
-    parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK", help="URDF robots: the chain (for whichever of the two is a URDF)")
+    parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK",
+                        help="URDF robots: the chain (for whichever of the two is a URDF)")
     parser.add_argument("--keep-going", action="store_true",
                         help="write every row, flagging the ones that fail in the 'status' column")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -63,6 +65,9 @@ def _rows_text(rows) -> str:
 
 
 def run(args) -> int:
+    for given in (args.calibrated, args.nominal, args.targets):
+        if os.path.realpath(given) == os.path.realpath(args.output):
+            raise DataError(f"option -o: '{args.output}' is an input file; write the commands to a new file")
     calibrated, nominal = (load_robot(p, args.chain if is_urdf_path(p) else None)
                            for p in (args.calibrated, args.nominal))
     ms = read_measurements_csv(args.targets, nominal)

@@ -30,8 +30,9 @@ DEFAULT_FORMULATION = "reduced"
 def add_arguments(parser) -> None:
     add_robot_argument(parser)
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
-    parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML, or .urdf: the input URDF with the "
-                             "calibrated joint origins)")
+    parser.add_argument("-o", "--output", required=True,
+                        help="calibrated robot file to write (YAML, or .urdf: the input URDF with the calibrated "
+                             "joint origins)")
     parser.add_argument("--measure", choices=("position", "pose"), default="position")
     parser.add_argument("--formulation", choices=KINDS, default=DEFAULT_FORMULATION)
     parser.add_argument("--solver", default=DEFAULT_SOLVER, help=f"one of {', '.join(solver_names())}")
@@ -141,8 +142,9 @@ def run(args) -> int:
     if urdf is not None:
         out["urdf"] = urdf
     if args.ur_kinematics is not None:
-        out["ur_kinematics"] = {"output": args.ur_kinematics, "kinematics": write_ur_kinematics(
-            calibrated, args.robot, args.ur_kinematics, args.ur_hash, f"calibrated by optcal identify from {args.data}")}
+        segments = write_ur_kinematics(calibrated, args.robot, args.ur_kinematics, args.ur_hash,
+                                       f"calibrated by optcal identify from {args.data}")
+        out["ur_kinematics"] = {"output": args.ur_kinematics, "kinematics": segments}
     if args.json:
         print_json(out)
         return 0

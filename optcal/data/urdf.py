@@ -137,6 +137,8 @@ class UrdfChain:
     base_link: str
     tip_link: str
     joints: tuple[UrdfJoint, ...]
+    robot_name: str = ""
+    """The ``name`` attribute of the document's ``<robot>``."""
 
     @property
     def moving(self) -> tuple[UrdfJoint, ...]:
@@ -297,7 +299,8 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     if base_link is None:
         roots = sorted(ln for ln in links if ln not in by_child)
         if len(roots) != 1:
-            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({_few(roots)}); give base_link (--chain BASE_LINK:TIP_LINK)")
+            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({_few(roots)}); give base_link "
+                            f"(--chain BASE_LINK:TIP_LINK)")
         base_link = roots[0]
     if tip_link is None:
         leaves = sorted(ln for ln in links if ln not in parents and _reaches(ln, base_link, by_child))
@@ -321,7 +324,7 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
             raise DataError(f"{KIND} '{path}', joint '{j.name}': mimic joints are not supported")
         chain.append(j)
         link = j.parent
-    return UrdfChain(str(path), base_link, tip_link, tuple(reversed(chain)))
+    return UrdfChain(str(path), base_link, tip_link, tuple(reversed(chain)), (root.get("name") or "").strip())
 
 
 def _few(names, k: int = 8) -> str:

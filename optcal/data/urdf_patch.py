@@ -25,9 +25,9 @@ import xml.parsers.expat
 import numpy as np
 
 from ..errors import DataError
-from ..kinematics.transforms import frame_matrix, homogeneous, matrix_to_rpy
-from ..model.urdf_robot import robot_from_chain
-from .urdf import KIND, UrdfChain, _axis_rotation, check_xml, parse_urdf_chain
+from ..kinematics.transforms import frame_matrix, homogeneous
+from ..model.urdf_robot import robot_from_chain, xyz_rpy_of
+from .urdf import KIND, UrdfChain, _axis_rotation, _fmt, check_xml, parse_urdf_chain
 
 
 def _motion(axis, revolute: bool, amount: float) -> np.ndarray:
@@ -35,10 +35,6 @@ def _motion(axis, revolute: bool, amount: float) -> np.ndarray:
     if revolute:
         return homogeneous(_axis_rotation(u, np.array([amount]))[0], np.zeros(3))
     return homogeneous(np.eye(3), u * amount)
-
-
-def _fmt(values) -> str:
-    return " ".join(repr(float(v) + 0.0) for v in values)
 
 
 def calibrated_origins(robot, chain: UrdfChain) -> tuple[dict, list[str]]:
@@ -78,12 +74,12 @@ def calibrated_origins(robot, chain: UrdfChain) -> tuple[dict, list[str]]:
         C = frame_matrix(np.asarray(cj.xyz) * scale, cj.rpy)
         if cj.offset != 0.0:
             C = C @ _motion(cj.axis, cj.is_revolute, cj.offset * (1.0 if cj.is_revolute else scale))
-        out[uj.name] = _xyz_rpy(np.linalg.solve(prefix, C))
+        out[uj.name] = xyz_rpy_of(np.linalg.solve(prefix, C))
     if robot.tool is not None and not (nominal.tool is not None and _scaled(robot.tool.xyz, scale)
                                        == tuple(nominal.tool.xyz) and robot.tool.rpy == nominal.tool.rpy):
         T = frame_matrix(np.asarray(robot.tool.xyz) * scale, robot.tool.rpy)
         if run:
-            out[run[-1].name] = _xyz_rpy(np.linalg.solve(_product([f.origin for f in run[:-1]]), T))
+            out[run[-1].name] = xyz_rpy_of(np.linalg.solve(_product([f.origin for f in run[:-1]]), T))
         elif not np.allclose(T, np.eye(4), rtol=0.0, atol=1e-15):
             raise DataError(f"{KIND} '{chain.path}': the calibrated tool frame has no fixed joint after "
                             f"'{moving[-1].name}' to go into; extend the chain to a tool link (--chain)")
@@ -95,10 +91,6 @@ def calibrated_origins(robot, chain: UrdfChain) -> tuple[dict, list[str]]:
 
 def _scaled(xyz, scale: float) -> tuple:
     return tuple(float(v) * scale for v in xyz) if scale != 1.0 else tuple(xyz)
-
-
-def _xyz_rpy(O: np.ndarray) -> tuple[tuple, tuple]:
-    return tuple(float(v) + 0.0 for v in O[:3, 3]), tuple(float(v) + 0.0 for v in matrix_to_rpy(O[:3, :3]))
 
 
 def _product(mats) -> np.ndarray:

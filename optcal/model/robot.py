@@ -154,7 +154,8 @@ class Robot:
     def characteristic_length(self) -> float:
         """Length scale L of the arm, in its length unit.
 
-        The sum over joints of ``sqrt(a^2 + d^2)`` (the origin offset for a joint-origin robot), plus the stroke ``max(|lo|, |hi|)`` of each
+        The sum over joints of ``sqrt(a^2 + d^2)`` (the origin offset for a joint-origin robot),
+        plus the stroke ``max(|lo|, |hi|)`` of each
         prismatic joint, plus the base/tool offsets. Used to make angle and length Jacobian
         columns comparable (an angle error of 1 rad moves a point at distance L by L). A chain
         with no length at all (a pure rotation stack) gets 1 m.

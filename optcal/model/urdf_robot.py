@@ -112,7 +112,8 @@ def is_joint_origin(robot: Robot) -> bool:
 
 # ---- from a URDF chain ----------------------------------------------------------------------
 
-def _frame_of(T: np.ndarray) -> tuple[tuple, tuple]:
+def xyz_rpy_of(T: np.ndarray) -> tuple[tuple, tuple]:
+    """``(xyz, rpy)`` tuples of a homogeneous transform ``(4, 4)`` (URDF rpy)."""
     from ..kinematics.transforms import matrix_to_rpy
 
     return tuple(float(v) + 0.0 for v in T[:3, 3]), tuple(float(v) + 0.0 for v in matrix_to_rpy(T[:3, :3]))
@@ -125,7 +126,7 @@ def _folded(joints) -> tuple[tuple, tuple]:
     T = joints[0].origin
     for j in joints[1:]:
         T = T @ j.origin
-    return _frame_of(T)
+    return xyz_rpy_of(T)
 
 
 def robot_from_chain(chain, name: str) -> Robot:
@@ -186,18 +187,11 @@ def robot_from_urdf(path, chain: str | tuple | None = None) -> Robot:
     DataError, ModelError
         One line naming the file and the joint / field.
     """
-    import xml.etree.ElementTree as ET
-
     from ..data.urdf import read_urdf_chain
 
     base, tip = parse_chain_option(chain) if isinstance(chain, str) or chain is None else chain
     ch = read_urdf_chain(path, base, tip, strict=True)
-    text_name = None
-    try:
-        text_name = ET.parse(path).getroot().get("name")
-    except (ET.ParseError, OSError):  # already validated by read_urdf_chain
-        pass
-    return robot_from_chain(ch, (text_name or "urdf").strip() or "urdf")
+    return robot_from_chain(ch, ch.robot_name or "urdf")
 
 
 # ---- DH / MDH <-> joint origins ----------------------------------------------------------------
@@ -222,9 +216,9 @@ def to_joint_origin(robot: Robot) -> Robot:
         tail = tail @ frame_matrix(robot.tool.xyz, robot.tool.rpy)
     joints = []
     for i, (j, O) in enumerate(zip(robot.joints, origins), start=1):
-        xyz, rpy = _frame_of(O)
+        xyz, rpy = xyz_rpy_of(O)
         joints.append(OriginJoint(f"joint_{i}", j.type, xyz, rpy, (0.0, 0.0, 1.0), 0.0, j.limits))
-    tool = None if np.array_equal(tail, np.eye(4)) else Frame(*_frame_of(tail))
+    tool = None if np.array_equal(tail, np.eye(4)) else Frame(*xyz_rpy_of(tail))
     return Robot(robot.name, URDF, robot.length_unit, robot.angle_unit, tuple(joints), robot.base, tool,
                  robot.source)
 
@@ -274,7 +268,7 @@ def to_dh(robot: Robot, convention: str = "dh", tol: float = 1e-12) -> Robot:
     if convention == "dh":
         if not np.array_equal(origins[0], np.eye(4)):
             B = origins[0] if base is None else frame_matrix(base.xyz, base.rpy) @ origins[0]
-            base = Frame(*_frame_of(B))
+            base = Frame(*xyz_rpy_of(B))
         tail = np.eye(4) if tool is None else frame_matrix(tool.xyz, tool.rpy)
         shapes = origins[1:] + [tail]
         try:

@@ -195,8 +195,9 @@ def offset_table(calibrated: Robot, nominal: Robot) -> list[dict] | None:
         ``command_correction = -offset``).
     """
     check_same_joints(calibrated, nominal)
-    if (calibrated.convention != nominal.convention or kinematic_names(calibrated) != kinematic_names(nominal)
-            or (calibrated.base or None) != (nominal.base or None) or (calibrated.tool or None) != (nominal.tool or None)):
+    same_frames = calibrated.base == nominal.base and calibrated.tool == nominal.tool
+    if calibrated.convention != nominal.convention or kinematic_names(calibrated) != kinematic_names(nominal) \
+            or not same_frames:
         return None
     names = kinematic_names(calibrated)
     delta = kinematic_vector(calibrated) - kinematic_vector(nominal)
