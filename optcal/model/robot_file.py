@@ -100,6 +100,16 @@ def _vector3(value, loc):
     return tuple(number(v, loc) for v in value)
 
 
+def parse_limits(lim, loc: str) -> tuple[float, float]:
+    """``[lo, hi]`` with ``lo <= hi`` (file units), or a one-line error naming ``loc``."""
+    if not isinstance(lim, (list, tuple)) or len(lim) != 2:
+        raise ModelError(f"{loc}: expected [lo, hi], got {lim!r}")
+    lo, hi = (number(v, loc) for v in lim)
+    if lo > hi:
+        raise ModelError(f"{loc}: lower limit {lo:g} is above upper limit {hi:g}")
+    return lo, hi
+
+
 def _frame(data, path, name, angle):
     loc = where(KIND, path, field=name)
     if not isinstance(data, dict):
@@ -130,13 +140,7 @@ def _joint(data, path, i, angle, angle_unit):
         beta = number(data["beta"], where(KIND, path, joint=i, field="beta")) * angle
     if "limits" not in data:
         raise ModelError(f"{where(KIND, path, joint=i, field='limits')}: missing ([lo, hi])")
-    lim = data["limits"]
-    lloc = where(KIND, path, joint=i, field="limits")
-    if not isinstance(lim, (list, tuple)) or len(lim) != 2:
-        raise ModelError(f"{lloc}: expected [lo, hi], got {lim!r}")
-    lo, hi = (number(v, lloc) for v in lim)
-    if lo > hi:
-        raise ModelError(f"{lloc}: lower limit {lo:g} is above upper limit {hi:g}")
+    lo, hi = parse_limits(data["limits"], where(KIND, path, joint=i, field="limits"))
     factor = angle if jtype == "revolute" else 1.0
     for key in ("theta", "alpha"):
         if angle_unit == "rad" and abs(vals[key]) > 2 * math.pi:
@@ -184,7 +188,7 @@ def parse_robot(data, path="<robot>") -> Robot:
     if not 1 <= len(joints) <= MAX_JOINTS:
         raise ModelError(f"{where(KIND, path, field='joints')}: expected 1 to {MAX_JOINTS} joints, got {len(joints)}")
     if conv == URDF:
-        parsed = urdf_file.parse_origin_joints(joints, path, angle, _check_keys, number, _vector3)
+        parsed = urdf_file.parse_origin_joints(joints, path, angle)
     else:
         parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
     base = _frame(data["base"], path, "base", angle) if data.get("base") is not None else None

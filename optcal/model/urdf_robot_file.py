@@ -34,8 +34,10 @@ TOP_KEYS = ("name", "convention", "units", "chain", "joints", "base", "tool")
 JOINT_KEYS = ("name", "type", "xyz", "rpy", "axis", "offset", "limits", "continuous")
 
 
-def parse_origin_joints(joints, path, angle: float, check_keys, number, vector3) -> tuple[OriginJoint, ...]:
-    """The ``joints`` list of a ``convention: urdf`` file (helpers passed in from robot_file)."""
+def parse_origin_joints(joints, path, angle: float) -> tuple[OriginJoint, ...]:
+    """The ``joints`` list of a ``convention: urdf`` file (``angle``: radians per file angle unit)."""
+    from .robot_file import _check_keys as check_keys, _vector3 as vector3, number, parse_limits
+
     out, seen = [], set()
     for i, data in enumerate(joints, start=1):
         loc = where(KIND, path, joint=i)
@@ -64,13 +66,7 @@ def parse_origin_joints(joints, path, angle: float, check_keys, number, vector3)
             raise ModelError(f"{where(KIND, path, joint=i, field='axis')}: zero axis")
         factor = angle if jtype == "revolute" else 1.0
         offset = number(data.get("offset", 0), where(KIND, path, joint=i, field="offset")) * factor
-        lim = data["limits"]
-        lloc = where(KIND, path, joint=i, field="limits")
-        if not isinstance(lim, (list, tuple)) or len(lim) != 2:
-            raise ModelError(f"{lloc}: expected [lo, hi], got {lim!r}")
-        lo, hi = (number(v, lloc) for v in lim)
-        if lo > hi:
-            raise ModelError(f"{lloc}: lower limit {lo:g} is above upper limit {hi:g}")
+        lo, hi = parse_limits(data["limits"], where(KIND, path, joint=i, field="limits"))
         continuous = data.get("continuous", False)
         if not isinstance(continuous, bool):
             raise ModelError(f"{where(KIND, path, joint=i, field='continuous')}: expected true or false, "
