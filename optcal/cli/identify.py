@@ -20,7 +20,8 @@ from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
 from ..solvers import get_solver, solver_names
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
-from .robot_output import add_ur_kinematics_argument, write_calibrated, write_ur_kinematics
+from .robot_output import (add_ur_kinematics_argument, check_calibrated_output, write_calibrated,
+                           write_ur_kinematics)
 
 HELP = "identify kinematic errors from measurements and write the calibrated robot file"
 DEFAULT_SOLVER = "gauss-newton"
@@ -122,6 +123,7 @@ def position_warm_start(problem, max_iter: int):
 def run(args) -> int:
     import warnings
 
+    check_calibrated_output(args.output, args.robot)
     if args.ur_kinematics is not None:
         check_output_file(args.ur_kinematics)
     result, problem, robot = identify(args)

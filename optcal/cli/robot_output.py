@@ -13,6 +13,13 @@ from ..model import save_robot
 from ..model.robot_file import is_urdf_path
 
 
+def check_calibrated_output(output, original) -> None:
+    """Before any work: a ``.urdf`` output needs a URDF input (DataError otherwise)."""
+    if is_urdf_path(output) and not is_urdf_path(original):
+        raise DataError(f"option -o: '{output}' is a URDF, but the robot '{original}' is a robot YAML file; "
+                        f"write a .yaml file (or export-urdf it)")
+
+
 def write_calibrated(calibrated, output, original, header: str) -> dict | None:
     """Write ``calibrated``; returns the URDF export report (``None`` for YAML output).
 
@@ -27,9 +34,7 @@ def write_calibrated(calibrated, output, original, header: str) -> dict | None:
     if not is_urdf_path(output):
         save_robot(calibrated, output, header=header)
         return None
-    if not is_urdf_path(original):
-        raise DataError(f"option -o: '{output}' is a URDF, but the robot '{original}' is a robot YAML file; "
-                        f"write a .yaml file (or export-urdf it)")
+    check_calibrated_output(output, original)
     from .export_urdf import write_into
 
     report = write_into(calibrated, original, output)
