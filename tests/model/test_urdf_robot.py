@@ -102,3 +102,29 @@ def test_chain_option_errors():
         load_robot(UR10, "base_link")
     with pytest.raises(ModelError, match="only for URDF robots"):
         load_robot(ROBOTS / "ur10e.yaml", "a:b")
+
+
+def test_any_axis_continuous_and_prismatic_joints(tmp_path):
+    urdf = """<robot name="odd">
+  <link name="w"/><link name="a"/><link name="b"/><link name="c"/><link name="d"/><link name="tip"/>
+  <joint name="f0" type="fixed"><parent link="w"/><child link="a"/><origin xyz="0.1 -0.2 0.3" rpy="0.1 0.2 0.3"/></joint>
+  <joint name="r1" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0 0 0.4" rpy="0 0.5 0"/>
+    <axis xyz="0.3 0.4 0.866"/></joint>
+  <joint name="p2" type="prismatic"><parent link="b"/><child link="c"/><origin xyz="0.2 0 0" rpy="0 0 0"/>
+    <axis xyz="1 1 0"/><limit lower="-0.1" upper="0.3" effort="1" velocity="1"/></joint>
+  <joint name="r3" type="revolute"><parent link="c"/><child link="d"/><origin xyz="0 0.3 0" rpy="-0.4 0 1"/>
+    <axis xyz="0 -1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="f4" type="fixed"><parent link="d"/><child link="tip"/><origin xyz="0 0 0.1" rpy="0 0 0"/></joint>
+</robot>"""
+    path = tmp_path / "odd.urdf"
+    path.write_text(urdf)
+    robot = load_robot(path)
+    assert [j.name for j in robot.joints] == ["r1", "p2", "r3"] and robot.chain == ("w", "tip")
+    assert robot.joints[0].continuous and robot.joints[0].limits == (-2 * np.pi, 2 * np.pi)
+    assert np.allclose(robot.joints[1].axis, [2 ** -0.5, 2 ** -0.5, 0.0])
+    assert robot.joints[1].limits == (-0.1, 0.3)
+    chain = read_urdf_chain(path)
+    Q = uniform_poses(robot, 50, 2)
+    assert np.abs(kinematics_for(robot).fk(Q, kinematic_vector(robot)) - chain.fk(Q)).max() < 1e-14
+    layout = ParameterLayout.for_robot(robot)
+    assert layout.unit_of("p2.offset") == "m" and layout.unit_of("r3.offset") == "rad"

@@ -202,3 +202,27 @@ def test_ur_kinematics_of_factory_deltas(tmp_path, conf, capsys):
     # well conditioned: no metre-size numbers although the raw deltas hold d = 1.44 m, -2.30 m
     assert max(abs(segments[s][f]) for s, _ in SEGMENTS for f in ("x", "y", "z")) < 1.0
     assert segments_from_dh(well_conditioned(raw, nominal)) == segments
+
+
+def test_patch_keeps_every_other_byte(tmp_path):
+    text = ("<?xml version='1.0' encoding='utf-8'?>\n<!-- köln: a comment with <origin xyz='9 9 9'/> inside -->\n"
+            "<robot name='r'>\n  <link name='a'/>\n  <link name='b'/>\n"
+            "  <joint name='j' type='revolute'>\n    <parent link='a'/>\n    <child link='b'/>\n"
+            "    <origin  rpy='0 0 0'\n            />\n    <axis xyz='0 0 1'/>\n"
+            "    <limit lower='-1' upper='1' effort='0' velocity='0'/>\n  </joint>\n"
+            "  <transmission name='t'><joint name='j'><origin xyz='7 7 7'/></joint></transmission>\n</robot>\n")
+    path = tmp_path / "r.urdf"
+    path.write_bytes(text.encode("utf-8"))
+    robot = load_robot(path)
+    calibrated = ParameterLayout.for_robot(robot).subset(["j.x", "j.yaw"]).apply([0.25, 0.5])
+    data, report = export_into(calibrated, path)
+    assert report["changed"] == ["j"]
+    new = data.decode("utf-8")
+    assert new.count("xyz='7 7 7'") == 1 and "köln" in new and "<origin xyz='9 9 9'/>" in new
+    start = text.index("<origin  rpy")
+    end = text.index("/>", start) + 2
+    assert new[:start] == text[:start] and new.endswith(text[end:])
+    out = tmp_path / "cal.urdf"
+    out.write_bytes(data)
+    j = load_robot(out).joints[0]
+    assert j.xyz == (0.25, 0.0, 0.0) and j.rpy == (0.0, 0.0, 0.5)
