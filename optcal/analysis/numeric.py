@@ -55,6 +55,7 @@ from ..errors import ProblemError, where
 from ..kinematics import kinematics_for, rows_per_pose, scaled_jacobian
 from ..kinematics.sampling import uniform_poses
 from ..model.layout import ParameterLayout
+from ..model.robot import URDF
 
 DEFAULT_RTOL = 1e-9
 """Default relative rank tolerance: singular values below ``DEFAULT_RTOL * s_max`` are zero."""
@@ -200,7 +201,7 @@ def preference_order(layout: ParameterLayout) -> list[int]:
         if kind.startswith("tool_"):
             return (0, 0, k)
         if kind.startswith("base_"):  # a joint-origin robot keeps the measurement frame out of its URDF
-            return (0, 1, k) if layout.robot.convention == "urdf" else (2, 0, k)
+            return (0, 1, k) if layout.robot.convention == URDF else (2, 0, k)
         return (1, n_joints - joint, JOINT_FIELD_PREFERENCE.index(kind))
 
     return sorted(range(layout.n), key=key)

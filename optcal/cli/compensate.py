@@ -22,7 +22,7 @@ from ..errors import DataError
 from ..io_atomic import write_text_atomic
 from ..model import load_robot
 from ..model.robot_file import is_urdf_path
-from ..problem.compensation import compensate, offset_table
+from ..problem.compensation import compensate, frames_differ, offset_table
 from .common import format_table, print_json
 
 HELP = "joint commands that bring the calibrated robot to target poses (nominal controller)"
@@ -95,6 +95,7 @@ def run(args) -> int:
                                      if pose and ok else None),
               "max_iterations": int(comp.iterations.max()) if len(ms.q) else 0,
               "offset_table": offsets,
+              "frames_differ": frames_differ(calibrated, nominal),
               "units": {"length": calibrated.length_unit, "angle": calibrated.angle_unit}}
     if args.json:
         print_json(report)
@@ -105,7 +106,10 @@ def run(args) -> int:
     if failed:
         print(f"failed: {_rows_text(failed)} (see the status column)")
     if offsets is not None:
-        print("only joint offsets differ: mastering corrections (add to the nominal command)")
+        print("the joints differ only in their offsets: mastering corrections (add to the nominal command)")
+        if report["frames_differ"]:
+            print(f"  (the {' and '.join(report['frames_differ'])} frame(s) differ too; the commands above include "
+                  f"them, the table does not)")
         rows = [[r["joint"], r["name"], r["offset"], r["command_correction"]] for r in offsets]
         print(format_table(["joint", "parameter", "offset", "command correction"], rows))
     return 0

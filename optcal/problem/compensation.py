@@ -186,7 +186,10 @@ def check_same_joints(calibrated: Robot, nominal: Robot) -> None:
 
 
 def offset_table(calibrated: Robot, nominal: Robot) -> list[dict] | None:
-    """Mastering corrections when the two robots differ only in joint offsets, else None.
+    """Mastering corrections when the joints of the two robots differ only in their offsets, else None.
+
+    The base and tool frames may differ too (a calibration usually fits the measurement frames):
+    the table is then the joints' part of the compensation (:func:`frames_differ` says so).
 
     Returns
     -------
@@ -195,15 +198,20 @@ def offset_table(calibrated: Robot, nominal: Robot) -> list[dict] | None:
         ``command_correction = -offset``).
     """
     check_same_joints(calibrated, nominal)
-    same_frames = calibrated.base == nominal.base and calibrated.tool == nominal.tool
-    if calibrated.convention != nominal.convention or kinematic_names(calibrated) != kinematic_names(nominal) \
-            or not same_frames:
+    if calibrated.convention != nominal.convention or kinematic_names(calibrated) != kinematic_names(nominal):
         return None
-    names = kinematic_names(calibrated)
-    delta = kinematic_vector(calibrated) - kinematic_vector(nominal)
+    names = kinematic_names(calibrated)[:-12]  # the joint blocks (base and tool are the last 12)
+    delta = (kinematic_vector(calibrated) - kinematic_vector(nominal))[:-12]
     offsets = set(offset_names(calibrated))
     if any(d != 0.0 and n not in offsets for n, d in zip(names, delta)):
         return None
     by_name = dict(zip(names, delta))
     return [{"joint": i, "name": n, "offset": float(by_name[n]), "command_correction": float(-by_name[n])}
             for i, n in enumerate(offset_names(calibrated), start=1)]
+
+
+def frames_differ(calibrated: Robot, nominal: Robot) -> list[str]:
+    """``'base'`` / ``'tool'`` where the two robots' fixed frames differ."""
+    tail_c, tail_n = kinematic_vector(calibrated)[-12:], kinematic_vector(nominal)[-12:]
+    return [name for name, sl in (("base", slice(0, 6)), ("tool", slice(6, 12)))
+            if not np.array_equal(tail_c[sl], tail_n[sl])]

@@ -10,9 +10,9 @@ import pytest
 from optcal.cli import main
 from optcal.kinematics import kinematics_for, rotation_angle
 from optcal.kinematics.sampling import uniform_poses
-from optcal.model import ParameterLayout, kinematic_vector, load_robot, save_robot
+from optcal.model import Frame, ParameterLayout, kinematic_vector, load_robot, save_robot
 from optcal.model.layout import offset_names
-from optcal.problem.compensation import compensate, offset_table
+from optcal.problem.compensation import compensate, frames_differ, offset_table
 
 from ..conftest import ROBOTS, SHARED_REAL
 
@@ -72,6 +72,9 @@ def test_offsets_only_gives_the_mastering_table_and_exact_commands():
     comp = compensate(calibrated, nominal, Q, T[:, :3, 3], T[:, :3, :3])
     assert np.abs(comp.q - (Q - delta)).max() < 1e-9  # pose targets: the unique nearby answer
     assert offset_table(_calibrated(nominal, 1e-3), nominal) is None
+    with_frames = calibrated.replace(tool=Frame((0.0, 0.0, 0.1), (0.0, 0.0, 0.0)))
+    assert offset_table(with_frames, nominal) == table  # the measurement frames do not hide the table
+    assert frames_differ(with_frames, nominal) == ["tool"] and frames_differ(calibrated, nominal) == []
 
 
 def _write_targets(path, nominal, Q, T):
