@@ -220,6 +220,8 @@ def load_robot(path, chain=None) -> Robot:
     ModelError, DataError
         One line naming the file and the joint / field.
     """
+    if str(path).lower().endswith(".xacro"):
+        raise ModelError(f"{where(KIND, path)}: a xacro file; expand it first (xacro {path} > robot.urdf)")
     if is_urdf_path(path):
         from .urdf_robot import robot_from_urdf
 
