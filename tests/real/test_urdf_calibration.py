@@ -226,3 +226,21 @@ def test_patch_keeps_every_other_byte(tmp_path):
     out.write_bytes(data)
     j = load_robot(out).joints[0]
     assert j.xyz == (0.25, 0.0, 0.0) and j.rpy == (0.0, 0.0, 0.5)
+
+
+def test_identify_urdf_ur_kinematics(tmp_path, capsys):
+    mapping = tmp_path / "map.yaml"
+    mapping.write_text(yaml.safe_dump(UR_MAPPING))
+    cal, kin = tmp_path / "cal.yaml", tmp_path / "kin.yaml"
+    code = main(["identify", str(UR10), str(CAMERA), "--chain", "base_link:wrist_3_link", "--mapping", str(mapping),
+                 "--measure", "pose", "--base", "--tool", "-o", str(cal), "--ur-kinematics", str(kin),
+                 "--ur-hash", "calib_12345"])
+    assert code == 0
+    assert "not part of the UR calibration file" in capsys.readouterr().err  # base and tool frames
+    assert yaml.safe_load(kin.read_text())["kinematics"]["hash"] == "calib_12345"
+    calibrated = load_robot(cal).replace(base=None, tool=None)
+    Q = uniform_poses(calibrated, 100, 2)
+    T = kinematics_for(calibrated).fk(Q, kinematic_vector(calibrated))
+    # ur_description: base_link -> base_link_inertia is Rz(pi), then the six segments
+    U = frame_matrix([0, 0, 0], [0, 0, np.pi]) @ segments_fk(read_ur_kinematics(kin), Q)
+    assert np.abs(T - U).max() < 1e-12
