@@ -24,6 +24,7 @@ COMMANDS = {
     "ur-import": "optcal.cli.ur_import",
     "export-urdf": "optcal.cli.export_urdf",
     "compensate": "optcal.cli.compensate",
+    "convert": "optcal.cli.convert",
 }
 
 

@@ -236,16 +236,22 @@ def _dh_values(T: np.ndarray, convention: str, tol: float, where: str):
         a, d = p[0], -math.sin(alpha) * p[1] + math.cos(alpha) * p[2]
     vals = tuple(float(v) + 0.0 for v in (d, theta, a, alpha))
     if not np.allclose(link_matrix(convention, *vals), T, rtol=0.0, atol=tol):
-        raise ModelError(f"{where}: the origin has no exact {convention.upper()} form (it needs a rotation or "
-                         f"translation {convention.upper()} cannot express); keep the joint-origin form")
+        raise ModelError(f"{where}: the origin is not one {convention.upper()} link transform (Tz(d) Rz(theta) "
+                         f"Tx(a) Rx(alpha) for DH, Rx(alpha) Tx(a) Rz(theta) Tz(d) for MDH); keep the joint-origin form")
     return vals
+
+
+def _named(robot: Robot) -> str:
+    return f"robot file '{robot.source}'" if robot.source else f"robot '{robot.name}'"
 
 
 def to_dh(robot: Robot, convention: str = "dh", tol: float = 1e-12) -> Robot:
     """The DH (or MDH) form of a joint-origin robot, where exact (same forward kinematics).
 
     Joint offsets go into ``theta`` (``d`` for prismatic joints); the first origin (DH) or the
-    trailing tool (MDH) is kept as the base / tool frame.
+    trailing tool (MDH) is kept as the base / tool frame. ``tol``: largest entry difference of an
+    origin and its DH form (length unit for translations), e.g. for URDFs written with rounded
+    numbers (UR's ``1.570796327``).
 
     Raises
     ------
@@ -260,7 +266,7 @@ def to_dh(robot: Robot, convention: str = "dh", tol: float = 1e-12) -> Robot:
         raise ModelError(f"convention {convention!r}: expected dh or mdh")
     for i, j in enumerate(robot.joints, start=1):
         if tuple(j.axis) != (0.0, 0.0, 1.0):
-            raise ModelError(f"robot '{robot.name}', joint {i} ('{j.name}'), field 'axis': {j.axis} is not z; "
+            raise ModelError(f"{_named(robot)}, joint {i} ('{j.name}'), field 'axis': {j.axis} is not z; "
                              f"no exact {convention.upper()} form")
     origins = [j.origin_matrix() for j in robot.joints]
     tool = robot.tool
@@ -276,10 +282,10 @@ def to_dh(robot: Robot, convention: str = "dh", tol: float = 1e-12) -> Robot:
             tool = None
         except ModelError:
             last = (0.0, 0.0, 0.0, 0.0)
-        rows = [_dh_values(O, "dh", tol, f"robot '{robot.name}', joint {i + 2} ('{robot.joints[i + 1].name}')")
+        rows = [_dh_values(O, "dh", tol, f"{_named(robot)}, joint {i + 2} ('{robot.joints[i + 1].name}')")
                 for i, O in enumerate(shapes[:-1])] + [last]
     else:
-        rows = [_dh_values(O, "mdh", tol, f"robot '{robot.name}', joint {i + 1} ('{j.name}')")
+        rows = [_dh_values(O, "mdh", tol, f"{_named(robot)}, joint {i + 1} ('{j.name}')")
                 for i, (j, O) in enumerate(zip(robot.joints, origins))]
     joints = []
     for k, (j, (d, theta, a, alpha)) in enumerate(zip(robot.joints, rows)):

@@ -11,6 +11,7 @@ commands:
     identify: [identify, "{file}", good/data.csv, -o, "{out}/existing"]
     design: [design, "{file}", --count, "25", --candidates, "200", -o, "{out}/existing"]
     export-urdf: [export-urdf, "{file}", -o, "{out}/existing"]
+    convert: [convert, "{file}", --to, urdf, -o, "{out}/existing"]
     ur-import: [ur-import, good/ur.conf, --nominal, "{file}", -o, "{out}/existing"]
   urdf_chain:  # a valid URDF, a bad --chain
     info: [info, "{file}", --chain, "a:nowhere"]

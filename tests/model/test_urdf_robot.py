@@ -67,7 +67,7 @@ def test_dh_to_joint_origin_and_back(path):
     assert origin.convention == "urdf"
     assert _max_fk_difference(robot, origin) < 1e-12 * max(1.0, robot.characteristic_length())
     if any(j.beta is not None for j in robot.joints):
-        with pytest.raises(ModelError, match="no exact"):
+        with pytest.raises(ModelError, match="is not one DH link transform|is not one MDH link transform"):
             to_dh(origin, robot.convention)
         return
     back = to_dh(origin, robot.convention)
@@ -128,3 +128,17 @@ def test_any_axis_continuous_and_prismatic_joints(tmp_path):
     assert np.abs(kinematics_for(robot).fk(Q, kinematic_vector(robot)) - chain.fk(Q)).max() < 1e-14
     layout = ParameterLayout.for_robot(robot)
     assert layout.unit_of("p2.offset") == "m" and layout.unit_of("r3.offset") == "rad"
+
+
+def test_convert_cli(tmp_path, capsys):
+    from optcal.cli import main
+
+    jo, back = tmp_path / "jo.yaml", tmp_path / "back.yaml"
+    assert main(["convert", str(ROBOTS / "ur10e.yaml"), "--to", "urdf", "-o", str(jo)]) == 0
+    assert main(["convert", str(jo), "--to", "dh", "-o", str(back), "--json"]) == 0
+    assert load_robot(back) == load_robot(ROBOTS / "ur10e.yaml")
+    capsys.readouterr()
+    # UR's own URDF puts d_i into the next joint's origin: not one DH link per origin
+    code = main(["convert", str(UR10), "--chain", "base_link:wrist_3_link", "--to", "dh", "-o", str(back)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "joint 5 ('wrist_2_joint')" in err[0] and "ur10_robot.urdf" in err[0]
