@@ -33,13 +33,16 @@ def add_arguments(parser) -> None:
 
 
 def write_into(robot, original, output) -> dict:
-    """Write ``robot`` (joint-origin; DH robots are converted) into ``original`` as ``output``."""
+    """Write the joint-origin robot ``robot`` into ``original`` as ``output``."""
     from ..data.urdf_patch import export_into
-    from ..model.urdf_robot import to_joint_origin
 
     if os.path.realpath(original) == os.path.realpath(output):
         raise DataError(f"option -o: '{output}' is the original URDF; write the calibration to a new file")
-    data, report = export_into(to_joint_origin(robot), original)
+    if robot.convention != URDF:
+        raise DataError(f"robot file '{robot.source}': a {robot.convention.upper()} calibration has other link frames "
+                        f"than the URDF's (meshes would move); calibrate from the URDF (identify ROBOT.urdf ...) or "
+                        f"export-urdf without --into")
+    data, report = export_into(robot, original)
     write_bytes_atomic(output, data)
     return report
 
