@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import re
 import xml.parsers.expat
+from pathlib import Path
 
 import numpy as np
 
@@ -197,7 +198,7 @@ def export_into(robot, original_path, check_count: int = 200) -> tuple[bytes, di
     chain = parse_urdf_chain(text, original_path, base_link, tip_link, strict=True)
     origins, notes = calibrated_origins(robot, chain)
     try:
-        raw = open(original_path, "rb").read()
+        raw = Path(original_path).read_bytes()
     except OSError as exc:
         raise DataError(f"{KIND} '{original_path}': cannot read ({exc.__class__.__name__})") from None
     patched = patch_urdf(raw, original_path, origins)
