@@ -107,7 +107,7 @@ from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
 from ..kinematics import kinematics_for, matrix_to_rpy
 from ..model import Frame, ParameterLayout, load_robot
-from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle, kinematic_vector, offset_names
+from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle, kinematic_vector
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
 
 KIND = "problem file"
@@ -410,15 +410,9 @@ def hand_eye_frames(robot, measurements, sweeps: int = 50):
 # ---- fitting one model ----------------------------------------------------------------------
 
 def model_layout(robot, parameters: str) -> ParameterLayout:
-    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ the joint offsets: theta_i / d_i of DH
-    joints, ``<joint>.offset`` of joint-origin joints) or ``all``."""
-    full = ParameterLayout.for_robot(robot, base=True, tool=True)
-    if parameters == "all":
-        return full
-    names = list(FRAME_NAMES)
-    if parameters == "offsets":
-        names += [n for n in full.names if n in offset_names(robot)]
-    return full.subset(names)
+    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ joint offsets) or ``all``
+    (:meth:`ParameterLayout.select`, the selection ``identify --params`` uses)."""
+    return ParameterLayout.for_robot(robot, base=True, tool=True).select(parameters, params_field="field 'parameters'")
 
 
 def _formulation(model: ModelSpec, layout, lam):
