@@ -206,7 +206,7 @@ def offset_table(calibrated: Robot, nominal: Robot) -> list[dict] | None:
     if any(d != 0.0 and n not in offsets for n, d in zip(names, delta)):
         return None
     by_name = dict(zip(names, delta))
-    return [{"joint": i, "name": n, "offset": float(by_name[n]), "command_correction": float(-by_name[n])}
+    return [{"joint": i, "name": n, "offset": float(by_name[n]), "command_correction": float(-by_name[n]) + 0.0}
             for i, n in enumerate(offset_names(calibrated), start=1)]
 
 
