@@ -142,3 +142,22 @@ def test_convert_cli(tmp_path, capsys):
     code = main(["convert", str(UR10), "--chain", "base_link:wrist_3_link", "--to", "dh", "-o", str(back)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "joint 5 ('wrist_2_joint')" in err[0] and "ur10_robot.urdf" in err[0]
+
+
+def test_hostile_urdfs(tmp_path, monkeypatch):
+    from optcal.data import urdf as urdf_module
+    from optcal.errors import DataError
+
+    good = (ROBOTS.parent / "tests" / "bad_inputs" / "good" / "two_joint.urdf").read_text()
+    monkeypatch.setattr(urdf_module, "MAX_BYTES", 100)
+    path = tmp_path / "big.urdf"
+    path.write_text(good)
+    with pytest.raises(DataError, match="larger than"):
+        load_robot(path)
+    monkeypatch.undo()
+    with pytest.raises(DataError, match="link 'a' is not below link 'c'"):
+        load_robot(path, "c:a")
+    looped = good.replace('<child link="b"/>', '<child link="c"/>', 1)
+    path.write_text(looped)
+    with pytest.raises(DataError, match="link 'c' already has parent joint"):
+        load_robot(path)
