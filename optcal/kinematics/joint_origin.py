@@ -14,7 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .transforms import sx_frame
+from .transforms import sx_frame, sx_rot
 
 N_FIELDS = 7
 
@@ -26,6 +26,9 @@ def _sx_axis_motion(axis, revolute: bool, t):
     if not revolute:
         T[0, 3], T[1, 3], T[2, 3] = u[0] * t, u[1] * t, u[2] * t
         return T
+    for k, name in enumerate("xyz"):  # a coordinate axis (the usual case): the plain rotation
+        if abs(u[k]) == 1.0 and sum(abs(v) for v in u) == 1.0:
+            return sx_rot(name, u[k] * t)
     K = ca.DM([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
     R = ca.DM.eye(3) + ca.sin(t) * K + (1 - ca.cos(t)) * (K @ K)
     T[:3, :3] = R
