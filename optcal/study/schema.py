@@ -37,8 +37,8 @@ DISTRIBUTIONS = ("uniform", "normal", "gaussian")  # gaussian = normal
 SWEEPS = ("noise_scale", "calibration_poses")
 ANALYSES = ("study", "trial")
 
-TOP_KEYS = ("name", "description", "kind", "robot", "measure", "base", "tool", "params", "fix", "true_errors",
-            "calibration", "validation", "noise", "grid", "iterations", "tolerance", "trials",
+TOP_KEYS = ("name", "description", "kind", "robot", "chain", "measure", "base", "tool", "params", "fix",
+            "true_errors", "calibration", "validation", "noise", "grid", "iterations", "tolerance", "trials",
             "seed", "backend", "sweep", "report", "analysis", "reference")
 GRID_KEYS = ("formulation", "solver", "label", "lambda", "bounds", "loss", "loss_scale", "rtol",
              "options")
@@ -471,9 +471,10 @@ def _noise(ctx, data, robot, measure) -> NoiseModel:
     return NoiseModel(joint, position, rotation)
 
 
-def _kind_groups(name: str) -> tuple[str, ...]:
-    """Keys that may give a value for parameter ``name``: its kind, then 'angle'/'length'."""
-    return (split_name(name)[0], "angle" if is_angle(name) else "length")
+def _kind_groups(name: str, robot=None) -> tuple[str, ...]:
+    """Keys that may give a value for parameter ``name``: its kind, then 'angle'/'length'
+    (``robot``: a joint-origin ``.offset`` is an angle only on a revolute joint)."""
+    return (split_name(name)[0], "angle" if is_angle(name, robot) else "length")
 
 
 def _true_errors(ctx, data, layout) -> TrueErrors:
@@ -495,7 +496,7 @@ def _true_errors(ctx, data, layout) -> TrueErrors:
               for k, v in table.items()}
     dists = []
     for name, f in zip(layout.names, layout.file_factors()):
-        d = next((parsed[k] for k in _kind_groups(name) if k in parsed), None)
+        d = next((parsed[k] for k in _kind_groups(name, layout.robot) if k in parsed), None)
         dists.append(None if d is None else
                      Distribution(d.kind, _floats(np.asarray(d.center) / f), _floats(np.asarray(d.spread) / f)))
     return TrueErrors(random=tuple(dists))
@@ -554,7 +555,7 @@ def _bounds(ctx, value, fieldname, layout):
     table = {k: ctx.number(v, f"{fieldname}.{k}", lo=0.0, lo_open=True) for k, v in value.items()}
     out = []
     for n in layout.names:
-        b = next((table[k] for k in (n,) + _kind_groups(n) if k in table), None)
+        b = next((table[k] for k in (n,) + _kind_groups(n, layout.robot) if k in table), None)
         if b is not None:
             out.append((n, b))
     return tuple(out)
@@ -747,9 +748,10 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     if not isinstance(description, str):
         ctx.fail("description", f"expected a string, got {_show(description)}")
     robot_path = ctx.file(doc["robot"], "robot")
+    chain = ctx.string(doc["chain"], "chain") if doc.get("chain") is not None else None  # URDF robots
     try:
-        robot = load_robot(robot_path)
-    except ModelError as exc:
+        robot = load_robot(robot_path, chain)
+    except (ModelError, DataError) as exc:
         raise ProblemError(f"{ctx.loc('robot')}: {str(exc).splitlines()[0]}") from None
     measure = ctx.choice(doc.get("measure", "position"), "measure", MEASURES)
     base = ctx.boolean(doc.get("base", False), "base")
