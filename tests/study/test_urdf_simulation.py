@@ -37,4 +37,4 @@ def test_urdf_simulation_study(tmp_path):
     entry = results["entries"][0]
     assert entry["status"] == {"converged": 2}
     assert entry["before"]["mean"] > 1e-3 and entry["after"]["max"] < 1e-9  # noise-free: exact recovery
-    assert results["rank"] == 26  # pose data, no frames: 30 - 4 base directions
+    assert results["rank"] == 26  # 30 - the 4 tool directions the last joint origin cannot hold
