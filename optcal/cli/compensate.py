@@ -17,7 +17,7 @@ import os
 
 import numpy as np
 
-from ..data import read_measurements_csv
+from ..data import load_mapping, read_measurements_csv
 from ..errors import DataError
 from ..io_atomic import write_text_atomic
 from ..model import load_robot
@@ -36,6 +36,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", required=True, help="commands file to write (CSV)")
     parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK",
                         help="URDF robots: the chain (for whichever of the two is a URDF)")
+    parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts of the targets")
     parser.add_argument("--keep-going", action="store_true",
                         help="write every row, flagging the ones that fail in the 'status' column")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -70,7 +71,7 @@ def run(args) -> int:
             raise DataError(f"option -o: '{args.output}' is an input file; write the commands to a new file")
     calibrated, nominal = (load_robot(p, args.chain if is_urdf_path(p) else None)
                            for p in (args.calibrated, args.nominal))
-    ms = read_measurements_csv(args.targets, nominal)
+    ms = read_measurements_csv(args.targets, nominal, load_mapping(args.mapping) if args.mapping else None)
     pose = ms.rotations is not None
     comp = compensate(calibrated, nominal, ms.q, ms.positions, ms.rotations)
     failed = comp.failed_rows
@@ -101,8 +102,9 @@ def run(args) -> int:
         print_json(report)
         return 0
     u = report["units"]
+    largest = "-" if report["max_position_error"] is None else f"{report['max_position_error']:.3g} {u['length']}"
     print(f"{calibrated.name}: {report['n_ok']} of {report['n_targets']} targets reached "
-          f"(largest residual {report['max_position_error'] or 0:.3g} {u['length']}); wrote {args.output}")
+          f"(largest residual of those: {largest}); wrote {args.output}")
     if failed:
         print(f"failed: {_rows_text(failed)} (see the status column)")
     if offsets is not None:

@@ -102,8 +102,10 @@ def _solve_one(fun, q0, p, y, L, tol, max_iter):
         if np.sqrt(cost) <= tol:
             it -= 1
             break
-        # min-norm damped step: dq = -J^T (J J^T + mu^2 I)^-1 r  (= -(J^T J + mu^2 I)^-1 J^T r)
-        dq = -J.T @ np.linalg.solve(J @ J.T + mu * mu * np.eye(J.shape[0]), r)
+        # damped step: min |J dq + r|^2 + mu^2 |dq|^2 = -(J^T J + mu^2 I)^-1 J^T r, by least squares on
+        # [J; mu I] (the minimum-norm step when J is rank deficient and mu is at its floor)
+        n = J.shape[1]
+        dq = np.linalg.lstsq(np.vstack([J, mu * np.eye(n)]), np.concatenate([-r, np.zeros(n)]), rcond=None)[0]
         r_new, J_new = (np.asarray(v) for v in fun(q + dq, p, y, L))
         r_new = r_new.ravel()
         cost_new = float(r_new @ r_new)

@@ -115,3 +115,17 @@ def test_cli_unreachable_rows(tmp_path, capsys):
     assert max(float(rows[k]["position_error"]) for k in ok) < 1e-9
     dq = np.array([[float(r[f"dq{i}"]) for i in range(1, 7)] for r in rows])
     assert np.allclose(dq[ok], q[ok] - Q[ok], atol=1e-12)
+
+
+def test_singular_and_far_targets_are_rows_not_crashes():
+    """At q = 0 the UR10e wrist is singular (axes 4 and 6 aligned); far targets in another frame."""
+    nominal = load_robot(ROBOTS / "ur10e.yaml")
+    calibrated = _calibrated(nominal, 1e-3)
+    Q = np.zeros((3, 6))
+    T = kinematics_for(nominal).fk(Q, kinematic_vector(nominal))
+    T[1, :3, 3] += 5.0                       # 5 m away: out of reach
+    T[2, :3, :3] = T[2, :3, :3] @ np.diag([1.0, -1.0, -1.0])  # a flipped tool at the singular pose
+    comp = compensate(calibrated, nominal, Q, T[:, :3, 3], T[:, :3, :3])
+    assert comp.status[1] == "unreachable" and comp.failed_rows[0] in (1, 2)
+    assert all(s in ("ok", "unreachable", "singular", "limits") for s in comp.status)
+    assert np.all(np.isfinite(comp.q))

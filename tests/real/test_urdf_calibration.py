@@ -145,6 +145,12 @@ def test_identify_writes_calibrated_urdf(tmp_path, capsys):
     assert reports[0]["urdf"]["max_position_diff"] < 1e-9
     assert reports[0]["residual"]["rms"] == pytest.approx(reports[1]["residual"]["rms"], rel=1e-12)
     assert reports[0]["residual"]["rms"] < 0.0035  # 2.99 mm in-sample (FIGAROH full_params: 2.99 mm)
+    # the camera poses are in the camera frame, which the URDF does not hold: every row is reported
+    # (a rank-deficient damped step once raised LinAlgError here)
+    commands = tmp_path / "commands.csv"
+    code = main(["compensate", str(out_urdf), str(UR10), str(CAMERA), "--chain", "base_link:tool0", "--mapping",
+                 str(mapping), "-o", str(commands), "--keep-going", "--json"])
+    assert code == 0 and json.loads(capsys.readouterr().out)["n_ok"] == 0
     from_yaml = load_robot(out_yaml).replace(base=None)
     from_urdf = load_robot(out_urdf, "base_link:tool0")
     Q = uniform_poses(from_urdf, 100, 0)
