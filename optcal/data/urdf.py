@@ -191,9 +191,13 @@ def _joint(el, path, strict_origin: bool = False) -> UrdfJoint:
     if not name:
         raise DataError(f"{KIND} '{path}': a <joint> has no name")
     jtype = el.get("type")
+    if jtype is None:
+        raise DataError(f"{loc}, field 'type': missing (revolute, continuous, prismatic, fixed, ...)")
     parent, child = el.find("parent"), el.find("child")
     if parent is None or child is None or not parent.get("link") or not child.get("link"):
         raise DataError(f"{loc}: expected <parent link=...> and <child link=...>")
+    if parent.get("link") == child.get("link"):
+        raise DataError(f"{loc}: parent and child are the same link '{child.get('link')}'")
     o = el.find("origin")
     if o is None and strict_origin:
         raise DataError(f"{loc}, field 'origin': missing (optcal calibrates joint origins; write "
@@ -289,6 +293,8 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     elements = {}
     for el in root.findall("joint"):
         j = _joint(el, path, strict)
+        if j.name in elements:
+            raise DataError(f"{KIND} '{path}', joint '{j.name}': the name is used by two joints")
         if j.child in by_child:
             raise DataError(f"{KIND} '{path}', joint '{j.name}': link '{j.child}' already has parent joint "
                             f"'{by_child[j.child].name}'")
@@ -298,6 +304,8 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     links |= parents | set(by_child)
     if base_link is None:
         roots = sorted(ln for ln in links if ln not in by_child)
+        if not roots:
+            raise DataError(f"{KIND} '{path}': no root link (every link has a parent joint: the joints form a loop)")
         if len(roots) != 1:
             raise DataError(f"{KIND} '{path}': {len(roots)} root links ({_few(roots)}); give base_link "
                             f"(--chain BASE_LINK:TIP_LINK)")
@@ -314,7 +322,7 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     chain = []
     link = tip_link
     while link != base_link:
-        if link not in by_child:
+        if link not in by_child or len(chain) > len(by_child):  # above the root, or around a loop
             raise DataError(f"{KIND} '{path}': link '{tip_link}' is not below link '{base_link}'")
         j = by_child[link]
         if j.type not in SUPPORTED:

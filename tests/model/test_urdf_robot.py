@@ -161,3 +161,20 @@ def test_hostile_urdfs(tmp_path, monkeypatch):
     path.write_text(looped)
     with pytest.raises(DataError, match="link 'c' already has parent joint"):
         load_robot(path)
+
+
+@pytest.mark.parametrize("edit,message", [
+    (lambda g: g.replace('name="j2"', 'name="j1"'), "joint 'j1': the name is used by two joints"),
+    (lambda g: g.replace('<child link="b"/>', '<child link="a"/>'), "parent and child are the same link 'a'"),
+    (lambda g: g.replace(' type="revolute"', "", 1), "joint 'j1', field 'type': missing"),
+    (lambda g: g.replace("</robot>", '<joint name="j3" type="fixed"><parent link="c"/><child link="a"/>'
+                                     '<origin xyz="0 0 0" rpy="0 0 0"/></joint></robot>'), "the joints form a loop"),
+], ids=["duplicate-name", "self-loop", "no-type", "cycle"])
+def test_malformed_trees(tmp_path, edit, message):
+    from optcal.errors import DataError
+
+    good = (ROBOTS.parent / "tests" / "bad_inputs" / "good" / "two_joint.urdf").read_text()
+    path = tmp_path / "t.urdf"
+    path.write_text(edit(good))
+    with pytest.raises(DataError, match=message):
+        load_robot(path)
