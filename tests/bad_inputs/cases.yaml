@@ -50,6 +50,8 @@ cases:
     robots/missing_theta_j5.yaml: "joint 5, field 'theta': missing"
     robots/python_tag.yaml: "malformed YAML (could not determine a constructor"
     robots/bad_tool_frame.yaml: "field 'tool.xyz': expected a list of 3 numbers, got [0, 0]"
+    robots/joint_origin_zero_axis.yaml: "joint 1, field 'axis': zero axis"
+    robots/joint_origin_duplicate_name.yaml: "joint 2, field 'name': joint name 'joint_1' is used twice"
     urdf/malformed.urdf: "line 20: malformed XML (mismatched tag)"
     urdf/missing_origin.urdf: "joint 'j2', field 'origin': missing"
     urdf/branching.urdf: "the tree below 'a' has 2 leaf links (c, d); give tip_link (--chain BASE_LINK:TIP_LINK)"
