@@ -6,6 +6,7 @@ from ..analysis.redundancy import analyze
 from ..errors import ProblemError
 from ..model import ParameterLayout
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
+from .identify import keep_from_args
 from .identify_checks import add_selection_arguments
 
 HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
@@ -22,6 +23,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     parser.add_argument("--rtol", type=float, default=None,
                         help="relative rank tolerance (default 1e-9 of the largest singular value)")
+    parser.add_argument("--keep", default=None, metavar="NAME,...",
+                        help="parameters kept first when redundant ones are chosen (default: the "
+                             "base/tool frames, then joints from the last to the first)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     add_selection_arguments(parser)
 
@@ -104,7 +108,8 @@ def run(args) -> int:
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
     robot = load_robot_arg(args)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
-    report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol)
+    report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,
+                     prefer=keep_from_args(args))
     out = report.to_dict()
     if args.json:
         print_json(out)

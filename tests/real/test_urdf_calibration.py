@@ -24,7 +24,7 @@ from optcal.data.urdf_patch import export_into, origin_tags
 from optcal.kinematics import frame_matrix, kinematics_for, rotation_angle
 from optcal.kinematics.sampling import uniform_poses
 from optcal.model import ParameterLayout, kinematic_vector, load_robot
-from optcal.study.realdata import ModelSpec, fit_model, hand_eye_frames, run_real_study
+from optcal.study.realdata import ModelSpec, fit_model, run_real_study
 
 from ..conftest import REPO, ROBOTS, SHARED_REAL
 
@@ -73,10 +73,9 @@ def test_ur10e_urdf_and_dh_give_the_same_predictions(camera, parameters, measure
     dh, data = camera
     urdf = load_robot(UR10, "base_link:wrist_3_link")
     predictions = []
-    for robot in (dh, urdf):
-        base, tool = hand_eye_frames(robot, data)
-        fit = fit_model(robot.replace(base=base, tool=tool), ModelSpec("m", parameters, "full", "gauss-newton"),
-                        measure, data, 0.3 if measure == "pose" else None, 100)
+    for robot in (dh, urdf):  # each starts from its own closed-form base/tool frames
+        fit = fit_model(robot, ModelSpec("m", parameters, "full", "gauss-newton"), measure, data,
+                        0.3 if measure == "pose" else None, 100)
         predictions.append(fit.predict(data.q))
     a, b = predictions
     assert np.linalg.norm(a[:, :3, 3] - b[:, :3, 3], axis=1).max() < 1e-7
