@@ -5,16 +5,16 @@ from __future__ import annotations
 from ..analysis.redundancy import analyze
 from ..errors import ProblemError
 from ..limits import MAX_POSES, MAX_SEED, check_count
-from ..model import ParameterLayout, load_robot
-from .identify_checks import add_selection_arguments
-from .common import format_table, print_json
+from ..model import ParameterLayout
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
 from .identify import keep_from_args
+from .identify_checks import add_selection_arguments
 
 HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("--measure", choices=("position", "pose"), default="position",
                         help="what is measured (default: position)")
     parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
@@ -107,7 +107,7 @@ def run(args) -> int:
     check_count(args.seed, "--seed", MAX_SEED, ProblemError, minimum=0)
     if args.rtol is not None and not (0.0 < args.rtol < 1.0):
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
     report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,
                      prefer=keep_from_args(args))
