@@ -100,12 +100,16 @@ def test_problem_files_do_not_echo_the_files_they_name(tmp_path, capsys, role):
 def _special_cases():
     for kind, templates in SPEC["commands"].items():
         for name, template in templates.items():
-            for special in ("fifo", "/dev/zero"):
-                yield pytest.param(template, special, id=f"{name}:{kind}:{special}")
+            # --chain takes URDF files only (by suffix): there the FIFO is named *.urdf and
+            # /dev/zero, refused earlier as "not a URDF", is left to the other kinds
+            for special in ("fifo",) if kind == "urdf_chain" else ("fifo", "/dev/zero"):
+                yield pytest.param(template, special, ".urdf" if kind == "urdf_chain" else ".fifo",
+                                   id=f"{name}:{kind}:{special}")
 
 
-@pytest.mark.parametrize("template,special", list(_special_cases()))
-def test_fifo_and_device_inputs_are_refused_without_blocking(tmp_path, monkeypatch, capsys, template, special):
+@pytest.mark.parametrize("template,special,suffix", list(_special_cases()))
+def test_fifo_and_device_inputs_are_refused_without_blocking(tmp_path, monkeypatch, capsys, template, special,
+                                                             suffix):
     """Every command, every kind of input file: a FIFO or /dev/zero is refused at once (issue 12)."""
     import os
     import signal
@@ -115,7 +119,7 @@ def test_fifo_and_device_inputs_are_refused_without_blocking(tmp_path, monkeypat
     out.mkdir()
     file = special
     if special == "fifo":
-        file = str(tmp_path / "input.fifo")
+        file = str(tmp_path / f"input{suffix}")
         os.mkfifo(file)
     names = {f"problem_naming_{role}": _problem_naming(file, tmp_path, role)
              for role in ("robot", "mapping") if f"{{problem_naming_{role}}}" in template}

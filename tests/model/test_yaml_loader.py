@@ -160,10 +160,10 @@ def test_reach_limit_of_robot_files(tmp_path):
 
 
 def test_urdf_entity_bomb_is_refused():
-    """URDF is XML (expat refuses entity amplification): one line, at once."""
+    """URDF is XML: any DOCTYPE / ENTITY declaration is refused before expansion, one line, at once."""
     from optcal.data.urdf import parse_urdf_chain
 
     entities = "".join(f'<!ENTITY e{i + 1} "{f"&e{i};" * 10}">' for i in range(9))
     text = f'<?xml version="1.0"?><!DOCTYPE r [<!ENTITY e0 "lol">{entities}]><robot name="&e9;"></robot>'
-    with pytest.raises(DataError, match=r"URDF file 'bomb.urdf', line 1: malformed XML"):
+    with pytest.raises(DataError, match=r"URDF file 'bomb.urdf', line 1: a DOCTYPE or ENTITY declaration is not allowed"):
         parse_urdf_chain(text, "bomb.urdf", "base_link", "tool0")

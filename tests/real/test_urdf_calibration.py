@@ -171,7 +171,7 @@ def test_export_urdf_cli_into(tmp_path, capsys):
     assert report["changed"] == ["elbow_joint"]
     assert len(_changed_lines(UR10.read_bytes(), out.read_bytes())) == 1
     assert main(["export-urdf", str(cal), "--into", str(UR10), "-o", str(UR10)]) == 2  # never the input
-    assert "is the original URDF" in capsys.readouterr().err
+    assert "is also the input" in capsys.readouterr().err
     other = tmp_path / "dh.urdf"
     assert main(["export-urdf", str(ROBOTS / "ur10e.yaml"), "--into", str(UR10), "-o", str(other)]) == 2
     assert "other link frames than the URDF's" in capsys.readouterr().err and not other.exists()
