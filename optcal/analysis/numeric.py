@@ -27,7 +27,8 @@ Identifiable parameters (the preference)
 
     1. tool frame parameters (``tool_x ... tool_yaw``),
     2. base frame parameters (``base_x ... base_yaw``),
-    3. joints from the last to the first; within one joint ``a, alpha, beta, d, theta``.
+    3. joints from the last to the first; within one joint ``a, alpha, beta, d, theta`` (DH) or
+       ``x, y, z, roll, pitch, yaw, offset`` (joint origins: the origin before its joint offset).
 
     So a frame keeps what it shares with a joint: the measurement and tool frames are unknown
     anyway, and the joint parameters stay near the robot's nominal geometry (DH joint 1's
@@ -57,7 +58,7 @@ import scipy.linalg
 from ..errors import ProblemError, where
 from ..kinematics import kinematics_for, rows_per_pose, scaled_jacobian
 from ..kinematics.sampling import uniform_poses
-from ..model.layout import ParameterLayout, split_name
+from ..model.layout import ParameterLayout
 
 DEFAULT_RTOL = 1e-9
 """Default relative rank tolerance: singular values below ``DEFAULT_RTOL * s_max`` are zero."""
@@ -65,7 +66,8 @@ DEFAULT_RTOL = 1e-9
 COEFFICIENT_RTOL = 1e-9
 """Combination coefficients below this (relative to the kept column, scaled units) are zero."""
 
-JOINT_FIELD_PREFERENCE = ("a", "alpha", "beta", "d", "theta")
+JOINT_FIELD_PREFERENCE = ("a", "alpha", "beta", "d", "theta",
+                          "x", "y", "z", "roll", "pitch", "yaw", "offset")  # DH, then joint-origin fields
 """Within one joint, parameters earlier in this tuple are kept first."""
 
 SIGNIFICANT_DIGITS = 12
@@ -198,7 +200,7 @@ def preference_order(layout: ParameterLayout) -> list[int]:
     n_joints = layout.robot.n_joints
 
     def key(k):
-        kind, joint = split_name(layout.names[k])
+        kind, joint = layout.kind_of[k], layout.joint_of[k]
         if kind.startswith("tool_"):
             return (0, 0, k)
         if kind.startswith("base_"):

@@ -124,6 +124,9 @@ class UrdfJoint:
     origin: np.ndarray
     axis: np.ndarray
     limits: tuple[float, float] | None
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """The origin's numbers as written in the file (metres, radians)."""
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,8 @@ class UrdfChain:
     base_link: str
     tip_link: str
     joints: tuple[UrdfJoint, ...]
+    robot_name: str = ""
+    """The ``name`` attribute of the document's ``<robot>``."""
 
     @property
     def moving(self) -> tuple[UrdfJoint, ...]:
@@ -176,20 +181,27 @@ def _floats(text, n, loc) -> np.ndarray:
     except ValueError:
         vals = None
     if vals is None or len(vals) != n or not all(math.isfinite(v) for v in vals):
-        raise DataError(f"{loc}: expected {n} finite numbers, got {text!r}")
+        raise DataError(f"{loc}: expected {'a finite number' if n == 1 else f'{n} finite numbers'}, got {text!r}")
     return np.array(vals)
 
 
-def _joint(el, path) -> UrdfJoint:
+def _joint(el, path, strict_origin: bool = False) -> UrdfJoint:
     name = el.get("name")
     loc = f"{KIND} '{path}', joint '{name}'"
     if not name:
         raise DataError(f"{KIND} '{path}': a <joint> has no name")
     jtype = el.get("type")
+    if jtype is None:
+        raise DataError(f"{loc}, field 'type': missing (revolute, continuous, prismatic, fixed, ...)")
     parent, child = el.find("parent"), el.find("child")
     if parent is None or child is None or not parent.get("link") or not child.get("link"):
         raise DataError(f"{loc}: expected <parent link=...> and <child link=...>")
+    if parent.get("link") == child.get("link"):
+        raise DataError(f"{loc}: parent and child are the same link '{child.get('link')}'")
     o = el.find("origin")
+    if o is None and strict_origin:
+        raise DataError(f"{loc}, field 'origin': missing (optcal calibrates joint origins; write "
+                        f"<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/> for the identity)")
     xyz = _floats(o.get("xyz", "0 0 0"), 3, f"{loc}, field 'origin.xyz'") if o is not None else np.zeros(3)
     rpy = _floats(o.get("rpy", "0 0 0"), 3, f"{loc}, field 'origin.rpy'") if o is not None else np.zeros(3)
     a = el.find("axis")
@@ -199,15 +211,58 @@ def _joint(el, path) -> UrdfJoint:
         raise DataError(f"{loc}, field 'axis.xyz': zero axis")
     lim = el.find("limit")
     limits = None
+    if lim is None and strict_origin and jtype in ("revolute", "prismatic"):
+        raise DataError(f"{loc}, field 'limit': missing (required for {jtype} joints)")
     if lim is not None and jtype in ("revolute", "prismatic"):
         limits = (float(_floats(lim.get("lower", "0"), 1, f"{loc}, field 'limit.lower'")[0]),
                   float(_floats(lim.get("upper", "0"), 1, f"{loc}, field 'limit.upper'")[0]))
+    if limits is not None and limits[0] > limits[1]:
+        raise DataError(f"{loc}, field 'limit': lower limit {limits[0]:g} is above upper limit {limits[1]:g}")
     return UrdfJoint(name, jtype, parent.get("link"), child.get("link"),
-                     homogeneous(rpy_to_matrix(rpy), xyz), axis / norm if norm else axis, limits)
+                     homogeneous(rpy_to_matrix(rpy), xyz), axis / norm if norm else axis, limits,
+                     tuple(float(v) for v in xyz), tuple(float(v) for v in rpy))
+
+
+MAX_BYTES = 50_000_000
+"""Largest URDF optcal reads (a xacro-expanded robot with every mesh reference is ~1 MB)."""
+
+
+def check_xml(text: str, path) -> None:
+    """Refuse documents optcal does not parse: too large, or with a DOCTYPE (entities).
+
+    URDF has no use for a document type declaration; refusing it means no entity is ever
+    expanded (no "billion laughs", no external entities).
+
+    Raises
+    ------
+    DataError
+    """
+    if len(text) > MAX_BYTES:
+        raise DataError(f"{KIND} '{path}': larger than {MAX_BYTES // 1_000_000} MB")
+    import xml.parsers.expat
+
+    def refuse(*_args):
+        raise _Doctype()
+
+    parser = xml.parsers.expat.ParserCreate()
+    parser.StartDoctypeDeclHandler = refuse
+    parser.EntityDeclHandler = refuse
+    try:
+        parser.Parse(text, True)
+    except _Doctype:
+        raise DataError(f"{KIND} '{path}', line {parser.CurrentLineNumber}: a DOCTYPE or ENTITY "
+                        f"declaration is not allowed in a URDF") from None
+    except xml.parsers.expat.ExpatError as exc:
+        raise DataError(f"{KIND} '{path}', line {exc.lineno}: malformed XML "
+                        f"({xml.parsers.expat.ErrorString(exc.code)})") from None
+
+
+class _Doctype(Exception):
+    pass
 
 
 def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
-                     tip_link: str | None = None) -> UrdfChain:
+                     tip_link: str | None = None, strict: bool = False) -> UrdfChain:
     """The serial chain ``base_link -> tip_link`` of a URDF document.
 
     Parameters
@@ -224,6 +279,7 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
         link with two parent joints, unknown links, a floating/planar joint or a mimic joint
         on the chain.
     """
+    check_xml(text, path)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -236,7 +292,9 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     links = {el.get("name") for el in root.findall("link")}
     elements = {}
     for el in root.findall("joint"):
-        j = _joint(el, path)
+        j = _joint(el, path, strict)
+        if j.name in elements:
+            raise DataError(f"{KIND} '{path}', joint '{j.name}': the name is used by two joints")
         if j.child in by_child:
             raise DataError(f"{KIND} '{path}', joint '{j.name}': link '{j.child}' already has parent joint "
                             f"'{by_child[j.child].name}'")
@@ -246,22 +304,25 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
     links |= parents | set(by_child)
     if base_link is None:
         roots = sorted(ln for ln in links if ln not in by_child)
+        if not roots:
+            raise DataError(f"{KIND} '{path}': no root link (every link has a parent joint: the joints form a loop)")
         if len(roots) != 1:
-            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({', '.join(roots)}); give base_link")
+            raise DataError(f"{KIND} '{path}': {len(roots)} root links ({_few(roots)}); give base_link "
+                            f"(--chain BASE_LINK:TIP_LINK)")
         base_link = roots[0]
     if tip_link is None:
         leaves = sorted(ln for ln in links if ln not in parents and _reaches(ln, base_link, by_child))
         if len(leaves) != 1:
             raise DataError(f"{KIND} '{path}': the tree below '{base_link}' has {len(leaves)} leaf links "
-                            f"({', '.join(leaves)}); give tip_link")
+                            f"({_few(leaves)}); give tip_link (--chain BASE_LINK:TIP_LINK)")
         tip_link = leaves[0]
     for ln in (base_link, tip_link):
         if ln not in links:
-            raise DataError(f"{KIND} '{path}': no link named '{ln}'")
+            raise DataError(f"{KIND} '{path}': no link named '{ln}' (links: {_few(sorted(links))})")
     chain = []
     link = tip_link
     while link != base_link:
-        if link not in by_child:
+        if link not in by_child or len(chain) > len(by_child):  # above the root, or around a loop
             raise DataError(f"{KIND} '{path}': link '{tip_link}' is not below link '{base_link}'")
         j = by_child[link]
         if j.type not in SUPPORTED:
@@ -271,7 +332,11 @@ def parse_urdf_chain(text: str, path="<urdf>", base_link: str | None = None,
             raise DataError(f"{KIND} '{path}', joint '{j.name}': mimic joints are not supported")
         chain.append(j)
         link = j.parent
-    return UrdfChain(str(path), base_link, tip_link, tuple(reversed(chain)))
+    return UrdfChain(str(path), base_link, tip_link, tuple(reversed(chain)), (root.get("name") or "").strip())
+
+
+def _few(names, k: int = 8) -> str:
+    return ", ".join(names[:k]) + (f", ... ({len(names)} in all)" if len(names) > k else "")
 
 
 def _reaches(link: str, base: str, by_child: dict) -> bool:
@@ -284,9 +349,10 @@ def _reaches(link: str, base: str, by_child: dict) -> bool:
     return True
 
 
-def read_urdf_chain(path, base_link: str | None = None, tip_link: str | None = None) -> UrdfChain:
+def read_urdf_chain(path, base_link: str | None = None, tip_link: str | None = None,
+                    strict: bool = False) -> UrdfChain:
     """Read a URDF file's serial chain (see :func:`parse_urdf_chain`)."""
-    return parse_urdf_chain(read_text(path, KIND), path, base_link, tip_link)
+    return parse_urdf_chain(read_text(path, KIND), path, base_link, tip_link, strict)
 
 
 def urdf_difference(robot: Robot, chain: UrdfChain, count: int = 200, seed=0) -> tuple[float, float]:

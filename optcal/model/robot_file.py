@@ -14,10 +14,12 @@ import yaml
 
 from ..errors import ModelError, OptcalWarning, where
 from ..io_yaml import safe_load_yaml
-from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, Frame, Joint, Robot
+from . import urdf_robot_file as urdf_file
+from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, URDF, Frame, Joint, Robot
 
 KIND = "robot file"
 TOP_KEYS = ("name", "convention", "units", "joints", "base", "tool")
+URDF_SUFFIXES = (".urdf", ".xml")
 JOINT_KEYS = ("type", "d", "theta", "a", "alpha", "beta", "limits")
 FRAME_KEYS = ("xyz", "rpy")
 MAX_JOINTS = 64
@@ -63,6 +65,16 @@ def _vector3(value, loc):
     return tuple(number(v, loc) for v in value)
 
 
+def parse_limits(lim, loc: str) -> tuple[float, float]:
+    """``[lo, hi]`` with ``lo <= hi`` (file units), or a one-line error naming ``loc``."""
+    if not isinstance(lim, (list, tuple)) or len(lim) != 2:
+        raise ModelError(f"{loc}: expected [lo, hi], got {lim!r}")
+    lo, hi = (number(v, loc) for v in lim)
+    if lo > hi:
+        raise ModelError(f"{loc}: lower limit {lo:g} is above upper limit {hi:g}")
+    return lo, hi
+
+
 def _frame(data, path, name, angle):
     loc = where(KIND, path, field=name)
     if not isinstance(data, dict):
@@ -93,13 +105,7 @@ def _joint(data, path, i, angle, angle_unit):
         beta = number(data["beta"], where(KIND, path, joint=i, field="beta")) * angle
     if "limits" not in data:
         raise ModelError(f"{where(KIND, path, joint=i, field='limits')}: missing ([lo, hi])")
-    lim = data["limits"]
-    lloc = where(KIND, path, joint=i, field="limits")
-    if not isinstance(lim, (list, tuple)) or len(lim) != 2:
-        raise ModelError(f"{lloc}: expected [lo, hi], got {lim!r}")
-    lo, hi = (number(v, lloc) for v in lim)
-    if lo > hi:
-        raise ModelError(f"{lloc}: lower limit {lo:g} is above upper limit {hi:g}")
+    lo, hi = parse_limits(data["limits"], where(KIND, path, joint=i, field="limits"))
     factor = angle if jtype == "revolute" else 1.0
     for key in ("theta", "alpha"):
         if angle_unit == "rad" and abs(vals[key]) > 2 * math.pi:
@@ -119,7 +125,8 @@ def parse_robot(data, path="<robot>") -> Robot:
     """
     if not isinstance(data, dict):
         raise ModelError(f"{where(KIND, path)}: expected a mapping at the top level, got {type(data).__name__}")
-    _check_keys(data, TOP_KEYS, where(KIND, path))
+    conv = data.get("convention")
+    _check_keys(data, urdf_file.TOP_KEYS if conv == URDF else TOP_KEYS, where(KIND, path))
     for key in ("name", "convention", "units", "joints"):
         if key not in data:
             raise ModelError(f"{where(KIND, path, field=key)}: missing")
@@ -127,8 +134,8 @@ def parse_robot(data, path="<robot>") -> Robot:
     if not isinstance(name, str) or not name.strip():
         raise ModelError(f"{where(KIND, path, field='name')}: expected a non-empty string, got {name!r}")
     conv = data["convention"]
-    if conv not in CONVENTIONS:
-        raise ModelError(f"{where(KIND, path, field='convention')}: expected dh or mdh, got {conv!r}")
+    if conv not in CONVENTIONS + (URDF,):
+        raise ModelError(f"{where(KIND, path, field='convention')}: expected dh, mdh or urdf, got {conv!r}")
     units = data["units"]
     if not isinstance(units, dict):
         raise ModelError(f"{where(KIND, path, field='units')}: expected {{length: mm|m, angle: deg|rad}}, got {units!r}")
@@ -145,16 +152,20 @@ def parse_robot(data, path="<robot>") -> Robot:
         raise ModelError(f"{where(KIND, path, field='joints')}: expected a list of joints, got {type(joints).__name__}")
     if not 1 <= len(joints) <= MAX_JOINTS:
         raise ModelError(f"{where(KIND, path, field='joints')}: expected 1 to {MAX_JOINTS} joints, got {len(joints)}")
-    parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
+    if conv == URDF:
+        parsed = urdf_file.parse_origin_joints(joints, path, angle)
+    else:
+        parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
     base = _frame(data["base"], path, "base", angle) if data.get("base") is not None else None
     tool = _frame(data["tool"], path, "tool", angle) if data.get("tool") is not None else None
     _check_reach(parsed, base, tool, units["length"], path)
-    return Robot(name.strip(), conv, units["length"], units["angle"], parsed, base, tool, str(path))
+    chain = urdf_file.parse_chain(data.get("chain"), path) if conv == URDF else None
+    return Robot(name.strip(), conv, units["length"], units["angle"], parsed, base, tool, str(path), chain)
 
 
 def _check_reach(joints, base, tool, length_unit, path) -> None:
     """ModelError when the arm is longer than :data:`MAX_REACH_M` (mm values in an m file)."""
-    reach = sum(abs(j.d) + abs(j.a) for j in joints)
+    reach = sum(j.reach() for j in joints)
     reach += sum(math.hypot(*f.xyz) for f in (base, tool) if f is not None)
     limit = MAX_REACH_M * (1000.0 if length_unit == "mm" else 1.0)
     if reach > limit:
@@ -163,17 +174,37 @@ def _check_reach(joints, base, tool, length_unit, path) -> None:
                          f"{reach:.6g} {length_unit}, more than {limit:g} {length_unit}; {hint}")
 
 
-def load_robot(path) -> Robot:
-    """Read and validate a robot file.
+def is_urdf_path(path) -> bool:
+    """True when ``path`` names a URDF (``.urdf`` / ``.xml``) rather than a robot YAML file."""
+    return str(path).lower().endswith(URDF_SUFFIXES)
+
+
+def load_robot(path, chain=None) -> Robot:
+    """Read and validate a robot file: robot YAML (DH, MDH or joint-origin) or a URDF.
 
     Parameters
     ----------
     path : str or Path
+    chain : str or (str, str), optional
+        URDF only: ``'BASE_LINK:TIP_LINK'`` (default: the root link to the single leaf).
 
     Returns
     -------
     Robot
+
+    Raises
+    ------
+    ModelError, DataError
+        One line naming the file and the joint / field.
     """
+    if str(path).lower().endswith(".xacro"):
+        raise ModelError(f"{where(KIND, path)}: a xacro file; expand it first (xacro {path} > robot.urdf)")
+    if is_urdf_path(path):
+        from .urdf_robot import robot_from_urdf
+
+        return robot_from_urdf(path, chain)
+    if chain is not None:
+        raise ModelError(f"option --chain: only for URDF robots, and '{path}' is a robot YAML file")
     return parse_robot(safe_load_yaml(path, KIND), path)
 
 
@@ -193,6 +224,9 @@ def _file_number(internal: float, factor: float) -> float:
 def robot_to_dict(robot: Robot, comment_free: bool = True) -> dict:
     """The robot file document of ``robot`` (file units; reads back to an equal Robot)."""
     angle = _DEG if robot.angle_unit == "deg" else 1.0
+    doc = urdf_file.origin_robot_to_dict(robot, _file_number) if robot.convention == URDF else None
+    if doc is not None:
+        return _with_frames(doc, robot, angle)
     joints = []
     for j in robot.joints:
         jf = angle if j.is_revolute else 1.0
@@ -204,6 +238,10 @@ def robot_to_dict(robot: Robot, comment_free: bool = True) -> dict:
         joints.append(row)
     doc = {"name": robot.name, "convention": robot.convention,
            "units": {"length": robot.length_unit, "angle": robot.angle_unit}, "joints": joints}
+    return _with_frames(doc, robot, angle)
+
+
+def _with_frames(doc: dict, robot: Robot, angle: float) -> dict:
     for key, frame in (("base", robot.base), ("tool", robot.tool)):
         if frame is not None:
             doc[key] = {"xyz": [float(v) for v in frame.xyz],

@@ -6,7 +6,10 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     name: ur10e-camera                  # optional, default the file stem
     kind: real_data                     # required
     description: free text              # optional
-    robot: ../yaml_robots/ur10e.yaml    # nominal robot file (required)
+    robot: ../yaml_robots/ur10e.yaml    # nominal robot file (required): robot YAML or URDF
+    chain: base_footprint:arm_7_link    # URDF robots: BASE_LINK:TIP_LINK (optional, default root to leaf)
+    limit_margin: 0.001                 # optional: accept joint values this far beyond the limits
+                                        #   (robot angle / length unit; default 0)
     data: data/real/ur10_camera/calibration.csv   # measurement CSV (required)
     mapping: {...}                      # column mapping of optcal.data.csv_io (optional:
                                         #   without it the CSV must use SPEC section 3 columns)
@@ -17,7 +20,7 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     cross_validation: {loo: true, kfold: 5, seed: 0}   # at least one of loo / kfold (>= 2)
     models:                             # required, >= 1; labels unique
       - label: frames-only              # required
-        parameters: frames              # frames (base+tool only) | offsets (+ theta_i) | all
+        parameters: frames              # frames (base+tool only) | offsets (+ joint offsets) | all
         formulation: full               # full | reduced | constrained | regularized | bounded
         solver: gauss-newton            # default: gauss-newton (ipopt for bounded)
         lambda: 0.1                     # regularized/bounded: a number, or
@@ -118,8 +121,8 @@ from ..problem.frame_start import problem_start
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
 
 KIND = "problem file"
-TOP_KEYS = ("name", "kind", "description", "robot", "data", "mapping", "measures", "initial_frames",
-            "rotation_scale", "iterations", "cross_validation", "models", "reference", "keep")
+TOP_KEYS = ("name", "kind", "description", "robot", "chain", "limit_margin", "data", "mapping", "measures",
+            "initial_frames", "rotation_scale", "iterations", "cross_validation", "models", "reference", "keep")
 MODEL_KEYS = ("label", "parameters", "formulation", "solver", "lambda", "prior", "bounds", "loss", "loss_scale")
 PARAMETER_SETS = ("frames", "offsets", "all")
 FORMULATIONS = ("full", "reduced", "constrained", "regularized", "bounded")
@@ -167,6 +170,8 @@ class RealStudySpec:
     reference: dict
     path: Path = Path("<problem>")
     keep: tuple | None = None
+    chain: str | None = None        # URDF robots: 'BASE_LINK:TIP_LINK'
+    limit_margin: float = 0.0       # joint values this far beyond the limits are accepted (robot units)
 
 
 def _fail(path, field, message):
@@ -337,9 +342,30 @@ def parse_real_study(doc, path) -> RealStudySpec:
     mapping = doc.get("mapping")
     if mapping is not None and not isinstance(mapping, (dict, str)):
         _fail(path, "mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
+    chain = doc.get("chain")
+    if chain is not None and (not isinstance(chain, str) or chain.count(":") != 1):
+        _fail(path, "chain", f"expected BASE_LINK:TIP_LINK (URDF robots), got {chain!r}")
+    margin = doc.get("limit_margin", 0.0)
+    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin < 1e9:
+        _fail(path, "limit_margin", f"expected a number >= 0 (robot units), got {margin!r}")
     return RealStudySpec(name.strip(), desc, file("robot"), file("data"), mapping, tuple(measures),
                          init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path,
-                         keep)
+                         keep, chain, float(margin))
+
+
+def with_limit_margin(robot, margin: float):
+    """``robot`` with every joint range widened by ``margin`` (angle unit / length unit of the robot).
+
+    For data recorded slightly beyond a description's (soft) limits, declared in the problem file
+    (``limit_margin``) rather than dropping rows.
+    """
+    if margin == 0.0:
+        return robot
+    joints = []
+    for i, j in enumerate(robot.joints):
+        m = margin / robot.joint_factor(i)
+        joints.append(dataclasses.replace(j, limits=(j.limits[0] - m, j.limits[1] + m)))
+    return robot.replace(joints=tuple(joints))
 
 
 def read_data(spec: RealStudySpec, robot):
@@ -375,13 +401,12 @@ def _formulation(model: ModelSpec, layout, lam):
     from ..problem import Formulation
 
     scaling = None  # default: the frames are not regularized (nuisance parameters)
+    kind = {n: "angle" if is_angle(n, layout.robot) else "length" for n in layout.names}
     if model.prior is not None:
-        scaling = {n: 1.0 / model.prior["angle" if is_angle(n) else "length"]
-                   for n in layout.names if n not in FRAME_NAMES}
+        scaling = {n: 1.0 / model.prior[kind[n]] for n in layout.names if n not in FRAME_NAMES}
     bounds = None
     if model.formulation == "bounded":
-        bounds = {n: model.bounds["angle" if is_angle(n) else "length"] for n in layout.names
-                  if n not in FRAME_NAMES and ("angle" if is_angle(n) else "length") in model.bounds}
+        bounds = {n: model.bounds[kind[n]] for n in layout.names if n not in FRAME_NAMES and kind[n] in model.bounds}
     keep = tuple(n for n in model.keep or () if n in layout.names) or None
     return Formulation(model.formulation, lam=lam, scaling=scaling, bounds=bounds, loss=model.loss,
                        loss_scale=model.loss_scale, keep=keep)
@@ -579,7 +604,7 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     start = time.perf_counter()
     spec = parse_real_study(doc, problem_path)
     outputs = OutputSet(outdir, [problem_path, spec.robot_path, spec.data_path])
-    nominal = load_robot(spec.robot_path)
+    nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)
     robot = nominal
     starts = {m: problem_start(model_layout(robot, "frames"), data, m, _START[spec.initial_frames])

@@ -14,8 +14,15 @@ commands:
     identify: [identify, "{file}", good/data.csv, -o, "{out}/existing"]
     design: [design, "{file}", --count, "25", --candidates, "200", -o, "{out}/existing"]
     export-urdf: [export-urdf, "{file}", -o, "{out}/existing"]
+    convert: [convert, "{file}", --to, urdf, -o, "{out}/existing"]
     ur-import: [ur-import, good/ur.conf, --nominal, "{file}", -o, "{out}/existing"]
     run: [run, "{problem_naming_robot}", -o, "{out}/study", --quiet]
+  urdf_chain:  # a valid URDF, a bad --chain
+    info: [info, "{file}", --chain, "a:nowhere"]
+    analyze: [analyze, "{file}", --chain, "a:nowhere", --poses, "60"]
+    identify: [identify, "{file}", good/data.csv, --chain, "a:nowhere", -o, "{out}/existing"]
+    design: [design, "{file}", --chain, "a:nowhere", --count, "25", --candidates, "200", -o, "{out}/existing"]
+    compensate: [compensate, "{file}", "{file}", good/data.csv, --chain, "a:nowhere", -o, "{out}/existing"]
   csv:
     identify: [identify, good/robot.yaml, "{file}", -o, "{out}/existing", --json]
   mapping:
@@ -33,7 +40,7 @@ cases:
     robots/missing_units.yaml: "field 'units': missing"
     robots/missing_angle_unit.yaml: "field 'units.angle': missing (deg or rad)"
     robots/unknown_length_unit.yaml: "field 'units.length': expected mm or m, got 'inch'"
-    robots/unknown_convention.yaml: "field 'convention': expected dh or mdh, got 'denavit'"
+    robots/unknown_convention.yaml: "field 'convention': expected dh, mdh or urdf, got 'denavit'"
     robots/non_numeric_alpha.yaml: "joint 2, field 'alpha': expected a finite number, got 'zero'"
     robots/nan_d4.yaml: "joint 4, field 'd': expected a finite number, got nan"
     robots/inf_a3.yaml: "joint 3, field 'a': expected a finite number, got inf"
@@ -60,6 +67,19 @@ cases:
     robots/duplicated_joint_key_j3.yaml: "malformed YAML (duplicated key 'a')"
     robots/metres_holding_mm.yaml: "field 'units.length': the link lengths add up to 2295 m, more than 100 m"
     robots/not_utf8.yaml: "cannot read (not UTF-8 text"
+    robots/joint_origin_zero_axis.yaml: "joint 1, field 'axis': zero axis"
+    robots/joint_origin_duplicate_name.yaml: "joint 2, field 'name': joint name 'joint_1' is used twice"
+    urdf/malformed.urdf: "line 20: malformed XML (mismatched tag)"
+    urdf/missing_origin.urdf: "joint 'j2', field 'origin': missing"
+    urdf/branching.urdf: "the tree below 'a' has 2 leaf links (c, d); give tip_link (--chain BASE_LINK:TIP_LINK)"
+    urdf/nan_origin.urdf: "joint 'j1', field 'origin.xyz': expected 3 finite numbers, got '0 nan 0.1'"
+    urdf/inf_limit.urdf: "joint 'j1', field 'limit.upper': expected a finite number, got 'inf'"
+    urdf/doctype.urdf: "line 2: a DOCTYPE or ENTITY declaration is not allowed in a URDF"
+    urdf/zero_axis.urdf: "joint 'j1', field 'axis.xyz': zero axis"
+    urdf/missing_limit.urdf: "joint 'j1', field 'limit': missing (required for revolute joints)"
+    urdf/floating_joint.urdf: "joint 'j2', field 'type': 'floating' is not supported in a serial chain"
+  urdf_chain:
+    good/two_joint.urdf: "no link named 'nowhere' (links: a, b, c)"
   robot_locked:  # a valid file, but no calibration can identify a joint that never moves
     robots/locked_joint_j5.yaml: "joint 5, field 'limits': the joint never moves"
   csv:
