@@ -368,6 +368,16 @@ def with_limit_margin(robot, margin: float):
     return robot.replace(joints=tuple(joints))
 
 
+def with_file_limits(robot, spec: RealStudySpec):
+    """``robot`` with the joint limits of the robot file (undoing ``limit_margin``, which only
+    widens them for reading the data), e.g. for the calibrated robot file."""
+    if spec.limit_margin == 0.0:
+        return robot
+    original = load_robot(spec.robot_path, spec.chain)
+    return robot.replace(joints=tuple(dataclasses.replace(j, limits=o.limits)
+                                      for j, o in zip(robot.joints, original.joints)))
+
+
 def read_data(spec: RealStudySpec, robot):
     """The measurements of the study, read through the column mapping (:mod:`optcal.data.csv_io`).
 
@@ -674,7 +684,7 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
         stage = outputs.start()
         write_json_atomic(stage / "results.json", results)  # no wall time inside: bit-identical reruns
         write_json_atomic(stage / "timings.json", {"time_s": time.perf_counter() - start})
-        save_robot(chosen_fit.result.calibrated_robot(), stage / CALIBRATED,
+        save_robot(with_file_limits(chosen_fit.result.calibrated_robot(), spec), stage / CALIBRATED,
                    header=f"calibrated by optcal run {Path(problem_path).name}: model {chosen['label']} "
                           f"({chosen['measure']}), all {data.n_poses} measurements of {spec.data_path.name}, "
                           f"status {chosen['status']}")

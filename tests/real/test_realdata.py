@@ -192,3 +192,17 @@ def test_start_frames_come_from_the_training_fold_only(study):
     full = frame_start(fit.problem.layout, data, "pose")
     np.testing.assert_array_equal(fit.problem.frame_start.dp, own.dp)
     assert np.max(np.abs(own.dp - full.dp)) > 1e-6
+
+
+def test_calibrated_file_keeps_the_robot_files_limits():
+    """limit_margin widens the joint ranges for reading the data only: the calibrated robot file
+    gets the robot file's own limits back."""
+    from optcal.io_yaml import safe_load_yaml
+    from optcal.study.realdata import with_file_limits, with_limit_margin
+
+    path = PROBLEM.parent / "tiago_mocap.yaml"
+    spec = parse_real_study(safe_load_yaml(path, "problem file"), path)
+    original = load_robot(spec.robot_path, spec.chain)
+    widened = with_limit_margin(original, spec.limit_margin)
+    assert spec.limit_margin > 0 and widened.joints[0].limits != original.joints[0].limits
+    assert [j.limits for j in with_file_limits(widened, spec).joints] == [j.limits for j in original.joints]
