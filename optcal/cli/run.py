@@ -3,8 +3,8 @@
 
 Writes ``OUTDIR/results.json`` (bit-identical across runs and worker counts),
 ``OUTDIR/timings.json``, ``OUTDIR/report.md`` and ``OUTDIR/figures/*.png``; finished trials are
-journaled under ``OUTDIR/journal/`` so Ctrl-C keeps them and ``--resume`` continues. Problem
-files with ``kind: real_data`` are run by :func:`optcal.study.realdata.run_real_study`.
+journaled under ``OUTDIR/journal/`` so Ctrl-C keeps them and ``--resume`` continues. The file's
+``kind`` picks its parser and runner (:mod:`optcal.study.kinds`).
 """
 from __future__ import annotations
 
@@ -56,95 +56,37 @@ def summary(results, outdir, written, timings) -> dict:
     }
 
 
-def _run_real(doc, args, outdir) -> int:
-    from ..study.realdata import run_real_study
-
-    out = run_real_study(doc, args.problem, outdir, progress=_progress(args))
-    if args.json:
-        print_json(out)
-        return 0
+def _print_real(result, args) -> None:
+    out = result.results
     best = out.get("best") or {}
-    print(f"{out.get('name')}: real data, {out.get('data', {}).get('n')} measurements, "
+    print(f"{result.name}: real data, {out.get('data', {}).get('n')} measurements, "
           f"{len(out.get('models', []))} model(s)")
     if best:
         print(f"best: {best.get('label')} ({best.get('measure')}), held-out position RMS "
               f"{best.get('loo_position_rms')} {out.get('units', {}).get('length', '')}")
-    print(f"report: {Path(outdir) / 'report.md'}  results: {Path(outdir) / 'results.json'}")
-    return 0
+    print(f"report: {result.report}  results: {result.results_path}")
 
 
 def _progress(args) -> bool:
     return not (args.quiet or args.json) and sys.stderr.isatty()
 
 
-def _interruptible(executor, work):
-    """``work()``, or None after Ctrl-C (finished trials stay in the journal); closes ``executor``."""
-    from ..study import StudyInterrupted
-
-    try:
-        return work()
-    except StudyInterrupted as exc:
-        print(f"optcal: interrupted: {exc.done} of {exc.total} trials kept in {exc.journal}; "
-              f"run the same command with --resume to continue", file=sys.stderr)
-        return None
-    finally:
-        executor.close()
-
-
-def _run_pose_selection(doc, args, outdir) -> int:
-    """A ``kind: pose_selection`` file (:mod:`optcal.study.pose_selection`)."""
-    from ..study import make_executor
+def _print_pose_selection(result, args) -> None:
     from ..report.pose_selection import main_table
-    from ..study.pose_selection import run_pose_selection_study
 
-    executor = make_executor(args.workers, args.dask)
-    results = _interruptible(executor, lambda: run_pose_selection_study(
-        doc, args.problem, outdir, executor=executor, trials=args.trials, resume=args.resume,
-        progress=_progress(args)))
-    if results is None:
-        return 130
-    if args.json:
-        print_json({"problem": results["problem"]["name"], "output": str(outdir),
-                    "results": str(Path(outdir) / "results.json"), "report": str(Path(outdir) / "report.md"),
-                    "trials": results["trials"]})
-        return 0
-    print(f"{results['problem']['name']}: {results['trials']} trial(s), methods {', '.join(results['methods'])}")
+    results = result.results
+    print(f"{result.name}: {results['trials']} trial(s), methods {', '.join(results['methods'])}")
     print(main_table(results))
-    print(f"\nreport: {Path(outdir) / 'report.md'}  results: {Path(outdir) / 'results.json'}")
-    return 0
+    print(f"\nreport: {result.report}  results: {result.results_path}")
 
 
-def run(args) -> int:
-    from ..io_yaml import safe_load_yaml
-    from ..report import write_report
-    from ..study import make_executor, parse_problem, run_study
-    from ..study.output_set import OutputSet
-    from ..study.runner import study_inputs
+def _pose_selection_json(result) -> dict:
+    return {"problem": result.name, "output": str(result.outdir), "results": str(result.results_path),
+            "report": str(result.report), "trials": result.results["trials"]}
 
-    outdir = _outdir(args.output)
-    doc = safe_load_yaml(args.problem, "problem file")
-    if isinstance(doc, dict) and doc.get("kind") == "real_data":
-        return _run_real(doc, args, outdir)
-    if isinstance(doc, dict) and doc.get("kind") == "pose_selection":
-        return _run_pose_selection(doc, args, outdir)
-    spec = parse_problem(doc, args.problem)
-    if args.trials is not None:
-        spec = spec.with_trials(args.trials)
-    if args.workers is not None and args.workers < 1:
-        raise ProblemError(f"--workers: expected an integer >= 1, got {args.workers}")
-    with OutputSet(outdir, study_inputs(spec)) as outputs:  # the previous set stays until the end
-        executor = make_executor(args.workers, args.dask, n_tasks=spec.trials * len(spec.cases))
-        done = _interruptible(executor, lambda: run_study(spec, outdir, executor=executor, resume=args.resume,
-                                                           progress=_progress(args), outputs=outputs))
-        if done is None:
-            return 130
-        results, timings = done
-        staged = write_report(results, outputs.start(), timings, figures=spec.figures)
-        outputs.commit()
-    written = {"report": outputs.final(staged["report"]), "figures": [outputs.final(f) for f in staged["figures"]]}
-    if args.json:
-        print_json(summary(results, outdir, written, timings))
-        return 0
+
+def _print_simulation(result, args) -> None:
+    results, timings = result.results, result.timings
     unit = results["length_unit"]
     rows = [[e["case"], e["label"], e["before"]["mean"], e["after"]["mean"], e["after"]["max"],
              e["after"]["rms"], ", ".join(f"{k} {v}" for k, v in e["status"].items())]
@@ -152,9 +94,44 @@ def run(args) -> int:
     many = len(results["cases"]) > 1
     headers = ["case"] * many + ["formulation/solver", f"before mean ({unit})", f"after mean ({unit})",
                                  f"after max ({unit})", f"after RMS ({unit})", "status"]
-    print(f"{results['problem']['name']}: {results['trials']} trial(s), "
+    print(f"{result.name}: {results['trials']} trial(s), "
           f"{timings['elapsed_s']:.2f} s ({timings['executor']}, {timings['workers']} worker(s))")
     print(format_table(headers, [r[0:] if many else r[1:] for r in rows], floatfmt="{:.4g}"))
-    print(f"\nreport: {written['report']}  results: {outdir / 'results.json'}  "
-          f"figures: {len(written['figures'])} in {outdir / 'figures'}")
+    print(f"\nreport: {result.report}  results: {result.results_path}  "
+          f"figures: {len(result.figures)} in {result.outdir / 'figures'}")
+
+
+def _simulation_json(result) -> dict:
+    written = {"report": str(result.report), "figures": [str(f) for f in result.figures]}
+    return summary(result.results, result.outdir, written, result.timings)
+
+
+# kind -> (--json object, console summary) of its StudyResult
+_OUTPUT = {"simulation": (_simulation_json, _print_simulation),
+           "real_data": (lambda result: result.results, _print_real),
+           "pose_selection": (_pose_selection_json, _print_pose_selection)}
+
+
+def run(args) -> int:
+    from ..io_yaml import safe_load_yaml
+    from ..study import StudyInterrupted
+    from ..study.kinds import RunOptions, study_kind
+
+    outdir = _outdir(args.output)
+    doc = safe_load_yaml(args.problem, "problem file")
+    kind = study_kind(doc, args.problem)
+    options = RunOptions(workers=args.workers, dask=args.dask, trials=args.trials, resume=args.resume,
+                         progress=_progress(args))
+    spec = kind.parse(doc, args.problem, options)
+    try:
+        result = kind.run(spec, args.problem, outdir, options)
+    except StudyInterrupted as exc:  # the runner closed its executor; finished trials are journaled
+        print(f"optcal: interrupted: {exc.done} of {exc.total} trials kept in {exc.journal}; "
+              f"run the same command with --resume to continue", file=sys.stderr)
+        return 130
+    as_json, show = _OUTPUT[kind.name]
+    if args.json:
+        print_json(as_json(result))
+    else:
+        show(result, args)
     return 0

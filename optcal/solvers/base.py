@@ -69,6 +69,9 @@ class Status(enum.Enum):
     LOCAL_MINIMUM = "local_minimum"
     """The solver stopped at a stationary point, but the fit is far above the measurement noise
     (:func:`optcal.problem.noise.far_above_noise`): a wrong basin or a wrong set-up."""
+    ERROR = "error"
+    """No solve: the problem could not be built or solved (an OptcalError), or its result was not
+    finite. No back end returns it; studies record it for such a trial."""
 
     @property
     def ok(self) -> bool:

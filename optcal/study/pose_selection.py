@@ -397,12 +397,18 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
     dict
         What ``results.json`` holds.
     """
+    return run_parsed_pose_selection(parse_pose_selection(doc, problem_path, trials), problem_path, outdir,
+                                     executor=executor, resume=resume, progress=progress)
+
+
+def run_parsed_pose_selection(study: dict, problem_path, outdir, *, executor=None, resume=False,
+                              progress=False) -> dict:
+    """:func:`run_pose_selection_study` of a parsed problem file (:func:`parse_pose_selection`)."""
     from .executors import make_executor
     from .output_set import OutputSet
     from .runner import study_inputs
 
     start = time.perf_counter()
-    study = parse_pose_selection(doc, problem_path, trials)
     outdir = Path(outdir)
     outputs = OutputSet(outdir, [problem_path, *study_inputs(study["specs"][0])])
     own = executor is None
@@ -428,4 +434,5 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
     return results
 
 
-__all__ = ["combine", "parse_pose_selection", "run_pose_selection_study", "trial_measures"]
+__all__ = ["combine", "parse_pose_selection", "run_parsed_pose_selection", "run_pose_selection_study",
+           "trial_measures"]

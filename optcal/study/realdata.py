@@ -609,10 +609,14 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     ------
     ProblemError, DataError, ModelError, SolverError
     """
+    return run_parsed_real_study(parse_real_study(doc, problem_path), problem_path, outdir, progress)
+
+
+def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: bool = False) -> dict:
+    """:func:`run_real_study` of a parsed problem file (:func:`parse_real_study`)."""
     from .output_set import OutputSet
 
     start = time.perf_counter()
-    spec = parse_real_study(doc, problem_path)
     outputs = OutputSet(outdir, [problem_path, spec.robot_path, spec.data_path])
     nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)

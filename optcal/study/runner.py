@@ -38,6 +38,7 @@ from .. import __version__
 from ..errors import DataError, OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from ..io_read import file_sha256, read_text
+from ..solvers.base import Status
 from .schema import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial
 from .stats import error_summary, mean_curve, parameter_stats, summarize
@@ -113,8 +114,16 @@ def _rows(a) -> list:
     return [[float(v) for v in row] for row in np.asarray(a)]
 
 
-def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
-    """Run one grid entry on one trial's data; the entry's part of the record."""
+def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> tuple:
+    """Run one grid entry on one trial's data.
+
+    Returns
+    -------
+    part : dict
+        The entry's part of the record.
+    vectors : ndarray, shape (n_validation, 3), or None
+        Validation position error vectors after calibration (None without an estimate).
+    """
     from ..problem import CalibrationProblem
     from ..solvers import SolveOptions
 
@@ -133,7 +142,7 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
                                      analysis=analysis if entry.rtol is None else None)
         result = ctx.solvers[entry.solver].solve(problem, SolveOptions(**opts))
     except OptcalError as exc:
-        return {"label": entry.label, "status": "error", "reason": str(exc).splitlines()[0]}
+        return {"label": entry.label, "status": Status.ERROR.value, "reason": str(exc).splitlines()[0]}, None
     dp = layout.embedding(cal_layout) @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
     ok = bool(np.all(np.isfinite(dp)))
     vec = position_errors(spec, layout.expand(dp), data.validation) if ok else None
@@ -151,9 +160,8 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
     }
     if rot is not None:  # pose data: validation orientation error (rad)
         out["after_rotation"] = error_summary(rot)
-    if ok:
-        out["_vectors"] = vec
-    return _mark_non_finite(out)
+    out = _mark_non_finite(out)
+    return out, (vec if out["after"] is not None else None)
 
 
 def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
@@ -192,7 +200,8 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     before_vec = position_errors(spec, layout.nominal_kinematic, data.validation)
     _check_finite_data(spec, case, trial, data, before_vec)
     history = trial < spec.history_trials
-    entries = [_solve_entry(ctx, e, data, analysis, history) for e in spec.grid]
+    solved = [_solve_entry(ctx, e, data, analysis, history) for e in spec.grid]
+    entries = [part for part, _ in solved]
     record = {"case": int(case_index), "trial": int(trial),
               "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
               "true_combinations": None,
@@ -211,7 +220,7 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     if trial == 0:
         detail = {"validation_positions": _rows(data.validation.positions),
                   "before_vectors": _rows(before_vec),
-                  "after_vectors": {e["label"]: _rows(e["_vectors"]) for e in entries if "_vectors" in e},
+                  "after_vectors": {part["label"]: _rows(vec) for part, vec in solved if vec is not None},
                   "singular_values": None, "rank": None, "kept": None, "dropped": None}
         if trial_analysis is not None:
             a = trial_analysis
@@ -223,8 +232,6 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
             detail["singular_values"] = _floats(np.linalg.svd(scaled_jacobian(J, layout, spec.measure),
                                                               compute_uv=False))
         record["detail"] = detail
-    for e in entries:
-        e.pop("_vectors", None)
     return _clean(record)
 
 
@@ -258,9 +265,8 @@ def _mark_non_finite(part: dict) -> dict:
     values = [part.get("lambda")] + list((part.get("after") or {}).values())
     if all(math.isfinite(v) for v in values if isinstance(v, float)):
         return part
-    part.update(status="error", reason="not finite after calibration (lambda or errors overflow)",
+    part.update(status=Status.ERROR.value, reason="not finite after calibration (lambda or errors overflow)",
                 after=None, dp=None)
-    part.pop("_vectors", None)
     part.pop("after_rotation", None)
     return part
 

@@ -178,7 +178,7 @@ def test_non_finite_trial_data_name_the_field(folder, monkeypatch):
         runner.run_trial(spec, 0, 2)
 
     diverged = {"status": "converged", "lambda": 0.0, "after": {"mean": 1.0, "max": float("inf"), "rms": 2.0},
-                "dp": [1.0], "_vectors": []}
+                "dp": [1.0]}
     assert runner._mark_non_finite(diverged) == {"status": "error", "lambda": 0.0, "after": None, "dp": None,
                                                  "reason": "not finite after calibration (lambda or errors overflow)"}
 

@@ -1,0 +1,48 @@
+"""The study-kind registry (:mod:`optcal.study.kinds`): one parser and runner per ``kind``,
+typed results, and the runner's results.json equal to the plain runner's."""
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+import yaml
+
+from optcal.errors import ProblemError
+from optcal.solvers.base import Status
+from optcal.study import SerialExecutor, load_problem, run_study
+from optcal.study.kinds import KINDS, RunOptions, StudyResult, study_kind
+
+from .test_schema import write_problem
+
+
+def test_every_kind_has_a_parser_a_runner_and_a_report():
+    assert set(KINDS) == {"simulation", "real_data", "pose_selection"}
+    for name, kind in KINDS.items():
+        assert kind.name == name and callable(kind.parse) and callable(kind.run) and callable(kind.report)
+    assert study_kind({"robot": "r.yaml"}) is KINDS["simulation"]
+    assert study_kind({"kind": "real_data"}) is KINDS["real_data"]
+
+
+@pytest.mark.parametrize("kind", ["real", 3, None])
+def test_an_unknown_kind_is_one_line_naming_the_file_and_field(kind):
+    with pytest.raises(ProblemError, match=r"problem file 'p.yaml', field 'kind': expected one of "
+                                           r"simulation, real_data, pose_selection, got") as err:
+        study_kind({"kind": kind}, "p.yaml")
+    assert "\n" not in str(err.value)
+
+
+def test_the_simulation_runner_returns_a_frozen_result_with_the_plain_runners_results(tmp_path):
+    problem = write_problem(tmp_path, trials=2, grid=[{"formulation": "reduced", "solver": "gauss-newton"}])
+    doc = yaml.safe_load(problem.read_text())
+    kind = study_kind(doc, problem)
+    options = RunOptions(workers=1, trials=2)
+    result = kind.run(kind.parse(doc, problem, options), problem, tmp_path / "kind", options)
+    assert isinstance(result, StudyResult) and result.kind == "simulation"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.name = "other"
+    assert result.report.is_file() and result.results_path.is_file()
+    assert all(f.is_file() and f.parent == tmp_path / "kind" / "figures" for f in result.figures)
+    run_study(load_problem(problem), tmp_path / "plain", executor=SerialExecutor())
+    assert result.results_path.read_bytes() == (tmp_path / "plain" / "results.json").read_bytes()
+    statuses = {s.value for s in Status}
+    assert all(set(e["status"]) <= statuses for e in result.results["entries"])
