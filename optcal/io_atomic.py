@@ -10,13 +10,13 @@ naming the path (exit status 1), not an internal error.
 from __future__ import annotations
 
 import json
-import math
 import os
 import stat
 import tempfile
 from pathlib import Path
 
 from .errors import EnvError, OptcalError
+from .jsonable import to_jsonable
 
 PROBE_BYTES = 4096
 """Bytes written (and removed) by :func:`probe_writable`."""
@@ -201,17 +201,6 @@ def write_text_atomic(path, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def finite_json(obj):
-    """``obj`` with every non-finite float replaced by None (JSON ``null``: "not a finite number")."""
-    if isinstance(obj, dict):
-        return {k: finite_json(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [finite_json(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
-
-
 def write_json_atomic(path, obj, **kwargs) -> None:
     """Write ``obj`` as JSON (sorted keys, 2-space indent, strict) atomically.
 
@@ -222,5 +211,5 @@ def write_json_atomic(path, obj, **kwargs) -> None:
     try:
         text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=False, **kwargs)
     except ValueError:
-        text = json.dumps(finite_json(obj), indent=2, sort_keys=True, allow_nan=False, **kwargs)
+        text = json.dumps(to_jsonable(obj), indent=2, sort_keys=True, allow_nan=False, **kwargs)
     write_text_atomic(path, text + "\n")

@@ -2,28 +2,9 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 
-import numpy as np
-
-
-def to_jsonable(obj):
-    """Convert numpy scalars/arrays and tuples to plain JSON types; non-finite floats -> None."""
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
+from ..jsonable import to_jsonable
 
 
 def print_json(obj) -> None:

@@ -8,13 +8,14 @@ poses of the raw and the written model over random joint vectors.
 """
 from __future__ import annotations
 
+from ..analysis.numeric import identifiability
 from ..data.ur_calibration import (apply_ur_calibration, flange_difference, identifiable_combinations,
                                    largest_parameters, parallel_links, read_ur_calibration, well_conditioned)
 from ..errors import DataError, ModelError
 from ..io_yaml import load_yaml_text
 from ..limits import MAX_SAMPLES, MAX_SEED, check_count
 from ..io_atomic import check_output_file, write_text_atomic
-from ..model import dump_robot, load_robot, parse_robot
+from ..model import ParameterLayout, dump_robot, load_robot, parse_robot
 from .common import format_table, print_json
 from .robot_output import add_ur_kinematics_argument, write_ur_kinematics
 
@@ -37,6 +38,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the random joint vectors (default 0)")
     add_ur_kinematics_argument(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def nominal_combinations(nominal) -> dict:
+    """The identifiable combinations of ``nominal``'s joint parameters under pose measurement,
+    ``{kept: {name: coef}}`` in file units (:func:`optcal.analysis.numeric.identifiability`)."""
+    return identifiability(ParameterLayout.for_robot(nominal), "pose").combinations_file_units()
 
 
 def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int = 0) -> tuple[str, dict]:
@@ -83,7 +90,7 @@ def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int 
         "output": str(output),
         "units": {"length": nominal.length_unit, "angle": nominal.angle_unit},
         "method": "hayati_beta", "beta_links": converted,
-        "combinations": identifiable_combinations(nominal, raw, written),
+        "combinations": identifiable_combinations(nominal, raw, written, nominal_combinations(nominal)),
         "max_position_diff": dpos, "max_rotation_diff": drot * nominal.angle_factor,
         "n_samples": samples,
         "largest_parameter": {"raw": largest_parameters(raw), "written": largest_parameters(written)},

@@ -52,7 +52,7 @@ The re-parametrisation (:func:`well_conditioned`): Hayati's beta on the parallel
 
 Identifiable combinations (:func:`identifiable_combinations`)
     The paper's combinations, from optcal's numeric identifiability analysis of the nominal
-    model (pose measurement, joint parameters): for UR, ``d4`` absorbs ``d2`` and ``d3``, so
+    model (pose measurement, joint parameters; run by the caller, ``optcal import-ur``): for UR, ``d4`` absorbs ``d2`` and ``d3``, so
     the deltas stand for ``dd2 + dd3 + dd4``. These are first-order statements; the raw
     deltas are far from first order, so each parallel group (joints ``k .. m+1`` about
     parallel nominal axes) is also reported by its exact invariants, computed from the frames
@@ -75,7 +75,7 @@ from ..io_read import read_text
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
 from ..kinematics.transforms import link_matrix, rotation_angle
-from ..model.layout import ParameterLayout, is_angle, kinematic_names, kinematic_vector
+from ..model.layout import is_angle, kinematic_names, kinematic_vector
 from ..model.robot import Joint, Robot
 
 KIND = "UR calibration file"
@@ -419,23 +419,28 @@ def group_invariants(robot: Robot, group: list[int]) -> tuple[float, float]:
     return float(T[2, 3]), twist
 
 
-def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot) -> dict:
+def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot, combinations: dict) -> dict:
     """The identifiable combinations the deltas stand for, raw and written (file units).
+
+    Parameters
+    ----------
+    nominal, raw, written : Robot
+    combinations : dict
+        ``{kept: {name: coef}}``, the identifiable combinations of the nominal model in file
+        units: ``identifiability(ParameterLayout.for_robot(nominal), "pose")
+        .combinations_file_units()`` (:func:`optcal.analysis.numeric.identifiability`, pose
+        measurement, joint parameters); the caller runs that analysis.
 
     Returns
     -------
     dict
-        ``linear``: ``{kept: {"terms": {name: coef}, "raw": value, "written": value}}`` from
-        :func:`optcal.analysis.numeric.identifiability` (pose measurement, joint parameters of
-        the nominal), evaluated on the deltas ``model - nominal`` of the same names;
+        ``linear``: ``{kept: {"terms": {name: coef}, "raw": value, "written": value}}``, each
+        combination of ``combinations`` with two or more terms evaluated on the deltas
+        ``model - nominal`` of the same names;
         ``groups``: per parallel group, the first-order sums of the raw deltas (``sum_d``,
         ``sum_theta`` modulo 2 pi) and the exact invariants (:func:`group_invariants`) of the
         raw and the written model, as deltas from the nominal.
     """
-    from ..analysis.numeric import identifiability
-
-    ident = identifiability(ParameterLayout.for_robot(nominal), "pose")
-    combos = ident.combinations_file_units()
     f = nominal.angle_factor
     nominal_values = _by_name(nominal)
 
@@ -444,7 +449,7 @@ def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot) -> dic
         return float(diff * (f if is_angle(name) else 1.0))
 
     linear = {}
-    for kept, terms in combos.items():
+    for kept, terms in combinations.items():
         if len(terms) < 2:
             continue
         linear[kept] = {"terms": terms,

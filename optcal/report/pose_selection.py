@@ -11,7 +11,7 @@ import math
 from .markdown import report_header
 from .output import drawn, write_outputs
 from .plotting import color, figure, png
-from .tables import fmt, markdown_table
+from .tables import fmt, markdown_table, plus_minus
 
 FIGURE = "pose_selection.png"
 DEFAULT_MEASURES = ("position", "length", "angle")
@@ -76,7 +76,7 @@ def plot_pose_selection(results: dict) -> bytes:
 def _pm(stats, f=1.0) -> str:
     if stats is None or stats.get("mean") is None:
         return "-"
-    return f"{fmt(stats['mean'] * f, 3)} ± {fmt(stats['std'] * f, 2)}"
+    return plus_minus(stats["mean"] * f, stats["std"] * f, lambda v: fmt(v, 3))
 
 
 def _index_names(results) -> list:

@@ -11,7 +11,7 @@ import numpy as np
 from .compare import judge
 from .output import drawn, write_outputs
 from .plotting import axes, color, png
-from .tables import markdown_table
+from .tables import markdown_table, plus_minus
 
 FIGURE = "heldout_position_error.png"
 DEG = 180.0 / math.pi
@@ -54,7 +54,7 @@ def _cell(stats, f):
 
 
 def _pm(stats, f):
-    return "-" if stats is None else f"{stats['rms'] * f:.3f} ± {stats['rms_se'] * f:.2f}"
+    return "-" if stats is None else plus_minus(stats["rms"] * f, stats["rms_se"] * f, ".3f", ".2f")
 
 
 def model_table(results) -> str:
@@ -63,7 +63,7 @@ def model_table(results) -> str:
     k = results["cross_validation"]["kfold"]
 
     def paired(v):
-        return "-" if v is None else f"{v['mean_sq_diff'] * lf * lf:+.2f} ± {v['se'] * lf * lf:.2f}"
+        return "-" if v is None else plus_minus(v["mean_sq_diff"] * lf * lf, v["se"] * lf * lf, "+.2f", ".2f")
 
     rows = []
     for m in results["models"]:
@@ -130,7 +130,7 @@ def estimates_table(results) -> str:
     for m in results["models"]:
         if m["parameters"] == "frames":
             continue
-        det = ", ".join(f"{k} = {m['estimates'][k]:.3g} ± {m['std'][k]:.2g}" for k in m["determined"])
+        det = ", ".join(f"{k} = {plus_minus(m['estimates'][k], m['std'][k], '.3g', '.2g')}" for k in m["determined"])
         rows.append([m["label"], m["measure"], det or "none", len(m["undetermined"])])
     return markdown_table(["model", "measure", "determined (estimate ± std, file units)", "not determined"], rows,
                           ["l", "l", "l", "r"])

@@ -39,13 +39,25 @@ def markdown_table(headers, rows, align=None) -> str:
     return "\n".join(lines)
 
 
+def plus_minus(value, spread, value_format=fmt, spread_format=lambda v: fmt(v, 2)) -> str:
+    """``value ± spread``: the one way reports write an estimate with its spread.
+
+    ``value_format`` / ``spread_format`` are a callable (default :func:`fmt`, 4 and 2 significant
+    digits) or a format spec (``".3f"``).
+    """
+    def show(f, v):
+        return f(v) if callable(f) else format(v, f)
+
+    return f"{show(value_format, value)} ± {show(spread_format, spread)}"
+
+
 def pm(stats) -> str:
     """``mean ± std`` of a :func:`optcal.study.stats.summarize` dict (the mean alone for one
     value, ``-`` for none)."""
     if not stats or stats.get("mean") is None:
         return "-"
     if stats.get("n", 1) > 1:
-        return f"{fmt(stats['mean'])} ± {fmt(stats['std'], 2)}"
+        return plus_minus(stats["mean"], stats["std"])
     return fmt(stats["mean"])
 
 

@@ -114,6 +114,7 @@ import numpy as np
 
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
+from ..jsonable import to_jsonable
 from ..kinematics import kinematics_for
 from ..model import ParameterLayout, load_robot, save_robot
 from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle
@@ -680,7 +681,6 @@ def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: b
         "calibrated": {"file": CALIBRATED, "label": chosen["label"], "measure": chosen["measure"],
                        "position_rms": chosen["in_sample"]["position"]["rms"]},
     }
-    from ..cli.common import to_jsonable
     from ..report.real_data import write_real_data_report
 
     results = to_jsonable(results)

@@ -38,6 +38,7 @@ from .. import __version__
 from ..errors import DataError, OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from ..io_read import file_sha256, read_text
+from ..jsonable import to_jsonable
 from ..solvers.base import Status
 from .schema import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial
@@ -232,7 +233,7 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
             detail["singular_values"] = _floats(np.linalg.svd(scaled_jacobian(J, layout, spec.measure),
                                                               compute_uv=False))
         record["detail"] = detail
-    return _clean(record)
+    return to_jsonable(record)
 
 
 def _trial_error(spec, case, trial, fieldname, what) -> ProblemError:
@@ -269,22 +270,6 @@ def _mark_non_finite(part: dict) -> dict:
                 after=None, dp=None)
     part.pop("after_rotation", None)
     return part
-
-
-def _clean(obj):
-    """Plain JSON data: numpy scalars to Python numbers, non-finite floats to None."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    return obj
 
 
 def run_chunk(spec: StudySpec, chunk) -> list:

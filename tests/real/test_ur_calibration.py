@@ -18,6 +18,7 @@ import pytest
 import yaml
 
 from optcal.cli import main
+from optcal.cli.ur_import import nominal_combinations
 from optcal.data.ur_calibration import (apply_ur_calibration, flange_difference, group_invariants,
                                         identifiable_combinations, parallel_groups, parse_ur_calibration,
                                         read_ur_calibration, well_conditioned)
@@ -157,7 +158,7 @@ def test_combinations_of_parallel_group():
     assert parallel_groups(nominal) == [[1, 2]]
     raw = apply_ur_calibration(nominal, parse_ur_calibration(synthetic_conf(), "c.conf"))
     new = written_model(raw, nominal)
-    combos = identifiable_combinations(nominal, raw, new)
+    combos = identifiable_combinations(nominal, raw, new, nominal_combinations(nominal))
     assert set(combos["linear"]) == {"d4"}
     assert combos["linear"]["d4"]["terms"] == {"d4": 1.0, "d2": 1.0, "d3": 1.0}
     expected = sum(raw.joints[i].d - nominal.joints[i].d for i in (1, 2, 3))

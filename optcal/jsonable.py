@@ -1,0 +1,30 @@
+"""Plain JSON data: the one sanitizer every ``results.json``, journal record and ``--json``
+object goes through."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def to_jsonable(obj):
+    """``obj`` as plain JSON types.
+
+    Mappings become dicts with str keys, tuples / lists / arrays lists, numpy scalars Python
+    numbers (``np.bool_`` a bool), and every non-finite float None (JSON ``null``: optcal's
+    "not a finite number"). Anything else is returned as it is.
+    """
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    return obj
