@@ -28,6 +28,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..data import MeasurementSet
+from ..data.measurements import measure_robot
 from ..errors import ProblemError
 from ..kinematics.sampling import uniform_poses
 from ..kinematics.vectorized import fk
@@ -109,28 +110,6 @@ def _poses_for(spec: StudySpec, source: PoseSource, stream: str, trial: int, cou
     return np.array(sample_poses(spec, source, rng, count, stream), dtype=float)
 
 
-def measure_robot(spec: StudySpec, p_true, Q, *, joint_noise=None, position_noise=None, rotation_noise=None,
-                  rng_joint=None, rng_meas=None, source: str = "simulated") -> MeasurementSet:
-    """Measurements of the true robot (kinematic vector ``p_true`` ``(n_kin,)``) at commanded ``Q``.
-
-    Noise distributions are :class:`~optcal.study.schema.Distribution` s (None = none).
-    """
-    Q = np.asarray(Q, dtype=float)
-    Q_act = Q if joint_noise is None else Q + joint_noise.sample(rng_joint, Q.shape)
-    T = fk(spec.robot, Q_act, p_true)
-    pos = T[:, :3, 3].copy()
-    if position_noise is not None:
-        pos += position_noise.sample(rng_meas, pos.shape)
-    rot = None
-    if spec.measure == "pose":
-        rot = T[:, :3, :3].copy()
-        if rotation_noise is not None:
-            from scipy.spatial.transform import Rotation
-
-            rot = rot @ Rotation.from_rotvec(rotation_noise.sample(rng_meas, (len(Q), 3))).as_matrix()
-    return MeasurementSet(Q, pos, rot, source=source)
-
-
 def simulate_trial(spec: StudySpec, trial: int, case=None) -> TrialData:
     """The data of trial ``trial`` (see the module docstring).
 
@@ -150,11 +129,11 @@ def simulate_trial(spec: StudySpec, trial: int, case=None) -> TrialData:
     noise = spec.noise if case is None or case.noise_scale == 1.0 else spec.noise.scaled(case.noise_scale)
     count = None if case is None else case.calibration_poses
     Q_cal = _poses_for(spec, spec.calibration, "calibration", trial, count)
-    cal = measure_robot(spec, p_true, Q_cal, joint_noise=noise.joint, position_noise=noise.position,
-                        rotation_noise=noise.rotation, rng_joint=trial_rng(spec, "joint_noise", trial),
+    cal = measure_robot(spec.robot, p_true, Q_cal, rotations=spec.measure == "pose", joint_noise=noise.joint,
+                        position_noise=noise.position, rotation_noise=noise.rotation, rng_joint=trial_rng(spec, "joint_noise", trial),
                         rng_meas=trial_rng(spec, "measurement_noise", trial))
     Q_val = _poses_for(spec, spec.validation, "validation", trial)
-    val = measure_robot(spec, p_true, Q_val, source="validation")
+    val = measure_robot(spec.robot, p_true, Q_val, rotations=spec.measure == "pose", source="validation")
     return TrialData(trial, dp_true, cal, val)
 
 

@@ -99,10 +99,12 @@ def test_first_order_qp_solvers_land_on_the_same_step():
     qps = _qps()
     qp = qps["bounds+box"]
     v_cl = solve_step(qp)[0]
-    for solver in ("osqp", "scs"):
+    # SCS stops at its default eps (1e-4, scaled): a round-off change of the data moves its step by
+    # ~1e-6 of the radius (measured 3e-9 .. 1.6e-6), so it is held to 1e-5, OSQP (polished) to 1e-6
+    for solver, tol in (("osqp", 1e-6), ("scs", 1e-5)):
         v, status, _ = step_model(qp.structure()).solve(qp, solver)
         assert status == "optimal"
-        np.testing.assert_allclose(v, v_cl, atol=1e-6 * qp.radius)
+        np.testing.assert_allclose(v, v_cl, atol=tol * qp.radius)
     v, status, _ = step_model(qps["equality+ball"].structure()).solve(qps["equality+ball"], "scs")
     assert status == "optimal"
     np.testing.assert_allclose(v, solve_step(qps["equality+ball"])[0], atol=1e-5)
