@@ -445,9 +445,18 @@ class Solver:
 
     name: str = ""
     supports: frozenset = frozenset()
+    OPTIONS: dict = {}
+    """Extra options (``SolveOptions.extra``) the back end reads: ``{key: (default, choices or
+    type)}`` (:func:`parse_extra`); every other key is refused."""
     requires: tuple = ()
     robust: bool = True
     STATUS_MAP: dict = {}
+
+    @classmethod
+    def declared_options(cls) -> dict:
+        """Every extra option the back end reads (:attr:`OPTIONS`, and the common and QP options
+        of the convex back ends), ``{key: (default, choices or type)}``."""
+        return {**getattr(cls, "COMMON_OPTIONS", {}), **getattr(cls, "QP_OPTIONS", {}), **cls.OPTIONS}
 
     @classmethod
     def missing_modules(cls) -> list[str]:
@@ -488,6 +497,7 @@ class Solver:
         Result
         """
         opts = SolveOptions.coerce(options)
+        parse_extra(self.name, opts.extra, self.declared_options())  # unknown keys, bad values: one line
         self.check(problem)
         recorder = HistoryRecorder(problem, opts)
         x0 = self.start(problem, opts)

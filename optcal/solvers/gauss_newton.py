@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
-from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step
+from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
 from .min_norm import minimum_norm_step, rank_cap
 
 DEFAULT_RCOND = 1e-9
@@ -95,10 +95,10 @@ class GaussNewtonSolver(Solver):
 
     name = "gauss-newton"
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
-    EXTRA_OPTIONS = ("rcond",)  # extra= keys it reads (checked by problem files)
+    OPTIONS = {"rcond": (None, float)}  # None: the formulation's rtol, else DEFAULT_RCOND
 
     def _solve(self, problem, options, recorder):
-        rcond = float(options.extra.get("rcond", problem.formulation.rtol or DEFAULT_RCOND))
+        rcond = parse_extra(self.name, options.extra, self.OPTIONS)["rcond"] or problem.formulation.rtol or DEFAULT_RCOND
         space = ScaledSpace(problem)
         z = space.z(self.start(problem, options))
         rw = problem.robust_weights(space.x(z)) if problem.formulation.is_robust else None

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step
+from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
 from .min_norm import minimum_norm_step, rank_cap
 
 MU_MAX = 1e30
@@ -48,7 +48,7 @@ class LevenbergMarquardtSolver(Solver):
 
     name = "levenberg-marquardt"
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
-    EXTRA_OPTIONS = ("mu0",)  # extra= keys it reads (checked by problem files)
+    OPTIONS = {"mu0": (MU0, float), "rcond": (None, float)}  # rcond None: the formulation's rtol, else DEFAULT_RCOND
 
     def _solve(self, problem, options, recorder):
         space = ScaledSpace(problem)
@@ -58,10 +58,11 @@ class LevenbergMarquardtSolver(Solver):
         r, J = space.residual_and_jacobian(z, rw)
         if not all_finite(r, J):
             return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian at the start", 0)
-        rcond = float(options.extra.get("rcond", problem.formulation.rtol or DEFAULT_RCOND))
+        settings = parse_extra(self.name, options.extra, self.OPTIONS)
+        rcond = settings["rcond"] or problem.formulation.rtol or DEFAULT_RCOND
         cap = rank_cap(problem, J, rcond)
         truncated = cap is not None and cap < J.shape[1]
-        mu = float(options.extra.get("mu0", MU0)) * max(float(np.max(np.sum(J * J, axis=0))), 1e-300)
+        mu = settings["mu0"] * max(float(np.max(np.sum(J * J, axis=0))), 1e-300)
         nu = 2.0
         cost = 0.5 * float(r @ r)
         accepted = 0

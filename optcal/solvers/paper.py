@@ -36,8 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import SolverError
-from .base import Solution, Solver, Status, all_finite, iteration_cost, small_step
+from .base import Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
 
 GROWTH_LIMIT = 5
 
@@ -54,12 +53,10 @@ class PaperSolver(Solver):
 
     name = "paper"
     supports = frozenset({"full", "reduced"})
-    EXTRA_OPTIONS = ("jacobian",)  # extra= keys it reads (checked by problem files)
+    OPTIONS = {"jacobian": ("nominal", ("nominal", "current"))}
 
     def _solve(self, problem, options, recorder):
-        mode = options.extra.get("jacobian", "nominal")
-        if mode not in ("nominal", "current"):
-            raise SolverError(f"solver 'paper', option 'jacobian': expected 'nominal' or 'current', got {mode!r}")
+        mode = parse_extra(self.name, options.extra, self.OPTIONS)["jacobian"]
         x = self.start(problem, options)
         robust = problem.formulation.is_robust
         rw = problem.robust_weights(x) if robust else None

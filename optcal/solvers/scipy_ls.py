@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ScaledSpace, Solution, Solver, Status, iteration_cost
+from .base import ScaledSpace, Solution, Solver, Status, iteration_cost, parse_extra
 
 STATUS_MAP = {
     -1: Status.SOLVER_FAILURE,   # improper input / lm failed
@@ -36,7 +36,7 @@ class ScipySolver(Solver):
 
     name = "scipy"
     supports = frozenset({"full", "reduced", "constrained", "regularized", "bounded"})
-    EXTRA_OPTIONS = ("method",)  # extra= keys it reads (checked by problem files)
+    OPTIONS = {"method": (None, ("trf", "dogbox", "lm"))}  # None: trf with bounds or few rows, else lm
     requires = ("scipy",)
     STATUS_MAP = STATUS_MAP
 
@@ -49,7 +49,7 @@ class ScipySolver(Solver):
         bounded = bool(np.any(np.isfinite(lo)) or np.any(np.isfinite(hi)))
         if bounded:
             z = np.clip(z, np.where(np.isfinite(lo), lo, -np.inf), hi)
-        method = options.extra.get("method") or ("trf" if bounded or problem.n_rows < space.n_z else "lm")
+        method = parse_extra(self.name, options.extra, self.OPTIONS)["method"] or ("trf" if bounded or problem.n_rows < space.n_z else "lm")
         tol = max(float(options.tol), float(np.finfo(float).eps))
         robust = problem.formulation.is_robust
         rw = problem.robust_weights(space.x(z)) if robust else None

@@ -613,15 +613,14 @@ def _check_options(ctx, name, options, fieldname) -> None:
     from ..solvers import solver_class
     from ..solvers.base import parse_extra
 
-    cls = solver_class(name)
-    declared = {**getattr(cls, "COMMON_OPTIONS", {}), **getattr(cls, "QP_OPTIONS", {}), **getattr(cls, "OPTIONS", {})}
-    known = sorted(set(declared) | set(getattr(cls, "EXTRA_OPTIONS", ())))
+    declared = solver_class(name).declared_options()
+    known = sorted(declared)
     for key in options:
         if key not in known:
             ctx.fail(_join(fieldname, _text(key)), f"unknown option of solver '{name}' (known: "
                                                    f"{', '.join(known) or 'none'})")
     try:
-        parse_extra(name, {k: v for k, v in options.items() if k in declared}, declared)
+        parse_extra(name, options, declared)
     except SolverError as exc:
         ctx.fail(fieldname, str(exc).splitlines()[0])
 
