@@ -29,9 +29,3 @@ as for robot files: larger values overflow the statistics (squares of 1e308 are 
 MAX_SEED = 2**63 - 1
 """Largest random seed."""
 
-
-def check_count(value: int, name: str, maximum: int, err, minimum: int = 1) -> int:
-    """``value`` when ``minimum <= value <= maximum``, else ``err`` naming ``name`` and the bounds."""
-    if not minimum <= value <= maximum:
-        raise err(f"option {name}: expected an integer from {minimum} to {maximum}, got {value}")
-    return value

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from ..analysis.redundancy import analyze
 from ..errors import ProblemError
-from ..limits import MAX_POSES, MAX_SEED, check_count
+from ..checks import check_count
+from ..limits import MAX_POSES, MAX_SEED
 from ..model import ParameterLayout
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
 from .identify import keep_from_args

@@ -21,7 +21,8 @@ from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
 from ..io_atomic import check_output_file
-from ..limits import MAX_ITERATIONS, MAX_VALUE, check_count
+from ..checks import check_count
+from ..limits import MAX_ITERATIONS, MAX_VALUE
 from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose

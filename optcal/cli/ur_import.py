@@ -13,7 +13,8 @@ from ..data.ur_calibration import (apply_ur_calibration, flange_difference, iden
                                    largest_parameters, parallel_links, read_ur_calibration, well_conditioned)
 from ..errors import DataError, ModelError
 from ..io_yaml import load_yaml_text
-from ..limits import MAX_SAMPLES, MAX_SEED, check_count
+from ..checks import check_count
+from ..limits import MAX_SAMPLES, MAX_SEED
 from ..io_atomic import check_output_file, write_text_atomic
 from ..model import ParameterLayout, dump_robot, load_robot, parse_robot
 from .common import format_table, print_json

@@ -6,12 +6,12 @@ no Python objects, duplicated keys and alias bombs refused). Every message names
 from __future__ import annotations
 
 import math
-import re
 import warnings
 
 import numpy as np
 import yaml
 
+from ..checks import MAX_ABS as CHECK_MAX_ABS, finite_number
 from ..errors import ModelError, OptcalWarning, where
 from ..io_yaml import safe_load_yaml
 from . import urdf_robot_file as urdf_file
@@ -29,28 +29,13 @@ arm or gantry reaches that far; a file declared in m beyond it most likely holds
 _DEG = math.pi / 180.0
 
 
-_EXPONENT_LITERAL = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
-MAX_ABS = 1e9  # no robot dimension, angle or limit in a file is larger than this (in its units)
+MAX_ABS = CHECK_MAX_ABS  # no robot dimension, angle or limit in a file is larger than this (in its units)
 
 
 def number(value, loc: str, *, err=ModelError, max_abs: float = MAX_ABS) -> float:
-    """A finite real number of magnitude <= ``max_abs``, or a one-line error naming ``loc``.
-
-    Exponent literals without a dot (``1e-3``), which YAML 1.1 reads as strings, are accepted.
-    """
-    if isinstance(value, str) and _EXPONENT_LITERAL.fullmatch(value.strip()):
-        value = float(value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise err(f"{loc}: expected a finite number, got {value!r}")
-    try:
-        v = float(value)
-    except OverflowError:
-        v = math.inf
-    if not math.isfinite(v):
-        raise err(f"{loc}: expected a finite number, got {value!r}")
-    if abs(v) > max_abs:
-        raise err(f"{loc}: |{v:g}| is larger than {max_abs:g}; check the units")
-    return v
+    """A finite real number of magnitude <= ``max_abs``, or a one-line error naming ``loc``
+    (:func:`optcal.checks.finite_number`; exponent literals such as ``1e-3`` accepted)."""
+    return finite_number(value, loc, err, max_abs=max_abs)
 
 
 def _check_keys(mapping, allowed, loc):

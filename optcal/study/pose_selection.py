@@ -63,7 +63,7 @@ from ..io_atomic import write_json_atomic
 from ..model.layout import is_angle
 from ..io_read import file_sha256
 from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES
-from .schema import _Ctx, parse_problem
+from .schema import ProblemChecks, parse_problem
 from .stats import summarize
 
 INDICES = ("O1", "O2", "O3", "O4", "O5")
@@ -85,7 +85,7 @@ def method_label(method: str) -> str:
     return f"DETMAX-{method}" if method == "O1" else f"exchange-{method}"
 
 
-def _methods(ctx: _Ctx, value) -> list:
+def _methods(ctx: ProblemChecks, value) -> list:
     """``methods``: unique names of random and O1..O5, random first."""
     if not isinstance(value, list) or not value:
         ctx.fail("methods", f"expected a non-empty list of random, {', '.join(INDICES)}, got {value!r}")
@@ -98,7 +98,7 @@ def _methods(ctx: _Ctx, value) -> list:
     return ["random"] + [m for m in value if m != "random"]
 
 
-def _pose_counts(ctx: _Ctx, value) -> list:
+def _pose_counts(ctx: ProblemChecks, value) -> list:
     """``pose_counts``: unique positive integers, ascending."""
     if not isinstance(value, list) or not value:
         ctx.fail("pose_counts", f"expected a non-empty list of pose counts, got {value!r}")
@@ -170,7 +170,7 @@ def parse_pose_selection(doc, path, trials: int | None = None) -> dict:
     from ..analysis.observability import reduced_layout
     from ..kinematics import rows_per_pose
 
-    ctx = _Ctx(path)
+    ctx = ProblemChecks(path)
     if not isinstance(doc, dict):
         ctx.fail(None, f"expected a mapping at the top level, got {type(doc).__name__}")
     for key in SET_HERE:

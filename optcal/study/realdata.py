@@ -112,6 +112,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import Checks
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from ..jsonable import to_jsonable
@@ -176,14 +177,11 @@ class RealStudySpec:
 
 
 def _fail(path, field, message):
-    loc = f"{KIND} '{path}'" + (f", field '{field}'" if field else "")
-    raise ProblemError(f"{loc}: {message}")
+    Checks(KIND, path, ProblemError).fail(field, message)
 
 
 def _positive(path, field, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-        _fail(path, field, f"expected a positive number, got {v!r}")
-    return float(v)
+    return Checks(KIND, path, ProblemError).positive(v, field)
 
 
 def _model(path, k, m):

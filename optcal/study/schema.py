@@ -21,11 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, ModelError, ProblemError, where
+from ..checks import Checks, join, show, text
+from ..errors import DataError, ModelError, ProblemError
 from ..model import ParameterLayout, load_robot
 from ..model.layout import is_angle, split_name
 from ..io_yaml import safe_load_yaml
-from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES, MAX_SEED, MAX_TRIALS, MAX_VALUE
+from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES, MAX_SEED, MAX_TRIALS
 from ..problem.backends import BACKENDS
 from ..problem.formulation import KINDS as FORMULATIONS
 from ..problem.formulation import LAMBDA_METHODS as LAMBDA_WORDS
@@ -299,64 +300,11 @@ class StudySpec:
 
 # ---- small validators ------------------------------------------------------------------------
 
-class _Ctx:
-    """Location helper: ``ctx.fail('noise.joint', 'expected ...')``."""
+class ProblemChecks(Checks):
+    """The checkers of a problem file (:class:`optcal.checks.Checks`) and its relative file paths."""
 
     def __init__(self, path):
-        self.path = path
-
-    def loc(self, fieldname=None):
-        return where(KIND, self.path, field=fieldname)
-
-    def fail(self, fieldname, msg):
-        raise ProblemError(f"{self.loc(fieldname)}: {msg}")
-
-    def mapping(self, value, fieldname, allowed, required=()):
-        if not isinstance(value, dict):
-            self.fail(fieldname, f"expected a mapping, got {_show(value)}")
-        for key in value:
-            if key not in allowed:
-                self.fail(_join(fieldname, _text(key)), f"unknown key (allowed: {', '.join(allowed)})")
-        for key in required:
-            if key not in value:
-                self.fail(_join(fieldname, key), "missing")
-        return value
-
-    def number(self, value, fieldname, *, lo=None, lo_open=False, hi=None):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-            self.fail(fieldname, f"expected a finite number, got {_show(value)}")
-        v = float(value)
-        if abs(v) > MAX_VALUE:
-            self.fail(fieldname, f"|{v:g}| is larger than {MAX_VALUE:g}; check the units")
-        if lo is not None and (v <= lo if lo_open else v < lo):
-            self.fail(fieldname, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {_show(value)}")
-        if hi is not None and v > hi:
-            self.fail(fieldname, f"expected a number <= {hi:g}, got {_show(value)}")
-        return v
-
-    def integer(self, value, fieldname, *, lo=None, hi=None):
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(fieldname, f"expected an integer, got {_show(value)}")
-        if lo is not None and value < lo:
-            self.fail(fieldname, f"expected an integer >= {lo}, got {value}")
-        if hi is not None and value > hi:
-            self.fail(fieldname, f"expected an integer <= {hi}, got {value}")
-        return int(value)
-
-    def boolean(self, value, fieldname):
-        if not isinstance(value, bool):
-            self.fail(fieldname, f"expected true or false, got {_show(value)}")
-        return value
-
-    def choice(self, value, fieldname, allowed):
-        if not isinstance(value, str) or value not in allowed:
-            self.fail(fieldname, f"expected one of {', '.join(allowed)}, got {_show(value)}")
-        return value
-
-    def string(self, value, fieldname):
-        if not isinstance(value, str) or not value.strip() or not value.strip().isprintable():
-            self.fail(fieldname, f"expected a non-empty single-line string, got {_show(value)}")
-        return value.strip()
+        super().__init__(KIND, path, ProblemError)
 
     def file(self, value, fieldname):
         name = self.string(value, fieldname)
@@ -364,28 +312,14 @@ class _Ctx:
         if not p.is_absolute():
             p = Path(self.path).parent / p
         if p.exists() and not p.is_file():
-            self.fail(fieldname, f"{_text(name)!r} is not a regular file (a folder, FIFO or device)")
+            self.fail(fieldname, f"{text(name)!r} is not a regular file (a folder, FIFO or device)")
         if not p.is_file():
-            self.fail(fieldname, f"file not found: {_text(name)!r} (paths are relative to the problem file)")
+            self.fail(fieldname, f"file not found: {text(name)!r} (paths are relative to the problem file)")
         return p
-
-
-def _text(key) -> str:
-    """A key or name for a one-line message: itself when printable, else its repr."""
-    return key if isinstance(key, str) and key.isprintable() else repr(key)
 
 
 def _floats(a) -> tuple:
     return tuple(float(v) for v in np.ravel(a))
-
-
-def _join(prefix, key):
-    return f"{prefix}.{key}" if prefix else key
-
-
-def _show(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 # ---- sections --------------------------------------------------------------------------------
@@ -407,44 +341,44 @@ def _distribution(ctx, data, fieldname, dim, factors, *, unit_key=True, default_
     """
     allowed = ("distribution", "half_width", "low", "high", "sigma", "mean") + (("unit",) if unit_key else ())
     ctx.mapping(data, fieldname, allowed, required=("distribution",))
-    kind = ctx.choice(data["distribution"], _join(fieldname, "distribution"), DISTRIBUTIONS)
+    kind = ctx.choice(data["distribution"], join(fieldname, "distribution"), DISTRIBUTIONS)
     kind = "normal" if kind == "gaussian" else kind
     f = np.asarray(factors, dtype=float)
     if unit_key:
         unit = data.get("unit", default_unit)
         if unit is None:
-            ctx.fail(_join(fieldname, "unit"), f"missing ({' or '.join(units)})")
-        ctx.choice(unit, _join(fieldname, "unit"), tuple(units))
+            ctx.fail(join(fieldname, "unit"), f"missing ({' or '.join(units)})")
+        ctx.choice(unit, join(fieldname, "unit"), tuple(units))
         f = f * units[unit]
     if kind == "uniform":
         has_hw = "half_width" in data
         has_lh = "low" in data or "high" in data
         if "sigma" in data:
-            ctx.fail(_join(fieldname, "sigma"), "a uniform distribution takes half_width or low/high")
+            ctx.fail(join(fieldname, "sigma"), "a uniform distribution takes half_width or low/high")
         if has_hw == has_lh:
             ctx.fail(fieldname, "a uniform distribution needs half_width, or low and high (not both)")
         if has_hw:
-            hw = np.asarray(_axes(ctx, data["half_width"], _join(fieldname, "half_width"), dim, lo=0.0))
-            c = np.asarray(_axes(ctx, data.get("mean", 0.0), _join(fieldname, "mean"), dim))
+            hw = np.asarray(_axes(ctx, data["half_width"], join(fieldname, "half_width"), dim, lo=0.0))
+            c = np.asarray(_axes(ctx, data.get("mean", 0.0), join(fieldname, "mean"), dim))
         else:
             for key in ("low", "high"):
                 if key not in data:
-                    ctx.fail(_join(fieldname, key), "missing (uniform distributions take both low and high)")
+                    ctx.fail(join(fieldname, key), "missing (uniform distributions take both low and high)")
             if "mean" in data:
-                ctx.fail(_join(fieldname, "mean"), "give low/high or half_width/mean, not both")
-            low = np.asarray(_axes(ctx, data["low"], _join(fieldname, "low"), dim))
-            high = np.asarray(_axes(ctx, data["high"], _join(fieldname, "high"), dim))
+                ctx.fail(join(fieldname, "mean"), "give low/high or half_width/mean, not both")
+            low = np.asarray(_axes(ctx, data["low"], join(fieldname, "low"), dim))
+            high = np.asarray(_axes(ctx, data["high"], join(fieldname, "high"), dim))
             if np.any(low > high):
-                ctx.fail(_join(fieldname, "low"), "low is above high")
+                ctx.fail(join(fieldname, "low"), "low is above high")
             c, hw = 0.5 * (low + high), 0.5 * (high - low)
         return Distribution("uniform", _floats(c * f), _floats(hw * f))
     for key in ("half_width", "low", "high"):
         if key in data:
-            ctx.fail(_join(fieldname, key), "a normal distribution takes sigma (and mean)")
+            ctx.fail(join(fieldname, key), "a normal distribution takes sigma (and mean)")
     if "sigma" not in data:
-        ctx.fail(_join(fieldname, "sigma"), "missing")
-    s = np.asarray(_axes(ctx, data["sigma"], _join(fieldname, "sigma"), dim, lo=0.0))
-    c = np.asarray(_axes(ctx, data.get("mean", 0.0), _join(fieldname, "mean"), dim))
+        ctx.fail(join(fieldname, "sigma"), "missing")
+    s = np.asarray(_axes(ctx, data["sigma"], join(fieldname, "sigma"), dim, lo=0.0))
+    c = np.asarray(_axes(ctx, data.get("mean", 0.0), join(fieldname, "mean"), dim))
     return Distribution("normal", _floats(c * f), _floats(s * f))
 
 
@@ -617,7 +551,7 @@ def _check_options(ctx, name, options, fieldname) -> None:
     known = sorted(declared)
     for key in options:
         if key not in known:
-            ctx.fail(_join(fieldname, _text(key)), f"unknown option of solver '{name}' (known: "
+            ctx.fail(join(fieldname, text(key)), f"unknown option of solver '{name}' (known: "
                                                    f"{', '.join(known) or 'none'})")
     try:
         parse_extra(name, options, declared)
@@ -627,7 +561,7 @@ def _check_options(ctx, name, options, fieldname) -> None:
 
 def _grid(ctx, data, layout) -> tuple:
     if not isinstance(data, list) or not data:
-        ctx.fail("grid", f"expected a non-empty list of {{formulation, solver}} entries, got {_show(data)}")
+        ctx.fail("grid", f"expected a non-empty list of {{formulation, solver}} entries, got {show(data)}")
     if len(data) > MAX_LIST:
         ctx.fail("grid", f"{len(data)} entries, at most {MAX_LIST}")
     entries, labels = [], set()
@@ -689,7 +623,7 @@ def _sweep(ctx, data):
         ctx.fail("sweep", f"expected exactly one of {', '.join(SWEEPS)}")
     key, values = next(iter(data.items()))
     if not isinstance(values, list) or not values or len(values) > MAX_LIST:
-        ctx.fail(f"sweep.{key}", f"expected a non-empty list (at most {MAX_LIST} values), got {_show(values)}")
+        ctx.fail(f"sweep.{key}", f"expected a non-empty list (at most {MAX_LIST} values), got {show(values)}")
     cases = []
     for k, v in enumerate(values):
         fld = f"sweep.{key}[{k}]"
@@ -762,10 +696,10 @@ def _keep(ctx, value, layout):
     if value is None:
         return None
     if not isinstance(value, list) or not value:
-        ctx.fail("keep", f"expected a non-empty list of parameter names, got {_show(value)}")
+        ctx.fail("keep", f"expected a non-empty list of parameter names, got {show(value)}")
     for k, name in enumerate(value):
         if name not in layout.names:
-            ctx.fail(f"keep[{k}]", f"unknown parameter {_show(name)} (known: {', '.join(layout.names)})")
+            ctx.fail(f"keep[{k}]", f"unknown parameter {show(name)} (known: {', '.join(layout.names)})")
     return tuple(value)
 
 
@@ -788,18 +722,18 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     ``check_pose_counts=False`` leaves the "enough equations for every parameter" check to the
     caller (a study that identifies only the reduced set checks against that instead).
     """
-    ctx = _Ctx(path)
+    ctx = ProblemChecks(path)
     if not isinstance(doc, dict):
         ctx.fail(None, f"expected a mapping at the top level, got {type(doc).__name__}")
     ctx.mapping(doc, None, TOP_KEYS, required=("robot", "grid"))
     kind = doc.get("kind", "simulation")
     if kind != "simulation":
         ctx.fail("kind", f"expected simulation here (real_data files are run by optcal.study.realdata), "
-                         f"got {_show(kind)}")
+                         f"got {show(kind)}")
     name = ctx.string(doc.get("name", Path(str(path)).stem), "name")
     description = doc.get("description", "")
     if not isinstance(description, str):
-        ctx.fail("description", f"expected a string, got {_show(description)}")
+        ctx.fail("description", f"expected a string, got {show(description)}")
     robot_path = ctx.file(doc["robot"], "robot")
     chain = ctx.string(doc["chain"], "chain") if doc.get("chain") is not None else None  # URDF robots
     try:
@@ -849,8 +783,8 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     analysis = ctx.choice(doc.get("analysis", "study"), "analysis", ANALYSES)
     ref = doc.get("reference") or {}
     if not isinstance(ref, dict):
-        ctx.fail("reference", f"expected a mapping of name: number, got {_show(ref)}")
-    reference = tuple((ctx.string(k, f"reference.{_text(k)}"), ctx.number(v, f"reference.{_text(k)}"))
+        ctx.fail("reference", f"expected a mapping of name: number, got {show(ref)}")
+    reference = tuple((ctx.string(k, f"reference.{text(k)}"), ctx.number(v, f"reference.{text(k)}"))
                       for k, v in ref.items())
     cal_layout = layout if params == "all" and fix is None else layout.select(params, fix)
     keep = _keep(ctx, doc.get("keep"), cal_layout)
@@ -874,7 +808,7 @@ def _selection(ctx, doc, layout):
         if isinstance(value, list) and value and all(isinstance(v, str) for v in value):
             value = ",".join(value)
         if value is not None and not (isinstance(value, str) and value.strip()):
-            ctx.fail(key, f"expected a name list (all, offsets, frames or NAME,...), got {_show(value)}")
+            ctx.fail(key, f"expected a name list (all, offsets, frames or NAME,...), got {show(value)}")
         out.append(value)
     try:
         layout.select(out[0], out[1], params_field=ctx.loc("params"), fix_field=ctx.loc("fix"))
