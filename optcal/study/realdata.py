@@ -113,6 +113,7 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import Checks
+from ..limits import MAX_LIST, MAX_SEED
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from ..jsonable import to_jsonable
@@ -176,79 +177,57 @@ class RealStudySpec:
     limit_margin: float = 0.0       # joint values this far beyond the limits are accepted (robot units)
 
 
-def _fail(path, field, message):
-    Checks(KIND, path, ProblemError).fail(field, message)
-
-
-def _positive(path, field, v):
-    return Checks(KIND, path, ProblemError).positive(v, field)
-
-
 def _model(path, k, m):
     f = f"models[{k}]"
-    if not isinstance(m, dict):
-        _fail(path, f, f"expected a mapping, got {m!r}")
-    for key in m:
-        if key not in MODEL_KEYS:
-            _fail(path, f"{f}.{key}", f"unknown key (allowed: {', '.join(MODEL_KEYS)})")
+    c = Checks(KIND, path, ProblemError)
+    c.mapping(m, f, MODEL_KEYS)
     label = m.get("label")
     if not isinstance(label, str) or not label.strip():
-        _fail(path, f"{f}.label", f"expected a non-empty string, got {label!r}")
-    params = m.get("parameters", "all")
-    if params not in PARAMETER_SETS:
-        _fail(path, f"{f}.parameters", f"expected one of {', '.join(PARAMETER_SETS)}, got {params!r}")
-    form = m.get("formulation", "reduced")
-    if form not in FORMULATIONS:
-        _fail(path, f"{f}.formulation", f"expected one of {', '.join(FORMULATIONS)}, got {form!r}")
+        c.fail(f"{f}.label", f"expected a non-empty string, got {label!r}")
+    params = c.choice(m.get("parameters", "all"), f"{f}.parameters", PARAMETER_SETS)
+    form = c.choice(m.get("formulation", "reduced"), f"{f}.formulation", FORMULATIONS)
     solver = m.get("solver", "ipopt" if form == "bounded" else "gauss-newton")
     if not isinstance(solver, str):
-        _fail(path, f"{f}.solver", f"expected a solver name, got {solver!r}")
+        c.fail(f"{f}.solver", f"expected a solver name, got {solver!r}")
     lam = m.get("lambda")
     if lam is not None:
         if form not in ("regularized", "bounded"):
-            _fail(path, f"{f}.lambda", "only regularized and bounded take a lambda")
+            c.fail(f"{f}.lambda", "only regularized and bounded take a lambda")
         if isinstance(lam, dict):
-            for key in lam:
-                if key not in ("grid", "folds"):
-                    _fail(path, f"{f}.lambda.{key}", "unknown key (allowed: grid, folds)")
-            grid = lam.get("grid")
-            if not isinstance(grid, list) or not grid:
-                _fail(path, f"{f}.lambda.grid", f"expected a non-empty list of numbers, got {grid!r}")
-            grid = tuple(_positive(path, f"{f}.lambda.grid", v) for v in grid)
-            folds = lam.get("folds", 5)
-            if isinstance(folds, bool) or not isinstance(folds, int) or folds < 2:
-                _fail(path, f"{f}.lambda.folds", f"expected an integer >= 2, got {folds!r}")
-            lam = {"grid": grid, "folds": folds}
+            c.mapping(lam, f"{f}.lambda", ("grid", "folds"))
+            grid = c.items(lam.get("grid"), f"{f}.lambda.grid", maximum=MAX_LIST, what="numbers")
+            grid = tuple(c.positive(v, f"{f}.lambda.grid") for v in grid)
+            lam = {"grid": grid, "folds": c.integer(lam.get("folds", 5), f"{f}.lambda.folds", lo=2)}
         else:
             if isinstance(lam, bool) or not isinstance(lam, (int, float)) or not math.isfinite(lam) or lam < 0:
-                _fail(path, f"{f}.lambda", f"expected a number >= 0 or {{grid, folds}}, got {lam!r}")
+                c.fail(f"{f}.lambda", f"expected a number >= 0 or {{grid, folds}}, got {lam!r}")
             lam = float(lam)
     prior = m.get("prior")
     if prior is not None:
         if form != "regularized":
-            _fail(path, f"{f}.prior", "only the regularized formulation takes a prior")
+            c.fail(f"{f}.prior", "only the regularized formulation takes a prior")
         if lam is not None:
-            _fail(path, f"{f}.prior", "give lambda or prior, not both")
+            c.fail(f"{f}.prior", "give lambda or prior, not both")
         if not isinstance(prior, dict) or set(prior) != {"length", "angle"}:
-            _fail(path, f"{f}.prior", f"expected {{length: sigma, angle: sigma}}, got {prior!r}")
-        prior = {k: _positive(path, f"{f}.prior.{k}", v) for k, v in prior.items()}
+            c.fail(f"{f}.prior", f"expected {{length: sigma, angle: sigma}}, got {prior!r}")
+        prior = {k: c.positive(v, f"{f}.prior.{k}") for k, v in prior.items()}
     elif form == "regularized" and lam is None:
-        _fail(path, f"{f}.lambda", "required for the regularized formulation (or give a prior)")
+        c.fail(f"{f}.lambda", "required for the regularized formulation (or give a prior)")
     bounds = m.get("bounds")
     if form == "bounded":
         if not isinstance(bounds, dict) or set(bounds) - {"length", "angle"} or not bounds:
-            _fail(path, f"{f}.bounds", f"expected {{length: b, angle: b}}, got {bounds!r}")
-        bounds = {k: _positive(path, f"{f}.bounds.{k}", v) for k, v in bounds.items()}
+            c.fail(f"{f}.bounds", f"expected {{length: b, angle: b}}, got {bounds!r}")
+        bounds = {k: c.positive(v, f"{f}.bounds.{k}") for k, v in bounds.items()}
     elif bounds is not None:
-        _fail(path, f"{f}.bounds", "only the bounded formulation takes bounds")
+        c.fail(f"{f}.bounds", "only the bounded formulation takes bounds")
     loss = m.get("loss", "linear")
     if loss not in ("linear", "huber", "cauchy"):
-        _fail(path, f"{f}.loss", f"expected linear, huber or cauchy, got {loss!r}")
-    scale = _positive(path, f"{f}.loss_scale", m["loss_scale"]) if "loss_scale" in m else 1.0
+        c.fail(f"{f}.loss", f"expected linear, huber or cauchy, got {loss!r}")
+    scale = c.positive(m["loss_scale"], f"{f}.loss_scale") if "loss_scale" in m else 1.0
     if loss != "linear" and "loss_scale" not in m:
-        _fail(path, f"{f}.loss_scale", "required with a robust loss (robot length unit)")
+        c.fail(f"{f}.loss_scale", "required with a robust loss (robot length unit)")
     if params == "frames" and form not in ("full", "reduced"):
-        _fail(path, f"{f}.formulation", "frames-only models use full or reduced")
+        c.fail(f"{f}.formulation", "frames-only models use full or reduced")
     return ModelSpec(label.strip(), params, form, solver, lam, bounds, prior, loss, scale)
 
 
@@ -261,92 +240,82 @@ def parse_real_study(doc, path) -> RealStudySpec:
         One line naming the file and the field.
     """
     path = Path(path)
+    c = Checks(KIND, path, ProblemError)
     if not isinstance(doc, dict):
-        _fail(path, None, f"expected a mapping at the top level, got {type(doc).__name__}")
-    for key in doc:
-        if key not in TOP_KEYS:
-            _fail(path, key, f"unknown key (allowed: {', '.join(TOP_KEYS)})")
+        c.fail(None, f"expected a mapping at the top level, got {type(doc).__name__}")
+    c.mapping(doc, None, TOP_KEYS, required=("robot", "data", "models"))
     if doc.get("kind") != "real_data":
-        _fail(path, "kind", f"expected real_data, got {doc.get('kind')!r}")
-    for key in ("robot", "data", "models"):
-        if key not in doc:
-            _fail(path, key, "missing")
+        c.fail("kind", f"expected real_data, got {doc.get('kind')!r}")
 
     def file(key):
         v = doc[key]
         if not isinstance(v, str) or not v:
-            _fail(path, key, f"expected a file path, got {v!r}")
+            c.fail(key, f"expected a file path, got {v!r}")
         p = Path(os.path.normpath(path.parent / v)) if not Path(v).is_absolute() else Path(v)
         if not p.is_file():
-            _fail(path, key, f"file not found: {p}")
+            c.fail(key, f"file not found: {p}")
         return p
 
     measures = doc.get("measures", ["position"])
     if not isinstance(measures, list) or not measures or any(m not in ("position", "pose") for m in measures):
-        _fail(path, "measures", f"expected a list of position/pose, got {measures!r}")
+        c.fail("measures", f"expected a list of position/pose, got {measures!r}")
     init = doc.get("initial_frames", "hand_eye")
     if init not in ("hand_eye", "nominal"):
-        _fail(path, "initial_frames", f"expected hand_eye or nominal, got {init!r}")
+        c.fail("initial_frames", f"expected hand_eye or nominal, got {init!r}")
     rs = doc.get("rotation_scale", "auto")
     if rs != "auto":
-        rs = _positive(path, "rotation_scale", rs)
+        rs = c.positive(rs, "rotation_scale")
     iters = doc.get("iterations", 50)
     if isinstance(iters, bool) or not isinstance(iters, int) or not 1 <= iters <= 10000:
-        _fail(path, "iterations", f"expected an integer in 1..10000, got {iters!r}")
+        c.fail("iterations", f"expected an integer in 1..10000, got {iters!r}")
     cv = doc.get("cross_validation", {"loo": True})
     if not isinstance(cv, dict):
-        _fail(path, "cross_validation", f"expected {{loo, kfold, seed}}, got {cv!r}")
-    for key in cv:
-        if key not in ("loo", "kfold", "seed"):
-            _fail(path, f"cross_validation.{key}", "unknown key (allowed: loo, kfold, seed)")
-    loo = cv.get("loo", True)
-    if not isinstance(loo, bool):
-        _fail(path, "cross_validation.loo", f"expected true or false, got {loo!r}")
+        c.fail("cross_validation", f"expected {{loo, kfold, seed}}, got {cv!r}")
+    c.mapping(cv, "cross_validation", ("loo", "kfold", "seed"))
+    loo = c.boolean(cv.get("loo", True), "cross_validation.loo")
     kfold = cv.get("kfold")
-    if kfold is not None and (isinstance(kfold, bool) or not isinstance(kfold, int) or kfold < 2):
-        _fail(path, "cross_validation.kfold", f"expected an integer >= 2, got {kfold!r}")
+    if kfold is not None:
+        kfold = c.integer(kfold, "cross_validation.kfold", lo=2)
     if not loo and kfold is None:
-        _fail(path, "cross_validation", "enable loo or give kfold")
-    seed = cv.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        _fail(path, "cross_validation.seed", f"expected an integer >= 0, got {seed!r}")
+        c.fail("cross_validation", "enable loo or give kfold")
+    seed = c.integer(cv.get("seed", 0), "cross_validation.seed", lo=0, hi=MAX_SEED)
     models = doc["models"]
     if not isinstance(models, list) or not models:
-        _fail(path, "models", "expected a non-empty list of models")
+        c.fail("models", "expected a non-empty list of models")
     keep = doc.get("keep")
     if keep is not None:
         if not isinstance(keep, list) or not keep:
-            _fail(path, "keep", f"expected a non-empty list of parameter names, got {keep!r}")
+            c.fail("keep", f"expected a non-empty list of parameter names, got {keep!r}")
         known = ParameterLayout.for_robot(load_robot(file("robot")), base=True, tool=True).names
         for k, name in enumerate(keep):
             if name not in known:
-                _fail(path, f"keep[{k}]", f"unknown parameter {name!r} (known: {', '.join(known)})")
+                c.fail(f"keep[{k}]", f"unknown parameter {name!r} (known: {', '.join(known)})")
         keep = tuple(keep)
     specs = tuple(dataclasses.replace(_model(path, k, m), keep=keep) for k, m in enumerate(models))
     labels = [m.label for m in specs]
     for k, lab in enumerate(labels):
         if lab in labels[:k]:
-            _fail(path, f"models[{k}].label", f"duplicated label {lab!r}")
+            c.fail(f"models[{k}].label", f"duplicated label {lab!r}")
     ref = doc.get("reference", {}) or {}
     if not isinstance(ref, dict):
-        _fail(path, "reference", f"expected a mapping of name: number, got {ref!r}")
+        c.fail("reference", f"expected a mapping of name: number, got {ref!r}")
     for k, v in ref.items():
-        _positive(path, f"reference.{k}", v)
+        c.positive(v, f"reference.{k}")
     name = doc.get("name", path.stem)
     if not isinstance(name, str) or not name.strip():
-        _fail(path, "name", f"expected a non-empty string, got {name!r}")
+        c.fail("name", f"expected a non-empty string, got {name!r}")
     desc = doc.get("description", "")
     if not isinstance(desc, str):
-        _fail(path, "description", f"expected a string, got {desc!r}")
+        c.fail("description", f"expected a string, got {desc!r}")
     mapping = doc.get("mapping")
     if mapping is not None and not isinstance(mapping, (dict, str)):
-        _fail(path, "mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
+        c.fail("mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
     chain = doc.get("chain")
     if chain is not None and (not isinstance(chain, str) or chain.count(":") != 1):
-        _fail(path, "chain", f"expected BASE_LINK:TIP_LINK (URDF robots), got {chain!r}")
+        c.fail("chain", f"expected BASE_LINK:TIP_LINK (URDF robots), got {chain!r}")
     margin = doc.get("limit_margin", 0.0)
     if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin < 1e9:
-        _fail(path, "limit_margin", f"expected a number >= 0 (robot units), got {margin!r}")
+        c.fail("limit_margin", f"expected a number >= 0 (robot units), got {margin!r}")
     return RealStudySpec(name.strip(), desc, file("robot"), file("data"), mapping, tuple(measures),
                          init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path,
                          keep, chain, float(margin))
