@@ -13,7 +13,7 @@ see :mod:`optcal.model.layout`):
   identification problem: position rows ``pos(q, p) - y[0:3]`` and, for pose data, rotation
   rows ``vee(skew(R_meas^T R(q, p)))`` with ``R_meas = reshape(y[3:12], 3, 3)`` (column-major).
 
-Evaluation for ``M`` poses at once uses ``Function.map(M)`` (cached per ``M``) and returns
+Evaluation for ``M`` poses uses fixed-size block maps (:mod:`.blockmap`, any ``M``) and returns
 numpy arrays. No CasADi Function is built inside an evaluation.
 """
 from __future__ import annotations
@@ -25,6 +25,7 @@ import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_vector
 from ..model.robot import Robot
+from .blockmap import BlockCall
 from .transforms import sx_frame, sx_link
 
 MEASURES = ("position", "pose")
@@ -116,12 +117,16 @@ class RobotKinematics:
         self._maps: dict = {}
 
     # ---- mapping ------------------------------------------------------------------------
-    def _mapped(self, fun: ca.Function, m: int) -> ca.Function:
-        key = (fun.name(), m)
+    def _blockwise(self, fun: ca.Function):
+        """Block evaluator of ``fun`` over any number of poses (``p``, input 1, shared)."""
+        key = ("blocks", fun.name())
         if key not in self._maps:
-            # p (input 1) is shared by all poses, not repeated
-            self._maps[key] = fun.map(f"map{m}_{fun.name()}", "serial", m, [1], [])
+            self._maps[key] = BlockCall(fun, shared=(1,))
         return self._maps[key]
+
+    def _mapped(self, fun: ca.Function, m: int) -> ca.Function:
+        """``fun.map(m)`` (one pose count; for tests and benchmarks, not cached)."""
+        return fun.map(f"map{m}_{fun.name()}", "serial", m, [1], [])
 
     @staticmethod
     def call(fun: ca.Function, *args) -> list:
@@ -156,7 +161,7 @@ class RobotKinematics:
     def fk(self, Q, p) -> np.ndarray:
         """Tool poses ``T_base_tool``, ``(M, n_joints), (n_kin,) -> (M, 4, 4)``."""
         Q = self._columns(Q, self.n_q)
-        (out,) = self.call(self._mapped(self.fk_function, len(Q)), Q, p)
+        (out,) = self._blockwise(self.fk_function)(len(Q), Q, p)
         return out.reshape(len(Q), 4, 4).transpose(0, 2, 1)
 
     def positions(self, Q, p) -> np.ndarray:
@@ -166,13 +171,13 @@ class RobotKinematics:
     def pose_jacobian(self, Q, p) -> np.ndarray:
         """``J_pose`` for M poses, ``(M, 6, n_kin)`` (position base frame, rotation end frame)."""
         Q = self._columns(Q, self.n_q)
-        (out,) = self.call(self._mapped(self.jac_function, len(Q)), Q, p)
+        (out,) = self._blockwise(self.jac_function)(len(Q), Q, p)
         return out.reshape(len(Q), self.n_kin, 6).transpose(0, 2, 1)
 
     def position_jacobian(self, Q, p) -> np.ndarray:
         """Position rows of the Jacobian, ``(M, 3, n_kin)``."""
         Q = self._columns(Q, self.n_q)
-        (out,) = self.call(self._mapped(self.pos_jac_function, len(Q)), Q, p)
+        (out,) = self._blockwise(self.pos_jac_function)(len(Q), Q, p)
         return out.reshape(len(Q), self.n_kin, 3).transpose(0, 2, 1)
 
     def identification_jacobian(self, Q, layout: ParameterLayout, measure: str = "position",
@@ -214,10 +219,10 @@ class RobotKinematics:
         dr_dp : ndarray, shape ``(M, rows, n_kin)``
         """
         Q = self._columns(Q, self.n_q)
-        fun = self._mapped(self.residual_functions[measure], len(Q))
         rows = rows_per_pose(measure)
         width = 3 if measure == "position" else 12
-        r, J = self.call(fun, Q, p, np.asarray(Y, dtype=float).reshape(len(Q), width))
+        r, J = self._blockwise(self.residual_functions[measure])(len(Q), Q, p,
+                                                                 np.asarray(Y, dtype=float).reshape(len(Q), width))
         return r.reshape(len(Q), rows), J.reshape(len(Q), self.n_kin, rows).transpose(0, 2, 1)
 
 

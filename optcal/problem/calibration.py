@@ -27,8 +27,10 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
   default 1).
 * **objective** ``1/2 ||r||^2`` = ``1/2 ||r_data||^2 + 1/2 lam ||S_x x||^2``; with a robust loss
   :meth:`cost` is ``sum_i rho(||r_i||) + 1/2 lam ||S_x x||^2``.
-* **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'``, default) or
-  the numpy closed form (``backend='numpy'``, same values to round-off).
+* **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'`` VM,
+  ``'casadi-c'`` generated C) or the numpy closed form (``backend='numpy'``, same values to
+  round-off); ``'auto'`` (default) takes the fastest available. Evaluation runs in fixed-size
+  pose blocks; :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise (QR).
 * **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none);
 * **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an
   orthonormal basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without
@@ -52,7 +54,7 @@ import scipy.linalg
 
 from ..errors import ProblemError, where
 from ..kinematics import MEASURES, kinematics_for, rows_per_pose
-from .backends import BACKENDS, make_backend
+from .backends import BACKENDS, make_backend, resolve_backend
 from .formulation import Formulation
 from .robust import irls_weights, robust_cost
 
@@ -73,8 +75,9 @@ class CalibrationProblem:
     measure : {'position', 'pose'}
     formulation : Formulation or str, optional
         Default ``Formulation('reduced')``; a string is the kind with default options.
-    backend : {'casadi', 'numpy'}
-        Evaluation of the residual and Jacobian.
+    backend : {'auto', 'casadi', 'casadi-c', 'numpy'}
+        Evaluation of the residual and Jacobian (:mod:`optcal.problem.backends`); ``'auto'``
+        (default) is resolved once (generated C, else numpy) and kept as :attr:`backend_name`.
     rotation_scale : float, optional
         ``ell`` of the rotation rows (default ``L``), ignored with covariances.
     analysis : Identifiability, optional
@@ -87,7 +90,7 @@ class CalibrationProblem:
     """
 
     def __init__(self, layout, measurements, measure: str = "position", formulation=None, *,
-                 backend: str = "casadi", rotation_scale: float | None = None, analysis=None):
+                 backend: str = "auto", rotation_scale: float | None = None, analysis=None):
         if formulation is None:
             formulation = Formulation("reduced")
         elif isinstance(formulation, str):
@@ -96,7 +99,7 @@ class CalibrationProblem:
         self.measurements = measurements
         self.measure = measure
         self.formulation = formulation
-        self.backend_name = backend
+        self.backend_name = resolve_backend(backend) if backend in BACKENDS else backend
         self._analysis = analysis
         robot = layout.robot
         ms = measurements
@@ -136,7 +139,7 @@ class CalibrationProblem:
         self.nullspace = (scipy.linalg.null_space(self.constraint_matrix) if len(self.constraint_matrix)
                           else np.eye(self.n_x))
         self.regularization_scaling = self._scaling()
-        self._backend = make_backend(backend, layout, measure, np.asarray(ms.q), self.Y,
+        self._backend = make_backend(self.backend_name, layout, measure, np.asarray(ms.q), self.Y,
                                      self.kinematic_columns)
         self.n_data = m * rows
         self.lam_method = formulation.lambda_method
@@ -308,17 +311,39 @@ class CalibrationProblem:
         return self.formulation.kind
 
     # ---- evaluation ---------------------------------------------------------------------
-    def _whiten(self, r, J, robust_weights):
-        """Apply ``sqrt(rw_i) W_i`` to raw ``r (M, rows)`` and ``J (M, rows, n_x)`` (or None)."""
+    def _whiten(self, r, J, robust_weights, poses=slice(None)):
+        """Apply ``sqrt(rw_i) W_i`` to raw ``r (m, rows)`` and ``J (m, rows, n_x)`` (or None) of the
+        poses ``poses`` (default all; ``robust_weights`` is always ``(M,)``)."""
+        sw = None if robust_weights is None else np.sqrt(np.asarray(robust_weights, dtype=float)[poses])
         if self._W_diag is not None:
-            w = self._W_diag if robust_weights is None else (
-                self._W_diag * np.sqrt(np.asarray(robust_weights, dtype=float))[:, None])
+            w = self._W_diag[poses] if sw is None else self._W_diag[poses] * sw[:, None]
             r = (r * w).reshape(-1)
             return r if J is None else (r, (J * w[:, :, None]).reshape(-1, self.n_x))
-        W = self._W if robust_weights is None else (
-            self._W * np.sqrt(np.asarray(robust_weights, dtype=float))[:, None, None])
+        W = self._W[poses] if sw is None else self._W[poses] * sw[:, None, None]
         r = np.einsum("mij,mj->mi", W, r).reshape(-1)
         return r if J is None else (r, np.einsum("mij,mjk->mik", W, J).reshape(-1, self.n_x))
+
+    def data_blocks(self, x, robust_weights=None, jacobian: bool = True):
+        """Whitened data rows block by block (fixed-size pose blocks of the back end).
+
+        Yields
+        ------
+        start, stop : int
+            Poses of the block.
+        r : ndarray, shape ``((stop - start) * rows,)``
+        J : ndarray, shape ``((stop - start) * rows, n_x)``, or None without ``jacobian``
+        """
+        for a, b, r, J in self._backend.blocks(self.kinematic(x), jacobian):
+            out = self._whiten(r, J, robust_weights, slice(a, b))
+            yield (a, b, *out) if jacobian else (a, b, out, None)
+
+    def reduced_residual_and_jacobian(self, x, robust_weights=None):
+        """:meth:`residual_and_jacobian` compressed by a blockwise QR of the data rows,
+        ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``: same norm, same ``J^T J``, ``J^T r``
+        and least-squares steps, memory ``O(block)`` (:mod:`optcal.problem.reduction`)."""
+        from .reduction import compressed_residual_and_jacobian
+
+        return compressed_residual_and_jacobian(self, x, robust_weights)
 
     def raw_residual(self, x) -> np.ndarray:
         """Unweighted ``f(q_i, p) - y_i`` per pose, ``(M, rows)`` (length unit; radians for rotation rows)."""

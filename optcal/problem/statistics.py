@@ -111,7 +111,8 @@ def condition_number(problem, J_data) -> float:
 def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     """Gauss-Newton standard deviations on the identifiable subspace, file units.
 
-    ``Cov = sigma^2 (J_K^T J_K)^{-1}`` with ``J_K`` the data Jacobian ``(n_data, n_x)`` on the
+    ``Cov = sigma^2 (J_K^T J_K)^{-1}`` with ``J_K`` the data Jacobian ``(n_data, n_x)`` (or its
+    compressed ``[R; 0]`` with ``r_data`` compressed alike, :mod:`optcal.problem.reduction`) on the
     kept (identifiable) columns at ``x``, ``sigma^2 = ||r_data||^2 / (n_data - rank)``. These are
     the standard deviations of the identifiable combinations (kept names).
 
@@ -123,7 +124,7 @@ def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     an = problem.analysis
     JK = np.asarray(J_data)[:, problem.kept_variable_indices]
     cols = an.kept
-    dof = JK.shape[0] - len(cols)
+    dof = problem.n_data - len(cols)  # J_data may be the compressed [R; 0] (problem.reduction)
     if dof <= 0:
         return {}
     sigma2 = float(np.asarray(r_data) @ np.asarray(r_data)) / dof

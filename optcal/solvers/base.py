@@ -50,6 +50,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import SolverError
+from ..problem.reduction import compressed_data, compressed_rows
 from ..problem.statistics import (ResidualStats, combination_values, condition_number,
                                   position_error_mean, problem_residual_stats, residual_stats,
                                   standard_deviations)
@@ -305,9 +306,11 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
     dp = problem.to_full(x)
     layout = problem.layout
     if evaluated is not None and all_finite(*evaluated):
-        r, J = evaluated[0][:problem.n_data], evaluated[1][:problem.n_data]
+        # full rows, or the blockwise-QR compressed pair (optcal.problem.reduction)
+        n_d = problem.n_data if len(evaluated[0]) == problem.n_rows else compressed_rows(problem)
+        r, J = evaluated[0][:n_d], evaluated[1][:n_d]
     else:
-        r, J = problem.data_residual_and_jacobian(x)
+        r, J = compressed_data(problem, x)
     res = problem_residual_stats(problem, x)
     val = (residual_stats(layout, dp, validation, rotations=problem.measure == "pose"
                           and validation.rotations is not None) if validation is not None else None)
@@ -367,6 +370,12 @@ class ScaledSpace:
     def residual_and_jacobian(self, z, robust_weights=None):
         """``r (n_rows,)`` and ``J N (n_rows, n_z)``."""
         r, J = self.problem.residual_and_jacobian(self.x(z), robust_weights)
+        return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
+
+    def reduced_residual_and_jacobian(self, z, robust_weights=None):
+        """The blockwise-QR compressed ``r_c``, ``J_c N`` (:mod:`optcal.problem.reduction`): same
+        norm, normal equations and least-squares steps as :meth:`residual_and_jacobian`, a few rows."""
+        r, J = self.problem.reduced_residual_and_jacobian(self.x(z), robust_weights)
         return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
 
     def unscale_jacobian(self, Jz):

@@ -97,7 +97,7 @@ class GaussNewtonSolver(Solver):
         space = ScaledSpace(problem)
         z = space.z(self.start(problem, options))
         rw = problem.robust_weights(space.x(z)) if problem.formulation.is_robust else None
-        r, J = space.residual_and_jacobian(z, rw)
+        r, J = space.reduced_residual_and_jacobian(z, rw)
         r0_norm = float(np.linalg.norm(r))
         rank = 0
 
@@ -115,7 +115,7 @@ class GaussNewtonSolver(Solver):
             cost = 0.5 * float(r @ r)
             slope = float((J.T @ r) @ dz)  # directional derivative of the cost, <= 0
             alpha = 1.0
-            r_new, J_new = space.residual_and_jacobian(z + dz, rw)  # the full step is the usual case
+            r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)  # the full step is the usual case
             for _ in range(MAX_HALVINGS):
                 c_new = 0.5 * float(r_new @ r_new)
                 if np.isfinite(c_new) and c_new <= cost + ARMIJO_C * alpha * slope:
@@ -134,7 +134,7 @@ class GaussNewtonSolver(Solver):
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
-            r, J = (r_new, J_new) if J_new is not None else space.residual_and_jacobian(z, rw)
+            r, J = (r_new, J_new) if J_new is not None else space.reduced_residual_and_jacobian(z, rw)
             recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x),
                             float(np.linalg.norm(space.N @ step)))
             if small_step(step, z, options.tol):

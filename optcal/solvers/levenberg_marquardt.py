@@ -15,7 +15,9 @@ are moved by ``O(mu)`` only. Robust losses: IRLS weights refreshed after each ac
 
 Stops: ``CONVERGED`` when an accepted step satisfies ``||dz|| <= tol (||z|| + tol)`` or the
 gradient ``||J^T r||_inf <= tol * max(1, cost)``; ``DIVERGED`` on non-finite values or when
-``mu`` exceeds ``1e30`` without an acceptable step; ``MAX_ITERATIONS`` otherwise (one iteration
+``mu`` exceeds ``1e30`` without an acceptable step (a small rejected step whose predicted and
+actual changes are both below the cost's round-off, ``8 eps cost``, ends as ``CONVERGED``: the
+round-off floor); ``MAX_ITERATIONS`` otherwise (one iteration
 = one linear solve).
 """
 from __future__ import annotations
@@ -25,6 +27,7 @@ import numpy as np
 from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step
 
 MU_MAX = 1e30
+ROUNDOFF = 8 * np.finfo(float).eps  # a predicted decrease below this times the cost is unverifiable
 MU0 = 1e-6  # relative initial damping; measured: 1e-3 and 1e-9 need more iterations
 
 
@@ -48,7 +51,7 @@ class LevenbergMarquardtSolver(Solver):
         z = space.z(self.start(problem, options))
         robust = problem.formulation.is_robust
         rw = problem.robust_weights(space.x(z)) if robust else None
-        r, J = space.residual_and_jacobian(z, rw)
+        r, J = space.reduced_residual_and_jacobian(z, rw)
         if not all_finite(r, J):
             return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian at the start", 0)
         mu = float(options.extra.get("mu0", MU0)) * max(float(np.max(np.sum(J * J, axis=0))), 1e-300)
@@ -62,7 +65,7 @@ class LevenbergMarquardtSolver(Solver):
                                 {"mu": mu, "accepted": accepted})
             dz = damped_step(J, r, mu)
             predicted = -(float(g @ dz) + 0.5 * float(np.sum((J @ dz) ** 2)))
-            r_new, J_new = space.residual_and_jacobian(z + dz, rw)
+            r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)
             c_new = 0.5 * float(r_new @ r_new) if all_finite(r_new) else np.inf
             rho = (cost - c_new) / predicted if predicted > 0 else -1.0
             if np.isfinite(c_new) and all_finite(J_new) and rho > 0:
@@ -73,7 +76,7 @@ class LevenbergMarquardtSolver(Solver):
                 nu = 2.0
                 if robust:
                     rw = problem.robust_weights(x)
-                    r_new, J_new = space.residual_and_jacobian(z, rw)
+                    r_new, J_new = space.reduced_residual_and_jacobian(z, rw)
                 r, J, cost = r_new, J_new, 0.5 * float(r_new @ r_new)
                 recorder.record(x, iteration_cost(problem, x, r) if not robust else problem.cost(x),
                                 float(np.linalg.norm(space.N @ dz)))
@@ -81,7 +84,9 @@ class LevenbergMarquardtSolver(Solver):
                     return Solution(x, Status.CONVERGED, "relative step below tolerance", it,
                                     {"mu": mu, "accepted": accepted})
             else:
-                if predicted <= 0 and small_step(dz, z, np.sqrt(options.tol)):
+                floor = ROUNDOFF * cost  # changes below the cost's round-off cannot be verified
+                unverifiable = predicted <= floor and abs(cost - c_new) <= floor  # (c_new inf: False)
+                if (predicted <= 0 or unverifiable) and small_step(dz, z, np.sqrt(options.tol)):
                     return Solution(space.x(z), Status.CONVERGED, "no predicted decrease (round-off floor)",
                                     it, {"mu": mu, "accepted": accepted})
                 mu *= nu

@@ -34,6 +34,10 @@ class PoisonedProblem:
         r, J = self._p.residual_and_jacobian(x, robust_weights)
         return (np.full_like(r, np.nan), J) if self._bad(x) else (r, J)
 
+    def reduced_residual_and_jacobian(self, x, robust_weights=None):  # gauss-newton, levenberg-marquardt
+        r, J = self._p.reduced_residual_and_jacobian(x, robust_weights)
+        return (np.full_like(r, np.nan), J) if self._bad(x) else (r, J)
+
     def cost(self, x):
         return float("nan") if self._bad(x) else self._p.cost(x)
 

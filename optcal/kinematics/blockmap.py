@@ -1,0 +1,181 @@
+"""Evaluation of per-pose CasADi Functions over any number of poses in fixed-size blocks.
+
+A ``Function.map(M)`` built for every new pose count ``M`` costs time and memory proportional to
+``M`` (about 5 s and 1.6 GB at 600,000 poses). Here a per-pose Function is mapped once per
+*block size* (:data:`BLOCK_SIZES`), and ``M`` poses are covered by full blocks of the largest size
+and a tail of blocks of the smallest (the last one padded by repeating a pose; padded outputs are
+discarded), so one or two maps serve every pose count. Maps are cached in a bounded LRU cache
+(:data:`CACHE_SIZE` entries); with the ``'c'`` engine each map is generated C code compiled once
+and cached on disk (:func:`optcal.kinematics.codegen.compiled`).
+
+The engine (``'c'`` generated C, ``'vm'`` CasADi's virtual machine) is chosen once per process by
+:func:`default_engine`: ``'c'`` when a C compiler is found and a test compile works, else ``'vm'``;
+``$OPTCAL_ENGINE`` (``c`` or ``vm``) overrides the choice.
+
+Inputs and outputs are flat numpy arrays in CasADi's column-major layout: a mapped input of ``k``
+values per pose is the C-order ravel of an ``(M, k)`` array, and output ``i`` holds
+``nnz_out(i)`` values per pose, pose after pose. Each block's inputs are copied into, and its outputs read from, numpy buffers
+bound to CasADi FunctionBuffers (no DM conversion).
+"""
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict
+
+import numpy as np
+
+BLOCK_SIZES = (64, 1024)
+"""Block sizes in poses: full blocks of the largest, then the tail in blocks of the smallest."""
+CACHE_SIZE = 32
+"""Mapped Functions kept (per process); the least recently used is dropped beyond it."""
+ENGINES = ("c", "vm")
+
+_cache: OrderedDict = OrderedDict()
+_lock = threading.Lock()
+_engine: list = []
+
+
+def plan(m: int, sizes=BLOCK_SIZES) -> list[tuple[int, int, int]]:
+    """Blocks covering ``m`` poses: ``[(start, stop, block_size), ...]`` with ``stop - start <=
+    block_size`` (only the last block may be short; it is padded when evaluated)."""
+    small, large = min(sizes), max(sizes)
+    out, a = [], 0
+    while m - a >= large:
+        out.append((a, a + large, large))
+        a += large
+    while a < m:
+        out.append((a, min(a + small, m), small))
+        a += small
+    return out
+
+
+def default_engine() -> str:
+    """The engine of this process (``'c'`` or ``'vm'``, see the module docstring), decided once."""
+    if not _engine:
+        choice = os.environ.get("OPTCAL_ENGINE", "").strip().lower()
+        if choice not in ENGINES:
+            choice = "c" if _compiler_works() else "vm"
+        _engine.append(choice)
+    return _engine[0]
+
+
+def _compiler_works() -> bool:
+    import casadi as ca
+
+    from .codegen import compiled, compiler
+
+    if compiler() is None:
+        return False
+    x = ca.SX.sym("x")
+    try:
+        probe = compiled(ca.Function("optcal_probe", [x], [2 * x]))
+        return float(probe(1.5)) == 3.0
+    except Exception:  # any failure to build or load: use the VM
+        return False
+
+
+def mapped(fun, block: int, shared: tuple, engine: str):
+    """``fun.map(block)`` with the inputs ``shared`` not repeated, cached (bounded LRU).
+
+    With ``engine='c'`` the map is compiled (falls back to the VM map when compiling fails).
+    """
+    key = (fun, int(block), tuple(shared), engine)
+    with _lock:
+        hit = _cache.get(key)
+        if hit is not None:
+            _cache.move_to_end(key)
+            return hit
+    out = fun.map(f"{fun.name()}_blk{block}", "serial", int(block), list(shared), [])
+    if engine == "c":
+        from ..errors import SolverError
+        from .codegen import compiled
+
+        try:
+            out = compiled(out)
+        except SolverError:
+            pass
+    with _lock:
+        _cache[key] = out
+        while len(_cache) > CACHE_SIZE:
+            _cache.popitem(last=False)
+    return out
+
+
+def cache_size() -> int:
+    """Number of mapped Functions currently cached."""
+    return len(_cache)
+
+
+class BlockCall:
+    """Evaluate a per-pose Function over ``M`` poses in blocks (see the module docstring).
+
+    Parameters
+    ----------
+    fun : casadi.Function
+        Per-pose Function.
+    shared : tuple of int
+        Inputs common to every pose (e.g. the parameter vector); the others are per pose.
+    engine : {'c', 'vm'}, optional
+        Default :func:`default_engine`.
+    outputs : sequence of int, optional
+        Outputs to compute (default all); the others are not written.
+    """
+
+    def __init__(self, fun, shared=(1,), engine: str | None = None, outputs=None):
+        self.fun = fun
+        self.shared = tuple(shared)
+        self.engine = default_engine() if engine is None else engine
+        self.outputs = tuple(range(fun.n_out())) if outputs is None else tuple(outputs)
+        self.nnz_in = [fun.nnz_in(i) for i in range(fun.n_in())]
+        self.nnz_out = [fun.nnz_out(i) for i in range(fun.n_out())]
+
+    def blocks(self, m: int, args, sizes=BLOCK_SIZES):
+        """Yield ``(start, stop, outs)`` per block, ``outs[i]`` the flat values of output
+        ``self.outputs[i]`` for poses ``start:stop`` (views valid until the next block)."""
+        args = [np.ascontiguousarray(a, dtype=float).ravel() for a in args]
+        for i, a in enumerate(args):
+            want = self.nnz_in[i] * (1 if i in self.shared else m)
+            if a.size != want:
+                raise ValueError(f"{self.fun.name()}: input {i} has {a.size} values, expected {want}")
+        buffers: dict = {}
+        for start, stop, block in plan(m, sizes):
+            if block not in buffers:
+                buffers[block] = self._buffers(block, args)
+            buf, run, ins, outs = buffers[block]
+            n = stop - start
+            for i, a in enumerate(args):
+                if i in self.shared:
+                    continue
+                k = self.nnz_in[i]
+                ins[i][: n * k] = a[start * k: stop * k]
+                if n < block:  # pad with the last pose (finite, discarded)
+                    ins[i][n * k:] = np.tile(a[(stop - 1) * k: stop * k], block - n)
+            run()
+            if buf.ret() != 0:
+                raise FloatingPointError(f"evaluation of {self.fun.name()} failed")
+            yield start, stop, [outs[j][: n * self.nnz_out[o]] for j, o in enumerate(self.outputs)]
+
+    def _buffers(self, block, args):
+        fun = mapped(self.fun, block, self.shared, self.engine)
+        buf, run = fun.buffer()
+        ins = {}
+        for i, a in enumerate(args):
+            if i in self.shared:
+                ins[i] = a
+            else:
+                ins[i] = np.empty(self.nnz_in[i] * block)
+            buf.set_arg(i, memoryview(ins[i]))
+        outs = [np.empty(self.nnz_out[o] * block) for o in self.outputs]
+        for j, o in enumerate(self.outputs):
+            buf.set_res(o, memoryview(outs[j]))
+        return buf, run, ins, outs
+
+    def __call__(self, m: int, *args) -> list[np.ndarray]:
+        """Flat outputs for all ``m`` poses (``nnz_out * m`` values each)."""
+        full = [np.empty(self.nnz_out[o] * m) for o in self.outputs]
+        for start, stop, outs in self.blocks(m, args):
+            for j, o in enumerate(self.outputs):
+                k = self.nnz_out[o]
+                full[j][start * k: stop * k] = outs[j]
+        return full
