@@ -282,10 +282,7 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
             notes.append(f"joint {i + 1} does not move in the poses: the rank is that of a robot "
                          f"with joint {i + 1} locked")
 
-    J = kinematics_for(layout).identification_jacobian(Q, layout, measure)
-    Js = scaled_jacobian(J, layout, measure)
-    if not np.all(np.isfinite(Js)):
-        raise ProblemError(f"{_where(robot)}: the identification Jacobian is not finite")
+    Js = scaled_jacobian_factor(layout, measure, Q)
 
     s = np.linalg.svd(Js, compute_uv=False)
     s_max = float(s[0]) if s.size else 0.0
@@ -322,6 +319,45 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
         gap=gap, condition_number=cond, combination=combination, null_space=null_space,
         reduced_layout=layout.subset(kept), n_poses=len(Q), qr_rank=qr_rank, zero_columns=zero_columns,
         notes=tuple(notes))
+
+
+FACTOR_ROWS = 20000
+"""Above this many Jacobian rows the analysis works on the ``(n, n)`` triangular factor."""
+FACTOR_CHUNK = 16384
+"""Poses per block when the factor is accumulated."""
+
+
+def scaled_jacobian_factor(layout: ParameterLayout, measure: str, Q) -> np.ndarray:
+    """The scaled identification Jacobian ``Js`` ``(M * rows, n)`` of the poses ``Q``, or, above
+    :data:`FACTOR_ROWS` rows, its triangular factor ``R`` ``(n, n)`` (``Js = Q R``) accumulated
+    over blocks of :data:`FACTOR_CHUNK` poses (:class:`optcal.blockqr.BlockQR`).
+
+    Everything :func:`identifiability` computes from ``Js`` (singular values, column norms,
+    pivoted QR, greedy basis, least-squares combinations) depends only on ``Js^T Js = R^T R``, so
+    the answers are the same (to round-off) while time stays linear and memory ``O(block)``.
+
+    Raises
+    ------
+    ProblemError
+        A non-finite Jacobian.
+    """
+    from ..blockqr import BlockQR
+
+    kin = kinematics_for(layout)
+    rows = rows_per_pose(measure)
+
+    def block(Qb):
+        Js = scaled_jacobian(kin.identification_jacobian(Qb, layout, measure), layout, measure)
+        if not np.all(np.isfinite(Js)):
+            raise ProblemError(f"{_where(layout.robot)}: the identification Jacobian is not finite")
+        return Js
+
+    if len(Q) * rows <= FACTOR_ROWS:
+        return block(Q)
+    acc = BlockQR(layout.n)
+    for a in range(0, len(Q), FACTOR_CHUNK):
+        acc.add(block(Q[a:a + FACTOR_CHUNK]))
+    return acc.R
 
 
 def select_basis(Js: np.ndarray, layout: ParameterLayout, tol: float, rank: int, prefer=None):
