@@ -37,6 +37,7 @@ from ..errors import DataError, OptcalError, where
 from ..io_atomic import write_text_atomic
 from ..io_read import read_csv_rows
 from ..kinematics.transforms import rpy_to_matrix
+from .csv_fast import read_numeric_table
 from .measurements import MeasurementSet
 
 KIND = "measurement file"
@@ -231,7 +232,8 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
     DataError
         See the module docstring.
     """
-    header, rows = _read_rows(path)
+    table = read_numeric_table(path, KIND)  # vectorized common case; None: validate row by row
+    header, rows = table if table is not None else _read_rows(path)
     if mapping is None:
         mapping = spec_mapping(robot, header, str(path))
     if len(mapping.joints) != robot.n_joints:
@@ -241,7 +243,8 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
         if c not in header:
             raise DataError(f"{where(KIND, path, field=c)}: missing column named by the "
                             f"{MAPPING_KIND} '{mapping.source}' (header: {', '.join(header)})")
-    vals = _parse(rows, header, path, list(mapping.columns()))
+    names = list(mapping.columns())
+    vals = rows[:, [header.index(c) for c in names]] if table is not None else _parse(rows, header, path, names)
     n = robot.n_joints
     length = LENGTH_UNITS[mapping.length_unit] / robot.meters_per_length_unit  # robot units per file unit
     q = vals[:, :n].copy()
