@@ -1,19 +1,47 @@
 """optcal: robot kinematic calibration as an optimization model.
 
-Public API (re-exports). See README.md for the command line.
+Public API (re-exports, imported on first use so that ``import optcal`` and the command line
+start fast). See README.md for the command line.
 """
 __version__ = "0.1.0"
 
-from .analysis.numeric import identifiability
-from .analysis.redundancy import analyze
-from .data import MeasurementSet, read_measurements_csv
-from .errors import DataError, ModelError, OptcalError, OptcalWarning, ProblemError, SolverError
-from .kinematics import RobotKinematics, kinematics_for
-from .model import Frame, Joint, ParameterLayout, Robot, load_robot, save_robot
-from .problem import CalibrationProblem, Formulation
-from .solvers import get_solver
+_EXPORTS = {
+    "identifiability": "optcal.analysis.numeric",
+    "analyze": "optcal.analysis.redundancy",
+    "MeasurementSet": "optcal.data",
+    "read_measurements_csv": "optcal.data",
+    "DataError": "optcal.errors",
+    "ModelError": "optcal.errors",
+    "OptcalError": "optcal.errors",
+    "OptcalWarning": "optcal.errors",
+    "ProblemError": "optcal.errors",
+    "SolverError": "optcal.errors",
+    "RobotKinematics": "optcal.kinematics",
+    "kinematics_for": "optcal.kinematics",
+    "Frame": "optcal.model",
+    "Joint": "optcal.model",
+    "ParameterLayout": "optcal.model",
+    "Robot": "optcal.model",
+    "load_robot": "optcal.model",
+    "save_robot": "optcal.model",
+    "CalibrationProblem": "optcal.problem",
+    "Formulation": "optcal.problem",
+    "get_solver": "optcal.solvers",
+}
 
-__all__ = ["CalibrationProblem", "DataError", "Formulation", "Frame", "Joint", "MeasurementSet",
-           "ModelError", "OptcalError", "OptcalWarning", "ParameterLayout", "ProblemError", "Robot",
-           "RobotKinematics", "SolverError", "__version__", "analyze", "get_solver", "identifiability",
-           "kinematics_for", "load_robot", "read_measurements_csv", "save_robot"]
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'optcal' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

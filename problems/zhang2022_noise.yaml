@@ -52,7 +52,7 @@ grid:
   - {formulation: reduced, solver: [paper, gauss-newton]}   # levenberg-marquardt and the rest: zhang2022_solvers.yaml
 iterations: 10
 tolerance: 1.0e-6   # relative step; 1e-9 changes the errors by < 1e-9 mm and costs ~1.5 more iterations
-backend: casadi   # measured faster than numpy here (benchmarks/bench_study.py)
+backend: auto   # generated C when a compiler works, else numpy (chosen once, reported in results.json)
 trials: 20
 seed: 2022
 reference:   # the paper's figures (section V.C), robot length unit

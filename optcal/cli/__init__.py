@@ -3,17 +3,20 @@
 Each command lives in its own module with ``HELP``, ``add_arguments(parser)`` and
 ``run(args) -> int``. Bad input (:class:`~optcal.errors.OptcalError`) exits with status 2
 and one line on stderr; internal faults exit 1 (set ``OPTCAL_DEBUG=1`` for the traceback).
+
+Only the module of the command being run is imported (``optcal --help`` reads the commands' help
+texts from their sources), so start-up costs what the command needs. ``--threads N`` (default
+``$OPTCAL_THREADS``, else 1) limits BLAS/OpenMP threads per process (:mod:`optcal.threads`).
 """
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import os
 import sys
 import warnings
-
-from ..errors import OptcalError, OptcalWarning
-from ..io_atomic import check_output_file
 
 COMMANDS = {
     "info": "optcal.cli.info",
@@ -30,6 +33,28 @@ def _load_commands():
     return {name: importlib.import_module(modname) for name, modname in COMMANDS.items()}
 
 
+def _help_text(modname: str) -> str:
+    """A command module's ``HELP`` string, read from its source (the module is not imported, so
+    ``optcal --help`` loads neither numpy nor CasADi)."""
+    spec = importlib.util.find_spec(modname)
+    tree = ast.parse(open(spec.origin, encoding="utf-8").read())
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "HELP" for t in node.targets):
+            return ast.literal_eval(node.value)
+    return ""
+
+
+def _command_in(argv) -> str | None:
+    """The command named in ``argv`` (the first word that is not an option or its value)."""
+    it = iter(argv)
+    for word in it:
+        if word == "--threads":
+            next(it, None)
+        elif not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
 class _OneLineParser(argparse.ArgumentParser):
     """argparse with one-line errors (SPEC section 4): no usage block, exit status 2."""
 
@@ -38,33 +63,53 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser(mods=None) -> argparse.ArgumentParser:
+    """The argument parser. ``mods`` maps command names to their imported modules (default: all);
+    the other commands are listed with their help text only."""
     from .. import __version__
 
     mods = _load_commands() if mods is None else mods
     parser = _OneLineParser(prog="optcal", description="Robot kinematic calibration as an optimization model.")
     parser.add_argument("--version", action="version", version=f"optcal {__version__}")
+    parser.add_argument("--threads", default=None, metavar="N",
+                        help="BLAS/OpenMP threads per process (default: $OPTCAL_THREADS, else 1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
     sub.required = True
-    for name, mod in mods.items():
-        p = sub.add_parser(name, help=mod.HELP, description=mod.HELP)
-        mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+    for name, modname in COMMANDS.items():
+        mod = mods.get(name)
+        text = mod.HELP if mod is not None else _help_text(modname)
+        p = sub.add_parser(name, help=text, description=text)
+        if mod is not None:
+            mod.add_arguments(p)
+            p.set_defaults(_run=mod.run)
     return parser
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
+    from ..errors import OptcalWarning
+
     prefix = "warning: " if issubclass(category, OptcalWarning) else f"warning ({category.__name__}): "
     print(prefix + str(message).splitlines()[0], file=sys.stderr)
 
 
 def main(argv=None) -> int:
     """Entry point of the ``optcal`` console script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    name = _command_in(argv)
+    parser = build_parser({name: importlib.import_module(COMMANDS[name])} if name else {})
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
+    from ..errors import OptcalError
+    from ..threads import limit_threads, parse_threads
+
+    try:
+        limit_threads(None if args.threads is None else parse_threads(args.threads, "--threads"))
+    except ValueError as exc:
+        parser.error(str(exc))
     try:
         output = getattr(args, "output", None)
         if output is not None and args.command != "run":  # run's -o is a folder
+            from ..io_atomic import check_output_file
+
             check_output_file(output)  # fail before any work, not after a solve
         return int(args._run(args) or 0)
     except OptcalError as exc:

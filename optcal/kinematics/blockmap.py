@@ -15,13 +15,15 @@ The engine (``'c'`` generated C, ``'vm'`` CasADi's virtual machine) is chosen on
 Inputs and outputs are flat numpy arrays in CasADi's column-major layout: a mapped input of ``k``
 values per pose is the C-order ravel of an ``(M, k)`` array, and output ``i`` holds
 ``nnz_out(i)`` values per pose, pose after pose. Each block's inputs are copied into, and its outputs read from, numpy buffers
-bound to CasADi FunctionBuffers (no DM conversion).
+bound to CasADi FunctionBuffers (no DM conversion); bound buffers are kept per thread and reused
+by later calls (a call in progress holds its own, so nested or concurrent calls never share).
 """
 from __future__ import annotations
 
 import os
 import threading
 from collections import OrderedDict
+from functools import lru_cache
 
 import numpy as np
 
@@ -102,6 +104,12 @@ def mapped(fun, block: int, shared: tuple, engine: str):
     return out
 
 
+@lru_cache(maxsize=CACHE_SIZE)
+def block_call(fun, shared=(1,), engine: str | None = None, outputs=None) -> "BlockCall":
+    """A shared :class:`BlockCall` (its idle buffers are reused by every caller of ``fun``)."""
+    return BlockCall(fun, shared, engine, outputs)
+
+
 def cache_size() -> int:
     """Number of mapped Functions currently cached."""
     return len(_cache)
@@ -129,6 +137,7 @@ class BlockCall:
         self.outputs = tuple(range(fun.n_out())) if outputs is None else tuple(outputs)
         self.nnz_in = [fun.nnz_in(i) for i in range(fun.n_in())]
         self.nnz_out = [fun.nnz_out(i) for i in range(fun.n_out())]
+        self._local = threading.local()  # idle bound buffers per thread, reused across calls
 
     def blocks(self, m: int, args, sizes=BLOCK_SIZES):
         """Yield ``(start, stop, outs)`` per block, ``outs[i]`` the flat values of output
@@ -138,34 +147,51 @@ class BlockCall:
             want = self.nnz_in[i] * (1 if i in self.shared else m)
             if a.size != want:
                 raise ValueError(f"{self.fun.name()}: input {i} has {a.size} values, expected {want}")
-        buffers: dict = {}
-        for start, stop, block in plan(m, sizes):
-            if block not in buffers:
-                buffers[block] = self._buffers(block, args)
-            buf, run, ins, outs = buffers[block]
-            n = stop - start
-            for i, a in enumerate(args):
-                if i in self.shared:
-                    continue
-                k = self.nnz_in[i]
-                ins[i][: n * k] = a[start * k: stop * k]
-                if n < block:  # pad with the last pose (finite, discarded)
-                    ins[i][n * k:] = np.tile(a[(stop - 1) * k: stop * k], block - n)
-            run()
-            if buf.ret() != 0:
-                raise FloatingPointError(f"evaluation of {self.fun.name()} failed")
-            yield start, stop, [outs[j][: n * self.nnz_out[o]] for j, o in enumerate(self.outputs)]
+        held = []
+        try:
+            for start, stop, block in plan(m, sizes):
+                bound = self._take(block, held)
+                buf, run, ins, outs = bound
+                n = stop - start
+                for i, a in enumerate(args):
+                    k = self.nnz_in[i]
+                    if i in self.shared:
+                        ins[i][:] = a
+                        continue
+                    ins[i][: n * k] = a[start * k: stop * k]
+                    if n < block:  # pad with the last pose (finite, discarded)
+                        ins[i][n * k:].reshape(block - n, k)[:] = a[(stop - 1) * k: stop * k]
+                run()
+                if buf.ret() != 0:
+                    raise FloatingPointError(f"evaluation of {self.fun.name()} failed")
+                yield start, stop, [outs[j][: n * self.nnz_out[o]] for j, o in enumerate(self.outputs)]
+        finally:
+            self._give_back(held)
 
-    def _buffers(self, block, args):
+    def _take(self, block, held):
+        """Bound buffers for ``block`` poses: this thread's idle set, else a new one."""
+        for b in held:
+            if b[0] == block:
+                return b[1]
+        pool = getattr(self._local, "pool", None)
+        if pool is None:
+            pool = self._local.pool = {}
+        free = pool.setdefault(block, [])
+        bound = free.pop() if free else self._buffers(block)
+        held.append((block, bound))
+        return bound
+
+    def _give_back(self, held):
+        pool = self._local.pool
+        for block, bound in held:
+            pool[block].append(bound)
+
+    def _buffers(self, block):
         fun = mapped(self.fun, block, self.shared, self.engine)
         buf, run = fun.buffer()
-        ins = {}
-        for i, a in enumerate(args):
-            if i in self.shared:
-                ins[i] = a
-            else:
-                ins[i] = np.empty(self.nnz_in[i] * block)
-            buf.set_arg(i, memoryview(ins[i]))
+        ins = {i: np.empty(self.nnz_in[i] * (1 if i in self.shared else block)) for i in range(len(self.nnz_in))}
+        for i, a in ins.items():
+            buf.set_arg(i, memoryview(a))
         outs = [np.empty(self.nnz_out[o] * block) for o in self.outputs]
         for j, o in enumerate(self.outputs):
             buf.set_res(o, memoryview(outs[j]))

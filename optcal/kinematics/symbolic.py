@@ -25,7 +25,7 @@ import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_vector
 from ..model.robot import Robot
-from .blockmap import BlockCall
+from .blockmap import block_call
 from .transforms import sx_frame, sx_link
 
 MEASURES = ("position", "pose")
@@ -119,10 +119,7 @@ class RobotKinematics:
     # ---- mapping ------------------------------------------------------------------------
     def _blockwise(self, fun: ca.Function):
         """Block evaluator of ``fun`` over any number of poses (``p``, input 1, shared)."""
-        key = ("blocks", fun.name())
-        if key not in self._maps:
-            self._maps[key] = BlockCall(fun, shared=(1,))
-        return self._maps[key]
+        return block_call(fun, shared=(1,))
 
     def _mapped(self, fun: ca.Function, m: int) -> ca.Function:
         """``fun.map(m)`` (one pose count; for tests and benchmarks, not cached)."""

@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from ..kinematics import kinematics_for
-from ..kinematics.blockmap import BlockCall, default_engine
+from ..kinematics.blockmap import block_call, default_engine
 from ..kinematics.vectorized import fk_and_jacobian
 from ..model.layout import kinematic_vector
 
@@ -109,8 +109,8 @@ class CasadiBackend:
         self._q = np.ascontiguousarray(Q, dtype=float)
         self._y = np.ascontiguousarray(Y, dtype=float)
         engine = "c" if compile_c else "vm"
-        self._call_rj = BlockCall(pose_residual_function(*key), shared=(0,), engine=engine)
-        self._call_r = BlockCall(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)
+        self._call_rj = block_call(pose_residual_function(*key), shared=(0,), engine=engine)
+        self._call_r = block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)
 
     def _x(self, p):
         return np.asarray(p, dtype=float)[self._x_columns] - self._p0

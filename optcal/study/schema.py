@@ -25,7 +25,7 @@ from ..errors import DataError, ModelError, ProblemError, where
 from ..model import ParameterLayout, load_robot
 from ..model.layout import is_angle, split_name
 from ..model.robot_file import safe_load_yaml
-from ..problem.backends import BACKENDS
+from ..problem.backends import BACKENDS, resolve_backend
 from ..problem.formulation import KINDS as FORMULATIONS
 from ..problem.formulation import LAMBDA_METHODS as LAMBDA_WORDS
 from ..problem.formulation import LOSSES
@@ -213,7 +213,8 @@ class StudySpec:
     iterations : int
     tolerance : float or None
     trials, seed : int
-    backend : {'casadi', 'numpy'}
+    backend : {'casadi', 'casadi-c', 'numpy'}
+        Resolved evaluation back end ('auto' in the file is resolved once, at parsing).
     cases : tuple of Case
         Sweep points (one ``'base'`` case without a sweep).
     sweep_key : {'noise_scale', 'calibration_poses'} or None
@@ -771,7 +772,7 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
                  if doc.get("tolerance") is not None else None)
     trials = ctx.integer(doc.get("trials", 1), "trials", lo=1, hi=10_000_000)
     seed = ctx.integer(doc.get("seed", 0), "seed", lo=0)
-    backend = ctx.choice(doc.get("backend", "casadi"), "backend", BACKENDS)
+    backend = resolve_backend(ctx.choice(doc.get("backend", "auto"), "backend", BACKENDS))  # once, in the parent
     sweep_key, cases = _sweep(ctx, doc.get("sweep"))
     if sweep_key == "calibration_poses" and measured is not None:
         ctx.fail("sweep.calibration_poses", "not available with measured data")

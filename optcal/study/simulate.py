@@ -30,7 +30,7 @@ import numpy as np
 from ..data import MeasurementSet
 from ..errors import ProblemError
 from ..kinematics.sampling import uniform_poses
-from ..kinematics.vectorized import fk
+from ..kinematics import kinematics_for
 from .schema import STREAMS, PoseSource, StudySpec
 
 
@@ -117,7 +117,7 @@ def measure_robot(spec: StudySpec, p_true, Q, *, joint_noise=None, position_nois
     """
     Q = np.asarray(Q, dtype=float)
     Q_act = Q if joint_noise is None else Q + joint_noise.sample(rng_joint, Q.shape)
-    T = fk(spec.robot, Q_act, p_true)
+    T = _fk(spec, Q_act, p_true)
     pos = T[:, :3, 3].copy()
     if position_noise is not None:
         pos += position_noise.sample(rng_meas, pos.shape)
@@ -172,4 +172,10 @@ def _split_trial(spec: StudySpec, trial: int) -> TrialData:
 
 def position_errors(spec: StudySpec, p, validation: MeasurementSet) -> np.ndarray:
     """Position error vectors ``f(Q_val, p) - y_val`` ``(V, 3)`` of the model ``p`` ``(n_kin,)``."""
-    return fk(spec.robot, validation.q, p)[:, :3, 3] - validation.positions
+    return _fk(spec, validation.q, p)[:, :3, 3] - validation.positions
+
+
+def _fk(spec: StudySpec, Q, p) -> np.ndarray:
+    """Tool poses ``(M, 4, 4)`` of the kinematic vector ``p`` (base and tool frames from ``p``),
+    by the compiled CasADi kinematics (:func:`optcal.kinematics.kinematics_for`)."""
+    return kinematics_for(spec.robot, base=True, tool=True).fk(Q, p)
