@@ -3,7 +3,9 @@
 
 Writes ``OUTDIR/results.json`` (bit-identical across runs and worker counts),
 ``OUTDIR/timings.json``, ``OUTDIR/report.md`` and ``OUTDIR/figures/*.png``; finished trials are
-journaled under ``OUTDIR/journal/`` so Ctrl-C keeps them and ``--resume`` continues. Problem
+journaled under ``OUTDIR/journal/`` so Ctrl-C keeps them and ``--resume`` continues. Exit status:
+0 done, 2 bad input or options (``--workers 0``, ``--dask garbage``), 130 interrupted,
+1 when a Dask cluster lost every worker or its scheduler (finished trials kept; ``--resume``). Problem
 files with ``kind: real_data`` are run by :func:`optcal.study.realdata.run_real_study`.
 """
 from __future__ import annotations
@@ -14,23 +16,52 @@ from pathlib import Path
 from ..errors import ProblemError
 from .common import format_table, print_json
 
+CLUSTER_LOST = 1
+"""Exit status when the Dask cluster lost every worker (or its scheduler) mid-run."""
 HELP = "run a study file from problems/: simulate, identify, report (results.json, report.md, figures)"
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("problem", help="problem (study) file (YAML)")
     parser.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
-    parser.add_argument("--workers", type=int, default=None, metavar="N",
+    parser.add_argument("--workers", type=_workers, default=None, metavar="N",
                         help="local worker processes (default: os.cpu_count(), capped by the number "
                              "of trials; 1 runs in this process)")
-    parser.add_argument("--dask", default=None, metavar="ADDR",
-                        help="run on a Dask cluster: scheduler address, or 'local' for a LocalCluster "
-                             "(with --workers workers)")
+    parser.add_argument("--dask", type=_dask_address, default=None, metavar="ADDR",
+                        help="run on a Dask cluster: scheduler address (tcp://HOST:PORT), or 'local' for "
+                             "a LocalCluster (with --workers workers); a run that loses every worker "
+                             "ends with exit status 1, its finished trials journaled (--resume continues)")
     parser.add_argument("--trials", type=int, default=None, metavar="K", help="override the file's trials")
     parser.add_argument("--resume", action="store_true",
                         help="keep the finished trials journaled in OUTDIR and run the missing ones")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _workers(text) -> int:
+    """argparse type of ``--workers`` (a usage error, exit 2, for anything but 1..MAX_WORKERS)."""
+    import argparse
+
+    from ..study.executors import check_workers
+
+    try:
+        return check_workers(int(text))
+    except (ValueError, ProblemError):
+        from ..study.executors import MAX_WORKERS
+
+        raise argparse.ArgumentTypeError(f"expected an integer between 1 and {MAX_WORKERS}, got {text!r}") from None
+
+
+def _dask_address(text) -> str:
+    """argparse type of ``--dask`` (usage error for anything but 'local' or HOST:PORT)."""
+    import argparse
+
+    from ..study.dask_executor import check_address
+
+    try:
+        return check_address(text)
+    except ProblemError as exc:
+        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
 def _outdir(path) -> Path:
@@ -80,12 +111,20 @@ def _interruptible(executor, work):
     """``work()``, or None after Ctrl-C (finished trials stay in the journal); closes ``executor``."""
     from ..study import StudyInterrupted
 
+    from ..study.dask_executor import ClusterLost
+
     try:
         return work()
     except StudyInterrupted as exc:
+        executor.close()  # quiet first: nothing but this line on stderr
         print(f"optcal: interrupted: {exc.done} of {exc.total} trials kept in {exc.journal}; "
               f"run the same command with --resume to continue", file=sys.stderr)
         return None
+    except ClusterLost as exc:
+        executor.close()
+        print(f"optcal: error: {exc}; the finished trials are kept in the journal, run the same "
+              f"command with --resume once workers are back", file=sys.stderr)
+        return CLUSTER_LOST
     finally:
         executor.close()
 
@@ -99,8 +138,8 @@ def _run_pose_selection(doc, args, outdir) -> int:
     results = _interruptible(executor, lambda: run_pose_selection_study(
         doc, args.problem, outdir, executor=executor, trials=args.trials, resume=args.resume,
         progress=_progress(args)))
-    if results is None:
-        return 130
+    if results is None or isinstance(results, int):
+        return 130 if results is None else results
     if args.json:
         print_json({"problem": results["problem"]["name"], "output": str(outdir),
                     "results": str(Path(outdir) / "results.json"), "report": str(Path(outdir) / "report.md"),
@@ -126,14 +165,12 @@ def run(args) -> int:
     spec = parse_problem(doc, args.problem)
     if args.trials is not None:
         spec = spec.with_trials(args.trials)
-    if args.workers is not None and args.workers < 1:
-        raise ProblemError(f"--workers: expected an integer >= 1, got {args.workers}")
     executor = make_executor(args.workers, args.dask, n_tasks=spec.trials * len(spec.cases))
     (outdir / "report.md").unlink(missing_ok=True)  # rewritten when the study finishes
     done = _interruptible(executor, lambda: run_study(spec, outdir, executor=executor, resume=args.resume,
                                                        progress=_progress(args)))
-    if done is None:
-        return 130
+    if done is None or isinstance(done, int):
+        return 130 if done is None else done
     results, timings = done
     written = write_report(results, outdir, timings, figures=spec.figures)
     if args.json:

@@ -10,10 +10,12 @@ and the task indices, so the numbers never depend on the executor or the number 
 * :class:`ProcessExecutor` (``--workers N``): ``concurrent.futures.ProcessPoolExecutor`` with
   the ``fork`` start method where available (else ``spawn``). The spec is sent once per worker
   (pool initializer); worker processes ignore SIGINT, so Ctrl-C reaches only the parent, which
-  cancels the pending chunks and stops the pool.
-* :class:`DaskExecutor` (``--dask ADDRESS`` or ``--dask local``): ``distributed.Client`` on a
-  running scheduler, or on a ``LocalCluster`` started (and closed) here. The spec is scattered
-  once to every worker. ``distributed`` is imported only when this executor is used.
+  cancels the pending chunks and stops the pool. A worker never outlives its parent, even a
+  SIGKILLed one (:func:`die_with_parent`).
+* :class:`~optcal.study.dask_executor.DaskExecutor` (``--dask ADDRESS`` or ``--dask local``):
+  see :mod:`optcal.study.dask_executor`.
+
+Every worker limits its BLAS/OpenMP threads (:func:`optcal.threads.limit_threads`).
 
 Each worker builds its kinematics and solvers once (cached per spec) and reuses them for all
 its trials.
@@ -23,6 +25,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import sys
+import time
 
 from ..errors import ProblemError
 
@@ -53,9 +57,46 @@ class SerialExecutor:
         pass
 
 
-def _init_worker(spec):
+MAX_WORKERS = 4096
+PARENT_POLL_S = 0.5
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """End this (worker) process when process ``parent_pid`` ends, however it ends.
+
+    On Linux the kernel sends SIGKILL when the parent dies (``prctl(PR_SET_PDEATHSIG)`` via
+    ctypes); everywhere a daemon thread also polls the parent pid every
+    :data:`PARENT_POLL_S` seconds and exits when it changed (the parent died and the worker was
+    re-parented).
+    """
+    import threading
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+
+    def watch():
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    if os.getppid() != parent_pid:  # the parent died before the guard was in place
+        os._exit(1)
+    threading.Thread(target=watch, name="optcal-parent-watch", daemon=True).start()
+
+
+def _init_worker(spec, parent_pid, threads):
     global _WORKER_SPEC
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent(parent_pid)
+    from ..threads import limit_threads
+
+    limit_threads(threads)
     _WORKER_SPEC = spec
 
 
@@ -65,15 +106,20 @@ def _run_in_worker(chunk):
     return run_chunk(_WORKER_SPEC, chunk)
 
 
+def check_workers(workers, option: str = "--workers") -> int:
+    """``workers`` as an int in ``[1, MAX_WORKERS]`` (ProblemError otherwise)."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise ProblemError(f"{option}: expected an integer between 1 and {MAX_WORKERS}, got {workers!r}")
+    return workers
+
+
 class ProcessExecutor:
     """Run chunks in ``workers`` local processes (see the module docstring)."""
 
     name = "processes"
 
     def __init__(self, workers: int):
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ProblemError(f"--workers: expected an integer >= 1, got {workers!r}")
-        self.workers = int(workers)
+        self.workers = check_workers(workers)
 
     def prepare(self):
         """Nothing to acquire: the pool starts with the run."""
@@ -83,8 +129,10 @@ class ProcessExecutor:
 
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
+        from ..threads import thread_limit
+
         pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_init_worker,
-                                   initargs=(spec,))
+                                   initargs=(spec, os.getpid(), thread_limit()))
         try:
             pending = {pool.submit(_run_in_worker, chunk): chunk for chunk in chunks}
             while pending:
@@ -99,91 +147,6 @@ class ProcessExecutor:
         pass
 
 
-def _dask_run(spec, chunk):
-    from .runner import run_chunk
-
-    return run_chunk(spec, chunk)
-
-
-class DaskExecutor:
-    """Run chunks on a Dask cluster (see the module docstring).
-
-    Parameters
-    ----------
-    address : str
-        Scheduler address (``tcp://host:8786``) or ``'local'`` for a ``LocalCluster``.
-    workers : int, optional
-        Number of workers of a local cluster (default :func:`default_workers`).
-    processes : bool
-        Local cluster with worker processes (True) or threads in this process (False).
-    client : distributed.Client, optional
-        An existing client to use (not closed here).
-    """
-
-    name = "dask"
-
-    def __init__(self, address: str = "local", workers: int | None = None, processes: bool = True,
-                 client=None):
-        self.address = address
-        self.workers = default_workers() if workers is None else int(workers)
-        self.processes = processes
-        self._client = client
-        self._own = []
-
-    def prepare(self):
-        """Connect to (or start) the cluster; an unreachable scheduler fails here, before the run
-        writes anything."""
-        self._connect()
-
-    def _connect(self):
-        if self._client is not None:
-            return self._client
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError:
-            raise ProblemError("--dask: the 'distributed' package is not installed "
-                               "(pip install 'dask[distributed]')") from None
-        if self.address == "local":
-            cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=self.processes,
-                                   dashboard_address=None)
-            self._own.append(cluster)
-            client = Client(cluster)
-        else:
-            try:
-                client = Client(self.address, timeout=10)
-            except OSError as exc:
-                raise ProblemError(f"--dask: cannot reach the scheduler at '{self.address}' "
-                                   f"({type(exc).__name__})") from None
-        self._own.insert(0, client)
-        self._client = client
-        return client
-
-    def map_chunks(self, spec, chunks):
-        from distributed import as_completed
-
-        client = self._connect()
-        spec_future = client.scatter(spec, broadcast=True)
-        futures = {}
-        for chunk in chunks:
-            fut = client.submit(_dask_run, spec_future, chunk, pure=False)
-            futures[fut.key] = (fut, chunk)
-        try:
-            for fut in as_completed([f for f, _ in futures.values()]):
-                yield futures[fut.key][1], fut.result()
-        finally:
-            for fut, _ in futures.values():
-                fut.cancel()
-
-    def close(self):
-        for obj in self._own:
-            try:
-                obj.close()
-            except Exception:  # noqa: BLE001 - closing a cluster must not mask the study's outcome
-                pass
-        self._own = []
-        self._client = None
-
-
 def make_executor(workers: int | None = None, dask: str | None = None, n_tasks: int | None = None):
     """The executor for ``--workers`` / ``--dask``.
 
@@ -191,10 +154,18 @@ def make_executor(workers: int | None = None, dask: str | None = None, n_tasks: 
     the number of tasks; one worker means :class:`SerialExecutor` (no extra process).
     """
     if dask:
-        return DaskExecutor(dask, workers)
-    n = default_workers() if workers is None else workers
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ProblemError(f"--workers: expected an integer >= 1, got {workers!r}")
+        from .dask_executor import DaskExecutor
+
+        return DaskExecutor(dask, None if workers is None else check_workers(workers))
+    n = default_workers() if workers is None else check_workers(workers)
     if n_tasks is not None:
         n = min(n, max(1, n_tasks))
     return SerialExecutor() if n == 1 else ProcessExecutor(n)
+
+
+def __getattr__(name):  # DaskExecutor lives in its own module (distributed imported on use)
+    if name in ("DaskExecutor", "ClusterLost"):
+        from . import dask_executor
+
+        return getattr(dask_executor, name)
+    raise AttributeError(name)

@@ -1,0 +1,244 @@
+"""Trials on a Dask cluster: ``optcal run --dask ADDRESS`` (a running scheduler) or ``--dask local``.
+
+* **The spec survives worker loss.** It travels as the argument of a small task
+  (``optcal-spec-*``) that every chunk depends on, not as scattered data: the scheduler keeps the
+  task's definition, so when the worker holding the spec dies it is recomputed on another worker
+  (a ``scatter(broadcast=True)`` result cannot be, and losing every worker that held it cancelled
+  every pending chunk).
+* **Chunks follow the cluster.** :attr:`DaskExecutor.workers` is the number of worker threads of
+  the connected cluster (known after :meth:`DaskExecutor.prepare`), which sizes the chunks.
+* **Worker loss.** Dask re-runs the chunks of a lost worker on the others; the run finishes
+  while one worker remains, with the same ``results.json`` (each chunk depends only on the spec
+  and its trial indices). When the cluster has had no worker for :func:`grace_seconds`
+  (``$OPTCAL_DASK_GRACE``, default 30 s), or a chunk killed too many workers, or the scheduler
+  is gone, :class:`ClusterLost` ends the run: the finished chunks stay in the journal and the
+  command line exits with status 1 and one line (run again with ``--resume`` once workers are
+  back).
+* **Quiet shutdown.** Closing the client (after Ctrl-C too) silences ``distributed``'s loggers
+  and warnings, so nothing but optcal's own line reaches stderr; a ``LocalCluster``'s worker
+  processes ignore SIGINT (the terminal sends it to the whole process group; the parent closes
+  them) and log nothing (:func:`dask_setup`, a worker preload).
+* Addresses: ``local``, ``tcp://HOST:PORT`` (also ``tls://``, ``ws://``, ``wss://``,
+  ``ucx://``, ``inproc://``) or ``HOST:PORT``; anything else is a usage error (exit 2) before
+  anything is imported or contacted (:func:`check_address`).
+
+``distributed`` is imported only when this executor is used.
+"""
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+import re
+import time
+import uuid
+import warnings
+
+from ..errors import ProblemError
+
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+_ADDRESS = re.compile(rf"^(?:(?:{'|'.join(SCHEMES)})://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{{1,5}})$")
+GRACE_ENV = "OPTCAL_DASK_GRACE"
+DEFAULT_GRACE_S = 30.0
+POLL_S = 0.5
+CONNECT_TIMEOUT_S = 10
+QUIET_LOGGERS = ("distributed", "tornado", "asyncio", "bokeh")
+
+
+class ClusterLost(RuntimeError):
+    """The Dask cluster can no longer run the study (no worker left, scheduler gone)."""
+
+
+def check_address(address) -> str:
+    """``address`` if it is ``'local'`` or a scheduler address (ProblemError otherwise)."""
+    text = str(address).strip()
+    if text == "local":
+        return text
+    m = _ADDRESS.match(text)
+    if m is None or not 0 < int(m.group(2)) < 65536:
+        raise ProblemError(f"--dask: expected 'local' or a scheduler address like tcp://HOST:PORT, got {address!r}")
+    return text
+
+
+def grace_seconds() -> float:
+    """How long a cluster may have no worker before the run ends (``$OPTCAL_DASK_GRACE``)."""
+    text = os.environ.get(GRACE_ENV, "")
+    try:
+        value = float(text) if text else DEFAULT_GRACE_S
+    except ValueError:
+        raise ProblemError(f"${GRACE_ENV}: expected a number of seconds, got {text!r}") from None
+    return max(0.0, value)
+
+
+def _spec_from(blob):
+    return pickle.loads(blob)
+
+
+_worker_threads: list = []
+
+
+def _dask_run(spec, chunk, threads):
+    from ..threads import limit_threads
+    from .runner import run_chunk
+
+    if _worker_threads[-1:] != [threads]:
+        limit_threads(threads)
+        _worker_threads.append(threads)
+    return run_chunk(spec, chunk)
+
+
+def quiet_distributed() -> None:
+    """Silence ``distributed``'s log records and warnings in this process."""
+    for name in QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    warnings.filterwarnings("ignore", module=r"distributed(\..*)?")
+
+
+def dask_setup(worker):
+    """Preload hook of a ``LocalCluster``'s worker processes: Ctrl-C in the terminal reaches the
+    whole process group; only the parent (optcal) reacts to it, the workers ignore it (and stay
+    quiet) and are closed by the parent."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    quiet_distributed()
+
+
+class DaskExecutor:
+    """Run chunks on a Dask cluster (see the module docstring).
+
+    Parameters
+    ----------
+    address : str
+        Scheduler address (``tcp://host:8786``) or ``'local'`` for a ``LocalCluster``.
+    workers : int, optional
+        Number of workers of a local cluster (default: the CPU count).
+    processes : bool
+        Local cluster with worker processes (True) or threads in this process (False).
+    client : distributed.Client, optional
+        An existing client to use (not closed here).
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str = "local", workers: int | None = None, processes: bool = True,
+                 client=None):
+        from .executors import check_workers, default_workers
+
+        self.address = check_address(address) if client is None else address
+        self._local_workers = default_workers() if workers is None else check_workers(workers)
+        self.processes = processes
+        self._client = client
+        self._own = []
+        self._cluster_workers = None
+
+    @property
+    def workers(self) -> int:
+        """Worker threads of the cluster when it was connected (before: the local count)."""
+        return self._cluster_workers or self._local_workers
+
+    def prepare(self):
+        """Connect to (or start) the cluster; an unreachable scheduler fails here, before the run
+        writes anything."""
+        self._connect()
+
+    def _connect(self):
+        if self._client is not None:
+            return self._client
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ProblemError("--dask: the 'distributed' package is not installed "
+                               "(pip install 'dask[distributed]')") from None
+        if self.address == "local":
+            os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")  # inherited by the workers
+            for name in QUIET_LOGGERS:  # the scheduler and nannies run in this process
+                logging.getLogger(name).setLevel(logging.ERROR)
+            cluster = LocalCluster(n_workers=self._local_workers, threads_per_worker=1,
+                                   processes=self.processes, dashboard_address=None,
+                                   preload=[__name__] if self.processes else [])
+            self._own.append(cluster)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(self.address, timeout=CONNECT_TIMEOUT_S)
+            except (OSError, TimeoutError) as exc:
+                raise ProblemError(f"--dask: cannot reach the scheduler at '{self.address}' "
+                                   f"({type(exc).__name__})") from None
+        self._own.insert(0, client)
+        self._client = client
+        try:
+            self._cluster_workers = max(1, sum(client.nthreads().values()))
+        except Exception:  # noqa: BLE001 - a lost scheduler shows up when the run waits on it
+            self._cluster_workers = None
+        return client
+
+    def map_chunks(self, spec, chunks):
+        from distributed import wait
+
+        from ..threads import thread_limit
+
+        client = self._connect()
+        spec_future = client.submit(_spec_from, pickle.dumps(spec), pure=False,
+                                    key=f"optcal-spec-{uuid.uuid4().hex}")
+        threads = thread_limit()
+        futures = {client.submit(_dask_run, spec_future, chunk, threads, pure=False): chunk for chunk in chunks}
+        pending = set(futures)
+        grace = grace_seconds()
+        no_worker_since = None
+        try:
+            while pending:
+                try:
+                    done, _ = wait(list(pending), timeout=POLL_S, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = ()
+                for fut in done:
+                    pending.discard(fut)
+                    yield futures[fut], self._result(fut)
+                if done:
+                    no_worker_since = None
+                    continue
+                if self._has_workers(client):
+                    no_worker_since = None
+                elif no_worker_since is None:
+                    no_worker_since = time.monotonic()
+                elif time.monotonic() - no_worker_since > grace:
+                    raise ClusterLost(f"--dask: the cluster at '{self.address}' has had no worker for "
+                                      f"{grace:g} s (all workers lost)")
+        finally:
+            for fut in futures:
+                fut.cancel()
+            spec_future.cancel()
+
+    def _result(self, fut):
+        from distributed.scheduler import KilledWorker
+
+        try:
+            return fut.result()
+        except KilledWorker:
+            raise ClusterLost(f"--dask: a chunk of trials was running on workers that died "
+                              f"repeatedly (cluster at '{self.address}')") from None
+        except Exception as exc:
+            if type(exc).__name__ in ("CancelledError", "FutureCancelledError", "CommClosedError"):
+                raise ClusterLost(f"--dask: lost the scheduler at '{self.address}' "
+                                  f"({type(exc).__name__})") from None
+            raise
+
+    @staticmethod
+    def _has_workers(client) -> bool:
+        try:
+            return bool(client.nthreads())
+        except Exception as exc:  # noqa: BLE001 - the scheduler itself is gone
+            raise ClusterLost(f"--dask: lost the scheduler ({type(exc).__name__})") from None
+
+    def close(self):
+        quiet_distributed()
+        for obj in self._own:
+            try:
+                obj.close()
+            except Exception:  # noqa: BLE001 - closing a cluster must not mask the study's outcome
+                pass
+        self._own = []
+        self._client = None
