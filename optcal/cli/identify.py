@@ -126,7 +126,7 @@ def run(args) -> int:
                header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
                       f"formulation {problem.formulation.describe()}, status {result.status.value}")
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output),
-           "n_poses": problem.n_poses, **result.to_json(),
+           "n_poses": problem.n_poses, **result.to_json(), "backend": problem.backend_name,
            "warm_start": "position" if warm_start_wanted(problem) else None,
            "lambda_method": problem.lam_method,
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
@@ -137,7 +137,7 @@ def run(args) -> int:
         return 0
     res = result.residual
     print(f"{robot.name}: {problem.n_poses} poses, {problem.measure}, formulation "
-          f"{problem.formulation.describe()}, solver {result.solver}")
+          f"{problem.formulation.describe()}, solver {result.solver}, evaluation {problem.backend_name}")
     print(f"status: {result.status.value} ({result.reason}), {result.iterations} iterations, "
           f"{result.time_s * 1e3:.3g} ms")
     rows = [[name, value, result.layout.unit_of(name), result.std.get(name, float("nan"))]

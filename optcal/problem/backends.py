@@ -111,6 +111,8 @@ class CasadiBackend:
         engine = "c" if compile_c else "vm"
         self._call_rj = block_call(pose_residual_function(*key), shared=(0,), engine=engine)
         self._call_r = block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)
+        for call in (self._call_rj, self._call_r):  # built here, not inside the first solve
+            call.prepare(self.m)
 
     def _x(self, p):
         return np.asarray(p, dtype=float)[self._x_columns] - self._p0

@@ -134,6 +134,7 @@ class CalibrationProblem:
         self._W = self._whitening(ms, rows)
         # diagonal blocks (no covariances): keep the diagonal for a cheaper product
         self._W_diag = None if ms.covariances is not None else np.einsum("mii->mi", self._W).copy()
+        self._W_unit = self._W_diag is not None and bool(np.all(self._W_diag == 1.0))
         self.lower, self.upper = self._bounds()
         self.constraint_matrix = self._constraints()
         self.nullspace = (scipy.linalg.null_space(self.constraint_matrix) if len(self.constraint_matrix)
@@ -316,6 +317,9 @@ class CalibrationProblem:
         poses ``poses`` (default all; ``robust_weights`` is always ``(M,)``)."""
         sw = None if robust_weights is None else np.sqrt(np.asarray(robust_weights, dtype=float)[poses])
         if self._W_diag is not None:
+            if sw is None and self._W_unit:  # unit weights (the usual position data): copies only
+                r = np.array(r, dtype=float).reshape(-1)
+                return r if J is None else (r, np.array(J, dtype=float).reshape(-1, self.n_x))
             w = self._W_diag[poses] if sw is None else self._W_diag[poses] * sw[:, None]
             r = (r * w).reshape(-1)
             return r if J is None else (r, (J * w[:, :, None]).reshape(-1, self.n_x))

@@ -7,7 +7,9 @@ The whitened data residual ``r`` ``(M * rows,)`` and Jacobian ``J`` ``(M * rows,
 
     ``[J r] = Q [[R, c], [0, rho]]``,   ``R`` ``(n_x, n_x)``, ``c = Q^T r`` ``(n_x,)``, ``rho >= 0``,
 
-so time is linear in ``M`` and memory ``O(block)``. The *compressed* pair
+so time is linear in ``M`` and memory ``O(block)``; when ``J`` is well conditioned the same
+``R`` (up to row signs) and ``c`` come cheaper from the normal equations accumulated blockwise
+(Cholesky of ``J^T J``, :func:`reduce`). The *compressed* pair
 
     ``r_c = [c; rho]`` ``(n_x + 1,)``,   ``J_c = [R; 0]`` ``(n_x + 1, n_x)``
 
@@ -21,6 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
+import scipy.linalg.lapack
 
 from ..blockqr import BlockQR
 
@@ -48,20 +52,57 @@ class Reduction:
     cost: float
 
 
+GRAM_RCOND = 1e-10
+"""Reciprocal condition (LAPACK ``dpocon``) of the column-equilibrated ``J^T J`` above which the
+normal-equations factor is used (``cond(J) < ~1e5``: the relative error of the step,
+``~cond(J)^2 eps < 1e-6``, is corrected by the next Gauss-Newton iteration; the same criterion as
+:func:`optcal.solvers.gauss_newton.truncated_svd_step`'s Cholesky path)."""
+
+
 def reduce(problem, x, robust_weights=None) -> Reduction:
-    """The :class:`Reduction` of ``problem``'s whitened data rows at ``x`` ``(n_x,)``."""
+    """The :class:`Reduction` of ``problem``'s whitened data rows at ``x`` ``(n_x,)``.
+
+    One pass accumulates ``J^T J``, ``J^T r`` and ``r^T r`` (half the flops of a QR); when the
+    column-equilibrated ``J^T J`` is well conditioned (:data:`GRAM_RCOND`) its Cholesky factor is
+    ``R`` and ``c = R^{-T} J^T r``. Otherwise (rank-deficient ``full`` formulations, ill-conditioned
+    data) a second pass computes the blockwise QR of ``[J r]``, whose ``R`` keeps the accuracy of
+    ``J`` itself for the rank decisions.
+    """
     n = problem.n_x
-    acc = BlockQR(n + 1)
-    ssq = 0.0
+    G, g, ssq = np.zeros((n, n)), np.zeros(n), 0.0
     for _, _, r, J in problem.data_blocks(x, robust_weights):
-        acc.add(np.column_stack([J, r]))
+        G += J.T @ J
+        g += J.T @ r
         ssq += float(r @ r)
-    Ra = acc.R
-    c = Ra[:n, n]
+    R = _gram_factor(G)
+    if R is not None:
+        c = scipy.linalg.solve_triangular(R, g, trans="T", check_finite=False)
+    else:
+        acc = BlockQR(n + 1)
+        for _, _, r, J in problem.data_blocks(x, robust_weights):
+            acc.add(np.column_stack([J, r]))
+        Ra = acc.R
+        R, c = Ra[:n, :n], Ra[:n, n]
     # ||r||^2 summed directly (as the uncompressed cost is), so that cost comparisons of nearby
     # iterates see the same round-off as before; rho is only ever used through ||r_c||.
     rho = float(np.sqrt(max(ssq - float(c @ c), 0.0)))
-    return Reduction(R=Ra[:n, :n], qtr=c, rho=rho, cost=0.5 * ssq)
+    return Reduction(R=R, qtr=c, rho=rho, cost=0.5 * ssq)
+
+
+def _gram_factor(G):
+    """Upper Cholesky factor ``R`` (``R^T R = G``) when ``G`` is well conditioned after
+    equilibration (:data:`GRAM_RCOND`), else None."""
+    d = np.sqrt(np.diag(G))
+    if not (np.all(np.isfinite(G)) and np.all(d > 0)):
+        return None
+    Gs = G / d[:, None] / d[None, :]
+    c, info = scipy.linalg.lapack.dpotrf(Gs, lower=0)
+    if info != 0:
+        return None
+    rc, info = scipy.linalg.lapack.dpocon(c, float(np.abs(Gs).sum(axis=0).max()))
+    if info != 0 or not rc > GRAM_RCOND:
+        return None
+    return np.triu(c) * d[None, :]
 
 
 def compressed_data(problem, x, robust_weights=None):
