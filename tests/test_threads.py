@@ -25,7 +25,8 @@ def _blas_threads():
 
 def test_limit_applies_to_loaded_libraries_and_children():
     threads.limit_threads(2)
-    assert _blas_threads() <= {2} and os.environ["OPENBLAS_NUM_THREADS"] == "2"
+    seen = _blas_threads()  # some libraries may cap themselves lower; none may exceed the limit
+    assert max(seen) <= 2 and 2 in seen and os.environ["OPENBLAS_NUM_THREADS"] == "2"
     threads.limit_threads(1)
     assert _blas_threads() <= {1} and os.environ["OMP_NUM_THREADS"] == "1"
 
@@ -44,7 +45,7 @@ def test_cli_option_sets_the_limit(capsys):
     from optcal.cli import main
 
     main(["--threads", "2", "info", "missing.yaml"])  # a bad input file: the limit is set first
-    assert os.environ[threads.ENV] == "2" and _blas_threads() <= {2}
+    assert os.environ[threads.ENV] == "2" and max(_blas_threads()) <= 2
 
 
 def test_pool_workers_use_the_limit(tmp_path):

@@ -106,7 +106,10 @@ def _gram_factor(G):
 
 
 def compressed_data(problem, x, robust_weights=None):
-    """``r_c`` ``(n_x + 1,)`` and ``J_c`` ``(n_x + 1, n_x)`` of the data rows (module docstring)."""
+    """``r_c`` ``(n_x + 1,)`` and ``J_c`` ``(n_x + 1, n_x)`` of the data rows (module docstring);
+    the whole data rows for small problems (:data:`DIRECT_ROWS`)."""
+    if problem.n_data <= DIRECT_ROWS:
+        return problem.data_residual_and_jacobian(x, robust_weights)
     red = reduce(problem, x, robust_weights)
     n = problem.n_x
     J_c = np.zeros((n + 1, n))
@@ -114,9 +117,16 @@ def compressed_data(problem, x, robust_weights=None):
     return np.append(red.qtr, red.rho), J_c
 
 
+DIRECT_ROWS = 1024
+"""Up to this many data rows the whole ``(r, J)`` is cheaper than its reduction and is used as is."""
+
+
 def compressed_residual_and_jacobian(problem, x, robust_weights=None):
     """The compressed pair with the regularization rows (``lam > 0``) appended,
-    ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``."""
+    ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``; for small problems (at most
+    :data:`DIRECT_ROWS` data rows) the whole rows (:meth:`CalibrationProblem.residual_and_jacobian`)."""
+    if problem.n_data <= DIRECT_ROWS:
+        return problem.residual_and_jacobian(x, robust_weights)
     r, J = compressed_data(problem, x, robust_weights)
     if problem.lam > 0:
         s = np.sqrt(problem.lam) * problem.regularization_scaling
