@@ -34,38 +34,12 @@ current IRLS weights (and its pseudo-inverse recomputed) at every iteration.
 """
 from __future__ import annotations
 
-import hashlib
-import threading
-from collections import OrderedDict
-
 import numpy as np
 
 from ..errors import SolverError
 from .base import Solution, Solver, Status, all_finite, iteration_cost, small_step
 
 GROWTH_LIMIT = 5
-PINV_CACHE = 8
-_pinv_cache: OrderedDict = OrderedDict()
-_pinv_lock = threading.Lock()
-
-
-def nominal_pinv(J) -> np.ndarray:
-    """``numpy.linalg.pinv(J)``, remembered for the last :data:`PINV_CACHE` Jacobians (by their
-    bytes): Monte Carlo trials on the same commanded poses share the nominal Jacobian, so its
-    pseudo-inverse is computed once per study instead of once per trial (same bits)."""
-    key = (J.shape, hashlib.blake2b(np.ascontiguousarray(J).tobytes(), digest_size=16).digest())
-    with _pinv_lock:
-        hit = _pinv_cache.get(key)
-        if hit is not None:
-            _pinv_cache.move_to_end(key)
-            return hit
-    hit = np.linalg.pinv(J)
-    hit.setflags(write=False)
-    with _pinv_lock:
-        _pinv_cache[key] = hit
-        while len(_pinv_cache) > PINV_CACHE:
-            _pinv_cache.popitem(last=False)
-    return hit
 
 
 def _reweighted(J, rw, problem):
@@ -89,7 +63,7 @@ class PaperSolver(Solver):
         robust = problem.formulation.is_robust
         rw = problem.robust_weights(x) if robust else None
         r, J = problem.residual_and_jacobian(x, rw)
-        J_plus = nominal_pinv(J) if all_finite(J) else None
+        J_plus = np.linalg.pinv(J) if all_finite(J) else None
         J_unit = problem.residual_and_jacobian(x)[1] if robust else None  # nominal J, unit IRLS weights
         cost0 = best_cost = iteration_cost(problem, x, r)
         growth = 0
