@@ -139,11 +139,6 @@ class BlockCall:
         self.nnz_out = [fun.nnz_out(i) for i in range(fun.n_out())]
         self._local = threading.local()  # idle bound buffers per thread, reused across calls
 
-    def prepare(self, m: int, sizes=BLOCK_SIZES) -> None:
-        """Build (or load) the maps that ``m`` poses need, ahead of the first evaluation."""
-        for block in {b for _, _, b in plan(m, sizes)}:
-            mapped(self.fun, block, self.shared, self.engine)
-
     def blocks(self, m: int, args, sizes=BLOCK_SIZES):
         """Yield ``(start, stop, outs)`` per block, ``outs[i]`` the flat values of output
         ``self.outputs[i]`` for poses ``start:stop`` (views valid until the next block)."""
@@ -202,6 +197,11 @@ class BlockCall:
             buf.set_res(o, memoryview(outs[j]))
         return buf, run, ins, outs
 
+    def bind(self, m: int, args: dict) -> "BoundBlocks":
+        """Buffers for ``m`` poses with the per-pose inputs ``args`` (``{index: array}``) fixed,
+        so that an evaluation only writes the shared inputs (see :class:`BoundBlocks`)."""
+        return BoundBlocks(self, m, args)
+
     def __call__(self, m: int, *args) -> list[np.ndarray]:
         """Flat outputs for all ``m`` poses (``nnz_out * m`` values each)."""
         full = [np.empty(self.nnz_out[o] * m) for o in self.outputs]
@@ -209,4 +209,64 @@ class BlockCall:
             for j, o in enumerate(self.outputs):
                 k = self.nnz_out[o]
                 full[j][start * k: stop * k] = outs[j]
+        return full
+
+
+class BoundBlocks:
+    """A :class:`BlockCall` bound to fixed per-pose inputs (a calibration problem's joint values
+    and measurements): one FunctionBuffer per block reads its slice of the inputs in place (the
+    short last block from a padded copy), every block shares one array per shared input and one
+    set of output arrays per block size. An evaluation copies the shared inputs once and runs the
+    blocks; nothing else is allocated. Not thread-safe: use one per thread.
+    """
+
+    def __init__(self, call: BlockCall, m: int, args: dict):
+        self.call, self.m = call, int(m)
+        nnz_in, shared = call.nnz_in, call.shared
+        self.shared = {i: np.zeros(nnz_in[i]) for i in shared}
+        fixed = {i: np.ascontiguousarray(a, dtype=float).ravel() for i, a in args.items()}
+        for i, a in fixed.items():
+            if i in shared or a.size != nnz_in[i] * m:
+                raise ValueError(f"{call.fun.name()}: input {i} has {a.size} values, expected {nnz_in[i] * m}")
+        outs: dict = {}
+        self._blocks = []
+        for start, stop, block in plan(m):
+            fun = mapped(call.fun, block, shared, call.engine)
+            buf, run = fun.buffer()
+            keep = []
+            for i, a in fixed.items():
+                k = nnz_in[i]
+                piece = a[start * k: stop * k]
+                if stop - start < block:  # pad with the last pose (finite, discarded)
+                    piece = np.concatenate([piece, np.tile(a[(stop - 1) * k: stop * k], block - (stop - start))])
+                keep.append(piece)
+                buf.set_arg(i, memoryview(piece))
+            for i, a in self.shared.items():
+                buf.set_arg(i, memoryview(a))
+            if block not in outs:
+                outs[block] = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
+            for j, o in enumerate(call.outputs):
+                buf.set_res(o, memoryview(outs[block][j]))
+            self._blocks.append((start, stop, buf, run, outs[block], keep))
+
+    def blocks(self, shared_values: dict):
+        """Yield ``(start, stop, outs)`` like :meth:`BlockCall.blocks` for the shared inputs
+        ``{index: array}`` (views valid until the next block)."""
+        for i, v in shared_values.items():
+            self.shared[i][:] = np.asarray(v, dtype=float).ravel()
+        nnz = [self.call.nnz_out[o] for o in self.call.outputs]
+        for start, stop, buf, run, outs, _ in self._blocks:
+            run()
+            if buf.ret() != 0:
+                raise FloatingPointError(f"evaluation of {self.call.fun.name()} failed")
+            n = stop - start
+            yield start, stop, [o[: n * k] for o, k in zip(outs, nnz)]
+
+    def __call__(self, shared_values: dict) -> list[np.ndarray]:
+        """Flat outputs for all poses."""
+        nnz = [self.call.nnz_out[o] for o in self.call.outputs]
+        full = [np.empty(k * self.m) for k in nnz]
+        for start, stop, outs in self.blocks(shared_values):
+            for f, o, k in zip(full, outs, nnz):
+                f[start * k: stop * k] = o
         return full

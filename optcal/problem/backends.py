@@ -25,6 +25,7 @@ Rows are pose by pose: position ``x, y, z``, then (pose) rotation ``rx, ry, rz``
 """
 from __future__ import annotations
 
+import threading
 from functools import lru_cache
 
 import casadi as ca
@@ -109,30 +110,37 @@ class CasadiBackend:
         self._q = np.ascontiguousarray(Q, dtype=float)
         self._y = np.ascontiguousarray(Y, dtype=float)
         engine = "c" if compile_c else "vm"
-        self._call_rj = block_call(pose_residual_function(*key), shared=(0,), engine=engine)
-        self._call_r = block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)
-        for call in (self._call_rj, self._call_r):  # built here, not inside the first solve
-            call.prepare(self.m)
+        self._calls = {True: block_call(pose_residual_function(*key), shared=(0,), engine=engine),
+                       False: block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)}
+        self._local = threading.local()  # bound buffers per thread: concurrent solves never share
+        self._bound(True), self._bound(False)  # maps built here, not inside the first solve
+
+    def _bound(self, jacobian: bool):
+        bound = getattr(self._local, "bound", None)
+        if bound is None:
+            bound = self._local.bound = {}
+        if jacobian not in bound:
+            bound[jacobian] = self._calls[jacobian].bind(self.m, {1: self._q, 2: self._y})
+        return bound[jacobian]
 
     def _x(self, p):
         return np.asarray(p, dtype=float)[self._x_columns] - self._p0
 
     def blocks(self, p, jacobian: bool = True):
         """Yield ``(start, stop, r (n, rows), J (n, rows, n_x) or None)`` per pose block."""
-        call = self._call_rj if jacobian else self._call_r
-        for a, b, outs in call.blocks(self.m, [self._x(p), self._q, self._y]):
+        for a, b, outs in self._bound(jacobian).blocks({0: self._x(p)}):
             r = outs[0].reshape(b - a, self.rows)
             J = outs[1].reshape(b - a, self.n_x, self.rows).transpose(0, 2, 1) if jacobian else None
             yield a, b, r, J
 
     def residual(self, p):
         """Raw residual ``(M, rows)``."""
-        (r,) = self._call_r(self.m, self._x(p), self._q, self._y)
+        (r,) = self._bound(False)({0: self._x(p)})
         return r.reshape(self.m, self.rows)
 
     def residual_and_jacobian(self, p):
         """Raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_x)``."""
-        r, J = self._call_rj(self.m, self._x(p), self._q, self._y)
+        r, J = self._bound(True)({0: self._x(p)})
         return r.reshape(self.m, self.rows), J.reshape(self.m, self.n_x, self.rows).transpose(0, 2, 1)
 
 

@@ -75,20 +75,20 @@ CELLS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
 @st.composite
 def numeric_csv(draw):
     rows = [list(r) for r in ROWS]
-    for _ in range(draw(st.integers(0, 3))):
-        r = draw(st.integers(1, len(rows) - 1))
-        op = draw(st.sampled_from(["cell", "drop_cell", "add_cell", "blank"]))
-        if not rows[r]:
-            continue
-        c = draw(st.integers(0, len(rows[r]) - 1))
-        if op == "cell":
-            rows[r][c] = draw(CELLS)
-        elif op == "drop_cell":
-            rows[r].pop(c)
-        elif op == "add_cell":
-            rows[r].insert(c, draw(CELLS))
-        else:
+    edits = st.tuples(st.integers(1, len(rows) - 1), st.integers(0, 20),
+                      st.sampled_from(["cell", "drop_cell", "add_cell", "blank"]), CELLS)
+    for r, c, op, cell in draw(st.lists(edits, max_size=3)):
+        row = rows[r]
+        if op == "blank" or not row:
             rows[r] = []
+            continue
+        c %= len(row)
+        if op == "cell":
+            row[c] = cell
+        elif op == "drop_cell":
+            del row[c]
+        else:
+            row.insert(c, cell)
     end = draw(st.sampled_from(["\n", "\r\n", ""]))
     return end.join(",".join(r) for r in rows) + draw(st.sampled_from([end, ""]))
 
