@@ -97,13 +97,16 @@ def quiet_distributed() -> None:
 def dask_setup(worker):
     """Preload hook of a ``LocalCluster``'s worker processes: Ctrl-C in the terminal reaches the
     whole process group; only the parent (optcal) reacts to it, the workers ignore it (and stay
-    quiet) and are closed by the parent."""
+    quiet) and are closed by the parent; a worker never outlives that parent (even SIGKILLed)."""
     import signal
     import threading
+
+    from .executors import die_with_parent
 
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     quiet_distributed()
+    die_with_parent(os.getppid())  # the optcal process that started the LocalCluster
 
 
 class DaskExecutor:

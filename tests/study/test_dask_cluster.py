@@ -142,11 +142,13 @@ def _children(pid):
         return []
 
 
-def test_sigkilled_parent_leaves_no_pool_worker(tmp_path):
+@pytest.mark.parametrize("executor", [["--workers", "2"], ["--dask", "local", "--workers", "2"]],
+                         ids=["processes", "dask-local"])
+def test_sigkilled_parent_leaves_no_worker(tmp_path, executor):
     import psutil
 
     out = tmp_path / "out"
-    run = _optcal("run", PROBLEM, "-o", out, "--trials", "5000", "--workers", "2", "--quiet")
+    run = _optcal("run", PROBLEM, "-o", out, "--trials", "5000", *executor, "--quiet")
     kids = []
     try:
         _wait_for(lambda: _chunks(out) and len(_children(run.pid)) >= 2, 60, "the pool workers")
@@ -154,7 +156,7 @@ def test_sigkilled_parent_leaves_no_pool_worker(tmp_path):
         run.send_signal(signal.SIGKILL)
         run.wait(timeout=10)
         gone, alive = psutil.wait_procs(kids, timeout=10)
-        assert not alive, f"pool workers outlived their parent: {alive}"
+        assert not alive, f"workers outlived their parent: {alive}"
     finally:
         for k in kids:
             try:
