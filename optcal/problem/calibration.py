@@ -56,6 +56,7 @@ from ..errors import ProblemError, where
 from ..kinematics import MEASURES, kinematics_for, rows_per_pose
 from .backends import BACKENDS, make_backend, resolve_backend
 from .formulation import Formulation
+from .noise import NoiseModel
 from .robust import irls_weights, robust_cost
 
 
@@ -82,6 +83,9 @@ class CalibrationProblem:
         ``ell`` of the rotation rows (default ``L``), ignored with covariances.
     analysis : Identifiability, optional
         A precomputed analysis of ``layout`` on these poses (reused, e.g. by :meth:`with_lambda`).
+    noise : NoiseModel, optional
+        Stated measurement uncertainties (:mod:`optcal.problem.noise`): with both, the rotation
+        scale is ``sigma_position / sigma_rotation`` (unless ``rotation_scale`` is given).
 
     Raises
     ------
@@ -90,7 +94,8 @@ class CalibrationProblem:
     """
 
     def __init__(self, layout, measurements, measure: str = "position", formulation=None, *,
-                 backend: str = "auto", rotation_scale: float | None = None, analysis=None):
+                 backend: str = "auto", rotation_scale: float | None = None, analysis=None,
+                 noise=None):
         if formulation is None:
             formulation = Formulation("reduced")
         elif isinstance(formulation, str):
@@ -101,6 +106,9 @@ class CalibrationProblem:
         self.formulation = formulation
         self.backend_name = resolve_backend(backend) if backend in BACKENDS else backend
         self._analysis = analysis
+        self.noise = noise if noise is not None else NoiseModel()
+        if rotation_scale is None:
+            rotation_scale = self.noise.rotation_scale
         robot = layout.robot
         ms = measurements
         if measure not in MEASURES:
@@ -269,7 +277,8 @@ class CalibrationProblem:
             raise ProblemError(f"formulation {f.kind}: only regularized and bounded take a lambda")
         return CalibrationProblem(self.layout, self.measurements, self.measure,
                                   dataclasses.replace(f, lam=float(lam)), backend=self.backend_name,
-                                  rotation_scale=self.rotation_scale, analysis=self._analysis)
+                                  rotation_scale=self.rotation_scale, analysis=self._analysis,
+                                  noise=self.noise)
 
     def with_backend(self, backend: str) -> "CalibrationProblem":
         """The same problem evaluated by another back end."""
@@ -277,7 +286,8 @@ class CalibrationProblem:
         if self.lam_method is not None:
             f = dataclasses.replace(f, lam=self.lam)
         return CalibrationProblem(self.layout, self.measurements, self.measure, f, backend=backend,
-                                  rotation_scale=self.rotation_scale, analysis=self._analysis)
+                                  rotation_scale=self.rotation_scale, analysis=self._analysis,
+                                  noise=self.noise)
 
     # ---- vectors ------------------------------------------------------------------------
     @property
