@@ -82,18 +82,32 @@ class VarianceComponents:
 def group_variances(problem, x):
     """``(s_p^2, s_r^2, R_p, R_r)`` of the whitened data rows at ``x`` (see the module docstring).
 
-    ``s_r^2`` and ``R_r`` are None for position data.
+    ``s_r^2`` and ``R_r`` are None for position data. Evaluated over pose blocks (memory
+    ``O(block)``): position data need only ``||v||^2`` (``R_p = n_data - rank``, the trace of the
+    hat matrix of full-column-rank ``A``); pose data get ``H_ii = ||A_i R^-1||^2`` with ``R`` the
+    blockwise triangular factor of ``A`` (:class:`optcal.blockqr.BlockQR`).
     """
-    r, J = problem.data_residual_and_jacobian(x)
-    A = J[:, problem.kept_variable_indices]
-    Q, _ = np.linalg.qr(A)
-    h = np.sum(Q * Q, axis=1)  # diagonal of the hat matrix, (n_data,)
-    red = (1.0 - h).reshape(problem.n_poses, -1)
-    v2 = (r * r).reshape(problem.n_poses, -1)
-    R_p, S_p = float(red[:, :3].sum()), float(v2[:, :3].sum())
+    import scipy.linalg
+
+    from ..blockqr import BlockQR
+
+    kept = problem.kept_variable_indices
     if problem.measure != "pose":
+        r = problem.data_residual(x)
+        R_p, S_p = float(problem.n_data - len(kept)), float(r @ r)
         return S_p / max(R_p, 1e-300), None, R_p, None
-    R_r, S_r = float(red[:, 3:].sum()), float(v2[:, 3:].sum())
+    acc = BlockQR(len(kept))
+    for _, _, _, J in problem.data_blocks(x):
+        acc.add(J[:, kept])
+    R = acc.R
+    red, v2 = np.zeros(2), np.zeros(2)
+    for a, b, r, J in problem.data_blocks(x):
+        Z = scipy.linalg.solve_triangular(R, J[:, kept].T, trans="T", check_finite=False)
+        h = np.sum(Z * Z, axis=0).reshape(b - a, -1)  # diagonal of the hat matrix, per pose row
+        rr = (r * r).reshape(b - a, -1)
+        red += [(1.0 - h[:, :3]).sum(), (1.0 - h[:, 3:]).sum()]
+        v2 += [rr[:, :3].sum(), rr[:, 3:].sum()]
+    (R_p, R_r), (S_p, S_r) = map(float, red), map(float, v2)
     return S_p / max(R_p, 1e-300), S_r / max(R_r, 1e-300), R_p, R_r
 
 

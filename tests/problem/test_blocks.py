@@ -154,3 +154,30 @@ def test_pose_function_is_built_once_per_structure():
     cols = tuple(layout.columns)
     assert pose_residual_function(ROBOT, False, False, "position", cols) is \
         pose_residual_function(ROBOT, False, False, "position", cols)
+
+
+@pytest.mark.parametrize("measure", ["position", "pose"])
+def test_blockwise_variance_components_match_the_dense_hat_matrix(measure):
+    from optcal.problem.variance_components import group_variances
+
+    layout = ParameterLayout.for_robot(ROBOT, tool=True)
+    data = _data(700, layout, rotations=measure == "pose")  # 11 blocks of 64 poses, the last short
+    if measure == "pose":  # rotation noise, so that both groups have residuals
+        from scipy.spatial.transform import Rotation
+
+        noise = Rotation.from_rotvec(np.random.default_rng(4).normal(0, 1e-4, (700, 3))).as_matrix()
+        data = MeasurementSet(data.q, data.positions, data.rotations @ noise, source="sim")
+    problem = CalibrationProblem(layout, data, measure, "reduced", backend="casadi")
+    x = get_solver("gauss-newton").solve(problem).x
+    r, J = problem.data_residual_and_jacobian(x)
+    Qa, _ = np.linalg.qr(J[:, problem.kept_variable_indices])
+    red = (1.0 - np.sum(Qa * Qa, axis=1)).reshape(problem.n_poses, -1)
+    v2 = (r * r).reshape(problem.n_poses, -1)
+    s_p2, s_r2, R_p, R_r = group_variances(problem, x)
+    assert R_p == pytest.approx(red[:, :3].sum(), rel=1e-9)
+    assert s_p2 == pytest.approx(v2[:, :3].sum() / red[:, :3].sum(), rel=1e-9)
+    if measure == "pose":
+        assert R_r == pytest.approx(red[:, 3:].sum(), rel=1e-9)
+        assert s_r2 == pytest.approx(v2[:, 3:].sum() / red[:, 3:].sum(), rel=1e-9)
+    else:
+        assert s_r2 is None and R_r is None
