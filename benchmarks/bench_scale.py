@@ -135,14 +135,15 @@ def identify_process(robot_path, data, outdir):
 
 def solve_alone(layout, data, repeat):
     """Median solve time (s) of the default solver, the problem built and warmed up first."""
-    from optcal.cli.identify import DEFAULT_FORMULATION, DEFAULT_SOLVER
+    from optcal.cli.identify import DEFAULT_FORMULATION
+    from optcal.cli.identify_checks import choose_solver
     from optcal.problem import CalibrationProblem
     from optcal.solvers import get_solver
 
     t = time.perf_counter()
     problem = CalibrationProblem(layout, data, "position", DEFAULT_FORMULATION)
     build = time.perf_counter() - t
-    solver = get_solver(DEFAULT_SOLVER)
+    solver = get_solver(choose_solver(None, DEFAULT_FORMULATION, False)[0])  # identify's default
     res = solver.solve(problem)
     times = []
     for _ in range(repeat):
@@ -172,7 +173,7 @@ def pose_scaling(sizes, repeat, baseline_max, data_dir):
                 peaks.append(peak)
         data = read_measurements_csv(path, robot)
         solve_s, build_s, res, problem = solve_alone(layout, data, reps)
-        row = {"poses": m, "identify_process_s": median(walls), "identify_process_runs": walls,
+        row = {"poses": m, "solver": res.solver, "identify_process_s": median(walls), "identify_process_runs": walls,
                "peak_rss_mb": max(peaks), "solve_s": solve_s, "problem_build_s": build_s,
                "iterations": res.iterations, "status": res.status.value, "backend": info.get("backend"),
                "rms_mm": res.residual.rms}
