@@ -30,7 +30,8 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
 * **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'`` VM,
   ``'casadi-c'`` generated C) or the numpy closed form (``backend='numpy'``, same values to
   round-off); ``'auto'`` (default) takes the fastest available. Evaluation runs in fixed-size
-  pose blocks; :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise (QR).
+  pose blocks; :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise
+  (:mod:`optcal.problem.reduction`: normal equations or QR).
 * **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none);
 * **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an
   orthonormal basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without
@@ -352,9 +353,10 @@ class CalibrationProblem:
             yield (a, b, *out) if jacobian else (a, b, out, None)
 
     def reduced_residual_and_jacobian(self, x, robust_weights=None):
-        """:meth:`residual_and_jacobian` compressed by a blockwise QR of the data rows,
-        ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``: same norm, same ``J^T J``, ``J^T r``
-        and least-squares steps, memory ``O(block)`` (:mod:`optcal.problem.reduction`)."""
+        """:meth:`residual_and_jacobian` with the data rows reduced blockwise (Cholesky of ``J^T J``
+        or QR, :mod:`optcal.problem.reduction`), ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``:
+        same norm, ``J^T J``, ``J^T r`` and least-squares steps, memory ``O(block)``. Problems of
+        at most ``reduction.DIRECT_ROWS`` data rows get their whole rows."""
         from .reduction import compressed_residual_and_jacobian
 
         return compressed_residual_and_jacobian(self, x, robust_weights)

@@ -311,7 +311,7 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
     dp = problem.to_full(x)
     layout = problem.layout
     if evaluated is not None and all_finite(*evaluated):
-        # full rows, or the blockwise-QR compressed pair (optcal.problem.reduction)
+        # full rows, or the blockwise-reduced pair (optcal.problem.reduction)
         n_d = problem.n_data if len(evaluated[0]) == problem.n_rows else compressed_rows(problem)
         r, J = evaluated[0][:n_d], evaluated[1][:n_d]
     else:
@@ -384,8 +384,8 @@ class ScaledSpace:
         return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
 
     def reduced_residual_and_jacobian(self, z, robust_weights=None):
-        """The blockwise-QR compressed ``r_c``, ``J_c N`` (:mod:`optcal.problem.reduction`): same
-        norm, normal equations and least-squares steps as :meth:`residual_and_jacobian`, a few rows."""
+        """The blockwise-reduced ``r_c``, ``J_c N`` (:mod:`optcal.problem.reduction`): same norm,
+        normal equations and least-squares steps as :meth:`residual_and_jacobian`, a few rows."""
         r, J = self.problem.reduced_residual_and_jacobian(self.x(z), robust_weights)
         return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
 
