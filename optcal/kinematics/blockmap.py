@@ -2,9 +2,9 @@
 
 A ``Function.map(M)`` built for every new pose count ``M`` costs time and memory proportional to
 ``M`` (about 5 s and 1.6 GB at 600,000 poses). Here a per-pose Function is mapped once per
-*block size* (:data:`BLOCK_SIZES`), and ``M`` poses are covered by full blocks of the largest size
+*block size* (:data:`BLOCK_SIZES`), and ``M`` poses are covered by full blocks of the larger sizes
 and a tail of blocks of the smallest (the last one padded by repeating a pose; padded outputs are
-discarded), so one or two maps serve every pose count. Maps are cached in a bounded LRU cache
+discarded), so a few maps serve every pose count. Maps are cached in a bounded LRU cache
 (:data:`CACHE_SIZE` entries); with the ``'c'`` engine each map is generated C code compiled once
 and cached on disk (:func:`optcal.kinematics.codegen.compiled`).
 
@@ -27,9 +27,9 @@ from functools import lru_cache
 
 import numpy as np
 
-BLOCK_SIZES = (64, 1024)
-"""Block sizes in poses: full blocks of the largest, then the tail in blocks of the smallest."""
-CACHE_SIZE = 32
+BLOCK_SIZES = (64, 256, 1024)
+"""Block sizes in poses: full blocks of the larger sizes, then the tail in blocks of the smallest."""
+CACHE_SIZE = 64
 """Mapped Functions kept (per process); the least recently used is dropped beyond it."""
 ENGINES = ("c", "vm")
 
@@ -38,14 +38,17 @@ _lock = threading.Lock()
 _engine: list = []
 
 
-def plan(m: int, sizes=BLOCK_SIZES) -> list[tuple[int, int, int]]:
-    """Blocks covering ``m`` poses: ``[(start, stop, block_size), ...]`` with ``stop - start <=
-    block_size`` (only the last block may be short; it is padded when evaluated)."""
-    small, large = min(sizes), max(sizes)
+def plan(m: int, sizes=None) -> list[tuple[int, int, int]]:
+    """Blocks covering ``m`` poses: ``[(start, stop, block_size), ...]``, largest sizes first,
+    the tail in blocks of the smallest size; only the last block may be short (it is padded when
+    evaluated). ``sizes`` defaults to :data:`BLOCK_SIZES`."""
+    sizes = sorted(BLOCK_SIZES if sizes is None else sizes, reverse=True)
     out, a = [], 0
-    while m - a >= large:
-        out.append((a, a + large, large))
-        a += large
+    for size in sizes[:-1]:
+        while m - a >= size:
+            out.append((a, a + size, size))
+            a += size
+    small = sizes[-1]
     while a < m:
         out.append((a, min(a + small, m), small))
         a += small
@@ -139,7 +142,7 @@ class BlockCall:
         self.nnz_out = [fun.nnz_out(i) for i in range(fun.n_out())]
         self._local = threading.local()  # idle bound buffers per thread, reused across calls
 
-    def blocks(self, m: int, args, sizes=BLOCK_SIZES):
+    def blocks(self, m: int, args, sizes=None):
         """Yield ``(start, stop, outs)`` per block, ``outs[i]`` the flat values of output
         ``self.outputs[i]`` for poses ``start:stop`` (views valid until the next block)."""
         args = [np.ascontiguousarray(a, dtype=float).ravel() for a in args]

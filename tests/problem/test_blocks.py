@@ -34,7 +34,7 @@ def _data(m, layout, rotations=False, seed=0):
     return MeasurementSet(ms.q, pos, ms.rotations, source="sim")
 
 
-@pytest.mark.parametrize("m", [1, 63, 64, 65, 1023, 1025, 1100])
+@pytest.mark.parametrize("m", [1, 63, 64, 65, 300, 1023, 1025, 1100])
 @pytest.mark.parametrize("engine", ["vm", "c"])
 def test_blocks_equal_one_map_over_all_poses(m, engine):
     layout = ParameterLayout.for_robot(ROBOT, base=True, tool=True)
@@ -54,7 +54,7 @@ def test_new_pose_counts_build_no_new_maps():
     kin = kinematics_for(layout)
     p = layout.nominal_kinematic
     kin.positions(uniform_poses(ROBOT, 70, 0), p)
-    kin.positions(uniform_poses(ROBOT, 2100, 0), p)
+    kin.positions(uniform_poses(ROBOT, 2400, 0), p)  # every block size
     before = blockmap.cache_size()
     for m in (5, 77, 130, 1500, 3333):
         kin.positions(uniform_poses(ROBOT, m, 0), p)
@@ -161,7 +161,7 @@ def test_blockwise_variance_components_match_the_dense_hat_matrix(measure):
     from optcal.problem.variance_components import group_variances
 
     layout = ParameterLayout.for_robot(ROBOT, tool=True)
-    data = _data(700, layout, rotations=measure == "pose")  # 11 blocks of 64 poses, the last short
+    data = _data(700, layout, rotations=measure == "pose")  # 2 blocks of 256, 3 of 64, the last short
     if measure == "pose":  # rotation noise, so that both groups have residuals
         from scipy.spatial.transform import Rotation
 
