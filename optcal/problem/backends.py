@@ -41,12 +41,21 @@ NUMPY_BLOCK = 4096
 """Poses per block of the numpy back end (the closed form's temporaries stay small)."""
 
 
-def resolve_backend(name: str) -> str:
+CLOSED_FORM_CONVENTIONS = ("dh", "mdh")
+"""Robot conventions the numpy closed form (:mod:`optcal.kinematics.vectorized`) implements."""
+
+
+def resolve_backend(name: str, robot=None) -> str:
     """The back end ``name`` stands for: ``'auto'`` is ``'casadi-c'`` when generated C works
-    (:func:`optcal.kinematics.blockmap.default_engine`), else ``'numpy'``; other names are kept."""
+    (:func:`optcal.kinematics.blockmap.default_engine`), else ``'numpy'`` (``'casadi'``, the VM,
+    for a ``robot`` whose convention the closed form does not implement); other names are kept."""
     if name != "auto":
         return name
-    return "casadi-c" if default_engine() == "c" else "numpy"
+    if default_engine() == "c":
+        return "casadi-c"
+    if robot is not None and getattr(robot, "convention", "dh") not in CLOSED_FORM_CONVENTIONS:
+        return "casadi"
+    return "numpy"
 
 
 @lru_cache(maxsize=64)

@@ -105,7 +105,7 @@ class CalibrationProblem:
         self.measurements = measurements
         self.measure = measure
         self.formulation = formulation
-        self.backend_name = resolve_backend(backend) if backend in BACKENDS else backend
+        self.backend_name = resolve_backend(backend, layout.robot) if backend in BACKENDS else backend
         self._analysis = analysis
         self.noise = noise if noise is not None else NoiseModel()
         if rotation_scale is None:

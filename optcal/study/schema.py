@@ -785,7 +785,7 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
                  if doc.get("tolerance") is not None else None)
     trials = ctx.integer(doc.get("trials", 1), "trials", lo=1, hi=10_000_000)
     seed = ctx.integer(doc.get("seed", 0), "seed", lo=0)
-    backend = resolve_backend(ctx.choice(doc.get("backend", "auto"), "backend", BACKENDS))  # once, in the parent
+    backend = resolve_backend(ctx.choice(doc.get("backend", "auto"), "backend", BACKENDS), robot)  # once, here
     sweep_key, cases = _sweep(ctx, doc.get("sweep"))
     if sweep_key == "calibration_poses" and measured is not None:
         ctx.fail("sweep.calibration_poses", "not available with measured data")

@@ -181,3 +181,23 @@ def test_blockwise_variance_components_match_the_dense_hat_matrix(measure):
         assert s_r2 == pytest.approx(v2[:, 3:].sum() / red[:, 3:].sum(), rel=1e-9)
     else:
         assert s_r2 is None and R_r is None
+
+
+def test_auto_back_end_is_the_fastest_available(monkeypatch):
+    import dataclasses
+
+    from optcal.kinematics import blockmap as bm
+    from optcal.problem import backends
+
+    monkeypatch.setattr(backends, "default_engine", lambda: "c")
+    assert backends.resolve_backend("auto", ROBOT) == "casadi-c"
+    monkeypatch.setattr(backends, "default_engine", lambda: "vm")  # no working compiler
+    assert backends.resolve_backend("auto", ROBOT) == "numpy"
+    other = dataclasses.replace(ROBOT, convention="urdf") if "convention" in {
+        f.name for f in dataclasses.fields(ROBOT)} else None
+    if other is not None:
+        assert backends.resolve_backend("auto", other) == "casadi"  # the closed form is DH/MDH only
+    assert backends.resolve_backend("numpy", ROBOT) == "numpy"
+    layout = ParameterLayout.for_robot(ROBOT)
+    assert CalibrationProblem(layout, _data(70, layout), "position").backend_name == "numpy"
+    assert bm.default_engine() in bm.ENGINES
