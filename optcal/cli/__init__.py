@@ -18,6 +18,9 @@ import os
 import sys
 import warnings
 
+from ..errors import EnvError, OptcalError, OptcalWarning
+from ..io_atomic import check_command_output
+
 COMMANDS = {
     "info": "optcal.cli.info",
     "analyze": "optcal.cli.analyze",
@@ -85,8 +88,6 @@ def build_parser(mods=None) -> argparse.ArgumentParser:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    from ..errors import OptcalWarning
-
     prefix = "warning: " if issubclass(category, OptcalWarning) else f"warning ({category.__name__}): "
     print(prefix + str(message).splitlines()[0], file=sys.stderr)
 
@@ -98,7 +99,6 @@ def main(argv=None) -> int:
     parser = build_parser({name: importlib.import_module(COMMANDS[name])} if name else {})
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
-    from ..errors import OptcalError
     from ..threads import limit_threads, parse_threads
 
     try:
@@ -106,15 +106,14 @@ def main(argv=None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     try:
-        output = getattr(args, "output", None)
-        if output is not None and args.command != "run":  # run's -o is a folder
-            from ..io_atomic import check_output_file
-
-            check_output_file(output)  # fail before any work, not after a solve
+        check_command_output(args, folder=args.command == "run")  # before any work; run's -o is a folder
         return int(args._run(args) or 0)
     except OptcalError as exc:
         print(f"optcal: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return 2
+    except EnvError as exc:  # disk full, read-only folder: one line naming the path
+        print(f"optcal: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("optcal: interrupted", file=sys.stderr)
         return 130

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from ..analysis.redundancy import analyze
 from ..errors import ProblemError
+from ..limits import MAX_POSES, MAX_SEED, check_count
 from ..model import ParameterLayout, load_robot
 from .identify_checks import add_selection_arguments
 from .common import format_table, print_json
+from .identify import keep_from_args
 
 HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
 
@@ -22,6 +24,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
     parser.add_argument("--rtol", type=float, default=None,
                         help="relative rank tolerance (default 1e-9 of the largest singular value)")
+    parser.add_argument("--keep", default=None, metavar="NAME,...",
+                        help="parameters kept first when redundant ones are chosen (default: the "
+                             "base/tool frames, then joints from the last to the first)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     add_selection_arguments(parser)
 
@@ -98,13 +103,14 @@ def _print_report(out: dict) -> None:
 
 
 def run(args) -> int:
-    if args.poses < 1:
-        raise ProblemError(f"option --poses: expected a positive number of poses, got {args.poses}")
+    check_count(args.poses, "--poses", MAX_POSES, ProblemError)
+    check_count(args.seed, "--seed", MAX_SEED, ProblemError, minimum=0)
     if args.rtol is not None and not (0.0 < args.rtol < 1.0):
         raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
     robot = load_robot(args.robot)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
-    report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol)
+    report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,
+                     prefer=keep_from_args(args))
     out = report.to_dict()
     if args.json:
         print_json(out)

@@ -5,8 +5,10 @@ Reads the robot and the measurements (SPEC section 3 CSV, or another layout thro
 chosen formulation, solves it with the chosen back end, writes the calibrated robot file
 (SPEC section 1; base/tool written when calibrated) and prints the SPEC section 4 JSON
 (``--json``) or a table. A run that does not converge still writes the best iterate (always
-finite) and reports its status; bad input exits with status 2 and writes nothing. Pose data with
-a calibrated base or tool frame start from a position-only fit (:func:`warm_start_wanted`).
+finite) and reports its status; bad input exits with status 2 and writes nothing. A calibrated
+base or tool frame starts at its closed-form estimate (:mod:`optcal.problem.frame_start`, JSON
+``start``): measured on the UR10e camera data it gives the same pose fit as the former
+position-only warm start (3.026 mm, 0.378 deg RMS) without the extra fit.
 What to calibrate (``--params``, ``--fix``), the default solver, noise weighting, plausibility,
 ``--validate`` and ``--residuals`` live in :mod:`optcal.cli.identify_checks`.
 """
@@ -14,8 +16,11 @@ from __future__ import annotations
 
 import math
 
+from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
+from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
+from ..limits import MAX_ITERATIONS, MAX_VALUE, check_count
 from ..model import ParameterLayout, load_robot, save_robot
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose
@@ -30,6 +35,7 @@ DEFAULT_FORMULATION = "reduced"
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot", "data", "mapping", "validate"))  # the files -o must not be (io_atomic)
     parser.add_argument("robot", help="robot file (YAML)")
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
@@ -49,6 +55,9 @@ def add_arguments(parser) -> None:
                         help="robust-loss scale, robot length unit (default 1)")
     parser.add_argument("--max-iter", type=str, default="100", help="iteration limit (default 100)")
     parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts")
+    parser.add_argument("--keep", default=None, metavar="NAME,...",
+                        help="parameters kept first when redundant ones are chosen (default: the "
+                             "base/tool frames, then joints from the last to the first)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     checks.add_arguments(parser)
 
@@ -62,6 +71,8 @@ def _number(text, option, *, positive=False, integer=False):
     if not math.isfinite(v) or (positive and v <= 0):
         raise ProblemError(f"option '{option}': expected a {'positive ' if positive else ''}finite "
                            f"number, got {text!r}")
+    if abs(v) > MAX_VALUE:
+        raise ProblemError(f"option '{option}': |{v:g}| is larger than {MAX_VALUE:g}")
     return v
 
 
@@ -74,7 +85,18 @@ def formulation_from_args(args) -> Formulation:
     if args.loss_scale is not None and args.loss == "linear":
         raise ProblemError("--loss-scale: only meaningful with --loss huber or --loss cauchy")
     scale = 1.0 if args.loss_scale is None else _number(args.loss_scale, "--loss-scale", positive=True)
-    return Formulation(args.formulation, lam=lam, bounds=bound, loss=args.loss, loss_scale=scale)
+    return Formulation(args.formulation, lam=lam, bounds=bound, loss=args.loss, loss_scale=scale,
+                       keep=keep_from_args(args))
+
+
+def keep_from_args(args):
+    """``--keep NAME,...`` as a tuple of names (None when not given); ProblemError when empty."""
+    if getattr(args, "keep", None) is None:
+        return None
+    names = tuple(n.strip() for n in args.keep.split(","))
+    if not all(names):
+        raise ProblemError(f"option '--keep': expected NAME,... (comma-separated parameter names), got {args.keep!r}")
+    return names
 
 
 def identify(args):
@@ -88,7 +110,11 @@ def identify(args):
     validation = checks.read_validation(args, robot, mapping)
     layout = checks.selected_layout(ParameterLayout.for_robot(robot, base=args.base, tool=args.tool), args)
     formulation = formulation_from_args(args)
-    max_iter = _number(args.max_iter, "--max-iter", positive=True, integer=True)
+    if formulation.keep is not None:
+        check_keep(layout, formulation.keep)
+    max_iter = check_count(_number(args.max_iter, "--max-iter", positive=True, integer=True), "--max-iter",
+                           MAX_ITERATIONS, ProblemError)
+    check_pose_count(ms, layout, args.measure)
     noise = checks.noise_from_args(args, robot)
     extras = {"plausible": checks.plausible_size(args, robot)}
     solver_name, extras["solver_note"] = checks.choose_solver(args.solver, formulation.kind, formulation.is_robust)
@@ -96,38 +122,11 @@ def identify(args):
     problem = CalibrationProblem(layout, ms, args.measure, formulation, noise=noise)
     check_units(problem)
     solver.check(problem)
-    options = {"max_iter": max_iter, "validation": validation}
-    if warm_start_wanted(problem):
-        options["x0"] = position_warm_start(problem, max_iter)
+    options = {"max_iter": max_iter, "validation": validation}   # from problem.x0: the closed-form frames
     # stated noise, or rotation weight from variance-component estimation (re-solves)
     result, problem, extras["noise"] = solve_weighted(
         problem, lambda p, x0: solver.solve(p, options if x0 is None else {**options, "x0": x0}))
     return result, problem, robot, extras
-
-
-def warm_start_wanted(problem) -> bool:
-    """Pose data with a calibrated base or tool frame: start from a position-only fit.
-
-    The rotation residual ``vee(skew(R_meas^T R))`` (``sin`` of the angle) is not monotonic beyond
-    90 degrees, and a sensor frame is usually far from the nominal base, so a cold start can end in
-    a local minimum (measured on the UR10 camera data: 102 mm RMS cold, 3.0 mm warm).
-    """
-    return problem.measure == "pose" and (problem.layout.calibrates_base or problem.layout.calibrates_tool)
-
-
-def position_warm_start(problem, max_iter: int):
-    """Variables of ``problem`` from a Gauss-Newton position-only fit of the same layout and data."""
-    import numpy as np
-
-    position = CalibrationProblem(problem.layout, problem.measurements, "position", "reduced")
-    first = get_solver("gauss-newton").solve(position, {"max_iter": max_iter})
-    x0 = problem.from_full(first.dp)
-    if problem.has_bounds:
-        x0 = np.clip(x0, problem.lower, problem.upper)
-    if problem.has_constraints:  # project onto C x = 0
-        N = problem.nullspace
-        x0 = N @ (N.T @ x0)
-    return x0
 
 
 def run(args) -> int:
@@ -148,7 +147,7 @@ def run(args) -> int:
                       f"formulation {problem.formulation.describe()}, status {result.status.value}")
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output),
            "n_poses": problem.n_poses, **result.to_json(), "backend": problem.backend_name,
-           "warm_start": "position" if warm_start_wanted(problem) else None,
+           "start": problem.frame_start.to_json(robot),
            "lambda_method": problem.lam_method,
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
                         "redundant": list(problem.analysis.dropped)},
@@ -163,6 +162,10 @@ def run(args) -> int:
     note = f" ({extras['solver_note']})" if extras["solver_note"] else ""
     print(f"{robot.name}: {problem.n_poses} poses, {problem.measure}, formulation "
           f"{problem.formulation.describe()}, solver {result.solver}{note}, evaluation {problem.backend_name}")
+    start = problem.frame_start
+    if start.method != "nominal":
+        print(f"start: base/tool frames in closed form ({start.method}), nominal robot at "
+              f"{start.position_rms:.6g} {robot.length_unit} RMS")
     print(f"status: {result.status.value} ({result.reason}), {result.iterations} iterations, "
           f"{result.time_s * 1e3:.3g} ms")
     rows = [[name, value, result.layout.unit_of(name), result.std.get(name, float("nan"))]

@@ -36,6 +36,7 @@ import numpy as np
 from ..errors import DataError, OptcalError, where
 from ..io_atomic import write_text_atomic
 from ..io_read import read_csv_rows
+from ..limits import MAX_MEASUREMENTS
 from ..kinematics.transforms import rpy_to_matrix
 from .csv_fast import read_numeric_table
 from .measurements import MeasurementSet
@@ -129,7 +130,9 @@ class ColumnMapping:
         elif "orientation_kind" in data:
             raise DataError(f"{where(MAPPING_KIND, source, field='orientation')}: required with "
                             f"'orientation_kind'")
-        return cls(joints=names("joints"), position=names("position", 3),
+        joints, position = names("joints"), names("position", 3)
+        _check_distinct(source, (("joints", joints), ("position", position), ("orientation", orientation or ())))
+        return cls(joints=joints, position=position,
                    length_unit=choice("length_unit", tuple(LENGTH_UNITS)),
                    joint_unit=choice("joint_unit", tuple(ANGLE_UNITS)), orientation=orientation,
                    orientation_kind=kind, orientation_unit=choice("orientation_unit", tuple(ANGLE_UNITS), "rad"),
@@ -140,9 +143,21 @@ class ColumnMapping:
         return self.joints + self.position + (self.orientation or ())
 
 
+def _check_distinct(source, groups) -> None:
+    """DataError naming the mapping field when a column is named twice (one column, one quantity)."""
+    first = {}
+    for key, cols in groups:
+        for c in cols:
+            if c in first:
+                other = "" if first[c] == key else f" (also in '{first[c]}')"
+                raise DataError(f"{where(MAPPING_KIND, source, field=key)}: column '{c}' is named twice"
+                                f"{other}; each column holds one quantity")
+            first[c] = key
+
+
 def load_mapping(path) -> ColumnMapping:
     """Read a :class:`ColumnMapping` from a YAML file (keys at top level or under ``mapping:``)."""
-    from ..model.robot_file import safe_load_yaml
+    from ..io_yaml import safe_load_yaml
 
     try:
         data = safe_load_yaml(path, "column mapping file")
@@ -166,7 +181,8 @@ def spec_mapping(robot, header, source: str = "<csv>") -> ColumnMapping:
     required = [f"q{i}" for i in range(1, n + 1)] + ["x", "y", "z"]
     for c in required:
         if c not in cols:
-            raise DataError(f"{where(KIND, source, field=c)}: missing column (header: {', '.join(header)})")
+            raise DataError(f"{where(KIND, source, field=c)}: missing column (SPEC section 3 needs "
+                            f"{', '.join(required)}; the header has {len(header)} columns)")
     sets = {"rotvec": ("rx", "ry", "rz"), "quaternion": ("qw", "qx", "qy", "qz")}
     present = {k: [c for c in v if c in cols] for k, v in sets.items()}
     full = [k for k, v in sets.items() if len(present[k]) == len(v)]
@@ -194,6 +210,8 @@ def _read_rows(path):
         raise DataError(f"{where(KIND, path, field=dup)}: duplicate column in the header")
     if len(rows) == 1:
         raise DataError(f"{where(KIND, path)}: no data rows")
+    if len(rows) - 1 > MAX_MEASUREMENTS:
+        raise DataError(f"{where(KIND, path)}: {len(rows) - 1} data rows, at most {MAX_MEASUREMENTS}")
     return header, rows[1:]
 
 
@@ -233,6 +251,8 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
         See the module docstring.
     """
     table = read_numeric_table(path, KIND)  # vectorized common case; None: validate row by row
+    if table is not None and len(table[1]) > MAX_MEASUREMENTS:
+        table = None  # the row-by-row reader states the limit
     header, rows = table if table is not None else _read_rows(path)
     if mapping is None:
         mapping = spec_mapping(robot, header, str(path))
@@ -242,7 +262,7 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
     for c in mapping.columns():
         if c not in header:
             raise DataError(f"{where(KIND, path, field=c)}: missing column named by the "
-                            f"{MAPPING_KIND} '{mapping.source}' (header: {', '.join(header)})")
+                            f"{MAPPING_KIND} '{mapping.source}' (the header has {len(header)} columns)")
     names = list(mapping.columns())
     vals = rows[:, [header.index(c) for c in names]] if table is not None else _parse(rows, header, path, names)
     n = robot.n_joints

@@ -34,7 +34,7 @@ import time
 import uuid
 import warnings
 
-from ..errors import ProblemError
+from ..errors import EnvError, ProblemError
 
 SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 _ADDRESS = re.compile(rf"^(?:(?:{'|'.join(SCHEMES)})://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{{1,5}})$")
@@ -45,8 +45,9 @@ CONNECT_TIMEOUT_S = 10
 QUIET_LOGGERS = ("distributed", "tornado", "asyncio", "bokeh")
 
 
-class ClusterLost(RuntimeError):
-    """The Dask cluster can no longer run the study (no worker left, scheduler gone)."""
+class ClusterLost(EnvError):
+    """The Dask cluster can no longer run the study (no worker left, scheduler gone): the
+    machine, not the input, stopped the run (exit status 1)."""
 
 
 def check_address(address) -> str:

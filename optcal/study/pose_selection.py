@@ -61,6 +61,8 @@ import numpy as np
 
 from ..io_atomic import write_bytes_atomic, write_json_atomic, write_text_atomic
 from ..model.layout import is_angle
+from ..io_read import file_sha256
+from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES
 from .schema import _Ctx, parse_problem
 from .stats import summarize
 
@@ -100,7 +102,9 @@ def _pose_counts(ctx: _Ctx, value) -> list:
     """``pose_counts``: unique positive integers, ascending."""
     if not isinstance(value, list) or not value:
         ctx.fail("pose_counts", f"expected a non-empty list of pose counts, got {value!r}")
-    counts = [ctx.integer(v, f"pose_counts[{k}]", lo=1) for k, v in enumerate(value)]
+    if isinstance(value, list) and len(value) > MAX_LIST:
+        ctx.fail("pose_counts", f"{len(value)} values, at most {MAX_LIST}")
+    counts = [ctx.integer(v, f"pose_counts[{k}]", lo=1, hi=MAX_POSES) for k, v in enumerate(value)]
     if len(set(counts)) != len(counts):
         ctx.fail("pose_counts", "duplicate values")
     return sorted(counts)
@@ -176,7 +180,7 @@ def parse_pose_selection(doc, path, trials: int | None = None) -> dict:
     ctx.choice(doc.get("kind"), "kind", ("pose_selection",))
     counts = _pose_counts(ctx, doc["pose_counts"])
     methods = _methods(ctx, doc["methods"])
-    candidates = ctx.integer(doc.get("candidates", 2000), "candidates", lo=max(counts), hi=1_000_000)
+    candidates = ctx.integer(doc.get("candidates", 2000), "candidates", lo=max(counts), hi=MAX_CANDIDATES)
     margin = ctx.number(doc.get("margin", 0.0), "margin", lo=0.0, hi=0.49)
     report = ctx.mapping(doc.get("report", {}) or {}, "report", ("figures",))
     figures = ctx.boolean(report.get("figures", True), "report.figures")
@@ -330,17 +334,12 @@ def _consistent(per_method, rtol: float = 1e-9) -> bool:
 
 def combine(study: dict, per_method, indices: dict, problem_path) -> dict:
     """``results.json`` of the study from each method's runner output (see the module docstring)."""
-    import hashlib
-
     base_results = per_method[0][0]
     base_measures = [trial_measures(per_method[0][1][ci]) for ci in range(len(study["counts"]))]
     rows = [_row(study, m, ci, res, by_case, base_measures, indices)
             for ci in range(len(study["counts"])) for m, (res, by_case) in enumerate(per_method)]
     spec = study["specs"][0]
-    try:
-        digest = hashlib.sha256(Path(problem_path).read_bytes()).hexdigest()
-    except OSError:
-        digest = None
+    digest = file_sha256(problem_path)
     return {
         "optcal_version": base_results["optcal_version"], "versions": base_results["versions"],
         "problem": {"name": study["name"], "kind": "pose_selection", "file": str(problem_path), "sha256": digest,
@@ -382,10 +381,13 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
         What ``results.json`` holds.
     """
     from .executors import make_executor
+    from .output_set import OutputSet
+    from .runner import study_inputs
 
     start = time.perf_counter()
     study = parse_pose_selection(doc, problem_path, trials)
     outdir = Path(outdir)
+    outputs = OutputSet(outdir, [problem_path, *study_inputs(study["specs"][0])])
     own = executor is None
     if own:
         executor = make_executor(n_tasks=study["specs"][0].trials * len(study["counts"]))
@@ -396,15 +398,18 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
         if own:
             executor.close()
     results = combine(study, per_method, indices, problem_path)
-    write_json_atomic(outdir / "results.json", results)
-    figures = []
-    if study["figures"]:
-        write_bytes_atomic(outdir / "figures" / FIGURE, plot_pose_selection(results))
-        figures.append(FIGURE)
-    write_text_atomic(outdir / "report.md", render_report(results, figures))
-    write_json_atomic(outdir / "timings.json", {"elapsed_s": time.perf_counter() - start,
-                                                "executor": getattr(executor, "name", "?"),
-                                                "workers": int(getattr(executor, "workers", 1))})
+    with outputs:
+        stage = outputs.start()
+        write_json_atomic(stage / "results.json", results)
+        figures = []
+        if study["figures"]:
+            write_bytes_atomic(stage / "figures" / FIGURE, plot_pose_selection(results))
+            figures.append(FIGURE)
+        write_text_atomic(stage / "report.md", render_report(results, figures))
+        write_json_atomic(stage / "timings.json", {"elapsed_s": time.perf_counter() - start,
+                                                   "executor": getattr(executor, "name", "?"),
+                                                   "workers": int(getattr(executor, "workers", 1))})
+        outputs.commit()
     return results
 
 
