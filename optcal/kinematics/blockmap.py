@@ -142,6 +142,11 @@ class BlockCall:
         self.nnz_out = [fun.nnz_out(i) for i in range(fun.n_out())]
         self._local = threading.local()  # idle bound buffers per thread, reused across calls
 
+    def prepare(self, m: int) -> None:
+        """Build (or load) the maps that ``m`` poses need, ahead of the first evaluation."""
+        for block in {b for _, _, b in plan(m)}:
+            mapped(self.fun, block, self.shared, self.engine)
+
     def blocks(self, m: int, args, sizes=None):
         """Yield ``(start, stop, outs)`` per block, ``outs[i]`` the flat values of output
         ``self.outputs[i]`` for poses ``start:stop`` (views valid until the next block)."""

@@ -122,7 +122,8 @@ class CasadiBackend:
         self._calls = {True: block_call(pose_residual_function(*key), shared=(0,), engine=engine),
                        False: block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)}
         self._local = threading.local()  # bound buffers per thread: concurrent solves never share
-        self._bound(True), self._bound(False)  # maps built here, not inside the first solve
+        for call in self._calls.values():  # maps built here, not inside the first solve; bound on use
+            call.prepare(self.m)
 
     def _bound(self, jacobian: bool):
         bound = getattr(self._local, "bound", None)
