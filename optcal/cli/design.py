@@ -17,8 +17,8 @@ from ..analysis.observability import INDEX_NAMES, check_index_name
 from ..data.poses_csv import read_poses_csv, write_poses_csv
 from ..errors import ProblemError
 from ..limits import MAX_CANDIDATES, MAX_RANDOM_SETS, MAX_SEED
-from ..model import ParameterLayout, load_robot
-from .common import format_table, print_json
+from ..model import ParameterLayout
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
 
 HELP = "select calibration poses maximising an observability index (O1..O5)"
 DEFAULT_CANDIDATES = 10000
@@ -27,7 +27,7 @@ DEFAULT_RANDOM_SETS = 25
 
 def add_arguments(parser) -> None:
     parser.set_defaults(_inputs=("robot", "poses"))  # the files the output must not be (io_atomic)
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("--count", metavar="N", help="number of poses to select (required)")
     parser.add_argument("--candidates", metavar="M",
                         help=f"number of random candidate poses within the limits (default {DEFAULT_CANDIDATES})")
@@ -98,7 +98,7 @@ def _options(args) -> dict:
 def run(args) -> int:
     t0 = time.perf_counter()
     opt = _options(args)
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool)
     candidates = read_poses_csv(args.poses, robot) if args.poses is not None else opt["candidates"]
     sel = design_poses(layout, opt["count"], index=args.index, measure=args.measure, candidates=candidates,

@@ -41,7 +41,7 @@ NUMPY_BLOCK = 4096
 """Poses per block of the numpy back end (the closed form's temporaries stay small)."""
 
 
-CLOSED_FORM_CONVENTIONS = ("dh", "mdh")
+CLOSED_FORM_CONVENTIONS = ("dh", "mdh", "urdf")
 """Robot conventions the numpy closed form (:mod:`optcal.kinematics.vectorized`) implements."""
 
 

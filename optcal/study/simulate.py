@@ -179,3 +179,14 @@ def _fk(spec: StudySpec, Q, p) -> np.ndarray:
     """Tool poses ``(M, 4, 4)`` of the kinematic vector ``p`` (base and tool frames from ``p``),
     by the compiled CasADi kinematics (:func:`optcal.kinematics.kinematics_for`)."""
     return kinematics_for(spec.robot, base=True, tool=True).fk(Q, p)
+
+
+def rotation_errors(spec: StudySpec, p, validation: MeasurementSet):
+    """Orientation error angles ``(V,)`` (rad) of the model ``p`` ``(n_kin,)`` at the validation
+    poses: the angle of ``R(Q_val, p)^T R_val``; None when the validation set has no orientations."""
+    if validation.rotations is None:
+        return None
+    from ..kinematics.transforms import rotation_angle
+
+    R = _fk(spec, validation.q, p)[:, :3, :3]
+    return np.abs(rotation_angle(R, np.asarray(validation.rotations, dtype=float).reshape(-1, 3, 3)))

@@ -193,10 +193,8 @@ def test_auto_back_end_is_the_fastest_available(monkeypatch):
     assert backends.resolve_backend("auto", ROBOT) == "casadi-c"
     monkeypatch.setattr(backends, "default_engine", lambda: "vm")  # no working compiler
     assert backends.resolve_backend("auto", ROBOT) == "numpy"
-    other = dataclasses.replace(ROBOT, convention="urdf") if "convention" in {
-        f.name for f in dataclasses.fields(ROBOT)} else None
-    if other is not None:
-        assert backends.resolve_backend("auto", other) == "casadi"  # the closed form is DH/MDH only
+    other = dataclasses.replace(ROBOT, convention="screw-axes")  # a convention without a closed form
+    assert backends.resolve_backend("auto", other) == "casadi"
     assert backends.resolve_backend("numpy", ROBOT) == "numpy"
     layout = ParameterLayout.for_robot(ROBOT)
     assert CalibrationProblem(layout, _data(70, layout), "position").backend_name == "numpy"

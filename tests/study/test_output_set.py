@@ -11,6 +11,7 @@ import pytest
 
 from optcal.cli import main
 from optcal.errors import ProblemError
+from optcal.report.figures import FIGURES
 from optcal.study import SerialExecutor, load_problem, run_study
 
 
@@ -44,7 +45,7 @@ def test_late_failure_keeps_the_previous_set(folder, capsys, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("figure back end failed")
 
-    monkeypatch.setattr("optcal.report.write_figures", broken)
+    monkeypatch.setitem(FIGURES, "monte_carlo.png", broken)   # the last figure drawn fails
     code, err = _run(capsys, "study/problem.yaml", "-o", out, "--trials", "2")
     assert code == 1 and "internal error" in err[0]
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
