@@ -18,7 +18,7 @@ import io
 
 import numpy as np
 
-from ..io_read import read_text
+from ..io_read import read_bytes
 
 NUMERIC_BYTES = b"0123456789+-.eE, \t\n"
 
@@ -39,26 +39,28 @@ def read_numeric_table(path, kind: str):
     values : ndarray, shape ``(M, len(header))``
         Every data row, all finite.
     """
-    text = read_text(path, kind)
-    if "\r" in text:
-        text = text.replace("\r\n", "\n")
-        if "\r" in text:
+    data = read_bytes(path, kind)
+    if data.startswith(b"\xef\xbb\xbf"):  # a UTF-8 BOM, as read_text drops it
+        data = data[3:]
+    if b"\r" in data:
+        data = data.replace(b"\r\n", b"\n")
+        if b"\r" in data:
             return None
-    first, sep, body = text.partition("\n")
-    if not sep or not body or '"' in first:
-        return None
-    header = [c.strip() for c in next(csv.reader([first]))]
-    if not all(header) or len(set(header)) != len(header):
+    first, sep, raw = data.partition(b"\n")
+    if not sep or not raw or b'"' in first:
         return None
     try:
-        raw = body.encode("ascii")
-    except UnicodeEncodeError:
+        header = [c.strip() for c in next(csv.reader([first.decode("utf-8")]))]
+    except UnicodeDecodeError:
         return None
-    if raw.translate(None, NUMERIC_BYTES):  # any other character
+    if not all(header) or len(set(header)) != len(header):
+        return None
+    if raw.translate(None, NUMERIC_BYTES):  # any other character (also any non-ASCII byte)
         return None
     n_rows = raw.count(b"\n") + (0 if raw.endswith(b"\n") else 1)
     try:
-        values = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, ndmin=2, dtype=float)
+        values = np.loadtxt(io.StringIO(raw.decode("ascii")), delimiter=",", comments=None, ndmin=2,
+                            dtype=float)
     except ValueError:
         return None
     if values.shape != (n_rows, len(header)) or not np.isfinite(values).all():

@@ -222,10 +222,11 @@ class BlockCall:
 
 class BoundBlocks:
     """A :class:`BlockCall` bound to fixed per-pose inputs (a calibration problem's joint values
-    and measurements): one FunctionBuffer per block reads its slice of the inputs in place (the
-    short last block from a padded copy), every block shares one array per shared input and one
-    set of output arrays per block size. An evaluation copies the shared inputs once and runs the
-    blocks; nothing else is allocated. Not thread-safe: use one per thread.
+    and measurements): one FunctionBuffer per block size; each block points it at its slice of
+    the inputs in place (the short last block at a padded copy), all blocks share one array per
+    shared input and one set of output arrays per block size. An evaluation copies the shared
+    inputs once and runs the blocks; nothing else is allocated. Not thread-safe: use one per
+    thread.
     """
 
     def __init__(self, call: BlockCall, m: int, args: dict):
@@ -236,26 +237,26 @@ class BoundBlocks:
         for i, a in fixed.items():
             if i in shared or a.size != nnz_in[i] * m:
                 raise ValueError(f"{call.fun.name()}: input {i} has {a.size} values, expected {nnz_in[i] * m}")
-        outs: dict = {}
+        self._fixed = fixed
+        self._buffers: dict = {}
         self._blocks = []
         for start, stop, block in plan(m):
-            fun = mapped(call.fun, block, shared, call.engine)
-            buf, run = fun.buffer()
-            keep = []
+            if block not in self._buffers:
+                buf, run = mapped(call.fun, block, shared, call.engine).buffer()
+                for i, a in self.shared.items():
+                    buf.set_arg(i, memoryview(a))
+                outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
+                for j, o in enumerate(call.outputs):
+                    buf.set_res(o, memoryview(outs[j]))
+                self._buffers[block] = (buf, run, outs)
+            views = []
             for i, a in fixed.items():
                 k = nnz_in[i]
                 piece = a[start * k: stop * k]
                 if stop - start < block:  # pad with the last pose (finite, discarded)
                     piece = np.concatenate([piece, np.tile(a[(stop - 1) * k: stop * k], block - (stop - start))])
-                keep.append(piece)
-                buf.set_arg(i, memoryview(piece))
-            for i, a in self.shared.items():
-                buf.set_arg(i, memoryview(a))
-            if block not in outs:
-                outs[block] = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
-            for j, o in enumerate(call.outputs):
-                buf.set_res(o, memoryview(outs[block][j]))
-            self._blocks.append((start, stop, buf, run, outs[block], keep))
+                views.append((i, memoryview(piece)))
+            self._blocks.append((start, stop, block, views))
 
     def blocks(self, shared_values: dict):
         """Yield ``(start, stop, outs)`` like :meth:`BlockCall.blocks` for the shared inputs
@@ -263,7 +264,10 @@ class BoundBlocks:
         for i, v in shared_values.items():
             self.shared[i][:] = np.asarray(v, dtype=float).ravel()
         nnz = [self.call.nnz_out[o] for o in self.call.outputs]
-        for start, stop, buf, run, outs, _ in self._blocks:
+        for start, stop, block, views in self._blocks:
+            buf, run, outs = self._buffers[block]
+            for i, view in views:
+                buf.set_arg(i, view)
             run()
             if buf.ret() != 0:
                 raise FloatingPointError(f"evaluation of {self.call.fun.name()} failed")
