@@ -156,7 +156,7 @@ def run(args) -> int:
                             header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
                                    f"formulation {problem.formulation.describe()}, status {result.status.value}")
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output),
-           "n_poses": problem.n_poses, **result.to_json(),
+           "n_poses": problem.n_poses, **result.to_json(), "backend": problem.backend_name,
            "start": problem.frame_start.to_json(robot),
            "lambda_method": problem.lam_method,
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
@@ -177,7 +177,7 @@ def run(args) -> int:
     res = result.residual
     note = f" ({extras['solver_note']})" if extras["solver_note"] else ""
     print(f"{robot.name}: {problem.n_poses} poses, {problem.measure}, formulation "
-          f"{problem.formulation.describe()}, solver {result.solver}{note}")
+          f"{problem.formulation.describe()}, solver {result.solver}{note}, evaluation {problem.backend_name}")
     start = problem.frame_start
     if start.method != "nominal":
         print(f"start: base/tool frames in closed form ({start.method}), nominal robot at "

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DataError
-from ..kinematics.vectorized import fk
 
 
 def _frozen(a, shape_tail, name, source, allow_none=True):
@@ -139,12 +138,14 @@ class GaussianNoise:
 
 
 def measure_robot(robot, p_true, Q, *, rotations: bool, joint_noise=None, position_noise=None,
-                  rotation_noise=None, rng_joint=None, rng_meas=None, source: str = "simulated") -> MeasurementSet:
+                  rotation_noise=None, rng_joint=None, rng_meas=None, source: str = "simulated",
+                  kinematics=None) -> MeasurementSet:
     """The one measurement simulator: what an instrument reads from the true robot.
 
     The robot reaches ``Q_act = Q + e_q`` and the instrument reads its tool position plus
     ``e_y`` and (``rotations``) its orientation times a small end-frame rotation
-    ``exp([e_r])``; forward kinematics by :func:`optcal.kinematics.vectorized.fk`.
+    ``exp([e_r])``; forward kinematics by the compiled CasADi kinematics
+    (:func:`optcal.kinematics.kinematics_for`).
 
     Parameters
     ----------
@@ -163,6 +164,8 @@ def measure_robot(robot, p_true, Q, *, rotations: bool, joint_noise=None, positi
         Streams of the joint noise and of the measurement noise (position first, then rotation).
     source : str
         Name of the set in messages.
+    kinematics : RobotKinematics, optional
+        The kinematics to use (default ``kinematics_for(robot, base=True, tool=True)``).
 
     Returns
     -------
@@ -172,7 +175,10 @@ def measure_robot(robot, p_true, Q, *, rotations: bool, joint_noise=None, positi
 
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     Q_act = Q if joint_noise is None else Q + joint_noise.sample(rng_joint, Q.shape)
-    T = fk(robot, Q_act, p_true)
+    from ..kinematics import kinematics_for  # CasADi: loaded on use (optcal starts without numerics)
+
+    kin = kinematics_for(robot, base=True, tool=True) if kinematics is None else kinematics
+    T = kin.fk(Q_act, p_true)
     pos = T[:, :3, 3].copy()
     if position_noise is not None:
         pos += position_noise.sample(rng_meas, pos.shape)
@@ -209,11 +215,13 @@ def simulate_measurements(layout, q, dp, *, rotations: bool = True, position_noi
     -------
     MeasurementSet
     """
+    from ..kinematics import kinematics_for
+
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     return measure_robot(layout.robot, layout.expand(dp), q, rotations=rotations,
                          position_noise=GaussianNoise(position_noise) if position_noise else None,
                          rotation_noise=GaussianNoise(rotation_noise) if rotation_noise else None,
-                         rng_meas=rng, source=source)
+                         rng_meas=rng, source=source, kinematics=kinematics_for(layout))
 
 
 def check_pose_count(ms: MeasurementSet, layout, measure: str) -> None:

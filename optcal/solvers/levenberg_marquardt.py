@@ -55,7 +55,7 @@ class LevenbergMarquardtSolver(Solver):
         z = space.z(self.start(problem, options))
         robust = problem.formulation.is_robust
         rw = problem.robust_weights(space.x(z)) if robust else None
-        r, J = space.residual_and_jacobian(z, rw)
+        r, J = space.reduced_residual_and_jacobian(z, rw)
         if not all_finite(r, J):
             return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian at the start", 0)
         settings = parse_extra(self.name, options.extra, self.OPTIONS)
@@ -75,7 +75,7 @@ class LevenbergMarquardtSolver(Solver):
             if dz is None:
                 return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             predicted = -(float(g @ dz) + 0.5 * float(np.sum((J @ dz) ** 2)))
-            r_new, J_new = space.residual_and_jacobian(z + dz, rw)
+            r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)
             c_new = 0.5 * float(r_new @ r_new) if all_finite(r_new) else np.inf
             rho = (cost - c_new) / predicted if predicted > 0 else -1.0
             if np.isfinite(c_new) and all_finite(J_new) and rho > 0:
@@ -86,7 +86,7 @@ class LevenbergMarquardtSolver(Solver):
                 nu = 2.0
                 if robust:
                     rw = problem.robust_weights(x)
-                    r_new, J_new = space.residual_and_jacobian(z, rw)
+                    r_new, J_new = space.reduced_residual_and_jacobian(z, rw)
                 r, J, cost = r_new, J_new, 0.5 * float(r_new @ r_new)
                 recorder.record(x, iteration_cost(problem, x, r) if not robust else problem.cost(x),
                                 float(np.linalg.norm(space.N @ dz)))

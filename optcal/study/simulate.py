@@ -31,7 +31,7 @@ from ..data import MeasurementSet
 from ..data.measurements import measure_robot
 from ..errors import ProblemError
 from ..kinematics.sampling import uniform_poses
-from ..kinematics.vectorized import fk
+from ..kinematics import kinematics_for
 from .schema import STREAMS, PoseSource, StudySpec
 
 
@@ -151,7 +151,13 @@ def _split_trial(spec: StudySpec, trial: int) -> TrialData:
 
 def position_errors(spec: StudySpec, p, validation: MeasurementSet) -> np.ndarray:
     """Position error vectors ``f(Q_val, p) - y_val`` ``(V, 3)`` of the model ``p`` ``(n_kin,)``."""
-    return fk(spec.robot, validation.q, p)[:, :3, 3] - validation.positions
+    return _fk(spec, validation.q, p)[:, :3, 3] - validation.positions
+
+
+def _fk(spec: StudySpec, Q, p) -> np.ndarray:
+    """Tool poses ``(M, 4, 4)`` of the kinematic vector ``p`` (base and tool frames from ``p``),
+    by the compiled CasADi kinematics (:func:`optcal.kinematics.kinematics_for`)."""
+    return kinematics_for(spec.robot, base=True, tool=True).fk(Q, p)
 
 
 def rotation_errors(spec: StudySpec, p, validation: MeasurementSet):
@@ -161,5 +167,5 @@ def rotation_errors(spec: StudySpec, p, validation: MeasurementSet):
         return None
     from ..kinematics.transforms import rotation_angle
 
-    R = fk(spec.robot, validation.q, p)[:, :3, :3]
+    R = _fk(spec, validation.q, p)[:, :3, :3]
     return np.abs(rotation_angle(R, np.asarray(validation.rotations, dtype=float).reshape(-1, 3, 3)))
