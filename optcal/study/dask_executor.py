@@ -1,7 +1,7 @@
 """Trials on a Dask cluster: ``optcal run --dask ADDRESS`` (a running scheduler) or ``--dask local``.
 
-* **The spec survives worker loss.** It travels as the argument of a small task
-  (``optcal-spec-*``) that every chunk depends on, not as scattered data: the scheduler keeps the
+* **The spec survives worker loss.** The mapped function (``partial(run_chunk, spec)``) travels
+  as the argument of a small task (``optcal-spec-*``) that every chunk depends on, not as scattered data: the scheduler keeps the
   task's definition, so when the worker holding the spec dies it is recomputed on another worker
   (a ``scatter(broadcast=True)`` result cannot be, and losing every worker that held it cancelled
   every pending chunk).
@@ -35,6 +35,7 @@ import uuid
 import warnings
 
 from ..errors import EnvError, ProblemError
+from ..threads import limit_threads, thread_limit
 
 SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 _ADDRESS = re.compile(rf"^(?:(?:{'|'.join(SCHEMES)})://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{{1,5}})$")
@@ -71,21 +72,18 @@ def grace_seconds() -> float:
     return max(0.0, value)
 
 
-def _spec_from(blob):
+def _unpickle(blob):
     return pickle.loads(blob)
 
 
 _worker_threads: list = []
 
 
-def _dask_run(spec, chunk, threads):
-    from ..threads import limit_threads
-    from .runner import run_chunk
-
+def _dask_run(fn, item, threads):
     if _worker_threads[-1:] != [threads]:
         limit_threads(threads)
         _worker_threads.append(threads)
-    return run_chunk(spec, chunk)
+    return fn(item)
 
 
 def quiet_distributed() -> None:
@@ -179,16 +177,15 @@ class DaskExecutor:
             self._cluster_workers = None
         return client
 
-    def map_chunks(self, spec, chunks):
+    def map(self, fn, items, warmup=None):
+        """``(item, fn(item))`` as items finish on the cluster (``warmup`` is not needed here)."""
         from distributed import wait
 
-        from ..threads import thread_limit
-
         client = self._connect()
-        spec_future = client.submit(_spec_from, pickle.dumps(spec), pure=False,
+        fn_future = client.submit(_unpickle, pickle.dumps(fn), pure=False,
                                     key=f"optcal-spec-{uuid.uuid4().hex}")
         threads = thread_limit()
-        futures = {client.submit(_dask_run, spec_future, chunk, threads, pure=False): chunk for chunk in chunks}
+        futures = {client.submit(_dask_run, fn_future, item, threads, pure=False): item for item in items}
         pending = set(futures)
         grace = grace_seconds()
         no_worker_since = None
@@ -214,7 +211,7 @@ class DaskExecutor:
         finally:
             for fut in futures:
                 fut.cancel()
-            spec_future.cancel()
+            fn_future.cancel()
 
     def _result(self, fut):
         from distributed.scheduler import KilledWorker

@@ -1,18 +1,21 @@
 """Where trials run: in this process, in local worker processes, or on a Dask cluster.
 
-Every executor takes the study spec and a list of *chunks* (each a list of ``(case, trial)``
-tasks) and yields ``(chunk, records)`` as chunks finish, in completion order. A chunk's
-records are computed by :func:`optcal.study.runner.run_chunk`, which depends only on the spec
-and the task indices, so the numbers never depend on the executor or the number of workers
-(the runner sorts records by case and trial before aggregating).
+Every executor runs a callable over items: ``executor.map(fn, items, warmup=None)`` yields
+``(item, fn(item))`` as items finish, in completion order. ``fn`` must be picklable (a module
+function or a ``functools.partial`` of one). The study runner passes
+``partial(run_chunk, spec)`` over chunks of ``(case, trial)`` tasks; a chunk's records depend
+only on the spec and the task indices, so the numbers never depend on the executor or the
+number of workers (the runner sorts records by case and trial before aggregating). Executors
+import nothing from the runner.
 
 * :class:`SerialExecutor`: a plain loop in this process.
 * :class:`ProcessExecutor` (``--workers N``): ``concurrent.futures.ProcessPoolExecutor`` with
-  the ``fork`` start method where available (else ``spawn``). The spec is sent once per worker
-  (pool initializer); worker processes ignore SIGINT, so Ctrl-C reaches only the parent, which
-  cancels the pending chunks and stops the pool. A worker never outlives its parent, even a
-  SIGKILLed one (:func:`die_with_parent`). With ``fork`` the parent runs one trial first (result
-  discarded), so the workers inherit the built kinematics, compiled maps and solvers.
+  the ``fork`` start method where available (else ``spawn``). ``fn`` (with the spec it binds) is
+  sent once per worker (pool initializer); worker processes ignore SIGINT, so Ctrl-C reaches only
+  the parent, which cancels the pending chunks and stops the pool. A worker never outlives its
+  parent, even a SIGKILLed one (:func:`die_with_parent`). With ``fork`` the parent calls
+  ``warmup()`` first (the runner: one trial, result discarded), so the workers inherit the built
+  kinematics, compiled maps and solvers.
 * :class:`~optcal.study.dask_executor.DaskExecutor` (``--dask ADDRESS`` or ``--dask local``):
   see :mod:`optcal.study.dask_executor`.
 
@@ -30,8 +33,9 @@ import sys
 import time
 
 from ..errors import ProblemError
+from ..threads import limit_threads, thread_limit
 
-_WORKER_SPEC = None
+_WORKER_FN = None
 
 
 def default_workers() -> int:
@@ -48,11 +52,10 @@ class SerialExecutor:
     def prepare(self):
         """Acquire resources before the run touches its output folder (nothing to do here)."""
 
-    def map_chunks(self, spec, chunks):
-        from .runner import run_chunk
-
-        for chunk in chunks:
-            yield chunk, run_chunk(spec, chunk)
+    def map(self, fn, items, warmup=None):
+        """``(item, fn(item))`` for each item, in order (``warmup`` is not needed here)."""
+        for item in items:
+            yield item, fn(item)
 
     def close(self):
         pass
@@ -91,20 +94,16 @@ def die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, name="optcal-parent-watch", daemon=True).start()
 
 
-def _init_worker(spec, parent_pid, threads):
-    global _WORKER_SPEC
+def _init_worker(fn, parent_pid, threads):
+    global _WORKER_FN
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent(parent_pid)
-    from ..threads import limit_threads
-
     limit_threads(threads)
-    _WORKER_SPEC = spec
+    _WORKER_FN = fn
 
 
-def _run_in_worker(chunk):
-    from .runner import run_chunk
-
-    return run_chunk(_WORKER_SPEC, chunk)
+def _run_in_worker(item):
+    return _WORKER_FN(item)
 
 
 def check_workers(workers, option: str = "--workers") -> int:
@@ -125,27 +124,25 @@ class ProcessExecutor:
     def prepare(self):
         """Nothing to acquire: the pool starts with the run."""
 
-    def map_chunks(self, spec, chunks):
+    def map(self, fn, items, warmup=None):
+        """``(item, fn(item))`` as items finish; ``warmup()`` runs here before forking."""
         from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
+        items = list(items)
         methods = multiprocessing.get_all_start_methods()
         fork = "fork" in methods
         ctx = multiprocessing.get_context("fork" if fork else "spawn")
-        if fork and chunks:  # workers inherit what one trial builds (measured: ~1 s less per 1000 trials)
-            from .runner import run_chunk
-
-            run_chunk(spec, chunks[0][:1])  # kinematics, maps, solvers built once, before forking
-        from ..threads import thread_limit
-
+        if fork and items and warmup is not None:  # workers inherit what it builds (~1 s less per 1000 trials)
+            warmup()
         pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_init_worker,
-                                   initargs=(spec, os.getpid(), thread_limit()))
+                                   initargs=(fn, os.getpid(), thread_limit()))
         try:
-            pending = {pool.submit(_run_in_worker, chunk): chunk for chunk in chunks}
+            pending = {pool.submit(_run_in_worker, item): item for item in items}
             while pending:
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
-                    chunk = pending.pop(fut)
-                    yield chunk, fut.result()
+                    item = pending.pop(fut)
+                    yield item, fut.result()
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
 

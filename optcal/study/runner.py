@@ -26,6 +26,7 @@ Reproducibility
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 import platform
@@ -452,7 +453,9 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
         bar = tqdm(total=len(all_tasks), initial=len(all_tasks) - len(tasks), unit="trial",
                    desc=spec.name, file=sys.stderr, disable=None)
     start = time.perf_counter()
-    results_iter = executor.map_chunks(spec, chunks)
+    run = functools.partial(run_chunk, spec)
+    warmup = functools.partial(run_chunk, spec, chunks[0][:1]) if chunks else None  # built before forking
+    results_iter = executor.map(run, chunks, warmup=warmup)
     try:
         for chunk, records in results_iter:
             journal.write(records)

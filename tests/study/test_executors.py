@@ -69,8 +69,8 @@ class InterruptAfter(SerialExecutor):
     def __init__(self, n):
         self.n = n
 
-    def map_chunks(self, spec, chunks):
-        for i, item in enumerate(super().map_chunks(spec, chunks)):
+    def map(self, fn, items, warmup=None):
+        for i, item in enumerate(super().map(fn, items, warmup)):
             if i == self.n:
                 raise KeyboardInterrupt
             yield item
@@ -104,3 +104,33 @@ def test_resume_refuses_another_problem(problem, tmp_path):
     other = write_problem(tmp_path, name="other.yaml", trials=1, seed=99)
     with pytest.raises(ProblemError, match="--resume: .* holds trials of a different problem"):
         run_study(load_problem(other), tmp_path, executor=SerialExecutor(), resume=True)
+
+
+def _square(x):
+    return x * x
+
+
+@pytest.mark.parametrize("make", [SerialExecutor, lambda: ProcessExecutor(2)])
+def test_an_executor_maps_any_picklable_callable(make):
+    import functools
+
+    ex = make()
+    try:
+        out = dict(ex.map(functools.partial(pow, 2), range(5)))
+        assert out == {k: 2 ** k for k in range(5)}
+        assert sorted(ex.map(_square, [3, 1, 2])) == [(1, 1), (2, 4), (3, 9)]
+    finally:
+        ex.close()
+
+
+def test_the_executors_import_nothing_from_the_runner():
+    import ast
+    from pathlib import Path
+
+    import optcal.study.dask_executor as dask_executor
+    import optcal.study.executors as executors
+
+    for module in (executors, dask_executor):
+        tree = ast.parse(Path(module.__file__).read_text(encoding="utf-8"))
+        imported = {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module}
+        assert not {m for m in imported if m.endswith("runner")}, module.__name__
