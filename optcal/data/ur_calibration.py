@@ -75,7 +75,7 @@ from ..io_read import read_text
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
 from ..kinematics.transforms import link_matrix, rotation_angle
-from ..model.layout import is_angle, kinematic_names, kinematic_vector
+from ..model.layout import is_angle, kinematic_names, kinematic_slices, kinematic_vector
 from ..model.robot import Joint, Robot
 
 KIND = "UR calibration file"
@@ -482,7 +482,7 @@ def _by_name(robot: Robot) -> dict[str, float]:
 
 def largest_parameters(robot: Robot) -> dict:
     """Largest ``|length|`` and ``|angle|`` among the joint parameters (file units), with names."""
-    names = kinematic_names(robot)[:-12]
+    names = kinematic_names(robot)[kinematic_slices(robot).chain]
     vals = kinematic_vector(robot)[:len(names)]
     out = {}
     for kind, angle in (("length", False), ("angle", True)):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ModelError
+from ..model.layout import kinematic_slices, kinematic_vector
 from ..model.robot import Robot
 from .transforms import frame_matrix, link_matrix
 
@@ -80,22 +81,22 @@ def paper_jacobian(robot: Robot, q, p=None) -> np.ndarray:
         Columns in SPEC order ``d1 theta1 a1 alpha1 d2 ...``; rows position then rotation,
         both in the end frame E.
     """
-    from ..model.layout import kinematic_vector
-
     if any(j.beta is not None for j in robot.joints):
         raise ModelError(f"robot '{robot.name}': the paper's error model has no beta parameters")
     p = kinematic_vector(robot) if p is None else np.asarray(p, dtype=float)
     n = robot.n_joints
+    slices = kinematic_slices(robot)
     A, L = [], []
-    for i, j in enumerate(robot.joints):
-        d, theta, a, alpha = p[4 * i:4 * i + 4]
+    for i, (j, block) in enumerate(zip(robot.joints, slices.joints)):
+        d, theta, a, alpha = p[block]
         if j.is_revolute:
             theta = theta + q[i]
         else:
             d = d + q[i]
         A.append(link_matrix(robot.convention, d, theta, a, alpha))
         L.append(error_map_L(robot.convention, d, theta, a, alpha))
-    tool = frame_matrix(p[4 * n + 6:4 * n + 9], p[4 * n + 9:4 * n + 12])
+    tool_values = p[slices.tool]
+    tool = frame_matrix(tool_values[:3], tool_values[3:])
     J = np.zeros((6, 4 * n))
     EF = error_transform_F(tool)  # {}^E_N F
     for i in range(n - 1, -1, -1):

@@ -23,7 +23,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..model.layout import ParameterLayout, kinematic_names, kinematic_vector
+from ..model.layout import ParameterLayout, kinematic_names, kinematic_slices, kinematic_vector
 from ..model.robot import URDF, Robot
 from .blockmap import block_call
 from .joint_origin import sx_chain
@@ -47,32 +47,29 @@ def symbolic_fk(robot: Robot, q, p, *, base: bool = True, tool: bool = True):
     numeric constant and the matching entries of ``p`` are not used: the expression, and its
     Jacobian, are then three times cheaper.
     """
-    if robot.convention == URDF:
-        T, k = sx_chain(robot, q, p)
-    else:
-        T, k = _dh_chain(robot, q, p)
+    T = sx_chain(robot, q, p)[0] if robot.convention == URDF else _dh_chain(robot, q, p)
     fixed = kinematic_vector(robot)
-    base_T = sx_frame(*[(p if base else fixed)[k + m] for m in range(6)])
-    tool_T = sx_frame(*[(p if tool else fixed)[k + 6 + m] for m in range(6)])
+    slices = kinematic_slices(robot)
+    base_T = sx_frame(*[(p if base else fixed)[i] for i in range(slices.base.start, slices.base.stop)])
+    tool_T = sx_frame(*[(p if tool else fixed)[i] for i in range(slices.tool.start, slices.tool.stop)])
     return base_T @ T @ tool_T
 
 
 def _dh_chain(robot: Robot, q, p):
-    """``A_1 ... A_N`` (SX 4x4) of a DH/MDH robot and the index in ``p`` after the joint rows."""
-    k = 0
+    """``A_1 ... A_N`` (SX 4x4) of a DH/MDH robot (joint blocks of ``p``: :func:`kinematic_slices`)."""
     T = None
-    for i, joint in enumerate(robot.joints):
-        n = len(joint.field_names())
+    slices = kinematic_slices(robot)
+    for i, (joint, block) in enumerate(zip(robot.joints, slices.joints)):
+        k = block.start
         d, theta, a, alpha = p[k], p[k + 1], p[k + 2], p[k + 3]
         beta = p[k + 4] if joint.beta is not None else None
-        k += n
         if joint.is_revolute:
             theta = theta + q[i]
         else:
             d = d + q[i]
         A = sx_link(robot.convention, d, theta, a, alpha, beta)
         T = A if T is None else T @ A
-    return T, k
+    return T
 
 
 def _vee_skew(M):

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.layout import kinematic_vector
+from ..model.layout import kinematic_slices
 from ..model.robot import URDF, Robot
 from .joint_origin import chain_joints
 
@@ -30,13 +30,8 @@ _EX, _EY, _EZ = np.eye(3)
 
 
 def _split(robot: Robot, p):
-    p = np.asarray(p, dtype=float)
-    rows, k = [], 0
-    for j in robot.joints:
-        n = len(j.field_names())
-        rows.append((k, p[k:k + n]))
-        k += n
-    return rows, p[k:k + 6], p[k + 6:k + 12]
+    blocks, base, tool = kinematic_slices(robot).split(np.asarray(p, dtype=float))
+    return list(blocks), base, tool
 
 
 class _Chain:
@@ -137,8 +132,8 @@ def fk_and_jacobian(robot: Robot, Q, p, *, want_jacobian: bool = True, columns=N
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     m = Q.shape[0]
     rows, base, tool = _split(robot, p)
-    n_kin = len(kinematic_vector(robot))
-    kb = n_kin - 12
+    slices = kinematic_slices(robot)
+    n_kin, kb = slices.n, slices.base.start
     cols = list(range(n_kin)) if columns is None else [int(c) for c in columns]
     wanted = set(cols) if want_jacobian else set()
     ch = _Chain(m, base[:3], wanted)

@@ -59,6 +59,58 @@ def offset_names(robot: Robot) -> tuple[str, ...]:
     return tuple(j.parameter_name(j.offset_field(), i) for i, j in enumerate(robot.joints, start=1))
 
 
+@dataclass(frozen=True)
+class KinematicSlices:
+    """Where the parts of a robot's kinematic vector lie: joint blocks | base 6 | tool 6.
+
+    The one decoder of the kinematic vector (:func:`kinematic_vector`, :func:`kinematic_names`):
+    every module that reads a joint's block or the base / tool frame out of a vector ``p``
+    ``(n_kin,)`` uses these slices.
+
+    Attributes
+    ----------
+    joints : tuple of slice
+        Joint ``i``'s block (its :meth:`~optcal.model.robot.Joint.field_names` values), in order.
+    base, tool : slice
+        The base and tool frames (x, y, z, roll, pitch, yaw each).
+    """
+
+    joints: tuple
+    base: slice
+    tool: slice
+
+    @property
+    def n(self) -> int:
+        """Length ``n_kin`` of the kinematic vector."""
+        return self.tool.stop
+
+    @property
+    def chain(self) -> slice:
+        """Every joint block (everything before the base frame)."""
+        return slice(0, self.base.start)
+
+    @property
+    def frames(self) -> slice:
+        """The base and tool frames (the last 12 entries)."""
+        return slice(self.base.start, self.tool.stop)
+
+    def split(self, p) -> tuple:
+        """``(joint_blocks, base, tool)`` of ``p`` ``(n_kin,)``: a tuple of ``(start, values)`` per
+        joint and the two ``(6,)`` frames."""
+        return (tuple((s.start, p[s]) for s in self.joints), p[self.base], p[self.tool])
+
+
+@lru_cache(maxsize=256)
+def kinematic_slices(robot: Robot) -> KinematicSlices:
+    """The :class:`KinematicSlices` of ``robot``'s kinematic vector."""
+    blocks, k = [], 0
+    for j in robot.joints:
+        n = len(j.field_names())
+        blocks.append(slice(k, k + n))
+        k += n
+    return KinematicSlices(tuple(blocks), slice(k, k + 6), slice(k + 6, k + 12))
+
+
 def kinematic_vector(robot: Robot) -> np.ndarray:
     """Nominal kinematic vector of ``robot`` in internal units, shape ``(n_kin,)`` (a fresh copy)."""
     return _kinematic_vector(robot).copy()
@@ -378,12 +430,8 @@ class ParameterLayout:
 def robot_from_kinematic(robot: Robot, p, *, base: bool = False, tool: bool = False) -> Robot:
     """Robot with the kinematic vector ``p`` (shape ``(n_kin,)``) as its nominal values."""
     p = np.asarray(p, dtype=float)
-    joints, k = [], 0
-    for j in robot.joints:
-        n = len(j.field_names())
-        joints.append(j.with_values(p[k:k + n]))
-        k += n
-    base_vals, tool_vals = p[k:k + 6], p[k + 6:k + 12]
+    blocks, base_vals, tool_vals = kinematic_slices(robot).split(p)
+    joints = [j.with_values(values) for j, (_, values) in zip(robot.joints, blocks)]
 
     def frame(vals, present, wanted):
         if not (present or wanted):

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..kinematics.symbolic import symbolic_fk
-from ..model.layout import kinematic_names, kinematic_vector, offset_names
+from ..model.layout import kinematic_names, kinematic_slices, kinematic_vector, offset_names
 from ..model.robot import Robot
 
 SINGULAR_RTOL = 1e-6
@@ -202,8 +202,9 @@ def offset_table(calibrated: Robot, nominal: Robot) -> list[dict] | None:
     check_same_joints(calibrated, nominal)
     if calibrated.convention != nominal.convention or kinematic_names(calibrated) != kinematic_names(nominal):
         return None
-    names = kinematic_names(calibrated)[:-12]  # the joint blocks (base and tool are the last 12)
-    delta = (kinematic_vector(calibrated) - kinematic_vector(nominal))[:-12]
+    chain = kinematic_slices(calibrated).chain  # the joint blocks
+    names = kinematic_names(calibrated)[chain]
+    delta = (kinematic_vector(calibrated) - kinematic_vector(nominal))[chain]
     offsets = set(offset_names(calibrated))
     if any(d != 0.0 and n not in offsets for n, d in zip(names, delta)):
         return None
@@ -214,6 +215,7 @@ def offset_table(calibrated: Robot, nominal: Robot) -> list[dict] | None:
 
 def frames_differ(calibrated: Robot, nominal: Robot) -> list[str]:
     """``'base'`` / ``'tool'`` where the two robots' fixed frames differ."""
-    tail_c, tail_n = kinematic_vector(calibrated)[-12:], kinematic_vector(nominal)[-12:]
+    frames = kinematic_slices(calibrated).frames
+    tail_c, tail_n = kinematic_vector(calibrated)[frames], kinematic_vector(nominal)[frames]
     return [name for name, sl in (("base", slice(0, 6)), ("tool", slice(6, 12)))
             if not np.array_equal(tail_c[sl], tail_n[sl])]

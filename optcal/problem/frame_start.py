@@ -59,7 +59,7 @@ import numpy as np
 
 from ..kinematics.transforms import frame_matrix, matrix_to_rpy
 from ..kinematics.vectorized import fk
-from ..model.layout import BASE_NAMES, TOOL_NAMES, kinematic_names
+from ..model.layout import BASE_NAMES, TOOL_NAMES, kinematic_slices
 from ..model.robot import Frame
 
 SWEEPS = 200
@@ -267,24 +267,24 @@ def frame_start(layout, measurements, measure: str = "position") -> FrameStart:
     if not (solve_base or solve_tool) or measurements.n_poses < 3:
         return FrameStart(np.zeros(layout.n), None, None, "nominal", None)
     p0 = layout.nominal_kinematic
-    kin = kinematic_names(robot)
-    kb = kin.index(BASE_NAMES[0])
-    B0 = frame_matrix(p0[kb:kb + 3], p0[kb + 3:kb + 6])
-    X0 = frame_matrix(p0[kb + 6:kb + 9], p0[kb + 9:kb + 12])
+    slices = kinematic_slices(robot)
+    base0, tool0 = p0[slices.base], p0[slices.tool]
+    B0 = frame_matrix(base0[:3], base0[3:])
+    X0 = frame_matrix(tool0[:3], tool0[3:])
     Q = np.asarray(measurements.q, dtype=float)
     Y = np.asarray(measurements.positions, dtype=float)
     p_chain = p0.copy()
-    p_chain[kb:] = 0.0
+    p_chain[slices.frames] = 0.0
     A = fk(robot, Q, p_chain)                    # flange in the robot base, (M, 4, 4)
     RT = np.asarray(measurements.rotations, dtype=float) if pose else None
     B, X = _solve(A, B0, X0, Y, RT, solve_base, solve_tool)
     base, tool = _frame(B[:3, :3], B[:3, 3]), _frame(X[:3, :3], X[:3, 3])
     p = p0.copy()
     if solve_base:
-        p[kb:kb + 6] = base.values()
+        p[slices.base] = base.values()
     if solve_tool:  # positions do not see the tool orientation: it keeps the file's values
         width = 6 if pose else 3
-        p[kb + 6:kb + 6 + width] = tool.values()[:width]
+        p[slices.tool.start:slices.tool.start + width] = tool.values()[:width]
     dp = p[list(layout.columns)] - p0[list(layout.columns)]
     # every roll/pitch/yaw is 2 pi periodic: the smallest difference to the file's angle
     dp = np.where(layout.angle_mask, np.mod(dp + np.pi, 2.0 * np.pi) - np.pi, dp)
