@@ -3,8 +3,7 @@ object goes through."""
 from __future__ import annotations
 
 import math
-
-import numpy as np
+import sys
 
 
 def to_jsonable(obj):
@@ -13,18 +12,22 @@ def to_jsonable(obj):
     Mappings become dicts with str keys, tuples / lists / arrays lists, numpy scalars Python
     numbers (``np.bool_`` a bool), and every non-finite float None (JSON ``null``: optcal's
     "not a finite number"). Anything else is returned as it is.
+
+    numpy is not imported here (``optcal --help`` stays light): when it is not loaded, no value
+    can be a numpy one.
     """
+    np = sys.modules.get("numpy")
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
+    if np is not None and isinstance(obj, np.ndarray):
         return to_jsonable(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
+    if isinstance(obj, bool) or (np is not None and isinstance(obj, np.bool_)):
         return bool(obj)
-    if isinstance(obj, (int, np.integer)):
+    if isinstance(obj, int) or (np is not None and isinstance(obj, np.integer)):
         return int(obj)
-    if isinstance(obj, (float, np.floating)):
+    if isinstance(obj, float) or (np is not None and isinstance(obj, np.floating)):
         v = float(obj)
         return v if math.isfinite(v) else None
     return obj

@@ -2,7 +2,7 @@
 
 Each keeps one run within the memory and time of a workstation; a larger request is a usage
 error (exit status 2) naming the option or field and the maximum, never a MemoryError or a hang
-after the work. Documented in docs/cli.md ("Limits").
+after the work. Documented in docs/safety.md ("Limits"); checked by :func:`optcal.checks.check_count`.
 """
 from __future__ import annotations
 

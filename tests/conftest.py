@@ -9,6 +9,9 @@ from hypothesis import HealthCheck
 REPO = Path(__file__).resolve().parents[1]
 ROBOTS = REPO / "yaml_robots"
 SHARED_REAL = REPO / "problems" / "data" / "real"  # copied into the repository with LICENSE and SOURCE.txt
+PROBLEMS = REPO / "problems"
+BAD_INPUTS = REPO / "tests" / "bad_inputs"
+GOOD = BAD_INPUTS / "good"  # valid inputs the bad-input cases start from
 
 
 def robot_files():

@@ -14,13 +14,14 @@ optcal's kinematics cannot hide each other.
 """
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+from .conftest import REPO
+
+ROOT = REPO
 CATALOG = ROOT / "yaml_robots"
 SHARED_REAL = ROOT / "problems" / "data" / "real"
 UR_NOMINAL = SHARED_REAL / "ur_nominal"

@@ -104,13 +104,6 @@ def robot_to_urdf(robot: Robot, name: str | None = None) -> str:
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
-def write_urdf(robot: Robot, path, name: str | None = None) -> None:
-    """Write :func:`robot_to_urdf` atomically."""
-    from ..io_atomic import write_text_atomic
-
-    write_text_atomic(path, robot_to_urdf(robot, name))
-
-
 # ---- reading -------------------------------------------------------------------------------
 
 @dataclass(frozen=True)

@@ -79,6 +79,17 @@ class Status(enum.Enum):
         return self is Status.CONVERGED
 
 
+EXTRAS = {"cvxpy": "convex", "clarabel": "convex", "osqp": "convex"}
+"""Optional back-end packages and the optcal extra that installs them (``pip install 'optcal[convex]'``)."""
+
+
+def unavailable(solver_name: str, module: str) -> str:
+    """The one-line message of a back end whose package ``module`` is not installed."""
+    root = str(module).split(".")[0]
+    hint = f" (pip install 'optcal[{EXTRAS[root]}]')" if root in EXTRAS else ""
+    return f"solver '{solver_name}' is not available: module '{module}' is not installed{hint}"
+
+
 @dataclass(frozen=True)
 class SolveOptions:
     """Options common to all back ends.
@@ -491,7 +502,7 @@ class Solver:
                               f"(loss '{problem.formulation.loss}')")
         missing = self.missing_modules()
         if missing:
-            raise SolverError(f"solver '{self.name}' is not available: module '{missing[0]}' is not installed")
+            raise SolverError(unavailable(self.name, missing[0]))
 
     def solve(self, problem, options=None) -> Result:
         """Identify the errors of ``problem``; never mutates it.

@@ -25,7 +25,7 @@ from __future__ import annotations
 import importlib
 
 from ..errors import SolverError
-from .base import Solver
+from .base import Solver, unavailable
 
 _BUILTIN = {
     "paper": "optcal.solvers.paper",
@@ -64,7 +64,7 @@ def _resolve(name: str) -> type:
     try:
         mod = importlib.import_module(target)
     except ModuleNotFoundError as exc:
-        raise SolverError(f"solver '{name}' is not available: module '{exc.name}' is not installed") from None
+        raise SolverError(unavailable(name, exc.name)) from None
     for obj in vars(mod).values():
         if isinstance(obj, type) and issubclass(obj, Solver) and obj is not Solver and obj.name == name:
             _registry[name] = obj
@@ -91,7 +91,7 @@ def get_solver(name: str) -> Solver:
     cls = solver_class(name)
     missing = cls.missing_modules()
     if missing:
-        raise SolverError(f"solver '{name}' is not available: module '{missing[0]}' is not installed")
+        raise SolverError(unavailable(name, missing[0]))
     return cls()
 
 

@@ -17,7 +17,7 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     name: pose-selection                   # optional, default the file stem
     robot: ../yaml_robots/zhang2022_6r.yaml
     measure: position
-    true_errors: {values: {...}}           # as in a simulation file (docs/problem_files.md)
+    true_errors: {values: {...}}           # as in a simulation file (README, "Problem file reference")
     noise: {joint: {...}, measurement: {...}}
     validation: {count: 60, seed: 2023}
     grid: [{formulation: reduced, solver: gauss-newton}]   # exactly one entry (the default)

@@ -527,6 +527,7 @@ def _check_solver(ctx, name, fieldname, formulation) -> str:
     """A registered, installed solver that supports ``formulation`` (:mod:`optcal.solvers`)."""
     from ..errors import SolverError
     from ..solvers import solver_class, solver_names
+    from ..solvers.base import unavailable
 
     ctx.choice(name, fieldname, tuple(solver_names()))
     try:
@@ -537,8 +538,7 @@ def _check_solver(ctx, name, fieldname, formulation) -> str:
         ctx.fail(fieldname, f"solver '{name}' does not support the {formulation} formulation "
                             f"(it supports: {', '.join(sorted(cls.supports))})")
     if cls.missing_modules():
-        ctx.fail(fieldname, f"solver '{name}' is not available: module '{cls.missing_modules()[0]}' "
-                            f"is not installed")
+        ctx.fail(fieldname, unavailable(name, cls.missing_modules()[0]))
     return name
 
 

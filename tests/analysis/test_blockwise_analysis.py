@@ -2,7 +2,6 @@
 the stacked Jacobian, for every robot of the catalog, position and pose, with base/tool frames."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +10,9 @@ import optcal.analysis.numeric as numeric
 from optcal.kinematics.sampling import uniform_poses
 from optcal.model import ParameterLayout, load_robot
 
-CATALOG = sorted((Path(__file__).resolve().parents[2] / "yaml_robots").glob("*.yaml"))
+from ..conftest import ROBOTS
+
+CATALOG = sorted((ROBOTS).glob("*.yaml"))
 
 
 def _same(a, b):

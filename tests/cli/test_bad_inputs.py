@@ -13,7 +13,9 @@ import yaml
 
 from optcal.cli import main
 
-HERE = Path(__file__).resolve().parents[1] / "bad_inputs"
+from ..conftest import BAD_INPUTS
+
+HERE = BAD_INPUTS
 SPEC = yaml.safe_load((HERE / "cases.yaml").read_text())
 COMMAND_KIND = {"robot_locked": "robot"}
 LOCKED_COMMANDS = ("analyze", "design")  # identify stops earlier, at the data rows outside [0, 0]

@@ -1,7 +1,6 @@
 """SPEC section 4 odds and ends: one-line usage errors, -o naming a folder, degenerate geometry."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
@@ -9,7 +8,8 @@ from optcal.analysis.numeric import identifiability
 from optcal.cli import main
 from optcal.model import ParameterLayout, parse_robot
 
-GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+from ..conftest import GOOD
+
 
 
 @pytest.mark.parametrize("argv,fragment", [

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,7 +21,9 @@ from optcal.model import ParameterLayout, load_robot
 from optcal.problem import CalibrationProblem
 from optcal.solvers import Status, get_solver
 
-FANUC = Path(__file__).resolve().parents[2] / "yaml_robots" / "fanuc_lrmate200id.yaml"
+from ..conftest import ROBOTS
+
+FANUC = ROBOTS / "fanuc_lrmate200id.yaml"
 ROBOT = load_robot(FANUC)
 
 

@@ -4,7 +4,6 @@ joint; the option overrides; bad names exit 2 with one line naming the name."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 import yaml
@@ -13,7 +12,8 @@ from optcal.cli import main
 from optcal.errors import ProblemError
 from optcal.study.schema import load_problem
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 GOOD = REPO / "tests" / "bad_inputs" / "good"
 UR10E = REPO / "yaml_robots" / "ur10e.yaml"
 

@@ -2,15 +2,15 @@
 before any work (no MemoryError, no hang)."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
 from optcal import limits
 from optcal.cli import main
 
-GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
-UR10E = Path(__file__).resolve().parents[2] / "yaml_robots" / "ur10e.yaml"
+from ..conftest import GOOD, ROBOTS
+
+UR10E = ROBOTS / "ur10e.yaml"
 R, D, C, P = (str(GOOD / n) for n in ("robot.yaml", "data.csv", "ur.conf", "problem.yaml"))
 
 CASES = [

@@ -11,8 +11,10 @@ import pytest
 
 from optcal.cli import main
 
-HERE = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
-UR10E = Path(__file__).resolve().parents[2] / "yaml_robots" / "ur10e.yaml"
+from ..conftest import GOOD, ROBOTS
+
+HERE = GOOD
+UR10E = ROBOTS / "ur10e.yaml"
 
 # command -> (argv before -o, the input files of the command by name)
 COMMANDS = {

@@ -1,13 +1,14 @@
 """Bad executor options of ``optcal run`` are usage errors: exit 2, one line, nothing written."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
 from optcal.cli import main
 
-PROBLEM = Path(__file__).resolve().parents[2] / "problems" / "zhang2022_noise.yaml"
+from ..conftest import PROBLEMS
+
+PROBLEM = PROBLEMS / "zhang2022_noise.yaml"
 
 
 @pytest.mark.parametrize("args, message", [

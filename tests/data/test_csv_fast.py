@@ -2,7 +2,6 @@
 (None) so that the validator names the bad row: never a different value, never another message."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +13,8 @@ from optcal.data.csv_fast import read_numeric_table
 from optcal.errors import OptcalError
 from optcal.model import load_robot
 
-GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+from ..conftest import GOOD
+
 ROBOT = load_robot(GOOD / "robot.yaml")
 ROWS = [line.split(",") for line in (GOOD / "data.csv").read_text().strip().splitlines()]
 

@@ -2,7 +2,6 @@
 anything but a valid MeasurementSet (finite, within limits) or a one-line OptcalError."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -12,7 +11,9 @@ from optcal.data import read_measurements_csv
 from optcal.errors import OptcalError
 from optcal.model import load_robot
 
-HERE = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+from ..conftest import GOOD
+
+HERE = GOOD
 ROBOT = load_robot(HERE / "robot.yaml")
 ROWS = [line.split(",") for line in (HERE / "data.csv").read_text().strip().splitlines()]
 CELLS = st.one_of(st.text(max_size=6), st.floats(allow_nan=True, allow_infinity=True).map(repr),

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +11,8 @@ from optcal.data import (ColumnMapping, MeasurementSet, load_mapping, read_measu
 from optcal.errors import DataError
 from optcal.model import ParameterLayout, load_robot
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 UR10_CAMERA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 UR10_MAPPING = {
     "joints": ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",

@@ -3,7 +3,6 @@ anything but a valid MeasurementSet read through it or a one-line OptcalError na
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import yaml
@@ -14,10 +13,10 @@ from optcal.data import load_mapping, read_measurements_csv
 from optcal.errors import OptcalError
 from optcal.model import load_robot
 
-from ..conftest import FUZZ_SETTINGS, load_or_one_line_error
+from ..conftest import FUZZ_SETTINGS, GOOD, load_or_one_line_error
 from ..model.test_robot_fuzz import _mutate, _paths
 
-HERE = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+HERE = GOOD
 ROBOT = load_robot(HERE / "robot.yaml")
 MAPPING = {"joints": ["q1", "q2", "q3", "q4", "q5", "q6"], "position": ["x", "y", "z"],
            "length_unit": "mm", "joint_unit": "deg"}

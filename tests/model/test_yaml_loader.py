@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 import os
 import threading
-from pathlib import Path
 
 import pytest
 
@@ -15,7 +14,8 @@ from optcal.io_yaml import MAX_BYTES, load_yaml_text
 from optcal.model import load_robot
 from optcal.study import load_problem
 
-GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+from ..conftest import GOOD
+
 
 
 def _load(text):

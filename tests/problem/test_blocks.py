@@ -21,9 +21,10 @@ from optcal.problem import CalibrationProblem, Formulation
 from optcal.problem.backends import pose_residual_function
 from optcal.solvers import get_solver
 
-from pathlib import Path
 
-ROBOT = load_robot(Path(__file__).resolve().parents[2] / "yaml_robots" / "zhang2022_6r.yaml")
+from ..conftest import ROBOTS
+
+ROBOT = load_robot(ROBOTS / "zhang2022_6r.yaml")
 
 
 def _data(m, layout, rotations=False, seed=0):

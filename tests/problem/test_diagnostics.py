@@ -13,6 +13,8 @@ from optcal.model import ParameterLayout
 from optcal.problem import CalibrationProblem
 from optcal.problem.diagnostics import check_units, diagnose
 
+from ..conftest import ROBOTS
+
 
 def _problem(robot, Q, scale=1.0):
     layout = ParameterLayout.for_robot(robot)
@@ -55,11 +57,10 @@ def test_unit_mix_up_is_an_error(paper_robot, scale, shown):
 
 def test_far_measurement_frame_is_not_a_unit_mix_up():
     """A tracker 20 m from a UR5 (base frame calibrated): distances differ 30x, spreads do not."""
-    from pathlib import Path
 
     from optcal.model import load_robot
 
-    robot = load_robot(Path(__file__).resolve().parents[2] / "yaml_robots" / "ur5.yaml")
+    robot = load_robot(ROBOTS / "ur5.yaml")
     layout = ParameterLayout.for_robot(robot, base=True)
     dp = np.zeros(layout.n)
     dp[layout.index("base_x")], dp[layout.index("base_yaw")] = 20.0, 1.0

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,7 +29,8 @@ from optcal.problem import CalibrationProblem, Formulation
 from optcal.problem.frame_start import frame_start
 from optcal.solvers import Status, get_solver
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 ROBOTS = REPO / "yaml_robots"
 SIZE = 1e-3  # true joint errors: 1 mm / 1 mrad (standard deviation)
 

@@ -7,7 +7,6 @@
 """
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +19,9 @@ from optcal.problem import CalibrationProblem, Formulation
 from optcal.solvers import get_solver
 from optcal.study.crossval import HeldOut, cross_validate, kfold_splits, loo_splits
 
-UR10E = Path(__file__).resolve().parents[2] / "yaml_robots" / "ur10e.yaml"
+from ..conftest import ROBOTS
+
+UR10E = ROBOTS / "ur10e.yaml"
 SIGMA = 0.001          # m per axis
 
 

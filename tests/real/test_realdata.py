@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import copy
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +26,8 @@ from optcal.model import ParameterLayout, load_robot
 from optcal.study.crossval import cross_validate, loo_splits
 from optcal.study.realdata import fit_model, parse_real_study, read_data, run_real_study
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 PROBLEM = REPO / "problems" / "ur10e_camera.yaml"
 DATA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 PEER_LOO = 0.00414           # FIGAROH full_params, leave-one-out (SOURCE.txt)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,7 +24,8 @@ from optcal.data.ur_calibration import (apply_ur_calibration, flange_difference,
 from optcal.errors import DataError
 from optcal.model import Joint, dump_robot, load_robot, parse_robot
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 UR10E = REPO / "yaml_robots" / "ur10e.yaml"
 UR10 = REPO / "yaml_robots" / "ur10.yaml"
 FACTORY = REPO / "problems" / "data" / "real" / "ur_factory_deltas"

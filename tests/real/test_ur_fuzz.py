@@ -4,7 +4,6 @@ one-line DataError naming the file."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -12,9 +11,8 @@ from hypothesis import strategies as st
 from optcal.data.ur_calibration import MAX_DELTA, apply_ur_calibration, read_ur_calibration
 from optcal.model import load_robot
 
-from ..conftest import FUZZ_SETTINGS, load_or_one_line_error
+from ..conftest import FUZZ_SETTINGS, REPO, load_or_one_line_error
 
-REPO = Path(__file__).resolve().parents[2]
 GOOD = (REPO / "tests" / "bad_inputs" / "good" / "ur.conf").read_text().splitlines()
 NOMINAL = load_robot(REPO / "yaml_robots" / "ur10e.yaml")
 TOKENS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), st.text(max_size=6),

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,7 +22,8 @@ from optcal.kinematics import kinematics_for, matrix_to_rpy, rotation_angle, rpy
 from optcal.kinematics.sampling import uniform_poses
 from optcal.model import Frame, Joint, kinematic_vector, load_robot
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 ROBOTS = REPO / "yaml_robots"
 REAL_URDF = REPO / "problems" / "data" / "real" / "ur10_camera" / "ur10_robot.urdf"
 

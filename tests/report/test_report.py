@@ -14,7 +14,7 @@ from optcal.report.figures import plot_lambda_path, plot_monte_carlo, plot_solve
 from optcal.report.figures_study import bin_count
 from optcal.report.reference import optcal_value
 
-from ..study.test_cli_report import PNG_MAGIC
+from ..cli.test_run_report import PNG_MAGIC
 from ..study.test_schema import write_problem
 
 

@@ -22,11 +22,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 PAPER_ROBOT = REPO / "yaml_robots" / "zhang2022_6r.yaml"
 N_POSES = 60
 N_HELD_OUT = 40

@@ -1,7 +1,6 @@
 """Minimum-norm steps (issue 11 item 5a): three inputs, one step; the rank cap; parallel axes."""
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +12,9 @@ from optcal.problem import CalibrationProblem
 from optcal.solvers import Status, get_solver
 from optcal.solvers.min_norm import minimum_norm_step, triangular_factor
 
-FANUC = Path(__file__).resolve().parents[2] / "yaml_robots" / "fanuc_lrmate200id.yaml"
+from ..conftest import ROBOTS
+
+FANUC = ROBOTS / "fanuc_lrmate200id.yaml"
 
 
 def _rank_deficient(seed=0, m=40, n=8, rank=5):

@@ -13,9 +13,10 @@ from pathlib import Path
 
 import pytest
 
+from ..conftest import REPO
+
 pytest.importorskip("distributed")
 
-REPO = Path(__file__).resolve().parents[2]
 PROBLEM = REPO / "problems" / "zhang2022_noise.yaml"
 TRIALS = "300"
 

@@ -14,8 +14,9 @@ from optcal.errors import ProblemError
 from optcal.report.figures import FIGURES
 from optcal.study import SerialExecutor, load_problem, run_study
 
+from ..conftest import GOOD
 
-GOOD = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+
 
 
 @pytest.fixture

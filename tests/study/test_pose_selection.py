@@ -16,7 +16,7 @@ from optcal.study.pose_selection import (combination_errors, paired, parse_pose_
                                          run_pose_selection_study)
 
 from ..conftest import REPO
-from .test_cli_report import PNG_MAGIC
+from ..cli.test_run_report import PNG_MAGIC
 from .test_schema import PAPER_ROBOT
 
 SHIPPED = REPO / "problems" / "pose_selection.yaml"

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +12,10 @@ from optcal.cli import main
 from optcal.data import write_measurements_csv
 from optcal.model import load_robot
 
-from .conformance import PAPER_ROBOT, paper_case
+from ..solvers.conformance import PAPER_ROBOT, paper_case
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 UR10_CAMERA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 
 

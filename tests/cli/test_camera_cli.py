@@ -15,7 +15,6 @@ bare nominal file (no base/tool in it), leave-one-out on the 23 measurements:
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +26,8 @@ from optcal.kinematics import kinematics_for
 from optcal.model import load_robot
 from optcal.model.layout import kinematic_vector
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 ROBOT = REPO / "yaml_robots" / "ur10e.yaml"
 DATA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 PROBLEM = REPO / "problems" / "ur10e_camera.yaml"

@@ -7,7 +7,7 @@ import pytest
 
 from optcal.cli import main
 
-from .test_schema import write_problem
+from ..study.test_schema import write_problem
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
