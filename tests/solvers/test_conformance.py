@@ -38,6 +38,17 @@ _problems: dict = {}
 _results: dict = {}
 
 
+def _supports(name) -> tuple[str, ...]:
+    """The formulations solver ``name`` declares (all solvers of optcal's dependencies are installed)."""
+    return tuple(solver_class(name).supports)
+
+
+# pairs generated from the solvers' own declarations, so no test is collected for a pair that
+# does not apply (those are checked to raise, in test_unsupported_pairs_raise)
+SUPPORTING = {kind: [n for n in SOLVERS if kind in _supports(n)] for kind in KINDS}
+PARTIAL = [n for n in SOLVERS if set(KINDS) - set(_supports(n))]
+
+
 def _cls(name):
     try:
         cls = solver_class(name)
@@ -75,7 +86,7 @@ def test_reduced_recovers_combinations_and_held_out_positions(name):
         assert res.parameters[dropped] == 0.0
 
 
-@pytest.mark.parametrize("name", SOLVERS)
+@pytest.mark.parametrize("name", SUPPORTING["constrained"])
 def test_constrained_equals_reduced(name):
     red, con = solve(name, "reduced"), solve(name, "constrained")
     assert con.status is Status.CONVERGED, con.reason
@@ -84,8 +95,7 @@ def test_constrained_equals_reduced(name):
     assert max(abs(con.parameters[d]) for d in paper_case().analysis.dropped) < 1e-9
 
 
-@pytest.mark.parametrize("name", SOLVERS)
-@pytest.mark.parametrize("kind", ["regularized", "bounded"])
+@pytest.mark.parametrize("name, kind", [(n, k) for k in ("regularized", "bounded") for n in SUPPORTING[k]])
 def test_regularized_and_bounded_land_near_reduced(name, kind):
     case = paper_case()
     red, res = solve(name, "reduced"), solve(name, kind)
@@ -132,12 +142,14 @@ def test_solvers_agree(kind):
         assert diff < tol, f"{kind}: {a} and {b} differ by {diff:.3g}"
 
 
-@pytest.mark.parametrize("name", SOLVERS)
+def test_some_solvers_take_every_formulation():
+    assert set(SOLVERS) - set(PARTIAL) >= {"scipy", "ipopt", "sqp", "cvxpy", "clarabel"}
+
+
+@pytest.mark.parametrize("name", PARTIAL)
 def test_unsupported_pairs_raise(name):
     cls = _cls(name)
     unsupported = [k for k in KINDS if k not in cls.supports]
-    if not unsupported:
-        pytest.skip(f"solver '{name}' takes every formulation")
     for kind in unsupported:
         problem = paper_case().problem(FORMULATIONS[kind])
         with pytest.raises(SolverError, match=f"solver '{name}' does not support the {kind} formulation"):

@@ -68,15 +68,19 @@ def test_reduced_recovers_combinations(name, extra):
     assert res.stats["hessian"] == extra.get("hessian", "gauss-newton")
 
 
-@pytest.mark.parametrize("name, extra", VARIANTS)
-@pytest.mark.parametrize("kind, kw, tol", [
+FORMULATION_CASES = [
     ("constrained", {}, COMBINATION_TOL),
     ("regularized", {"lam": SMALL_LAMBDA}, NEAR_TOL),
     ("bounded", {"bounds": LOOSE_BOUND}, NEAR_TOL),
-])
+]
+
+
+# osqp on the nearly singular regularized QP is not generated: see
+# test_sqp_osqp_never_returns_worse_than_start
+@pytest.mark.parametrize("name, extra, kind, kw, tol", [
+    (name, extra, *case) for name, extra in VARIANTS for case in FORMULATION_CASES
+    if not (extra.get("qp_solver") == "osqp" and case[0] == "regularized")])
 def test_formulations_match_reduced(name, extra, kind, kw, tol):
-    if extra.get("qp_solver") == "osqp" and kind == "regularized":
-        pytest.skip("osqp on nearly singular QPs: see test_sqp_osqp_never_returns_worse_than_start")
     red, res = run(name, extra), run(name, extra, kind, **kw)
     assert res.status is Status.CONVERGED, res.reason
     diff = max(abs(res.combinations[k] - red.combinations[k]) for k in paper_case().analysis.kept)
