@@ -149,7 +149,7 @@ def run_simulation(spec, path, outdir, options: RunOptions = RunOptions()) -> St
 # ---- real data -------------------------------------------------------------------------------
 
 def _parse_real(doc, path, options: RunOptions):
-    from .realdata import parse_real_study
+    from .realdata_file import parse_real_study
 
     return parse_real_study(doc, path)
 
