@@ -158,7 +158,7 @@ def measure_robot(robot, p_true, Q, *, rotations: bool, joint_noise=None, positi
         Also record the tool orientations.
     joint_noise, position_noise, rotation_noise : noise model, optional
         Objects with ``sample(rng, shape)`` (:class:`GaussianNoise`,
-        :class:`optcal.study.schema.Distribution`); None = none. Rotation noise is a rotation
+        :class:`optcal.study.spec.Distribution`); None = none. Rotation noise is a rotation
         vector (radians, end frame) per pose.
     rng_joint, rng_meas : numpy.random.Generator, optional
         Streams of the joint noise and of the measurement noise (position first, then rotation).

@@ -11,7 +11,8 @@ parser, runner and report.
 from .kinds import KINDS, RunOptions, StudyKind, StudyResult, run_simulation, study_kind
 from .executors import DaskExecutor, ProcessExecutor, SerialExecutor, default_workers, make_executor
 from .runner import StudyInterrupted, aggregate, run_chunk, run_study, run_trial
-from .schema import StudySpec, load_problem, parse_problem
+from .schema import load_problem, parse_problem
+from .spec import StudySpec
 from .simulate import TrialData, simulate_trial
 
 __all__ = ["KINDS", "RunOptions", "StudyKind", "StudyResult", "run_simulation", "study_kind", "DaskExecutor", "ProcessExecutor", "SerialExecutor", "StudyInterrupted", "StudySpec", "TrialData",

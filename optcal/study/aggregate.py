@@ -8,7 +8,7 @@ from importlib import metadata
 
 from .. import __version__
 from ..io_read import file_sha256
-from .schema import StudySpec
+from .spec import STREAMS, StudySpec
 from .stats import mean_curve, parameter_stats, summarize
 
 DEPENDENCIES = ("numpy", "scipy", "casadi", "cvxpy", "clarabel", "matplotlib", "pyyaml", "tqdm", "dask",
@@ -41,8 +41,6 @@ def _problem_info(spec: StudySpec) -> dict:
 
 
 def _seeds(spec: StudySpec) -> dict:
-    from .schema import STREAMS
-
     return {"seed": spec.seed, "trials": spec.trials,
             "streams": {s: spec.stream_seed(s) for s in STREAMS},
             "scheme": "numpy SeedSequence(entropy=streams[s], spawn_key=(trial,)) per stream and trial"}

@@ -9,7 +9,7 @@ from .. import __version__
 from ..errors import ProblemError
 from ..io_atomic import write_json_atomic
 from ..io_read import read_text
-from .schema import StudySpec
+from .spec import StudySpec
 
 JOURNAL = "journal"
 """The journal's folder name under ``OUTDIR``."""
@@ -19,7 +19,7 @@ class Journal:
     """Finished trials of a study under ``OUTDIR/journal`` (see the module docstring).
 
     A chunk file holds ``{"format", "fingerprint", "checksum", "records"}``: the study's
-    :attr:`~optcal.study.schema.StudySpec.fingerprint` (problem, robot, data, settings and the
+    :attr:`~optcal.study.spec.StudySpec.fingerprint` (problem, robot, data, settings and the
     seeds every trial's seeds derive from) and the SHA-256 of its records, so :meth:`load`
     refuses, naming the file, a chunk of another study, a hand-edited one or a foreign file.
     """

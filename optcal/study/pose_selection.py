@@ -160,7 +160,7 @@ def parse_pose_selection(doc, path, trials: int | None = None) -> dict:
     dict
         ``name``, ``counts`` (ascending), ``methods`` (random first), ``candidates``,
         ``margin``, ``index_trials``, ``figures`` and ``specs`` (one
-        :class:`~optcal.study.schema.StudySpec` per method, same order).
+        :class:`~optcal.study.spec.StudySpec` per method, same order).
 
     Raises
     ------

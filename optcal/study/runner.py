@@ -39,7 +39,7 @@ from ..jsonable import to_jsonable
 from ..solvers.base import Status
 from .aggregate import aggregate, timing_summary
 from .journal import Journal
-from .schema import StudySpec
+from .spec import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial
 from .stats import error_summary
 

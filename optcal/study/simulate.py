@@ -2,7 +2,7 @@
 
 For trial ``k`` of a study:
 
-1. seed: every random stream ``s`` (:data:`optcal.study.schema.STREAMS`) gets its own
+1. seed: every random stream ``s`` (:data:`optcal.study.spec.STREAMS`) gets its own
    generator ``default_rng(SeedSequence(entropy=[seed_s, stream_id], spawn_key=(k,)))``, the
    ``k``-th child of the stream's seed sequence (equal to ``SeedSequence(...).spawn(K)[k]`` for
    any ``K > k``): a trial's numbers depend on its index only, never on the number of trials,
@@ -32,7 +32,7 @@ from ..data.measurements import measure_robot
 from ..errors import ProblemError
 from ..kinematics.sampling import uniform_poses
 from ..kinematics import kinematics_for
-from .schema import STREAMS, PoseSource, StudySpec
+from .spec import STREAMS, PoseSource, StudySpec
 
 
 @dataclass(frozen=True, eq=False)
