@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from optcal.analysis.design import START_RIDGE, select_from_blocks
+from optcal.analysis.design_search import START_RIDGE, select_from_blocks
 from optcal.analysis.observability import observability_indices, reduced_layout, scaled_blocks
 from optcal.io_atomic import write_json_atomic
 from optcal.kinematics.sampling import uniform_poses

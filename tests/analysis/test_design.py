@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from optcal.analysis.design import (_ACriterion, _BoundedCriterion, _Criterion, _State, candidate_poses,
-                                    compare_pose_sets, design_poses, exchange, filter_poses, greedy_start,
-                                    information, logdet_change, median_indices, random_baseline,
-                                    select_from_blocks)
+from optcal.analysis.design import (candidate_poses, compare_pose_sets, design_poses, filter_poses, median_indices,
+                                    random_baseline)
+from optcal.analysis.design_search import (_ACriterion, _BoundedCriterion, _Criterion, _State, exchange, greedy_start,
+                                           information, logdet_change, select_from_blocks)
 from optcal.analysis.observability import INDEX_NAMES, observability_indices, reduced_layout, scaled_blocks
 from optcal.cli import main
 from optcal.data.poses_csv import format_poses_csv, read_poses_csv, write_poses_csv
