@@ -58,6 +58,29 @@ def check_count(value: int, name: str, maximum: int, err, minimum: int = 1) -> i
     return value
 
 
+def option_number(text, option: str, *, integer: bool = False, positive: bool = False, minimum=None,
+                  maximum=None, max_abs: float | None = None, err=None):
+    """The value of a command option (``text`` as typed), or ``err`` (default ProblemError) naming
+    ``option --name``: an integer or a finite number, optionally > 0, within
+    ``[minimum, maximum]`` and of magnitude <= ``max_abs``."""
+    if err is None:
+        from .errors import ProblemError as err
+    loc = f"option {option}"
+    try:
+        v = int(text) if integer else float(text)
+    except (TypeError, ValueError):
+        raise err(f"{loc}: expected {'an integer' if integer else 'a number'}, got {text!r}") from None
+    if not math.isfinite(v) or (positive and v <= 0):
+        raise err(f"{loc}: expected a {'positive ' if positive else ''}finite number, got {text!r}")
+    if max_abs is not None and abs(v) > max_abs:
+        raise err(f"{loc}: |{v:g}| is larger than {max_abs:g}")
+    if minimum is not None and v < minimum:
+        raise err(f"{loc}: expected at least {minimum}, got {text!r}")
+    if maximum is not None and v > maximum:
+        raise err(f"{loc}: expected at most {maximum}, got {text!r}")
+    return v
+
+
 class Checks:
     """The checkers of one input: ``Checks("problem file", path, ProblemError).number(v, "iterations")``.
 

@@ -51,3 +51,28 @@ def test_finite_number_and_counts_name_their_location():
         finite_number("x", "robot file 'r.yaml', joint 2, field 'd'", ModelError)
     with pytest.raises(ProblemError, match=r"^option --poses: expected an integer from 1 to 10, got 11$"):
         check_count(11, "--poses", 10, ProblemError)
+
+
+@pytest.mark.parametrize("text, kw, message", [
+    ("x", {}, "option --bound: expected a number, got 'x'"),
+    ("1.5", {"integer": True}, "option --count: expected an integer, got '1.5'"),
+    ("nan", {}, "option --bound: expected a finite number, got 'nan'"),
+    ("0", {"positive": True}, "option --bound: expected a positive finite number, got '0'"),
+    ("2e9", {"max_abs": 1e9}, "option --bound: |2e+09| is larger than 1e+09"),
+    ("0", {"integer": True, "minimum": 1}, "option --count: expected at least 1, got '0'"),
+    ("9", {"integer": True, "maximum": 5}, "option --count: expected at most 5, got '9'"),
+])
+def test_option_numbers_name_the_option(text, kw, message):
+    from optcal.checks import option_number
+
+    option = "--count" if kw.get("integer") else "--bound"
+    with pytest.raises(ProblemError) as err:
+        option_number(text, option, **kw)
+    assert str(err.value) == message
+
+
+def test_option_numbers_come_back_typed():
+    from optcal.checks import option_number
+
+    assert option_number("3", "--count", integer=True, minimum=1) == 3
+    assert option_number("0.25", "--margin") == 0.25

@@ -7,11 +7,11 @@ random sets of the same size drawn from the same candidates.
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
+from ..checks import option_number
 from ..analysis.design import design_poses, median_indices, random_baseline
 from ..analysis.observability import INDEX_NAMES, check_index_name
 from ..data.poses_csv import read_poses_csv, write_poses_csv
@@ -50,22 +50,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", metavar="POSES.csv", help="pose file to write")
 
 
-def _number(option: str, text, kind=float, minimum=None, maximum=None):
-    """Parse one option value; :class:`ProblemError` naming the option otherwise."""
-    try:
-        v = kind(text)
-    except (TypeError, ValueError):
-        raise ProblemError(f"option {option}: expected {'an integer' if kind is int else 'a number'}, "
-                           f"got {text!r}") from None
-    if kind is float and not math.isfinite(v):
-        raise ProblemError(f"option {option}: expected a finite number, got {text!r}")
-    if minimum is not None and v < minimum:
-        raise ProblemError(f"option {option}: expected at least {minimum}, got {text!r}")
-    if maximum is not None and v > maximum:
-        raise ProblemError(f"option {option}: expected at most {maximum}, got {text!r}")
-    return v
-
-
 def _options(args) -> dict:
     """Validated options (every error is one line naming the option)."""
     if args.count is None:
@@ -81,17 +65,19 @@ def _options(args) -> dict:
         raise ProblemError("option --candidates: give either --candidates or --poses, not both")
     box = None
     if args.box is not None:
-        v = [_number("--box", t) for t in args.box]
+        v = [option_number(t, "--box") for t in args.box]
         box = (v[:3], v[3:])
     return {
-        "count": _number("--count", args.count, int, 1, MAX_CANDIDATES),
-        "candidates": _number("--candidates", args.candidates, int, 1, MAX_CANDIDATES)
+        "count": option_number(args.count, "--count", integer=True, minimum=1, maximum=MAX_CANDIDATES),
+        "candidates": option_number(args.candidates, "--candidates", integer=True, minimum=1,
+                                    maximum=MAX_CANDIDATES)
         if args.candidates is not None else DEFAULT_CANDIDATES,
-        "seed": _number("--seed", args.seed, int, 0, MAX_SEED),
-        "margin": _number("--margin", args.margin),
-        "reach": tuple(_number("--reach", t) for t in args.reach) if args.reach is not None else None,
+        "seed": option_number(args.seed, "--seed", integer=True, minimum=0, maximum=MAX_SEED),
+        "margin": option_number(args.margin, "--margin"),
+        "reach": tuple(option_number(t, "--reach") for t in args.reach) if args.reach is not None else None,
         "box": box,
-        "random_sets": _number("--random-sets", args.random_sets, int, 1, MAX_RANDOM_SETS),
+        "random_sets": option_number(args.random_sets, "--random-sets", integer=True, minimum=1,
+                                     maximum=MAX_RANDOM_SETS),
     }
 
 

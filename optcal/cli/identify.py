@@ -14,14 +14,13 @@ What to calibrate (``--params``, ``--fix``), the default solver, noise weighting
 """
 from __future__ import annotations
 
-import math
 
 from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
 from ..io_atomic import check_output_file
-from ..checks import check_count
+from ..checks import check_count, option_number
 from ..limits import MAX_ITERATIONS, MAX_VALUE
 from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
@@ -69,29 +68,16 @@ def add_arguments(parser) -> None:
     checks.add_arguments(parser)
 
 
-def _number(text, option, *, positive=False, integer=False):
-    try:
-        v = int(text) if integer else float(text)
-    except (TypeError, ValueError):
-        raise ProblemError(f"option '{option}': expected {'an integer' if integer else 'a number'}, "
-                           f"got {text!r}") from None
-    if not math.isfinite(v) or (positive and v <= 0):
-        raise ProblemError(f"option '{option}': expected a {'positive ' if positive else ''}finite "
-                           f"number, got {text!r}")
-    if abs(v) > MAX_VALUE:
-        raise ProblemError(f"option '{option}': |{v:g}| is larger than {MAX_VALUE:g}")
-    return v
-
-
 def formulation_from_args(args) -> Formulation:
     """The :class:`Formulation` the options describe (ProblemError for bad combinations)."""
     lam = None
     if args.lam is not None:
-        lam = args.lam if args.lam in ("gcv", "lcurve") else _number(args.lam, "--lambda")
-    bound = None if args.bound is None else _number(args.bound, "--bound", positive=True)
+        lam = args.lam if args.lam in ("gcv", "lcurve") else option_number(args.lam, "--lambda", max_abs=MAX_VALUE)
+    bound = None if args.bound is None else option_number(args.bound, "--bound", positive=True, max_abs=MAX_VALUE)
     if args.loss_scale is not None and args.loss == "linear":
         raise ProblemError("--loss-scale: only meaningful with --loss huber or --loss cauchy")
-    scale = 1.0 if args.loss_scale is None else _number(args.loss_scale, "--loss-scale", positive=True)
+    scale = (1.0 if args.loss_scale is None
+             else option_number(args.loss_scale, "--loss-scale", positive=True, max_abs=MAX_VALUE))
     return Formulation(args.formulation, lam=lam, bounds=bound, loss=args.loss, loss_scale=scale,
                        keep=keep_from_args(args))
 
@@ -119,7 +105,8 @@ def identify(args):
     formulation = formulation_from_args(args)
     if formulation.keep is not None:
         check_keep(layout, formulation.keep)
-    max_iter = check_count(_number(args.max_iter, "--max-iter", positive=True, integer=True), "--max-iter",
+    max_iter = check_count(option_number(args.max_iter, "--max-iter", positive=True, integer=True, max_abs=MAX_VALUE),
+                           "--max-iter",
                            MAX_ITERATIONS, ProblemError)
     check_pose_count(ms, layout, args.measure)
     noise = checks.noise_from_args(args, robot)

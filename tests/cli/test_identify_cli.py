@@ -90,11 +90,11 @@ def test_iteration_limit_still_writes_a_finite_file(capsys, tmp_path, data_csv):
 @pytest.mark.parametrize("extra,match", [
     (["--lambda", "1"], "formulation reduced, field 'lambda': only regularized and bounded"),
     (["--solver", "newton"], "unknown solver 'newton' (available: paper"),
-    (["--formulation", "bounded", "--bound", "-1"], "option '--bound': expected a positive finite number"),
+    (["--formulation", "bounded", "--bound", "-1"], "option --bound: expected a positive finite number"),
     (["--formulation", "bounded"], "formulation bounded, field 'bounds': required"),
     (["--solver", "paper", "--formulation", "bounded", "--bound", "1"],
      "solver 'paper' does not support the bounded formulation"),
-    (["--max-iter", "x"], "option '--max-iter': expected an integer"),
+    (["--max-iter", "x"], "option --max-iter: expected an integer"),
 ])
 def test_bad_options_exit_2_and_write_nothing(capsys, tmp_path, data_csv, extra, match):
     out_yaml = tmp_path / "cal.yaml"
