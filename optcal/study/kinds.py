@@ -13,6 +13,9 @@ Every runner writes ``OUTDIR/results.json``, ``timings.json``, ``report.md`` (an
 output set and returns a :class:`StudyResult`: the ``results.json`` content plus typed
 attributes for callers (the CLI reads those, never the document's ``kind``).
 
+The kinds' modules are imported when a kind is parsed or run (the report stack loads
+matplotlib, the runners CasADi): ``optcal run --help`` loads neither.
+
 >>> kind = study_kind(doc, "problems/zhang2022_noise.yaml")
 >>> result = kind.run(kind.parse(doc, path, RunOptions()), path, "out", RunOptions())
 """
