@@ -391,6 +391,16 @@ class CalibrationProblem:
             J = np.vstack([J, np.diag(s)])
         return r, J
 
+    def roundoff_residual_norm(self) -> float:
+        """Round-off size of the whitened data residual, ``eps ||W_i |y_i|||`` over the poses.
+
+        A residual row is computed from values of the size of the measurement (``|y|`` for
+        position rows, 1 for rotation rows), so its round-off is ``eps`` times that, whitened.
+        """
+        mag = np.ones((self.n_poses, self.rows_per_pose))
+        mag[:, :3] = np.abs(self.Y[:, :3])
+        return float(np.finfo(float).eps * np.linalg.norm(self._whiten(mag, None, None)))
+
     def pose_norms(self, r_data) -> np.ndarray:
         """Norm of each pose's rows of a data residual ``(M * rows,) -> (M,)``."""
         return np.linalg.norm(np.asarray(r_data)[: self.n_data].reshape(self.n_poses, -1), axis=1)

@@ -11,8 +11,8 @@ The NLP (built once per problem structure and option set, then cached)::
 same :attr:`~optcal.problem.CalibrationProblem.structure_key`. ``S_c`` = ``diag(column_scales)``
 (1 for lengths, ``1/L`` for angles): the solver works on ``xi = x / column_scales``, all in length
 units, which makes the columns comparable. ``w = 1 / ||grad f(x0)||_inf`` (:func:`objective_scale`,
-a parameter of the NLP) makes the solvers' gradient tolerances relative to the starting gradient
-(Ipopt's own NLP scaling is switched off).
+a parameter of the NLP; capped above the round-off level for a start at the optimum) makes the
+solvers' gradient tolerances relative to the starting gradient (Ipopt's own NLP scaling is off).
 
 Hessian (extra option ``hessian``):
 
@@ -140,12 +140,27 @@ def cached_nlpsol(structure_key, column_scales: tuple, plugin: str, hessian: str
     return _CachedNlp(solver, log)
 
 
-def objective_scale(problem, x0) -> float:
-    """``w = 1 / max(1e-300, ||grad f(x0)||_inf)`` (gradient in ``xi``): the NLP minimizes ``w f``,
-    so the solvers' gradient tolerances are relative to the starting gradient (1 if it is 0)."""
+#: Both nlpsol back ends floor their gradient tolerance at this value.
+TOL_FLOOR = 1e-10
+
+
+def objective_scale(problem, x0, tol: float = TOL_FLOOR) -> float:
+    """``w = 1 / ||grad f(x0)||_inf`` (gradient in ``xi``): the NLP minimizes ``w f``, so the
+    solvers' gradient tolerances are relative to the starting gradient (1 if it is 0).
+
+    ``w`` is capped so that ``tol`` stays 10 times above the round-off of the scaled gradient,
+    ``max_j ||J_j|| * eps ||W y||`` (:meth:`CalibrationProblem.roundoff_residual_norm`): a start at
+    the optimum (a warm start, a re-weighted re-solve) has a round-off gradient, and a tolerance
+    relative to it cannot be met (Ipopt then ran to ``max_iter`` at the solution).
+    """
     r, J = problem.residual_and_jacobian(x0)
-    gmax = float(np.max(np.abs((J * problem.column_scales[None, :]).T @ r), initial=0.0))
-    return 1.0 / gmax if np.isfinite(gmax) and gmax > 0 else 1.0
+    Js = J * problem.column_scales[None, :]
+    gmax = float(np.max(np.abs(Js.T @ r), initial=0.0))
+    w = 1.0 / gmax if np.isfinite(gmax) and gmax > 0 else 1.0
+    roundoff = float(np.max(np.linalg.norm(Js, axis=0), initial=0.0)) * problem.roundoff_residual_norm()
+    if np.isfinite(roundoff) and roundoff > 0:
+        w = min(w, 0.1 * tol / roundoff)
+    return w
 
 
 def _hashable(options: dict) -> tuple:
@@ -190,7 +205,7 @@ class NlpsolSolver(Solver):
                               _hashable(self.plugin_options(settings, options)))
         x0 = self.start(problem, options)
         k = problem.constraint_matrix.shape[0]
-        w = objective_scale(problem, x0)
+        w = objective_scale(problem, x0, max(float(options.tol), TOL_FLOOR))
         args = dict(x0=x0 / scales, p=np.append(problem.casadi_parameters(), w), lbx=problem.lower / scales,
                     ubx=problem.upper / scales, lbg=np.zeros(k), ubg=np.zeros(k))
         with entry.lock:

@@ -205,3 +205,27 @@ def test_pose_data_with_tool_frame_agree_with_gauss_newton(pose_tool_problem, na
     assert res.status is Status.CONVERGED, res.reason
     assert "tool_x" in res.combinations
     assert max(abs(res.combinations[k] - ref.combinations[k]) for k in ref.combinations) < COMBINATION_TOL
+
+
+
+@pytest.mark.parametrize("name,extra", VARIANTS[:3:2])
+@pytest.mark.parametrize("measure,noise_mm", [("position", 0.0), ("pose", 0.05)])
+def test_warm_start_at_the_solution_converges(name, extra, measure, noise_mm):
+    """Re-solving from the solution (a warm start, a re-weighted re-solve of variance-component
+    estimation) is converged at once: the tolerance relative to the starting gradient stays
+    above the round-off of that gradient (it was round-off, and Ipopt ran to max_iter)."""
+    import dataclasses
+
+    from optcal.problem import CalibrationProblem
+
+    case = paper_case()
+    data = case.data_reduced
+    noise = np.random.default_rng(5).normal(0.0, noise_mm, data.positions.shape)
+    data = dataclasses.replace(data, positions=data.positions + noise)
+    prob = CalibrationProblem(case.layout, data, measure, Formulation("reduced"))
+    first = get_solver(name).solve(prob, {"extra": extra})
+    assert first.status is Status.CONVERGED, first.reason
+    again = get_solver(name).solve(prob, {"extra": extra, "x0": first.x})
+    assert again.status is Status.CONVERGED, again.reason
+    assert again.iterations <= 2
+    np.testing.assert_allclose(again.x, first.x, rtol=0, atol=1e-8 * np.max(np.abs(first.x)))
