@@ -34,7 +34,8 @@ Stopping (``SolveOptions.tol``, extra ``gtol``):
 * CONVERGED when an accepted step has ``||u|| <= tol (||x / cs|| + tol)``, or its actual
   decrease is ``<= tol * cost``, or the projected gradient (bounds: the components pushing
   into an active bound removed; equalities: projected on ``null(E)``) has
-  ``||.||_inf <= gtol`` (default 1e-10), or the predicted reduction is at the round-off level;
+  ``||.||_inf <= gtol`` (default 1e-10), or the predicted reduction is at the round-off level,
+  or below ``tol * cost`` for a step inside the trust region;
 * CONVERGED also when the radius has collapsed to round-off (``1e-15 (1 + ||x / cs||)``):
   with exact Jacobians this only happens once no decrease is representable;
 * MAX_ITERATIONS after ``max_iter`` QPs (accepted or not);
@@ -287,6 +288,13 @@ class ConvexStepSolver(Solver):
             if pred <= 1e-15 * max(obj, np.finfo(float).tiny):
                 recorder.record(x, problem.cost(x), 0.0)
                 return self._done(x, Status.CONVERGED, "predicted reduction at round-off level", it,
+                                  qp_iters, native)
+            if pred <= tol * obj and step < 0.99 * radius:
+                # an interior step (not cut by the trust region) of the model predicts less than
+                # tol: x is stationary to tol; the actual change would be round-off, and the
+                # QPs of ever smaller trust regions that a rejection leads to can fail
+                recorder.record(x, problem.cost(x), 0.0)
+                return self._done(x, Status.CONVERGED, "predicted reduction below tolerance", it,
                                   qp_iters, native)
             x_new = feasible_point(problem, x + cs * u)  # QP feasibility is only to its tolerance
             obj_new = problem.objective(x_new, w)

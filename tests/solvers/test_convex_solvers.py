@@ -5,6 +5,8 @@ QP, native status mapping, robust losses by IRLS, DPP caching, option errors.
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -196,3 +198,37 @@ def test_bad_options_raise(name, extra, message):
     with pytest.raises(SolverError) as err:
         get_solver(name).solve(problem(), {"extra": extra})
     assert str(err.value) == message
+
+
+def test_clarabel_at_the_optimum_of_a_far_frame_pose_fit_converges():
+    """A pose fit with a measurement frame 2 m away (noise 0.02 mm, 1e-4 rad), re-weighted by
+    variance-component estimation: at the optimum a step's predicted decrease is below the
+    tolerance while its actual change is round-off; the step was rejected, and the QP of the
+    shrunken trust region failed (clarabel InsufficientProgress -> solver_failure on a good fit)."""
+    import dataclasses
+
+    from scipy.spatial.transform import Rotation
+
+    from optcal.data import simulate_measurements
+    from optcal.kinematics.sampling import uniform_poses
+    from optcal.model import ParameterLayout, load_robot
+    from optcal.problem.variance_components import solve_weighted
+
+    robot = load_robot(Path(__file__).parents[2] / "yaml_robots" / "abb_irb140.yaml")
+    layout = ParameterLayout.for_robot(robot, base=True, tool=True)
+    truth = {"theta2": 0.05, "a2": -0.4, "alpha3": 0.03, "d4": 0.3, "theta5": -0.04, "base_x": 2000,
+             "base_y": 500, "base_z": -300, "base_roll": 30, "base_pitch": 10, "base_yaw": 135,
+             "tool_x": 5, "tool_z": 200, "tool_yaw": 90}
+    dp = layout.from_file(np.array([truth.get(n, 0.0) for n in layout.names]))
+    rng = np.random.default_rng(1)
+    data = simulate_measurements(layout, uniform_poses(robot, 40, 1), dp, rotations=True)
+    turn = Rotation.from_rotvec(rng.normal(0, 1e-4, (data.n_poses, 3))).as_matrix()
+    data = dataclasses.replace(data, positions=data.positions + rng.normal(0, 0.02, data.positions.shape),
+                               rotations=data.rotations @ turn)
+    solver = get_solver("clarabel")
+    result, problem, _ = solve_weighted(
+        CalibrationProblem(layout, data, "pose", Formulation("constrained")),
+        lambda p, x0: solver.solve(p, {} if x0 is None else {"x0": x0}))
+    assert result.status is Status.CONVERGED, result.reason
+    reference = get_solver("gauss-newton").solve(problem, {"x0": result.x})
+    assert result.cost <= reference.cost * (1 + 1e-9)
