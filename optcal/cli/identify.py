@@ -23,7 +23,7 @@ from ..errors import OptcalWarning, ProblemError
 from ..limits import MAX_ITERATIONS, MAX_VALUE, check_count
 from ..model import ParameterLayout, load_robot, save_robot
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
-from ..problem.diagnostics import check_units, diagnose
+from ..problem.diagnostics import check_units, diagnose, solution_warning
 from ..solvers import get_solver, solver_names
 from ..problem.variance_components import solve_weighted
 from . import identify_checks as checks
@@ -134,6 +134,8 @@ def run(args) -> int:
 
     result, problem, robot, extras = identify(args)
     diagnostics = diagnose(problem)
+    at_solution = solution_warning(problem, result)
+    diagnostics += [at_solution] if at_solution else []
     notes = checks.check_warnings(problem, result, extras["plausible"])
     ignored = checks.orientation_ignored(problem)
     notes = diagnostics + ([ignored] if ignored else []) + notes

@@ -129,3 +129,42 @@ def rank_warning(problem) -> str | None:
     return (f"formulation {kind}: rank {data.rank} of {free} free directions (condition number "
             f"{cond:.3g} > {CONDITION_LIMIT:.0e}); not determined by the data: {redundant}; "
             f"{_SET_BY.get(kind, _SET_BY['constrained'])}")
+
+
+#: Entries of the weakest right singular vector named in :func:`solution_warning` (fraction of its largest).
+WEAK_SHARE = 0.3
+
+
+def solution_warning(problem, result) -> str | None:
+    """The warning of a solution whose variables are ill-conditioned there though not at the start.
+
+    :func:`diagnose` linearizes at the start; the fit can end where the identifiable columns
+    are nearly dependent: a base/tool frame at pitch +-90 deg (roll and yaw then turn about one
+    axis, gimbal lock of ``rpy``), a tool point that ends on the last joint's axis. The
+    condition number of the scaled Jacobian of the variables at the solution
+    (``result.condition_number``) above :data:`CONDITION_LIMIT` is reported with the
+    parameters of the weakest direction; their standard deviations are not meaningful.
+    Formulations rank deficient by design (:func:`rank_warning`) are left to that warning.
+
+    Returns
+    -------
+    str or None
+    """
+    cond = float(result.condition_number)
+    if not cond > CONDITION_LIMIT or rank_warning(problem) or not problem.analysis.condition_number <= CONDITION_LIMIT:
+        return None
+    _, J = problem.data_residual_and_jacobian(result.x)
+    _, _, Vt = np.linalg.svd(J * problem.column_scales[None, :], full_matrices=False)
+    weak = np.abs(Vt[-1])
+    names = [problem.variable_layout.names[i] for i in np.flatnonzero(weak >= WEAK_SHARE * weak.max())]
+    locks = []
+    robot = result.calibrated_robot()
+    for label, frame in (("base", robot.base), ("tool", robot.tool)):
+        if frame is not None and any(n.startswith(label + "_") for n in names):
+            pitch = float(frame.rpy[1])  # radians
+            if abs(abs(pitch) - np.pi / 2) < np.radians(1.0):
+                locks.append(f"{label} pitch {np.degrees(pitch):+.4g} deg: roll and yaw turn about one axis")
+    hint = f" ({'; '.join(locks)})" if locks else ""
+    return (f"condition number {cond:.3g} at the solution (start {problem.analysis.condition_number:.3g}) "
+            f"exceeds {CONDITION_LIMIT:.0e}: nearly not separable there: {', '.join(names)}{hint}; "
+            f"their standard deviations are not meaningful")
