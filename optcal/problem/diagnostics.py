@@ -101,8 +101,9 @@ def diagnose(problem) -> list[str]:
 
 
 _SET_BY = {
-    "full": "the minimum-norm steps of gauss-newton and levenberg-marquardt keep them at 0; other "
-            "solvers may move them anywhere along the null space",
+    "full": "the minimum-norm steps of gauss-newton and levenberg-marquardt add nothing along the "
+            "null space (each identifiable combination is shared among its members, e.g. d2 = d3); "
+            "other solvers may move them anywhere along the null space",
     "regularized": "their values come from the regularization (pulled toward 0), not from the data",
     "bounded": "their values come from the bounds and the regularization, not from the data",
     "constrained": "the constraints do not remove every redundant direction",

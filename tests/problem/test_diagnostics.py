@@ -92,3 +92,22 @@ def test_rank_and_condition_diagnostics_on_every_formulation(paper_robot, kind):
     ms = simulate_measurements(layout, Q, np.zeros(layout.n), rotations=False)
     notes = diagnose(CalibrationProblem(layout, ms, "position", f))
     assert any("condition number" in n and "exceeds 1e+06" in n for n in notes), notes
+
+
+def test_full_warning_says_what_the_minimum_norm_steps_do(paper_robot):
+    """The full-formulation warning described gauss-newton as keeping the redundant parameters
+    at 0, while its minimum-norm steps share each combination among its members (paper Table 4:
+    d2 = d3): the text must match what the solver returns."""
+    from optcal.problem import Formulation
+    from optcal.solvers import get_solver
+
+    layout = ParameterLayout.for_robot(paper_robot)
+    dp = np.zeros(layout.n)
+    dp[layout.index("d2")], dp[layout.index("d3")] = 0.15, 0.47
+    ms = simulate_measurements(layout, uniform_poses(paper_robot, 60, seed=0), dp, rotations=False)
+    problem = CalibrationProblem(layout, ms, "position", Formulation("full"))
+    result = get_solver("gauss-newton").solve(problem)
+    d2, d3 = result.parameters["d2"], result.parameters["d3"]
+    assert d2 == pytest.approx(0.31, abs=1e-6) and d3 == pytest.approx(0.31, abs=1e-6)
+    (note,) = [n for n in diagnose(problem) if n.startswith("formulation full")]
+    assert "keep them at 0" not in note and "shared among its members" in note
