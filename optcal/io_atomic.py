@@ -53,7 +53,7 @@ def _check_kind(path, *, folder: bool) -> None:
         raise OptcalError(f"output folder '{path}': exists and is not a folder")
 
 
-def _same_file(a, b) -> bool:
+def same_file(a, b) -> bool:
     """Both exist and are one file (same resolved path, or hard links: same st_dev and st_ino)."""
     try:
         return os.path.realpath(a) == os.path.realpath(b) or os.path.samefile(a, b)
@@ -86,7 +86,7 @@ def check_output(path, inputs=(), *, folder: bool = False) -> None:
     if parent.exists() and not parent.is_dir():
         raise OptcalError(f"{what} '{text}': its parent '{parent}' is not a folder")
     for inp in inputs:
-        if inp is not None and str(inp) and _same_file(path, inp):
+        if inp is not None and str(inp) and same_file(path, inp):
             raise OptcalError(f"{what} '{text}': is also the input '{inp}' of this command; "
                               f"choose another output name (the input would be overwritten)")
 
@@ -109,7 +109,7 @@ def check_command_output(args, *, folder: bool = False) -> None:
     for k, (name, path) in enumerate(outputs):
         others = [p for _, p in outputs[:k]]
         check_output(path, inputs, folder=folder and name == "output")
-        if any(str(path) == str(p) or _same_file(path, p) for p in others):
+        if any(str(path) == str(p) or same_file(path, p) for p in others):
             raise OptcalError(f"output '{path}': named twice; give each output its own name")
         probe_writable(path, folder=folder and name == "output")
 

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..errors import DataError, ProblemError
-from ..io_atomic import check_output_file, write_text_atomic
+from ..io_atomic import check_output_file, same_file, write_text_atomic
 from ..problem.noise import NoiseModel, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
 
@@ -78,12 +78,10 @@ def check_outputs(args) -> None:
     if args.residuals is None:
         return
     check_output_file(args.residuals)
-    from pathlib import Path
-
-    out = Path(args.residuals).resolve()
-    for option, path in (("robot", args.robot), ("data", args.data), ("--validate", args.validate),
-                         ("-o", args.output)):
-        if path is not None and Path(path).resolve() == out:
+    for option, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
+                         ("--validate", args.validate), ("-o", args.output)):
+        # same_file: one resolved path, or hard links of one file
+        if path is not None and (str(path) == str(args.residuals) or same_file(path, args.residuals)):
             raise ProblemError(f"option '--residuals': '{args.residuals}' is also the {option} file; "
                                f"give the residuals a file of their own")
 

@@ -148,6 +148,29 @@ def test_residuals_never_overwrite_an_input(capsys, tmp_path, position_csv):
     assert data.read_bytes() == position_csv.read_bytes()
 
 
+@pytest.mark.parametrize("target", ["data", "robot", "mapping"])
+def test_residuals_never_overwrite_an_input_through_a_hard_link(capsys, tmp_path, position_csv, target):
+    """A hard link (another name of the same file) of the data, the robot or the mapping file
+    as --residuals: the data file was overwritten (only equal resolved paths were compared)."""
+    import os
+
+    data = tmp_path / "data.csv"
+    data.write_bytes(position_csv.read_bytes())
+    robot = tmp_path / "robot.yaml"
+    robot.write_bytes(FANUC.read_bytes())
+    mapping = tmp_path / "map.yaml"
+    mapping.write_text("joints: [q1, q2, q3, q4, q5, q6]\nposition: [x, y, z]\nlength_unit: mm\n"
+                       "joint_unit: deg\n")
+    source = {"data": data, "robot": robot, "mapping": mapping}[target]
+    before = source.read_bytes()
+    link = tmp_path / "residuals.csv"
+    os.link(source, link)
+    code, _, err = run(capsys, "identify", robot, data, "--mapping", mapping, "-o", tmp_path / "cal.yaml",
+                       "--residuals", link)
+    assert code == 2 and "option '--residuals'" in err and len(err.strip().splitlines()) == 1, err
+    assert source.read_bytes() == before and not (tmp_path / "cal.yaml").exists()
+
+
 def test_pose_validation_needs_orientation_columns(capsys, tmp_path):
     pose = write(tmp_path, "pose.csv", simulate(sigma_r=1e-4)[0])
     code, _, err = run(capsys, "identify", FANUC, pose, "--measure", "pose", "--validate",
