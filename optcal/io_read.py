@@ -18,6 +18,15 @@ MAX_BYTES = 256 * 2**20
 """Largest input file read (bytes, 256 MiB): about 2 million measurement rows."""
 
 
+def parse_number(text: str) -> float:
+    """``float(text)`` of a plain ASCII number; ValueError for the forms Python's ``float`` also
+    takes and no data file means: digit separators (``'1_203.5'`` -> 1203.5) and non-ASCII digits
+    (``'\u0661\u0662'`` -> 12). Callers still reject non-finite values themselves."""
+    if not text.isascii() or "_" in text:
+        raise ValueError(f"not a plain number: {text!r}")
+    return float(text)
+
+
 def _size(n: int) -> str:
     return f"{n / 2**20:g} MiB" if n >= 2**20 else f"{n} bytes"
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import DataError, OptcalError, where
 from ..io_atomic import write_text_atomic
-from ..io_read import read_csv_rows
+from ..io_read import parse_number, read_csv_rows
 from ..limits import MAX_MEASUREMENTS
 from ..kinematics.transforms import rpy_to_matrix
 from .measurements import MeasurementSet
@@ -224,7 +224,7 @@ def _parse(rows, header, path, names):
         for k, (i, c) in enumerate(zip(idx, names)):
             cell = row[i].strip()
             try:
-                v = float(cell)
+                v = parse_number(cell)
             except ValueError:
                 v = math.nan
             if not math.isfinite(v):

@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from ..errors import DataError, where
-from ..io_read import read_csv_rows
+from ..io_read import parse_number, read_csv_rows
 from ..io_atomic import write_text_atomic
 from ..limits import MAX_CANDIDATES
 from ..model.robot import Robot
@@ -132,7 +132,7 @@ def _joint_value(cell: str, i: int, robot: Robot, lim, factors, path, kind: str,
     if not text:
         raise DataError(f"{loc}: missing value")
     try:
-        v = float(text)
+        v = parse_number(text)
     except ValueError:
         raise DataError(f"{loc}: expected a finite number, got {text!r}") from None
     if not math.isfinite(v):

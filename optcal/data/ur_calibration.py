@@ -71,7 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DataError, OptcalWarning
-from ..io_read import read_text
+from ..io_read import parse_number, read_text
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
 from ..kinematics.transforms import link_matrix, rotation_angle
@@ -146,7 +146,7 @@ def _parse_list(value: str, path, line: int, key: str) -> tuple[float, ...]:
     for k, item in enumerate(body.split(","), start=1):
         text = item.strip()
         try:
-            v = float(text)
+            v = parse_number(text)
         except ValueError:
             v = None
         if v is None or not math.isfinite(v):

@@ -69,6 +69,9 @@ cases:
     csv/empty_cell_row5_x.csv: "row 5, field 'x': expected a finite number, got ''"
     csv/text_cell_row2_y.csv: "row 2, field 'y': expected a finite number, got 'abc'"
     csv/inf_row8_z.csv: "row 8, field 'z': expected a finite number, got 'inf'"
+    # issue 12 review: forms Python's float takes and no data file means
+    csv/underscore_number_row3_x.csv: "row 3, field 'x': expected a finite number, got '1_203.5'"
+    csv/arabic_digits_row2_q1.csv: "row 2, field 'q1': expected a finite number, got '\u0661\u0662'"
     csv/short_row4.csv: "row 4: 5 fields, the header has 9"
     csv/long_row6.csv: "row 6: 11 fields, the header has 9"
     csv/joint_out_of_limits_row7_q3.csv: "row 7, field 'q3': joint 3 value 75 deg is outside the limits [-60, 60] deg"
@@ -101,6 +104,7 @@ cases:
     ur/missing_section.conf: "missing section [mounting]"
     ur/missing_delta_d.conf: "field 'delta_d': missing in section [mounting]"
     ur/nan_delta_d.conf: "line 5, field 'delta_d', value 1: expected a finite number, got 'nan'"
+    ur/underscore_delta_a.conf: "line 4, field 'delta_a', value 1: expected a finite number, got '2_0e-05'"
     ur/malformed.conf: "missing section [mounting]"
     ur/huge_delta_d.conf: "line 5, field 'delta_d', value 1: |4e+12| is larger than 10000"
     ur/not_utf8.conf: "cannot read (not UTF-8 text"
