@@ -25,7 +25,11 @@ nominal are small but above numpy's cut-off, and the iteration converges to the 
 all parameters (measured on the paper robot); with noise the same small singular values amplify
 it (the paper's Fig. 9 behaviour).
 
-Stops: ``CONVERGED`` when ``||dx|| <= tol (||x|| + tol)``; ``DIVERGED`` on non-finite values
+Stops: ``CONVERGED`` when ``||dx|| <= tol (||x|| + tol)`` or when the step is at the round-off
+level of the residual, ``||dx|| <= 10 ||J^+||_F eps ||W y||``
+(:meth:`~optcal.problem.CalibrationProblem.roundoff_residual_norm`: with the fixed nominal
+Jacobian the iteration converges linearly to steps of that size, which the relative test
+alone never accepts when the errors are small and the measurement frame far); ``DIVERGED`` on non-finite values
 or when the cost grew (beyond round-off: ``> best (1 + 1e-4) + 1e-14 cost_0``) in 5 consecutive
 iterations (the best iterate is returned);
 ``MAX_ITERATIONS`` otherwise. Weights, covariances and IRLS weights enter through the
@@ -40,6 +44,7 @@ from ..errors import SolverError
 from .base import Solution, Solver, Status, all_finite, iteration_cost, small_step
 
 GROWTH_LIMIT = 5
+ROUNDOFF_MARGIN = 10.0  # steps this many times the residual's round-off through J^+ are round-off
 
 
 def _reweighted(J, rw, problem):
@@ -76,6 +81,7 @@ class PaperSolver(Solver):
             elif robust and it > 1:  # the nominal J with the current IRLS row weights
                 J_plus = np.linalg.pinv(_reweighted(J_unit, rw, problem))
             dx = J_plus @ (-r)  # paper eq. 38, z = 0
+            roundoff = ROUNDOFF_MARGIN * float(np.linalg.norm(J_plus)) * problem.roundoff_residual_norm()
             x = x + dx
             if robust:
                 rw = problem.robust_weights(x) if all_finite(x) else rw
@@ -95,4 +101,6 @@ class PaperSolver(Solver):
                                 f"consecutive iterations; best iterate returned", it)
             if small_step(dx, x, options.tol):
                 return Solution(x, Status.CONVERGED, "relative step below tolerance", it)
+            if float(np.linalg.norm(dx)) <= roundoff:
+                return Solution(x, Status.CONVERGED, "step at the round-off level of the residual", it)
         return Solution(x, Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached", int(options.max_iter))

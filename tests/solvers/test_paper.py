@@ -100,3 +100,25 @@ def test_unknown_jacobian_mode_is_an_error():
 
     with pytest.raises(SolverError, match="option 'jacobian'"):
         get_solver("paper").solve(paper_case().problem("reduced"), {"extra": {"jacobian": "x"}})
+
+
+@pytest.mark.parametrize("loss", ["linear", "huber"])
+def test_paper_stops_at_round_off_steps(loss):
+    """Measurements written with 10 digits (the bad-input corpus' good data, 12 poses): the
+    nominal-Jacobian iteration reaches steps at the round-off level of the residual, about
+    1e-12, above the relative test's ``tol (||x|| + tol)`` for errors of a few tenths: it ran
+    to max_iterations at the optimum. Now converged, at the gauss-newton fit."""
+    from pathlib import Path
+
+    from optcal.data import read_measurements_csv
+    from optcal.model import ParameterLayout, load_robot
+    from optcal.problem import CalibrationProblem, Formulation
+
+    good = Path(__file__).resolve().parents[1] / "bad_inputs" / "good"
+    robot = load_robot(good / "robot.yaml")
+    problem = CalibrationProblem(ParameterLayout.for_robot(robot), read_measurements_csv(good / "data.csv", robot),
+                                 "position", Formulation("reduced", loss=loss))
+    res = get_solver("paper").solve(problem)
+    assert res.status is Status.CONVERGED, res.reason
+    ref = get_solver("gauss-newton").solve(problem)
+    assert res.cost <= ref.cost * (1 + 1e-6) + 1e-20
