@@ -1,6 +1,6 @@
 """Plausibility of an identified model (issue 11 item 5c).
 
-Two checks, each a one-line warning (the CLI prints it on stderr and lists it in the JSON
+Three checks, each a one-line warning (the CLI prints it on stderr and lists it in the JSON
 ``warnings``):
 
 * **implausible joint errors**: an identified joint (DH/MDH) parameter error above
@@ -12,7 +12,11 @@ Two checks, each a one-line warning (the CLI prints it on stderr and lists it in
   direction that ran away, a frame absorbed by a joint, or a wrong robot file. Base and tool
   frame parameters are not checked (a measurement frame can be anywhere).
 * **parameters at a bound**: a bounded parameter within ``1e-6`` (relative) of its bound: the
-  data push it further, so its value is set by the bound, not by the data.
+  data push it further, so its value is set by the bound, not by the data;
+* **poorly determined joint errors**: an identifiable joint parameter whose standard deviation
+  exceeds the same :class:`PlausibleSize`: the data barely separate it from others (nearly
+  redundant here, e.g. joint-5 parameters and the tool offset when the tool point lies close to
+  the last joint's axis), so its value is noise, however well the fit converged.
 """
 from __future__ import annotations
 
@@ -28,7 +32,8 @@ ANGLE_DEG = 2.0
 AT_BOUND_RTOL = 1e-6
 _HINT = {"full": "redundant directions move freely in full (try --formulation reduced)",
          "reduced": "a measurement frame absorbed by a joint (calibrate the frames: --base, --tool) "
-                    "or a wrong robot file"}
+                    "or a wrong robot file",
+         "frames": "nearly redundant parameters (see their std) or a wrong robot file"}
 
 
 @dataclass(frozen=True)
@@ -63,6 +68,19 @@ def implausible_parameters(layout, dp, size: PlausibleSize) -> list[str]:
     return [layout.names[k] for k in np.flatnonzero(joint & (np.abs(dp) > limit))]
 
 
+def poorly_determined(layout, std: dict, size: PlausibleSize) -> list[str]:
+    """Joint parameters whose standard deviation ``std`` (``{name: std}``, file units) exceeds
+    ``size``, layout order."""
+    factors = layout.file_factors()
+    out = []
+    for k, name in enumerate(layout.names):
+        if layout.joint_of[k] > 0 and name in std:
+            limit = size.angle if layout.angle_mask[k] else size.length
+            if not std[name] / factors[k] <= limit:
+                out.append(name)
+    return out
+
+
 def parameters_at_bounds(problem, x) -> list[str]:
     """Variables of ``problem`` at (within ``1e-6`` relative of) a finite bound, ``x`` ``(n_x,)``."""
     x = np.asarray(x, dtype=float)
@@ -77,19 +95,26 @@ def parameters_at_bounds(problem, x) -> list[str]:
 
 
 def plausibility_warnings(problem, result, size: PlausibleSize) -> list[str]:
-    """One-line warnings of both checks (see the module docstring) for a solved ``problem``."""
+    """One-line warnings of the checks (see the module docstring) for a solved ``problem``."""
     layout = problem.layout
     notes = []
 
     def show(names, values):
         return ", ".join(f"{n} = {values[n]:+.4g} {layout.unit_of(n)}" for n in names)
 
+    robot = layout.robot
+    limits = f"{size.length:.4g} {robot.length_unit} or {size.angle * robot.angle_factor:.4g} {robot.angle_unit}"
     big = implausible_parameters(layout, result.dp, size)
     if big:
-        robot = layout.robot
-        notes.append(f"implausible joint errors (above {size.length:.4g} {robot.length_unit} or "
-                     f"{size.angle * robot.angle_factor:.4g} {robot.angle_unit}): "
-                     f"{show(big, result.parameters)}; {_HINT.get(problem.kind, _HINT['reduced'])}")
+        hint = "frames" if problem.kind == "reduced" and bool(np.any(layout.frame_mask)) else problem.kind
+        notes.append(f"implausible joint errors (above {limits}): {show(big, result.parameters)}; "
+                     f"{_HINT.get(hint, _HINT['reduced'])}")
+    vague = poorly_determined(layout, result.std, size)
+    if vague:
+        notes.append(f"poorly determined joint errors (std above {limits}): "
+                     + ", ".join(f"{n} +- {result.std[n]:.4g} {layout.unit_of(n)}" for n in vague)
+                     + "; the data barely separate them from other parameters (e.g. a tool point near "
+                       "the last joint's axis): their values are noise; fix them (--fix) or add poses")
     at_bound = parameters_at_bounds(problem, result.x)
     if at_bound:
         values = problem.variable_layout.by_name(result.x)

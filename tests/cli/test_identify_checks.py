@@ -327,3 +327,32 @@ def test_a_frame_ending_at_gimbal_lock_is_named(capsys, tmp_path):
     note = [w for w in out["warnings"] if "at the solution" in w]
     assert len(note) == 1 and "base_roll, base_yaw" in note[0] and "base pitch +90 deg" in note[0], out["warnings"]
     assert note[0] in err
+
+
+def test_joint_errors_the_data_barely_determine_are_named(capsys, tmp_path):
+    """A probe on the flange axis (tool 100 mm along z6), a tracker 2 m away, position data with
+    0.02 mm noise: the joint-5 parameters are nearly redundant with the tool offset (std of
+    hundreds of mm / deg) and ran to implausible values; the hint said to calibrate the frames,
+    which were calibrated. Now both warnings say what happened, and fixing the named parameters
+    gives a converged, plausible fit."""
+    layout = ParameterLayout.for_robot(ROBOT, base=True, tool=True)
+    rng = np.random.default_rng(2)
+    lim = ROBOT.joint_limits()
+    Q = rng.uniform(lim[:, 0] * 0.9, lim[:, 1] * 0.9, (40, 6))
+    frames = {"base_x": 2000.0, "base_y": 500.0, "base_z": -300.0, "base_yaw": math.radians(135),
+              "tool_z": 100.0, "tool_yaw": math.radians(30)}
+    dp = np.array([frames.get(n, 0.0) for n in layout.names])
+    dp[layout.index("theta2")], dp[layout.index("a2")], dp[layout.index("d4")] = np.radians(0.05), -0.4, 0.3
+    pos = kinematics_for(layout).fk(Q, layout.expand(dp))[:, :3, 3] + rng.normal(0, 0.02, (40, 3))
+    data = write(tmp_path, "probe.csv", MeasurementSet(q=Q, positions=pos))
+    argv = ["identify", FANUC, data, "--base", "--tool", "-o", tmp_path / "cal.yaml", "--json"]
+    code, out, err = run(capsys, *argv)
+    assert code == 0
+    (vague,) = [w for w in out["warnings"] if w.startswith("poorly determined joint errors")]
+    named = [n for n in ("d5", "theta5", "a5", "alpha5") if f"{n} +- " in vague]
+    assert len(named) >= 2, vague
+    assert not any("calibrate the frames" in w for w in out["warnings"]), out["warnings"]
+    code, out, err = run(capsys, *argv, "--fix", ",".join(named))
+    assert code == 0 and out["status"] == "converged", out["reason"]
+    assert not any(w.startswith(("poorly", "implausible")) for w in out["warnings"]), out["warnings"]
+    assert out["residual"]["rms"] < 0.05
