@@ -168,8 +168,10 @@ def run(args) -> int:
     if start.method != "nominal":
         print(f"start: base/tool frames in closed form ({start.method}), nominal robot at "
               f"{start.position_rms:.6g} {robot.length_unit} RMS")
-    print(f"status: {result.status.value} ({result.reason}), {result.iterations} iterations, "
-          f"{result.time_s * 1e3:.3g} ms")
+    fits = extras["noise"]
+    its = (f"{result.iterations} iterations" if fits.rounds <= 1 else
+           f"{result.iterations} iterations in the last of {fits.rounds} re-weighted fits ({fits.iterations} in all)")
+    print(f"status: {result.status.value} ({result.reason}), {its}, {result.time_s * 1e3:.3g} ms")
     rows = [[name, value, result.layout.unit_of(name), result.std.get(name, float("nan"))]
             for name, value in result.parameters.items()]
     print(format_table(["parameter", "error", "unit", "std"], rows))

@@ -56,6 +56,9 @@ class VarianceComponents:
         The fixed point was reached within :data:`RTOL`.
     redundancy : dict
         ``{'position': R_p, 'rotation': R_r}`` at the final fit.
+    iterations : int
+        Solver iterations of all the fits (the final result's ``iterations`` counts its own
+        fit only, which starts at the previous fit's solution).
     """
 
     sigma_position: float | None
@@ -65,6 +68,7 @@ class VarianceComponents:
     rounds: int = 1
     converged: bool = True
     redundancy: dict = dataclasses.field(default_factory=dict)
+    iterations: int = 0
 
     def to_dict(self, robot) -> dict:
         """JSON form, sigmas in the robot file's units."""
@@ -74,7 +78,7 @@ class VarianceComponents:
         return {"source": self.source, "sigma_position": fin(self.sigma_position),
                 "sigma_rotation": fin(self.sigma_rotation, robot.angle_factor),
                 "rotation_scale": fin(self.rotation_scale), "rounds": self.rounds,
-                "converged": self.converged,
+                "converged": self.converged, "iterations": self.iterations,
                 "redundancy": {k: fin(v) for k, v in self.redundancy.items()},
                 "units": {"sigma_position": robot.length_unit, "sigma_rotation": robot.angle_unit}}
 
@@ -137,7 +141,7 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
     if noise.rotation_scale is not None:
         return result, problem, VarianceComponents(noise.position, noise.rotation, problem.rotation_scale,
                                                    "stated", redundancy={"position": R_p, "rotation": R_r})
-    rounds, converged = 1, False
+    rounds, converged, iterations = 1, False, result.iterations
     while rounds < MAX_ROUNDS and result.status.ok and min(R_p, R_r) >= MIN_REDUNDANCY:
         ell = problem.rotation_scale
         sp = noise.position if noise.position is not None else math.sqrt(s_p2)
@@ -151,9 +155,10 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
         problem = rebuild(problem, new)
         result = solve(problem, result.x if result.x.shape == (problem.n_x,) else None)
         rounds += 1
+        iterations += result.iterations
         s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
     ell = problem.rotation_scale
     sp = noise.position if noise.position is not None else math.sqrt(s_p2)
     sr = noise.rotation if noise.rotation is not None else math.sqrt(s_r2) / ell
     return result, problem, VarianceComponents(sp, sr, ell, "estimated", rounds, converged,
-                                               {"position": R_p, "rotation": R_r})
+                                               {"position": R_p, "rotation": R_r}, iterations)

@@ -255,6 +255,11 @@ def test_variance_components_recover_the_noise_ratio(capsys, tmp_path):
     assert n["rotation_scale"] == pytest.approx(sp / sr, rel=0.25)  # the default was L = 1114 mm/rad
     # redundancy numbers sum to the degrees of freedom: rows minus identifiable parameters
     assert n["redundancy"]["position"] + n["redundancy"]["rotation"] == pytest.approx(900 - doc["analysis"]["rank"], abs=1e-6)
+    # the result's iterations are the last fit's (it starts at the previous solution); the
+    # human line said "0 iterations" after several fits that moved every parameter
+    assert n["iterations"] >= doc["iterations"] + n["rounds"] - 1 and n["iterations"] > 0
+    code, text, _ = run(capsys, "identify", FANUC, data, "--measure", "pose", "-o", tmp_path / "cal.yaml")
+    assert f"in the last of {n['rounds']} re-weighted fits ({n['iterations']} in all)" in text
 
 
 def test_stated_sigmas_weight_rows_and_scale_the_std(capsys, tmp_path):
