@@ -132,15 +132,18 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
     noise = problem.noise
     result = solve(problem, None)
     if problem.measurements.covariances is not None:
-        return result, problem, VarianceComponents(None, None, None, "covariances")
+        return result, problem, VarianceComponents(None, None, None, "covariances",
+                                                   iterations=result.iterations)
     s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
     if problem.measure != "pose":
         src = "stated" if noise.position is not None else "a posteriori"
         sp = noise.position if noise.position is not None else math.sqrt(s_p2)
-        return result, problem, VarianceComponents(sp, None, None, src, redundancy={"position": R_p})
+        return result, problem, VarianceComponents(sp, None, None, src, redundancy={"position": R_p},
+                                                   iterations=result.iterations)
     if noise.rotation_scale is not None:
         return result, problem, VarianceComponents(noise.position, noise.rotation, problem.rotation_scale,
-                                                   "stated", redundancy={"position": R_p, "rotation": R_r})
+                                                   "stated", redundancy={"position": R_p, "rotation": R_r},
+                                                   iterations=result.iterations)
     rounds, converged, iterations = 1, False, result.iterations
     while rounds < MAX_ROUNDS and result.status.ok and min(R_p, R_r) >= MIN_REDUNDANCY:
         ell = problem.rotation_scale
