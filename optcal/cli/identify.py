@@ -78,6 +78,12 @@ def _number(text, option, *, positive=False, integer=False):
 
 def formulation_from_args(args) -> Formulation:
     """The :class:`Formulation` the options describe (ProblemError for bad combinations)."""
+    if args.formulation == "bounded" and args.bound is None:
+        raise ProblemError("option '--bound': required with --formulation bounded (one bound on every "
+                           "joint error, robot file units)")
+    if args.formulation == "regularized" and args.lam is None:
+        raise ProblemError("option '--lambda': required with --formulation regularized (a number >= 0, "
+                           "gcv or lcurve)")
     lam = None
     if args.lam is not None:
         lam = args.lam if args.lam in ("gcv", "lcurve") else _number(args.lam, "--lambda")

@@ -91,7 +91,9 @@ def test_iteration_limit_still_writes_a_finite_file(capsys, tmp_path, data_csv):
     (["--lambda", "1"], "formulation reduced, field 'lambda': only regularized and bounded"),
     (["--solver", "newton"], "unknown solver 'newton' (available: paper"),
     (["--formulation", "bounded", "--bound", "-1"], "option '--bound': expected a positive finite number"),
-    (["--formulation", "bounded"], "formulation bounded, field 'bounds': required"),
+    # the command line names its own option (it named the problem-file field 'bounds')
+    (["--formulation", "bounded"], "option '--bound': required with --formulation bounded"),
+    (["--formulation", "regularized"], "option '--lambda': required with --formulation regularized"),
     (["--solver", "paper", "--formulation", "bounded", "--bound", "1"],
      "solver 'paper' does not support the bounded formulation"),
     (["--max-iter", "x"], "option '--max-iter': expected an integer"),
