@@ -142,8 +142,9 @@ def solution_warning(problem, result) -> str | None:
     :func:`diagnose` linearizes at the start; the fit can end where the identifiable columns
     are nearly dependent: a base/tool frame at pitch +-90 deg (roll and yaw then turn about one
     axis, gimbal lock of ``rpy``), a tool point that ends on the last joint's axis. The
-    condition number of the scaled Jacobian of the variables at the solution
-    (``result.condition_number``) above :data:`CONDITION_LIMIT` is reported with the
+    condition number of the scaled Jacobian of the free directions at the solution (the
+    variables; for ``constrained`` their directions in the null space of the constraints) above
+    :data:`CONDITION_LIMIT` is reported with the
     parameters of the weakest direction; their standard deviations are not meaningful.
     Formulations rank deficient by design (:func:`rank_warning`) are left to that warning.
 
@@ -151,12 +152,20 @@ def solution_warning(problem, result) -> str | None:
     -------
     str or None
     """
-    cond = float(result.condition_number)
-    if not cond > CONDITION_LIMIT or rank_warning(problem) or not problem.analysis.condition_number <= CONDITION_LIMIT:
+    if rank_warning(problem) or not problem.analysis.condition_number <= CONDITION_LIMIT:
         return None
+    import scipy.linalg
+
+    cs = problem.column_scales
     _, J = problem.data_residual_and_jacobian(result.x)
-    _, _, Vt = np.linalg.svd(J * problem.column_scales[None, :], full_matrices=False)
-    weak = np.abs(Vt[-1])
+    # the free directions in scaled variables (constrained: the null space of C diag(cs))
+    N = (scipy.linalg.null_space(problem.constraint_matrix * cs[None, :]) if problem.has_constraints
+         else np.eye(problem.n_x))
+    _, s, Vt = np.linalg.svd((J * cs[None, :]) @ N, full_matrices=False)
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    if not cond > CONDITION_LIMIT:
+        return None
+    weak = np.abs(N @ Vt[-1])
     names = [problem.variable_layout.names[i] for i in np.flatnonzero(weak >= WEAK_SHARE * weak.max())]
     locks = []
     robot = result.calibrated_robot()

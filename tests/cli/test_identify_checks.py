@@ -310,26 +310,31 @@ def test_a_frame_started_half_a_turn_off_is_a_local_minimum(solver):
     assert good.status is Status.CONVERGED and good.residual.rms < 0.1
 
 
-def test_a_frame_ending_at_gimbal_lock_is_named(capsys, tmp_path):
-    """A camera mounted at pitch 90 deg on a measurement frame at pitch 90 deg: well conditioned
-    at the closed-form start, singular at the exact solution (roll and yaw about one axis). The
-    reduced fit is right, and the warning names the frame's roll and yaw (it was silent, with a
-    condition number of 1e16 in the JSON)."""
+@pytest.mark.parametrize("pitch_deg,formulation", [(90, "reduced"), (90, "constrained"), (10, "constrained")])
+def test_a_frame_ending_at_gimbal_lock_is_named(capsys, tmp_path, pitch_deg, formulation):
+    """A measurement frame at pitch 90 deg: well conditioned at the closed-form start, singular
+    at the exact solution (roll and yaw about one axis). The fit is right, and the warning names
+    the frame's roll and yaw (it was silent, with a condition number of 1e16 in the JSON). At
+    pitch 10 deg no such warning, also on ``constrained`` (whose variables hold the redundant
+    parameters, fixed by the constraints: their columns are no ill-conditioning)."""
     layout = ParameterLayout.for_robot(ROBOT, base=True, tool=True)
     rng = np.random.default_rng(3)
     lim = ROBOT.joint_limits()
     Q = rng.uniform(lim[:, 0] * 0.9, lim[:, 1] * 0.9, (40, 6))
-    frames = {"base_x": 1500.0, "base_y": -800.0, "base_pitch": math.pi / 2, "base_yaw": 2.0,
+    frames = {"base_x": 1500.0, "base_y": -800.0, "base_pitch": math.radians(pitch_deg), "base_yaw": 2.0,
               "tool_z": 150.0, "tool_roll": math.pi, "tool_yaw": 0.7}
     dp = np.array([frames.get(n, 0.0) for n in layout.names])
     dp[layout.index("theta2")], dp[layout.index("a2")] = np.radians(0.05), -0.4
     T = kinematics_for(layout).fk(Q, layout.expand(dp))
     data = write(tmp_path, "gimbal.csv", MeasurementSet(q=Q, positions=T[:, :3, 3], rotations=T[:, :3, :3]))
     code, out, err = run(capsys, "identify", FANUC, data, "--measure", "pose", "--base", "--tool",
-                         "-o", tmp_path / "cal.yaml", "--json")
+                         "--formulation", formulation, "-o", tmp_path / "cal.yaml", "--json")
     assert code == 0 and out["status"] == "converged"
     assert out["residual"]["rms"] < 1e-9
     note = [w for w in out["warnings"] if "at the solution" in w]
+    if pitch_deg != 90:
+        assert note == [], note
+        return
     assert len(note) == 1 and "base_roll, base_yaw" in note[0] and "base pitch +90 deg" in note[0], out["warnings"]
     assert note[0] in err
 
