@@ -44,9 +44,12 @@ def check_units(problem) -> None:
     Compares the spread of the measured points with the spread of the model's points at the
     same joints: unlike their distances from the origin, the spread does not change with an
     unknown measurement frame (a tracker 20 m away), so a calibrated base frame is no false alarm.
+    The model is the file's (nominal joints and frames), not the start of the fit.
     """
     ms = problem.measurements
-    model = _spread(problem.predict_positions(problem.x0, ms.q))
+    # the file's robot and frames, not the start: a closed-form tool offset fitted to mm data on
+    # an m robot stretches the model (tool 120 m on a UR10e) and hid the mix-up
+    model = _spread(problem.predict_positions(np.zeros(problem.n_x), ms.q))
     meas = _spread(np.asarray(ms.positions))
     if model < 1e-6 * problem.layout.robot.characteristic_length():  # the tool point barely moves
         return

@@ -1,6 +1,7 @@
 """Numerical safety (issue 7 item 3): degenerate data is reported with the reason."""
 from __future__ import annotations
 
+import dataclasses
 import re
 
 import numpy as np
@@ -111,3 +112,26 @@ def test_full_warning_says_what_the_minimum_norm_steps_do(paper_robot):
     assert d2 == pytest.approx(0.31, abs=1e-6) and d3 == pytest.approx(0.31, abs=1e-6)
     (note,) = [n for n in diagnose(problem) if n.startswith("formulation full")]
     assert "keep them at 0" not in note and "shared among its members" in note
+
+
+@pytest.mark.parametrize("base,tool", [(False, True), (True, True)])
+def test_unit_mix_up_is_an_error_with_a_calibrated_tool(base, tool):
+    """mm data for a robot file in m with the tool calibrated: the closed-form start fitted a
+    120 m tool offset, the model's spread at the start matched the data, and the fit converged
+    with a2 = -612 m (one implausibility warning). The check now compares with the file's model.
+    A real tool offset (0.2 m on a UR5) and a far frame stay no false alarm."""
+    from pathlib import Path
+
+    from optcal.model import load_robot
+
+    robot = load_robot(Path(__file__).resolve().parents[2] / "yaml_robots" / "ur5.yaml")
+    layout = ParameterLayout.for_robot(robot, base=base, tool=tool)
+    dp = np.zeros(layout.n)
+    dp[layout.index("tool_z")], dp[layout.index("tool_x")] = 0.2, 0.05
+    if base:
+        dp[layout.index("base_x")], dp[layout.index("base_yaw")] = 3.0, 2.0
+    ms = simulate_measurements(layout, uniform_poses(robot, 30, seed=4), dp, rotations=False)
+    check_units(CalibrationProblem(layout, ms, "position", "reduced"))  # metres: no error
+    mm = dataclasses.replace(ms, positions=ms.positions * 1000.0)
+    with pytest.raises(DataError, match="measured positions are .* times the model's"):
+        check_units(CalibrationProblem(layout, mm, "position", "reduced"))
