@@ -58,7 +58,8 @@ def check_units(problem) -> None:
         unit = problem.layout.robot.length_unit
         raise DataError(f"measurement file '{ms.source}', field 'x, y, z': measured positions are {ratio:.3g} "
                         f"times the model's (spread {meas:.4g} vs {model:.4g} {unit}); check the length "
-                        f"unit (robot file in {unit}) and the column mapping")
+                        f"and joint units (robot file in {unit}, joints in {problem.layout.robot.angle_unit}) "
+                        f"and the column mapping")
 
 
 def diagnose(problem) -> list[str]:
