@@ -27,7 +27,8 @@ Identifiable parameters (the preference)
 
     1. tool frame parameters (``tool_x ... tool_yaw``),
     2. base frame parameters (``base_x ... base_yaw``),
-    3. joints from the last to the first; within one joint ``a, alpha, beta, d, theta``.
+    3. joints from the last to the first; within one joint ``a, alpha, beta, d, theta`` (DH) or
+       ``x, y, z, roll, pitch, yaw, offset`` (joint origins: the origin before its joint offset).
 
     So a frame keeps what it shares with a joint: the measurement and tool frames are unknown
     anyway, and the joint parameters stay near the robot's nominal geometry (DH joint 1's
@@ -57,7 +58,7 @@ import scipy.linalg
 from ..errors import ProblemError, where
 from ..kinematics import kinematics_for, rows_per_pose, scaled_jacobian
 from ..kinematics.sampling import uniform_poses
-from ..model.layout import ParameterLayout, split_name
+from ..model.layout import ParameterLayout
 
 DEFAULT_RTOL = 1e-9
 """Default relative rank tolerance: singular values below ``DEFAULT_RTOL * s_max`` are zero."""
@@ -65,7 +66,8 @@ DEFAULT_RTOL = 1e-9
 COEFFICIENT_RTOL = 1e-9
 """Combination coefficients below this (relative to the kept column, scaled units) are zero."""
 
-JOINT_FIELD_PREFERENCE = ("a", "alpha", "beta", "d", "theta")
+JOINT_FIELD_PREFERENCE = ("a", "alpha", "beta", "d", "theta",
+                          "x", "y", "z", "roll", "pitch", "yaw", "offset")  # DH, then joint-origin fields
 """Within one joint, parameters earlier in this tuple are kept first."""
 
 SIGNIFICANT_DIGITS = 12
@@ -198,7 +200,7 @@ def preference_order(layout: ParameterLayout) -> list[int]:
     n_joints = layout.robot.n_joints
 
     def key(k):
-        kind, joint = split_name(layout.names[k])
+        kind, joint = layout.kind_of[k], layout.joint_of[k]
         if kind.startswith("tool_"):
             return (0, 0, k)
         if kind.startswith("base_"):
@@ -290,10 +292,7 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
             notes.append(f"joint {i + 1} does not move in the poses: the rank is that of a robot "
                          f"with joint {i + 1} locked")
 
-    J = kinematics_for(layout).identification_jacobian(Q, layout, measure, dp=dp)
-    Js = scaled_jacobian(J, layout, measure)
-    if not np.all(np.isfinite(Js)):
-        raise ProblemError(f"{_where(robot)}: the identification Jacobian is not finite")
+    Js = scaled_jacobian_factor(layout, measure, Q, dp)
 
     s = np.linalg.svd(Js, compute_uv=False)
     s_max = float(s[0]) if s.size else 0.0
@@ -330,6 +329,46 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
         gap=gap, condition_number=cond, combination=combination, null_space=null_space,
         reduced_layout=layout.subset(kept), n_poses=len(Q), qr_rank=qr_rank, zero_columns=zero_columns,
         notes=tuple(notes))
+
+
+FACTOR_ROWS = 20000
+"""Above this many Jacobian rows the analysis works on the ``(n, n)`` triangular factor."""
+FACTOR_CHUNK = 16384
+"""Poses per block when the factor is accumulated."""
+
+
+def scaled_jacobian_factor(layout: ParameterLayout, measure: str, Q, dp=None) -> np.ndarray:
+    """The scaled identification Jacobian ``Js`` ``(M * rows, n)`` of the poses ``Q`` (linearized
+    at the errors ``dp``, default nominal), or, above
+    :data:`FACTOR_ROWS` rows, its triangular factor ``R`` ``(n, n)`` (``Js = Q R``) accumulated
+    over blocks of :data:`FACTOR_CHUNK` poses (:class:`optcal.blockqr.BlockQR`).
+
+    Everything :func:`identifiability` computes from ``Js`` (singular values, column norms,
+    pivoted QR, greedy basis, least-squares combinations) depends only on ``Js^T Js = R^T R``, so
+    the answers are the same (to round-off) while time stays linear and memory ``O(block)``.
+
+    Raises
+    ------
+    ProblemError
+        A non-finite Jacobian.
+    """
+    from ..blockqr import BlockQR
+
+    kin = kinematics_for(layout)
+    rows = rows_per_pose(measure)
+
+    def block(Qb):
+        Js = scaled_jacobian(kin.identification_jacobian(Qb, layout, measure, dp=dp), layout, measure)
+        if not np.all(np.isfinite(Js)):
+            raise ProblemError(f"{_where(layout.robot)}: the identification Jacobian is not finite")
+        return Js
+
+    if len(Q) * rows <= FACTOR_ROWS:
+        return block(Q)
+    acc = BlockQR(layout.n)
+    for a in range(0, len(Q), FACTOR_CHUNK):
+        acc.add(block(Q[a:a + FACTOR_CHUNK]))
+    return acc.R
 
 
 def select_basis(Js: np.ndarray, layout: ParameterLayout, tol: float, rank: int, prefer=None):

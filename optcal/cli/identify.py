@@ -20,14 +20,17 @@ from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
+from ..io_atomic import check_output_file
 from ..limits import MAX_ITERATIONS, MAX_VALUE, check_count
-from ..model import ParameterLayout, load_robot, save_robot
+from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose, solution_warning
 from ..solvers import get_solver, solver_names
 from ..problem.variance_components import solve_weighted
 from . import identify_checks as checks
-from .common import format_table, print_json
+from .common import add_robot_argument, format_table, load_robot_arg, print_json
+from .robot_output import (add_ur_kinematics_argument, check_calibrated_output, write_calibrated,
+                           write_ur_kinematics)
 
 HELP = "identify kinematic errors from measurements and write the calibrated robot file"
 DEFAULT_SOLVER = None  # by formulation: identify_checks.choose_solver
@@ -36,9 +39,11 @@ DEFAULT_FORMULATION = "reduced"
 
 def add_arguments(parser) -> None:
     parser.set_defaults(_inputs=("robot", "data", "mapping", "validate"))  # the files -o must not be (io_atomic)
-    parser.add_argument("robot", help="robot file (YAML)")
+    add_robot_argument(parser)
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
-    parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
+    parser.add_argument("-o", "--output", required=True,
+                        help="calibrated robot file to write (YAML, or .urdf: the input URDF with the calibrated "
+                             "joint origins)")
     parser.add_argument("--measure", choices=("position", "pose"), default="position")
     parser.add_argument("--formulation", choices=KINDS, default=DEFAULT_FORMULATION)
     parser.add_argument("--solver", default=DEFAULT_SOLVER,
@@ -58,6 +63,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--keep", default=None, metavar="NAME,...",
                         help="parameters kept first when redundant ones are chosen (default: the "
                              "base/tool frames, then joints from the last to the first)")
+    add_ur_kinematics_argument(parser)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     checks.add_arguments(parser)
 
@@ -110,7 +116,7 @@ def identify(args):
     with ``extras`` the checks' inputs and outputs (:mod:`optcal.cli.identify_checks`): plausible
     sizes, the default-solver note and the noise (:class:`VarianceComponents`)."""
     checks.check_outputs(args)
-    robot = load_robot(args.robot)
+    robot = load_robot_arg(args)
     mapping = load_mapping(args.mapping) if args.mapping else None
     ms = read_measurements_csv(args.data, robot, mapping)
     validation = checks.read_validation(args, robot, mapping)
@@ -138,6 +144,9 @@ def identify(args):
 def run(args) -> int:
     import warnings
 
+    check_calibrated_output(args.output, args.robot)
+    if args.ur_kinematics is not None:
+        check_output_file(args.ur_kinematics)
     result, problem, robot, extras = identify(args)
     diagnostics = diagnose(problem)
     at_solution = solution_warning(problem, result)
@@ -150,11 +159,11 @@ def run(args) -> int:
     if args.residuals:
         checks.write_residuals(args.residuals, problem, result)
     calibrated = result.calibrated_robot()
-    save_robot(calibrated, args.output,
-               header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
-                      f"formulation {problem.formulation.describe()}, status {result.status.value}")
+    urdf = write_calibrated(calibrated, args.output, args.robot,
+                            header=f"calibrated by optcal identify from {args.data}: solver {result.solver}, "
+                                   f"formulation {problem.formulation.describe()}, status {result.status.value}")
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output),
-           "n_poses": problem.n_poses, **result.to_json(),
+           "n_poses": problem.n_poses, **result.to_json(), "backend": problem.backend_name,
            "start": problem.frame_start.to_json(robot),
            "lambda_method": problem.lam_method,
            "analysis": {"rank": problem.analysis.rank, "identifiable": list(problem.analysis.kept),
@@ -163,13 +172,19 @@ def run(args) -> int:
            "noise": extras["noise"].to_dict(robot),
            "down_weighted_rows": checks.down_weighted_rows(problem, result),
            "residuals_file": args.residuals}
+    if urdf is not None:
+        out["urdf"] = urdf
+    if args.ur_kinematics is not None:
+        segments = write_ur_kinematics(calibrated, args.robot, args.ur_kinematics, args.ur_hash,
+                                       f"calibrated by optcal identify from {args.data}")
+        out["ur_kinematics"] = {"output": args.ur_kinematics, "kinematics": segments}
     if args.json:
         print_json(out)
         return 0
     res = result.residual
     note = f" ({extras['solver_note']})" if extras["solver_note"] else ""
     print(f"{robot.name}: {problem.n_poses} poses, {problem.measure}, formulation "
-          f"{problem.formulation.describe()}, solver {result.solver}{note}")
+          f"{problem.formulation.describe()}, solver {result.solver}{note}, evaluation {problem.backend_name}")
     start = problem.frame_start
     if start.method != "nominal":
         print(f"start: base/tool frames in closed form ({start.method}), nominal robot at "

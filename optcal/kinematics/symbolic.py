@@ -13,7 +13,7 @@ see :mod:`optcal.model.layout`):
   identification problem: position rows ``pos(q, p) - y[0:3]`` and, for pose data, rotation
   rows ``vee(skew(R_meas^T R(q, p)))`` with ``R_meas = reshape(y[3:12], 3, 3)`` (column-major).
 
-Evaluation for ``M`` poses at once uses ``Function.map(M)`` (cached per ``M``) and returns
+Evaluation for ``M`` poses uses fixed-size block maps (:mod:`.blockmap`, any ``M``) and returns
 numpy arrays. No CasADi Function is built inside an evaluation.
 """
 from __future__ import annotations
@@ -24,7 +24,9 @@ import casadi as ca
 import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_vector
-from ..model.robot import Robot
+from ..model.robot import URDF, Robot
+from .blockmap import block_call
+from .joint_origin import sx_chain
 from .transforms import sx_frame, sx_link
 
 MEASURES = ("position", "pose")
@@ -38,10 +40,25 @@ def rows_per_pose(measure: str) -> int:
 def symbolic_fk(robot: Robot, q, p, *, base: bool = True, tool: bool = True):
     """Symbolic ``T_base_tool`` (SX 4x4) for symbols ``q`` (n_joints) and ``p`` (n_kin).
 
+    DH/MDH robots chain link transforms (paper eq. 4); joint-origin robots chain joint origins
+    and axis motions (:mod:`optcal.kinematics.joint_origin`).
+
     With ``base=False`` (``tool=False``) the base (tool) frame is the robot's fixed frame as a
     numeric constant and the matching entries of ``p`` are not used: the expression, and its
     Jacobian, are then three times cheaper.
     """
+    if robot.convention == URDF:
+        T, k = sx_chain(robot, q, p)
+    else:
+        T, k = _dh_chain(robot, q, p)
+    fixed = kinematic_vector(robot)
+    base_T = sx_frame(*[(p if base else fixed)[k + m] for m in range(6)])
+    tool_T = sx_frame(*[(p if tool else fixed)[k + 6 + m] for m in range(6)])
+    return base_T @ T @ tool_T
+
+
+def _dh_chain(robot: Robot, q, p):
+    """``A_1 ... A_N`` (SX 4x4) of a DH/MDH robot and the index in ``p`` after the joint rows."""
     k = 0
     T = None
     for i, joint in enumerate(robot.joints):
@@ -55,10 +72,7 @@ def symbolic_fk(robot: Robot, q, p, *, base: bool = True, tool: bool = True):
             d = d + q[i]
         A = sx_link(robot.convention, d, theta, a, alpha, beta)
         T = A if T is None else T @ A
-    fixed = kinematic_vector(robot)
-    base_T = sx_frame(*[(p if base else fixed)[k + m] for m in range(6)])
-    tool_T = sx_frame(*[(p if tool else fixed)[k + 6 + m] for m in range(6)])
-    return base_T @ T @ tool_T
+    return T, k
 
 
 def _vee_skew(M):
@@ -116,12 +130,13 @@ class RobotKinematics:
         self._maps: dict = {}
 
     # ---- mapping ------------------------------------------------------------------------
+    def _blockwise(self, fun: ca.Function):
+        """Block evaluator of ``fun`` over any number of poses (``p``, input 1, shared)."""
+        return block_call(fun, shared=(1,))
+
     def _mapped(self, fun: ca.Function, m: int) -> ca.Function:
-        key = (fun.name(), m)
-        if key not in self._maps:
-            # p (input 1) is shared by all poses, not repeated
-            self._maps[key] = fun.map(f"map{m}_{fun.name()}", "serial", m, [1], [])
-        return self._maps[key]
+        """``fun.map(m)`` (one pose count; for tests and benchmarks, not cached)."""
+        return fun.map(f"map{m}_{fun.name()}", "serial", m, [1], [])
 
     @staticmethod
     def call(fun: ca.Function, *args) -> list:
@@ -156,7 +171,7 @@ class RobotKinematics:
     def fk(self, Q, p) -> np.ndarray:
         """Tool poses ``T_base_tool``, ``(M, n_joints), (n_kin,) -> (M, 4, 4)``."""
         Q = self._columns(Q, self.n_q)
-        (out,) = self.call(self._mapped(self.fk_function, len(Q)), Q, p)
+        (out,) = self._blockwise(self.fk_function)(len(Q), Q, p)
         return out.reshape(len(Q), 4, 4).transpose(0, 2, 1)
 
     def positions(self, Q, p) -> np.ndarray:
@@ -166,13 +181,13 @@ class RobotKinematics:
     def pose_jacobian(self, Q, p) -> np.ndarray:
         """``J_pose`` for M poses, ``(M, 6, n_kin)`` (position base frame, rotation end frame)."""
         Q = self._columns(Q, self.n_q)
-        (out,) = self.call(self._mapped(self.jac_function, len(Q)), Q, p)
+        (out,) = self._blockwise(self.jac_function)(len(Q), Q, p)
         return out.reshape(len(Q), self.n_kin, 6).transpose(0, 2, 1)
 
     def position_jacobian(self, Q, p) -> np.ndarray:
         """Position rows of the Jacobian, ``(M, 3, n_kin)``."""
         Q = self._columns(Q, self.n_q)
-        (out,) = self.call(self._mapped(self.pos_jac_function, len(Q)), Q, p)
+        (out,) = self._blockwise(self.pos_jac_function)(len(Q), Q, p)
         return out.reshape(len(Q), self.n_kin, 3).transpose(0, 2, 1)
 
     def identification_jacobian(self, Q, layout: ParameterLayout, measure: str = "position",
@@ -214,10 +229,10 @@ class RobotKinematics:
         dr_dp : ndarray, shape ``(M, rows, n_kin)``
         """
         Q = self._columns(Q, self.n_q)
-        fun = self._mapped(self.residual_functions[measure], len(Q))
         rows = rows_per_pose(measure)
         width = 3 if measure == "position" else 12
-        r, J = self.call(fun, Q, p, np.asarray(Y, dtype=float).reshape(len(Q), width))
+        r, J = self._blockwise(self.residual_functions[measure])(len(Q), Q, p,
+                                                                 np.asarray(Y, dtype=float).reshape(len(Q), width))
         return r.reshape(len(Q), rows), J.reshape(len(Q), self.n_kin, rows).transpose(0, 2, 1)
 
 

@@ -111,7 +111,8 @@ def condition_number(problem, J_data) -> float:
 def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     """Gauss-Newton standard deviations on the identifiable subspace, file units.
 
-    ``Cov = sigma^2 (J_K^T J_K)^{-1}`` with ``J_K`` the data Jacobian ``(n_data, n_x)`` on the
+    ``Cov = sigma^2 (J_K^T J_K)^{-1}`` with ``J_K`` the data Jacobian ``(n_data, n_x)`` (or its
+    compressed ``[R; 0]`` with ``r_data`` compressed alike, :mod:`optcal.problem.reduction`) on the
     kept (identifiable) columns at ``x``, ``sigma^2 = ||r_data||^2 / (n_data - rank)`` (a posteriori),
     or ``sigma_position^2`` when the problem's :class:`~optcal.problem.noise.NoiseModel` states it
     (a priori; rotation rows are weighted ``sigma_position / sigma_rotation``). These are
@@ -125,7 +126,7 @@ def standard_deviations(problem, x, r_data, J_data) -> dict[str, float]:
     an = problem.analysis
     JK = np.asarray(J_data)[:, problem.kept_variable_indices]
     cols = an.kept
-    dof = JK.shape[0] - len(cols)
+    dof = problem.n_data - len(cols)  # J_data may be the compressed [R; 0] (problem.reduction)
     if dof <= 0:
         return {}
     stated = problem.noise.position

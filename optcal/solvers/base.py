@@ -52,6 +52,7 @@ from types import MappingProxyType
 import numpy as np
 
 from ..errors import SolverError
+from ..problem.reduction import compressed_data, compressed_rows
 from ..problem.statistics import (ResidualStats, combination_values, condition_number,
                                   position_error_mean, problem_residual_stats, residual_stats,
                                   standard_deviations)
@@ -269,6 +270,19 @@ class Result:
         """The robot with the identified errors (``layout.apply(dp)``)."""
         return self.layout.apply(self.dp)
 
+    def __repr__(self) -> str:
+        """A few lines: status, iterations, cost and residual, parameter counts (never the arrays)."""
+        res = self.residual
+        unit = getattr(getattr(self.layout, "robot", None), "length_unit", "")
+        rot = "" if res.rotation_rms is None else f", rotation rms {res.rotation_rms:.4g}"
+        free = len(self.combinations) or len(self.x)
+        return (f"<Result {self.solver} / {self.formulation} ({self.measure}): {self.status.value} after "
+                f"{self.iterations} iterations\n"
+                f"  cost {self.cost:.4g}; residual on {res.n} poses: position rms {res.rms:.4g} {unit}, "
+                f"max {res.max:.4g}{rot}\n"
+                f"  {len(self.dp)} parameters, {len(self.x)} variables, {free} identifiable; "
+                f"reason: {self.reason}>")
+
     def to_json(self) -> dict:
         """The SPEC section 4 ``optcal identify`` JSON (plain types; non-finite -> None)."""
         def fin(v):
@@ -310,9 +324,11 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
     dp = problem.to_full(x)
     layout = problem.layout
     if evaluated is not None and all_finite(*evaluated):
-        r, J = evaluated[0][:problem.n_data], evaluated[1][:problem.n_data]
+        # full rows, or the blockwise-reduced pair (optcal.problem.reduction)
+        n_d = problem.n_data if len(evaluated[0]) == problem.n_rows else compressed_rows(problem)
+        r, J = evaluated[0][:n_d], evaluated[1][:n_d]
     else:
-        r, J = problem.data_residual_and_jacobian(x)
+        r, J = compressed_data(problem, x)
     if status is Status.CONVERGED:
         from ..problem.noise import far_above_noise
 
@@ -378,6 +394,12 @@ class ScaledSpace:
     def residual_and_jacobian(self, z, robust_weights=None):
         """``r (n_rows,)`` and ``J N (n_rows, n_z)``."""
         r, J = self.problem.residual_and_jacobian(self.x(z), robust_weights)
+        return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
+
+    def reduced_residual_and_jacobian(self, z, robust_weights=None):
+        """The blockwise-reduced ``r_c``, ``J_c N`` (:mod:`optcal.problem.reduction`): same norm,
+        normal equations and least-squares steps as :meth:`residual_and_jacobian`, a few rows."""
+        r, J = self.problem.reduced_residual_and_jacobian(self.x(z), robust_weights)
         return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
 
     def unscale_jacobian(self, Jz):

@@ -1,8 +1,9 @@
 """A study's outputs as one set: staged, then swapped into the output folder when it finishes.
 
-``results.json``, ``timings.json``, ``report.md`` and ``figures/`` of ``OUTDIR`` always come from
-one run: a study writes them into ``OUTDIR/.staging/`` and :meth:`OutputSet.commit` moves them in
-(a few renames once everything is written). A study that fails or is interrupted before that
+``results.json``, ``timings.json``, ``report.md``, ``calibrated.yaml`` (real-data studies) and
+``figures/`` of ``OUTDIR`` always come from one run: a study writes them into
+``OUTDIR/.staging/`` and :meth:`OutputSet.commit` moves them in (a few renames once everything
+is written). A study that fails or is interrupted before that
 leaves the previous set untouched (and removes its staging folder); a finished one also removes
 the previous set's files it did not write (an old report, figures of another study).
 
@@ -18,7 +19,7 @@ from pathlib import Path
 
 from ..errors import EnvError, ProblemError
 
-FILES = ("results.json", "timings.json", "report.md")
+FILES = ("results.json", "timings.json", "report.md", "calibrated.yaml")  # calibrated.yaml: real-data studies
 FOLDERS = ("figures",)
 WORK_FOLDERS = ("journal", "runs")
 STAGING = ".staging"

@@ -22,7 +22,8 @@ import pytest
 import yaml
 
 from optcal.errors import DataError, ProblemError
-from optcal.model import load_robot
+from optcal.kinematics.vectorized import fk
+from optcal.model import ParameterLayout, load_robot
 from optcal.study.crossval import cross_validate, loo_splits
 from optcal.study.realdata import fit_model, parse_real_study, read_data, run_real_study
 
@@ -99,6 +100,25 @@ def test_run_real_study_writes_results(study, doc, tmp_path):
     assert png.startswith(b"\x89PNG\r\n\x1a\n") and len(png) > 5000
     assert "time_s" not in on_disk  # wall time lives in timings.json: results.json is reproducible
     assert (tmp_path / "out" / "timings.json").is_file()
+    # the chosen model's calibrated robot file loads and reproduces its in-sample error
+    assert out["calibrated"]["label"] == "regularized" and out["calibrated"]["file"] == "calibrated.yaml"
+    cal = load_robot(tmp_path / "out" / "calibrated.yaml")
+    data = read_data(parse_real_study(small, PROBLEM), cal)
+    T = fk(cal, data.q, ParameterLayout.for_robot(cal).nominal_kinematic)
+    rms = float(np.sqrt(np.mean(np.sum((T[:, :3, 3] - data.positions) ** 2, axis=1))))
+    assert rms == pytest.approx(out["calibrated"]["position_rms"], rel=1e-9)
+    assert rms == pytest.approx(reg["in_sample"]["position"]["rms"], rel=1e-12)
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "{'" not in report and "| best model's held-out RMS below the peer tool's" in report
+    assert "`calibrated.yaml`" in report
+    # the calibrated file is one of the output set's files: another study in the folder removes it
+    from optcal.cli import main
+
+    from ..study.test_schema import write_problem
+
+    assert main(["run", str(write_problem(tmp_path, trials=1)), "-o", str(tmp_path / "out"), "--workers", "1",
+                 "--json"]) == 0
+    assert not (tmp_path / "out" / "calibrated.yaml").exists()
 
 
 # ---------------------------------------------------------------- schema errors (no data needed)
@@ -172,3 +192,17 @@ def test_start_frames_come_from_the_training_fold_only(study):
     full = frame_start(fit.problem.layout, data, "pose")
     np.testing.assert_array_equal(fit.problem.frame_start.dp, own.dp)
     assert np.max(np.abs(own.dp - full.dp)) > 1e-6
+
+
+def test_calibrated_file_keeps_the_robot_files_limits():
+    """limit_margin widens the joint ranges for reading the data only: the calibrated robot file
+    gets the robot file's own limits back."""
+    from optcal.io_yaml import safe_load_yaml
+    from optcal.study.realdata import with_file_limits, with_limit_margin
+
+    path = PROBLEM.parent / "tiago_mocap.yaml"
+    spec = parse_real_study(safe_load_yaml(path, "problem file"), path)
+    original = load_robot(spec.robot_path, spec.chain)
+    widened = with_limit_margin(original, spec.limit_margin)
+    assert spec.limit_margin > 0 and widened.joints[0].limits != original.joints[0].limits
+    assert [j.limits for j in with_file_limits(widened, spec).joints] == [j.limits for j in original.joints]

@@ -1,0 +1,140 @@
+"""Blockwise least-squares reduction of a calibration problem's data rows.
+
+The whitened data residual ``r`` ``(M * rows,)`` and Jacobian ``J`` ``(M * rows, n_x)`` of
+:class:`~optcal.problem.CalibrationProblem` are never formed at once: pose blocks
+(:meth:`CalibrationProblem.data_blocks`) are folded into the QR factor of ``[J r]``
+(:class:`optcal.blockqr.BlockQR`),
+
+    ``[J r] = Q [[R, c], [0, rho]]``,   ``R`` ``(n_x, n_x)``, ``c = Q^T r`` ``(n_x,)``, ``rho >= 0``,
+
+so time is linear in ``M`` and memory ``O(block)``; when ``J`` is well conditioned the same
+``R`` (up to row signs) and ``c`` come cheaper from the normal equations accumulated blockwise
+(Cholesky of ``J^T J``, :func:`reduce`). The *compressed* pair
+
+    ``r_c = [c; rho]`` ``(n_x + 1,)``,   ``J_c = [R; 0]`` ``(n_x + 1, n_x)``
+
+has ``||r_c|| = ||r||``, ``J_c^T J_c = J^T J``, ``J_c^T r_c = J^T r``, the same singular values
+and the same least-squares (and damped least-squares) steps as ``(r, J)``: Gauss-Newton and
+Levenberg-Marquardt iterate on it unchanged, and the result statistics (covariance, condition
+number) are computed from it. The regularization rows ``sqrt(lam) S_x x`` are appended as usual.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.linalg.lapack
+
+from ..blockqr import BlockQR
+
+
+@dataclass(frozen=True)
+class Reduction:
+    """QR reduction of the whitened data rows at one ``x``.
+
+    Attributes
+    ----------
+    R : ndarray, shape ``(n_x, n_x)``
+        Upper triangular, ``R^T R = J^T J``.
+    qtr : ndarray, shape ``(n_x,)``
+        ``Q^T r``.
+    rho : float
+        Norm of the part of ``r`` outside the range of ``J``, ``sqrt(||r||^2 - ||c||^2)`` with
+        ``||r||^2`` summed directly (so ``||[c; rho]||^2`` is the directly summed ``||r||^2``).
+    cost : float
+        ``1/2 ||r||^2`` of the data rows.
+    """
+
+    R: np.ndarray
+    qtr: np.ndarray
+    rho: float
+    cost: float
+
+
+GRAM_RCOND = 1e-10
+"""Reciprocal condition (LAPACK ``dpocon``) of the column-equilibrated ``J^T J`` above which the
+normal-equations factor is used (``cond(J) < ~1e5``: the relative error of the step,
+``~cond(J)^2 eps < 1e-6``, is corrected by the next Gauss-Newton iteration; the same criterion as
+:func:`optcal.solvers.gauss_newton.truncated_svd_step`'s Cholesky path)."""
+
+
+def reduce(problem, x, robust_weights=None) -> Reduction:
+    """The :class:`Reduction` of ``problem``'s whitened data rows at ``x`` ``(n_x,)``.
+
+    One pass accumulates ``J^T J``, ``J^T r`` and ``r^T r`` (half the flops of a QR); when the
+    column-equilibrated ``J^T J`` is well conditioned (:data:`GRAM_RCOND`) its Cholesky factor is
+    ``R`` and ``c = R^{-T} J^T r``. Otherwise (rank-deficient ``full`` formulations, ill-conditioned
+    data) a second pass computes the blockwise QR of ``[J r]``, whose ``R`` keeps the accuracy of
+    ``J`` itself for the rank decisions.
+    """
+    n = problem.n_x
+    G, g, ssq = np.zeros((n, n)), np.zeros(n), 0.0
+    for _, _, r, J in problem.data_blocks(x, robust_weights):
+        G += J.T @ J
+        g += J.T @ r
+        ssq += float(r @ r)
+    R = _gram_factor(G)
+    if R is not None:
+        c = scipy.linalg.solve_triangular(R, g, trans="T", check_finite=False)
+    else:
+        acc = BlockQR(n + 1)
+        for _, _, r, J in problem.data_blocks(x, robust_weights):
+            acc.add(np.column_stack([J, r]))
+        Ra = acc.R
+        R, c = Ra[:n, :n], Ra[:n, n]
+    # ||r||^2 summed directly (as the uncompressed cost is), so that cost comparisons of nearby
+    # iterates see the same round-off as before; rho is only ever used through ||r_c||.
+    rho = float(np.sqrt(max(ssq - float(c @ c), 0.0)))
+    return Reduction(R=R, qtr=c, rho=rho, cost=0.5 * ssq)
+
+
+def _gram_factor(G):
+    """Upper Cholesky factor ``R`` (``R^T R = G``) when ``G`` is well conditioned after
+    equilibration (:data:`GRAM_RCOND`), else None."""
+    d = np.sqrt(np.diag(G))
+    if not (np.all(np.isfinite(G)) and np.all(d > 0)):
+        return None
+    Gs = G / d[:, None] / d[None, :]
+    c, info = scipy.linalg.lapack.dpotrf(Gs, lower=0)
+    if info != 0:
+        return None
+    rc, info = scipy.linalg.lapack.dpocon(c, float(np.abs(Gs).sum(axis=0).max()))
+    if info != 0 or not rc > GRAM_RCOND:
+        return None
+    return np.triu(c) * d[None, :]
+
+
+def compressed_data(problem, x, robust_weights=None):
+    """``r_c`` ``(n_x + 1,)`` and ``J_c`` ``(n_x + 1, n_x)`` of the data rows (module docstring);
+    the whole data rows for small problems (:data:`DIRECT_ROWS`)."""
+    if problem.n_data <= DIRECT_ROWS:
+        return problem.data_residual_and_jacobian(x, robust_weights)
+    red = reduce(problem, x, robust_weights)
+    n = problem.n_x
+    J_c = np.zeros((n + 1, n))
+    J_c[:n] = red.R
+    return np.append(red.qtr, red.rho), J_c
+
+
+DIRECT_ROWS = 1024
+"""Up to this many data rows the whole ``(r, J)`` is cheaper than its reduction and is used as is."""
+
+
+def compressed_residual_and_jacobian(problem, x, robust_weights=None):
+    """The compressed pair with the regularization rows (``lam > 0``) appended,
+    ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``; for small problems (at most
+    :data:`DIRECT_ROWS` data rows) the whole rows (:meth:`CalibrationProblem.residual_and_jacobian`)."""
+    if problem.n_data <= DIRECT_ROWS:
+        return problem.residual_and_jacobian(x, robust_weights)
+    r, J = compressed_data(problem, x, robust_weights)
+    if problem.lam > 0:
+        s = np.sqrt(problem.lam) * problem.regularization_scaling
+        r = np.concatenate([r, s * np.asarray(x, dtype=float)])
+        J = np.vstack([J, np.diag(s)])
+    return r, J
+
+
+def compressed_rows(problem) -> int:
+    """Number of data rows of the compressed pair, ``n_x + 1``."""
+    return problem.n_x + 1
