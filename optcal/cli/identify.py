@@ -24,7 +24,7 @@ from ..checks import check_count, option_number
 from ..limits import MAX_ITERATIONS, MAX_VALUE
 from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
-from ..problem.diagnostics import check_units, diagnose
+from ..problem.diagnostics import check_units, diagnose, solution_warning
 from ..solvers import get_solver, solver_names
 from ..problem.variance_components import solve_weighted
 from . import identify_checks as checks
@@ -70,6 +70,12 @@ def add_arguments(parser) -> None:
 
 def formulation_from_args(args) -> Formulation:
     """The :class:`Formulation` the options describe (ProblemError for bad combinations)."""
+    if args.formulation == "bounded" and args.bound is None:
+        raise ProblemError("option --bound: required with --formulation bounded (one bound on every "
+                           "joint error, robot file units)")
+    if args.formulation == "regularized" and args.lam is None:
+        raise ProblemError("option --lambda: required with --formulation regularized (a number >= 0, "
+                           "gcv or lcurve)")
     lam = None
     if args.lam is not None:
         lam = args.lam if args.lam in ("gcv", "lcurve") else option_number(args.lam, "--lambda", max_abs=MAX_VALUE)
@@ -131,6 +137,8 @@ def run(args) -> int:
         check_output_file(args.ur_kinematics)
     result, problem, robot, extras = identify(args)
     diagnostics = diagnose(problem)
+    at_solution = solution_warning(problem, result)
+    diagnostics += [at_solution] if at_solution else []
     notes = checks.check_warnings(problem, result, extras["plausible"])
     ignored = checks.orientation_ignored(problem)
     notes = diagnostics + ([ignored] if ignored else []) + notes
@@ -169,8 +177,10 @@ def run(args) -> int:
     if start.method != "nominal":
         print(f"start: base/tool frames in closed form ({start.method}), nominal robot at "
               f"{start.position_rms:.6g} {robot.length_unit} RMS")
-    print(f"status: {result.status.value} ({result.reason}), {result.iterations} iterations, "
-          f"{result.time_s * 1e3:.3g} ms")
+    fits = extras["noise"]
+    its = (f"{result.iterations} iterations" if fits.rounds <= 1 else
+           f"{result.iterations} iterations in the last of {fits.rounds} re-weighted fits ({fits.iterations} in all)")
+    print(f"status: {result.status.value} ({result.reason}), {its}, {result.time_s * 1e3:.3g} ms")
     rows = [[name, value, result.layout.unit_of(name), result.std.get(name, float("nan"))]
             for name, value in result.parameters.items()]
     print(format_table(["parameter", "error", "unit", "std"], rows))

@@ -44,9 +44,12 @@ def check_units(problem) -> None:
     Compares the spread of the measured points with the spread of the model's points at the
     same joints: unlike their distances from the origin, the spread does not change with an
     unknown measurement frame (a tracker 20 m away), so a calibrated base frame is no false alarm.
+    The model is the file's (nominal joints and frames), not the start of the fit.
     """
     ms = problem.measurements
-    model = _spread(problem.predict_positions(problem.x0, ms.q))
+    # the file's robot and frames, not the start: a closed-form tool offset fitted to mm data on
+    # an m robot stretches the model (tool 120 m on a UR10e) and hid the mix-up
+    model = _spread(problem.predict_positions(np.zeros(problem.n_x), ms.q))
     meas = _spread(np.asarray(ms.positions))
     if model < 1e-6 * problem.layout.robot.characteristic_length():  # the tool point barely moves
         return
@@ -55,7 +58,8 @@ def check_units(problem) -> None:
         unit = problem.layout.robot.length_unit
         raise DataError(f"measurement file '{ms.source}', field 'x, y, z': measured positions are {ratio:.3g} "
                         f"times the model's (spread {meas:.4g} vs {model:.4g} {unit}); check the length "
-                        f"unit (robot file in {unit}) and the column mapping")
+                        f"and joint units (robot file in {unit}, joints in {problem.layout.robot.angle_unit}) "
+                        f"and the column mapping")
 
 
 def diagnose(problem) -> list[str]:
@@ -101,8 +105,9 @@ def diagnose(problem) -> list[str]:
 
 
 _SET_BY = {
-    "full": "the minimum-norm steps of gauss-newton and levenberg-marquardt keep them at 0; other "
-            "solvers may move them anywhere along the null space",
+    "full": "the minimum-norm steps of gauss-newton and levenberg-marquardt add nothing along the "
+            "null space (each identifiable combination is shared among its members, e.g. d2 = d3); "
+            "other solvers may move them anywhere along the null space",
     "regularized": "their values come from the regularization (pulled toward 0), not from the data",
     "bounded": "their values come from the bounds and the regularization, not from the data",
     "constrained": "the constraints do not remove every redundant direction",
@@ -129,3 +134,51 @@ def rank_warning(problem) -> str | None:
     return (f"formulation {kind}: rank {data.rank} of {free} free directions (condition number "
             f"{cond:.3g} > {CONDITION_LIMIT:.0e}); not determined by the data: {redundant}; "
             f"{_SET_BY.get(kind, _SET_BY['constrained'])}")
+
+
+#: Entries of the weakest right singular vector named in :func:`solution_warning` (fraction of its largest).
+WEAK_SHARE = 0.3
+
+
+def solution_warning(problem, result) -> str | None:
+    """The warning of a solution whose variables are ill-conditioned there though not at the start.
+
+    :func:`diagnose` linearizes at the start; the fit can end where the identifiable columns
+    are nearly dependent: a base/tool frame at pitch +-90 deg (roll and yaw then turn about one
+    axis, gimbal lock of ``rpy``), a tool point that ends on the last joint's axis. The
+    condition number of the scaled Jacobian of the free directions at the solution (the
+    variables; for ``constrained`` their directions in the null space of the constraints) above
+    :data:`CONDITION_LIMIT` is reported with the
+    parameters of the weakest direction; their standard deviations are not meaningful.
+    Formulations rank deficient by design (:func:`rank_warning`) are left to that warning.
+
+    Returns
+    -------
+    str or None
+    """
+    if rank_warning(problem) or not problem.analysis.condition_number <= CONDITION_LIMIT:
+        return None
+    import scipy.linalg
+
+    cs = problem.column_scales
+    _, J = problem.data_residual_and_jacobian(result.x)
+    # the free directions in scaled variables (constrained: the null space of C diag(cs))
+    N = (scipy.linalg.null_space(problem.constraint_matrix * cs[None, :]) if problem.has_constraints
+         else np.eye(problem.n_x))
+    _, s, Vt = np.linalg.svd((J * cs[None, :]) @ N, full_matrices=False)
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+    if not cond > CONDITION_LIMIT:
+        return None
+    weak = np.abs(N @ Vt[-1])
+    names = [problem.variable_layout.names[i] for i in np.flatnonzero(weak >= WEAK_SHARE * weak.max())]
+    locks = []
+    robot = result.calibrated_robot()
+    for label, frame in (("base", robot.base), ("tool", robot.tool)):
+        if frame is not None and any(n.startswith(label + "_") for n in names):
+            pitch = float(frame.rpy[1])  # radians
+            if abs(abs(pitch) - np.pi / 2) < np.radians(1.0):
+                locks.append(f"{label} pitch {np.degrees(pitch):+.4g} deg: roll and yaw turn about one axis")
+    hint = f" ({'; '.join(locks)})" if locks else ""
+    return (f"condition number {cond:.3g} at the solution (start {problem.analysis.condition_number:.3g}) "
+            f"exceeds {CONDITION_LIMIT:.0e}: nearly not separable there: {', '.join(names)}{hint}; "
+            f"their standard deviations are not meaningful")

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import csv
 import json
+import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -148,6 +150,29 @@ def test_residuals_never_overwrite_an_input(capsys, tmp_path, position_csv):
     assert data.read_bytes() == position_csv.read_bytes()
 
 
+@pytest.mark.parametrize("target", ["data", "robot", "mapping"])
+def test_residuals_never_overwrite_an_input_through_a_hard_link(capsys, tmp_path, position_csv, target):
+    """A hard link (another name of the same file) of the data, the robot or the mapping file
+    as --residuals: the data file was overwritten (only equal resolved paths were compared)."""
+    import os
+
+    data = tmp_path / "data.csv"
+    data.write_bytes(position_csv.read_bytes())
+    robot = tmp_path / "robot.yaml"
+    robot.write_bytes(FANUC.read_bytes())
+    mapping = tmp_path / "map.yaml"
+    mapping.write_text("joints: [q1, q2, q3, q4, q5, q6]\nposition: [x, y, z]\nlength_unit: mm\n"
+                       "joint_unit: deg\n")
+    source = {"data": data, "robot": robot, "mapping": mapping}[target]
+    before = source.read_bytes()
+    link = tmp_path / "residuals.csv"
+    os.link(source, link)
+    code, _, err = run(capsys, "identify", robot, data, "--mapping", mapping, "-o", tmp_path / "cal.yaml",
+                       "--residuals", link)
+    assert code == 2 and "option '--residuals'" in err and len(err.strip().splitlines()) == 1, err
+    assert source.read_bytes() == before and not (tmp_path / "cal.yaml").exists()
+
+
 def test_pose_validation_needs_orientation_columns(capsys, tmp_path):
     pose = write(tmp_path, "pose.csv", simulate(sigma_r=1e-4)[0])
     code, _, err = run(capsys, "identify", FANUC, pose, "--measure", "pose", "--validate",
@@ -232,6 +257,11 @@ def test_variance_components_recover_the_noise_ratio(capsys, tmp_path):
     assert n["rotation_scale"] == pytest.approx(sp / sr, rel=0.25)  # the default was L = 1114 mm/rad
     # redundancy numbers sum to the degrees of freedom: rows minus identifiable parameters
     assert n["redundancy"]["position"] + n["redundancy"]["rotation"] == pytest.approx(900 - doc["analysis"]["rank"], abs=1e-6)
+    # the result's iterations are the last fit's (it starts at the previous solution); the
+    # human line said "0 iterations" after several fits that moved every parameter
+    assert n["iterations"] >= doc["iterations"] + n["rounds"] - 1 and n["iterations"] > 0
+    code, text, _ = run(capsys, "identify", FANUC, data, "--measure", "pose", "-o", tmp_path / "cal.yaml")
+    assert f"in the last of {n['rounds']} re-weighted fits ({n['iterations']} in all)" in text
 
 
 def test_stated_sigmas_weight_rows_and_scale_the_std(capsys, tmp_path):
@@ -280,3 +310,61 @@ def test_a_frame_started_half_a_turn_off_is_a_local_minimum(solver):
     assert "error" in res.reason.split("; ")[-1] and "above" in res.reason
     good = get_solver(solver).solve(problem, {"x0": start(true_base), "max_iter": 200})
     assert good.status is Status.CONVERGED and good.residual.rms < 0.1
+
+
+@pytest.mark.parametrize("pitch_deg,formulation", [(90, "reduced"), (90, "constrained"), (10, "constrained")])
+def test_a_frame_ending_at_gimbal_lock_is_named(capsys, tmp_path, pitch_deg, formulation):
+    """A measurement frame at pitch 90 deg: well conditioned at the closed-form start, singular
+    at the exact solution (roll and yaw about one axis). The fit is right, and the warning names
+    the frame's roll and yaw (it was silent, with a condition number of 1e16 in the JSON). At
+    pitch 10 deg no such warning, also on ``constrained`` (whose variables hold the redundant
+    parameters, fixed by the constraints: their columns are no ill-conditioning)."""
+    layout = ParameterLayout.for_robot(ROBOT, base=True, tool=True)
+    rng = np.random.default_rng(3)
+    lim = ROBOT.joint_limits()
+    Q = rng.uniform(lim[:, 0] * 0.9, lim[:, 1] * 0.9, (40, 6))
+    frames = {"base_x": 1500.0, "base_y": -800.0, "base_pitch": math.radians(pitch_deg), "base_yaw": 2.0,
+              "tool_z": 150.0, "tool_roll": math.pi, "tool_yaw": 0.7}
+    dp = np.array([frames.get(n, 0.0) for n in layout.names])
+    dp[layout.index("theta2")], dp[layout.index("a2")] = np.radians(0.05), -0.4
+    T = kinematics_for(layout).fk(Q, layout.expand(dp))
+    data = write(tmp_path, "gimbal.csv", MeasurementSet(q=Q, positions=T[:, :3, 3], rotations=T[:, :3, :3]))
+    code, out, err = run(capsys, "identify", FANUC, data, "--measure", "pose", "--base", "--tool",
+                         "--formulation", formulation, "-o", tmp_path / "cal.yaml", "--json")
+    assert code == 0 and out["status"] == "converged"
+    assert out["residual"]["rms"] < 1e-9
+    note = [w for w in out["warnings"] if "at the solution" in w]
+    if pitch_deg != 90:
+        assert note == [], note
+        return
+    assert len(note) == 1 and "base_roll, base_yaw" in note[0] and "base pitch +90 deg" in note[0], out["warnings"]
+    assert note[0] in err
+
+
+def test_joint_errors_the_data_barely_determine_are_named(capsys, tmp_path):
+    """A probe on the flange axis (tool 100 mm along z6), a tracker 2 m away, position data with
+    0.02 mm noise: the joint-5 parameters are nearly redundant with the tool offset (std of
+    hundreds of mm / deg) and ran to implausible values; the hint said to calibrate the frames,
+    which were calibrated. Now both warnings say what happened, and fixing the named parameters
+    gives a converged, plausible fit."""
+    layout = ParameterLayout.for_robot(ROBOT, base=True, tool=True)
+    rng = np.random.default_rng(2)
+    lim = ROBOT.joint_limits()
+    Q = rng.uniform(lim[:, 0] * 0.9, lim[:, 1] * 0.9, (40, 6))
+    frames = {"base_x": 2000.0, "base_y": 500.0, "base_z": -300.0, "base_yaw": math.radians(135),
+              "tool_z": 100.0, "tool_yaw": math.radians(30)}
+    dp = np.array([frames.get(n, 0.0) for n in layout.names])
+    dp[layout.index("theta2")], dp[layout.index("a2")], dp[layout.index("d4")] = np.radians(0.05), -0.4, 0.3
+    pos = kinematics_for(layout).fk(Q, layout.expand(dp))[:, :3, 3] + rng.normal(0, 0.02, (40, 3))
+    data = write(tmp_path, "probe.csv", MeasurementSet(q=Q, positions=pos))
+    argv = ["identify", FANUC, data, "--base", "--tool", "-o", tmp_path / "cal.yaml", "--json"]
+    code, out, err = run(capsys, *argv)
+    assert code == 0
+    (vague,) = [w for w in out["warnings"] if w.startswith("poorly determined joint errors")]
+    named = [n for n in ("d5", "theta5", "a5", "alpha5") if f"{n} +- " in vague]
+    assert len(named) >= 2, vague
+    assert not any("calibrate the frames" in w for w in out["warnings"]), out["warnings"]
+    code, out, err = run(capsys, *argv, "--fix", ",".join(named))
+    assert code == 0 and out["status"] == "converged", out["reason"]
+    assert not any(w.startswith(("poorly", "implausible")) for w in out["warnings"]), out["warnings"]
+    assert out["residual"]["rms"] < 0.05
