@@ -31,6 +31,8 @@ BLOCK_SIZES = (64, 256, 1024)
 """Block sizes in poses: full blocks of the larger sizes, then the tail in blocks of the smallest."""
 CACHE_SIZE = 64
 """Mapped Functions kept (per process); the least recently used is dropped beyond it."""
+OWN_BUFFERS = 16
+"""A :class:`BoundBlocks` of at most this many blocks gives every block its own FunctionBuffer."""
 ENGINES = ("c", "vm")
 
 _cache: OrderedDict = OrderedDict()
@@ -222,11 +224,11 @@ class BlockCall:
 
 class BoundBlocks:
     """A :class:`BlockCall` bound to fixed per-pose inputs (a calibration problem's joint values
-    and measurements): one FunctionBuffer per block size; each block points it at its slice of
-    the inputs in place (the short last block at a padded copy), all blocks share one array per
-    shared input and one set of output arrays per block size. An evaluation copies the shared
-    inputs once and runs the blocks; nothing else is allocated. Not thread-safe: use one per
-    thread.
+    and measurements). Up to :data:`OWN_BUFFERS` blocks, every block has its own FunctionBuffer,
+    pointed at its slice of the inputs once, here (an evaluation then only copies the shared
+    inputs and runs); beyond that, one FunctionBuffer per block size, pointed at each block's slice
+    in turn (one buffer per block cost 2.6 s at 10^6 poses). The short last block reads a padded
+    copy. All blocks share one array per shared input. Not thread-safe: use one per thread.
     """
 
     def __init__(self, call: BlockCall, m: int, args: dict):
@@ -238,17 +240,16 @@ class BoundBlocks:
             if i in shared or a.size != nnz_in[i] * m:
                 raise ValueError(f"{call.fun.name()}: input {i} has {a.size} values, expected {nnz_in[i] * m}")
         self._fixed = fixed
+        self._nnz = [call.nnz_out[o] for o in call.outputs]
+        blocks = plan(m)
+        own = len(blocks) <= OWN_BUFFERS
         self._buffers: dict = {}
         self._blocks = []
-        for start, stop, block in plan(m):
-            if block not in self._buffers:
-                buf, run = mapped(call.fun, block, shared, call.engine).buffer()
-                for i, a in self.shared.items():
-                    buf.set_arg(i, memoryview(a))
-                outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
-                for j, o in enumerate(call.outputs):
-                    buf.set_res(o, memoryview(outs[j]))
-                self._buffers[block] = (buf, run, outs)
+        self._pinned = []  # the input slices the buffers point at
+        for start, stop, block in blocks:
+            key = (start if own else 0, block)
+            if key not in self._buffers:
+                self._buffers[key] = self._buffer(block)
             views = []
             for i, a in fixed.items():
                 k = nnz_in[i]
@@ -256,29 +257,54 @@ class BoundBlocks:
                 if stop - start < block:  # pad with the last pose (finite, discarded)
                     piece = np.concatenate([piece, np.tile(a[(stop - 1) * k: stop * k], block - (stop - start))])
                 views.append((i, memoryview(piece)))
-            self._blocks.append((start, stop, block, views))
+            buf, run, outs = self._buffers[key]
+            if own:  # pointed once; nothing to set per evaluation (the views stay referenced)
+                for i, view in views:
+                    buf.set_arg(i, view)
+                self._pinned.extend(views)
+                views = []
+            n = stop - start
+            self._blocks.append((start, stop, buf, run, views, [o[: n * k] for o, k in zip(outs, self._nnz)]))
+
+    def _buffer(self, block):
+        call = self.call
+        buf, run = mapped(call.fun, block, call.shared, call.engine).buffer()
+        for i, a in self.shared.items():
+            buf.set_arg(i, memoryview(a))
+        outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
+        for j, o in enumerate(call.outputs):
+            buf.set_res(o, memoryview(outs[j]))
+        return buf, run, outs
+
+    def _run(self, buf, run, views):
+        for i, view in views:
+            buf.set_arg(i, view)
+        run()
+        if buf.ret() != 0:
+            raise FloatingPointError(f"evaluation of {self.call.fun.name()} failed")
+
+    def _set_shared(self, shared_values: dict) -> None:
+        for i, v in shared_values.items():
+            self.shared[i][:] = np.asarray(v, dtype=float).ravel()
 
     def blocks(self, shared_values: dict):
         """Yield ``(start, stop, outs)`` like :meth:`BlockCall.blocks` for the shared inputs
         ``{index: array}`` (views valid until the next block)."""
-        for i, v in shared_values.items():
-            self.shared[i][:] = np.asarray(v, dtype=float).ravel()
-        nnz = [self.call.nnz_out[o] for o in self.call.outputs]
-        for start, stop, block, views in self._blocks:
-            buf, run, outs = self._buffers[block]
-            for i, view in views:
-                buf.set_arg(i, view)
-            run()
-            if buf.ret() != 0:
-                raise FloatingPointError(f"evaluation of {self.call.fun.name()} failed")
-            n = stop - start
-            yield start, stop, [o[: n * k] for o, k in zip(outs, nnz)]
+        self._set_shared(shared_values)
+        for start, stop, buf, run, views, outs in self._blocks:
+            self._run(buf, run, views)
+            yield start, stop, outs
 
     def __call__(self, shared_values: dict) -> list[np.ndarray]:
-        """Flat outputs for all poses."""
-        nnz = [self.call.nnz_out[o] for o in self.call.outputs]
-        full = [np.empty(k * self.m) for k in nnz]
-        for start, stop, outs in self.blocks(shared_values):
-            for f, o, k in zip(full, outs, nnz):
+        """Flat outputs for all poses (new arrays)."""
+        self._set_shared(shared_values)
+        if len(self._blocks) == 1:
+            _, _, buf, run, views, outs = self._blocks[0]
+            self._run(buf, run, views)
+            return [o.copy() for o in outs]
+        full = [np.empty(k * self.m) for k in self._nnz]
+        for start, stop, buf, run, views, outs in self._blocks:
+            self._run(buf, run, views)
+            for f, o, k in zip(full, outs, self._nnz):
                 f[start * k: stop * k] = o
         return full

@@ -36,7 +36,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import DataError, OptcalError, ProblemError
-from ..io_atomic import write_json_atomic
+from ..io_atomic import write_json_atomic, write_text_atomic
 from ..io_read import file_sha256, read_text
 from .schema import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial
@@ -267,6 +267,13 @@ def _mark_non_finite(part: dict) -> dict:
 
 def _clean(obj):
     """Plain JSON data: numpy scalars to Python numbers, non-finite floats to None."""
+    kind = type(obj)
+    if kind is float:  # the common cases first (a record holds thousands of floats)
+        return obj if math.isfinite(obj) else None
+    if kind is str or kind is int or obj is None:
+        return obj
+    if kind is list and all(type(v) is float and math.isfinite(v) for v in obj):
+        return list(obj)
     if isinstance(obj, dict):
         return {str(k): _clean(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -365,19 +372,31 @@ class Journal:
         return records
 
     def write(self, records) -> None:
+        """Write one chunk atomically as canonical (sorted, compact) JSON: the records are
+        encoded once, by the C encoder, for both the checksum and the file."""
         c = records[0]["case"]
         first, last = records[0]["trial"], records[-1]["trial"]
-        write_json_atomic(self.dir / f"c{c:03d}-t{first:07d}-{last:07d}.json",
-                          {"format": self.FORMAT, "fingerprint": self.spec.fingerprint,
-                           "checksum": _checksum(records), "records": records})
+        text = _canonical(records)
+        head = _canonical({"checksum": _sha256(text), "fingerprint": self.spec.fingerprint,
+                           "format": self.FORMAT})
+        write_text_atomic(self.dir / f"c{c:03d}-t{first:07d}-{last:07d}.json",
+                          f'{head[:-1]},"records":{text}}}\n')
+
+
+def _canonical(obj) -> str:
+    """Sorted-key compact JSON (json's C encoder; non-finite floats refused)."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _sha256(text: str) -> str:
+    import hashlib
+
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _checksum(records) -> str:
     """SHA-256 of the canonical JSON of ``records``."""
-    import hashlib
-
-    text = json.dumps(records, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+    return _sha256(_canonical(records))
 
 
 # ---- running ---------------------------------------------------------------------------------
