@@ -221,7 +221,7 @@ class Result:
     combinations : mapping
         ``{kept name: identifiable value}`` (file units) of the redundancy analysis.
     std : mapping
-        ``{kept name: standard deviation}`` (file units) from the Gauss-Newton covariance on the
+        (property, computed on first access) ``{kept name: standard deviation}`` (file units) from the Gauss-Newton covariance on the
         identifiable subspace; empty when not defined.
     iterations : int
     history : tuple of IterationRecord
@@ -234,7 +234,7 @@ class Result:
     time_s : float
         Wall time of the solver run (``_solve``).
     condition_number : float
-        Of the column-scaled data Jacobian at the solution (inf when rank deficient).
+        (property, computed on first access) Of the column-scaled data Jacobian at the solution (inf when rank deficient).
     lam : float
         Tikhonov weight used (0 when none).
     stats : mapping
@@ -251,16 +251,23 @@ class Result:
     layout: object
     parameters: Mapping
     combinations: Mapping
-    std: Mapping
     iterations: int
     history: tuple
     cost: float
     residual: ResidualStats
     validation: ResidualStats | None
     time_s: float
-    condition_number: float
     lam: float = 0.0
     stats: Mapping = field(default_factory=dict)
+    diagnostics: "Deferred" = field(default=None, repr=False)
+
+    @property
+    def std(self) -> Mapping:
+        return self.diagnostics.get("std")
+
+    @property
+    def condition_number(self) -> float:
+        return self.diagnostics.get("condition_number")
 
     @property
     def converged(self) -> bool:
@@ -326,9 +333,9 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
     if evaluated is not None and all_finite(*evaluated):
         # full rows, or the blockwise-reduced pair (optcal.problem.reduction)
         n_d = problem.n_data if len(evaluated[0]) == problem.n_rows else compressed_rows(problem)
-        r, J = evaluated[0][:n_d], evaluated[1][:n_d]
+        data_pair = (np.array(evaluated[0][:n_d]), np.array(evaluated[1][:n_d]))
     else:
-        r, J = compressed_data(problem, x)
+        data_pair = None
     if status is Status.CONVERGED:
         from ..problem.noise import far_above_noise
 
@@ -343,11 +350,39 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
         reason=reason, x=_ro(x), dp=_ro(dp), layout=layout,
         parameters=MappingProxyType(problem.parameters_file_units(dp)),
         combinations=MappingProxyType(combination_values(problem, x)),
-        std=MappingProxyType(standard_deviations(problem, x, r, J)),
         iterations=int(recorder.iterations if solution.iterations is None else solution.iterations),
         history=tuple(recorder.records), cost=float(cost), residual=res, validation=val,
-        time_s=float(time_s), condition_number=condition_number(problem, J), lam=float(problem.lam),
-        stats=MappingProxyType(dict(solution.stats)))
+        time_s=float(time_s), lam=float(problem.lam), stats=MappingProxyType(dict(solution.stats)),
+        diagnostics=Deferred(_diagnostics, problem, x, data_pair))
+
+
+def _diagnostics(problem, x, data_pair) -> dict:
+    """The covariance-based standard deviations and the condition number at ``x``, from the
+    solver's last data residual and Jacobian ``data_pair`` (or evaluated afresh when None)."""
+    r, J = compressed_data(problem, x) if data_pair is None else data_pair
+    return {"std": MappingProxyType(standard_deviations(problem, x, r, J)),
+            "condition_number": condition_number(problem, J)}
+
+
+class Deferred:
+    """Values computed by ``compute(*args)`` on the first :meth:`get`, once (a :class:`Result`'s
+    statistics that only some callers read: an identification computes them when it reports them,
+    a Monte Carlo trial never does). Pickling computes them first."""
+
+    def __init__(self, compute, *args):
+        self._compute, self._args, self._values = compute, args, None
+
+    def _force(self) -> dict:
+        if self._values is None:
+            self._values = self._compute(*self._args)
+            self._compute, self._args = None, ()
+        return self._values
+
+    def get(self, key):
+        return self._force()[key]
+
+    def __getstate__(self):
+        return {"_values": self._force(), "_compute": None, "_args": ()}
 
 
 class ScaledSpace:
