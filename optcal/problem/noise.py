@@ -75,13 +75,15 @@ def per_pose_errors(problem, x):
     return pos, rotation_angle(np.asarray(problem.measurements.rotations), T[:, :3, :3])
 
 
-def far_above_noise(problem, x) -> str | None:
+def far_above_noise(problem, x, errors=None) -> str | None:
     """Why the fit at ``x`` is far above the measurement noise (see the module docstring), or None.
 
     Parameters
     ----------
     problem : CalibrationProblem
     x : array_like, shape ``(n_x,)``
+    errors : tuple, optional
+        :func:`per_pose_errors` of ``problem`` at ``x`` when the caller has them.
 
     Returns
     -------
@@ -90,7 +92,7 @@ def far_above_noise(problem, x) -> str | None:
     """
     noise = problem.noise
     robot = problem.layout.robot
-    pos, rot = per_pose_errors(problem, x)
+    pos, rot = per_pose_errors(problem, x) if errors is None else errors
     if not (np.all(np.isfinite(pos)) and (rot is None or np.all(np.isfinite(rot)))):
         return None  # a diverged fit has its own status
     lu, au, af = robot.length_unit, robot.angle_unit, robot.angle_factor

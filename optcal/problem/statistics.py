@@ -67,11 +67,12 @@ def residual_stats(layout, dp, measurements, rotations: bool = False) -> Residua
     return ResidualStats(rms, mean, mx, r_rms, r_mean, r_max, n=len(e))
 
 
-def problem_residual_stats(problem, x) -> ResidualStats:
-    """:func:`residual_stats` on the problem's own data, positions from its back end (cheaper)."""
+def problem_residual_stats(problem, x, position_errors=None) -> ResidualStats:
+    """:func:`residual_stats` on the problem's own data, positions from its back end (cheaper);
+    ``position_errors`` ``(M,)``: the per-pose position error norms at ``x`` when known."""
     if problem.measure == "pose":
         return residual_stats(problem.layout, problem.to_full(x), problem.measurements, rotations=True)
-    e = np.linalg.norm(problem.raw_residual(x)[:, :3], axis=1)
+    e = np.linalg.norm(problem.raw_residual(x)[:, :3], axis=1) if position_errors is None else position_errors
     rms, mean, mx = _summary(e)
     return ResidualStats(rms, mean, mx, n=len(e))
 

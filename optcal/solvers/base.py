@@ -336,13 +336,15 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
         data_pair = (np.array(evaluated[0][:n_d]), np.array(evaluated[1][:n_d]))
     else:
         data_pair = None
-    if status is Status.CONVERGED:
-        from ..problem.noise import far_above_noise
+    from ..problem.noise import far_above_noise, per_pose_errors
 
-        why = far_above_noise(problem, x)
+    # one evaluation for the noise check and the residual statistics (pose data: own statistics)
+    errors = per_pose_errors(problem, x) if status is Status.CONVERGED or problem.measure != "pose" else None
+    if status is Status.CONVERGED:
+        why = far_above_noise(problem, x, errors)
         if why is not None:
             status, reason = Status.LOCAL_MINIMUM, f"{reason}; {why}"
-    res = problem_residual_stats(problem, x)
+    res = problem_residual_stats(problem, x, None if errors is None else errors[0])
     val = (residual_stats(layout, dp, validation, rotations=problem.measure == "pose"
                           and validation.rotations is not None) if validation is not None else None)
     return Result(

@@ -75,6 +75,11 @@ class _Context:
                                  bounds=None if e.bounds is None else dict(e.bounds),
                                  loss=e.loss, loss_scale=e.loss_scale, rtol=e.rtol, keep=spec.keep)
             for e in spec.grid}
+        # entries of equal formulation settings share one problem per trial (solving never mutates it)
+        first = {}
+        self.same_problem = {e.label: first.setdefault(
+            (e.formulation, e.lam, None if e.bounds is None else tuple(sorted(dict(e.bounds).items())),
+             e.loss, e.loss_scale, e.rtol), e.label) for e in spec.grid}
         self._analysis = None
 
     @property
@@ -113,8 +118,9 @@ def _rows(a) -> list:
     return [[float(v) for v in row] for row in np.asarray(a)]
 
 
-def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
-    """Run one grid entry on one trial's data; the entry's part of the record."""
+def _solve_entry(ctx: _Context, entry, data, analysis, history: bool, problems: dict) -> dict:
+    """Run one grid entry on one trial's data; the entry's part of the record. ``problems``:
+    this trial's problems by :attr:`_Context.same_problem` label (filled here)."""
     from ..problem import CalibrationProblem
     from ..solvers import SolveOptions
 
@@ -128,9 +134,12 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> dict:
     if spec.tolerance is not None:
         opts["tol"] = spec.tolerance
     try:
-        problem = CalibrationProblem(cal_layout, data.calibration, spec.measure, ctx.formulations[entry.label],
-                                     backend=spec.backend,
-                                     analysis=analysis if entry.rtol is None else None)
+        key = ctx.same_problem[entry.label]
+        problem = problems.get(key)
+        if problem is None:
+            problem = problems[key] = CalibrationProblem(
+                cal_layout, data.calibration, spec.measure, ctx.formulations[key], backend=spec.backend,
+                analysis=analysis if entry.rtol is None else None)
         result = ctx.solvers[entry.solver].solve(problem, SolveOptions(**opts))
     except OptcalError as exc:
         return {"label": entry.label, "status": "error", "reason": str(exc).splitlines()[0]}
@@ -192,7 +201,8 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     before_vec = position_errors(spec, layout.nominal_kinematic, data.validation)
     _check_finite_data(spec, case, trial, data, before_vec)
     history = trial < spec.history_trials
-    entries = [_solve_entry(ctx, e, data, analysis, history) for e in spec.grid]
+    problems = {}
+    entries = [_solve_entry(ctx, e, data, analysis, history, problems) for e in spec.grid]
     record = {"case": int(case_index), "trial": int(trial),
               "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
               "true_combinations": None,
