@@ -33,6 +33,8 @@ CACHE_SIZE = 64
 """Mapped Functions kept (per process); the least recently used is dropped beyond it."""
 OWN_BUFFERS = 16
 """A :class:`BoundBlocks` of at most this many blocks gives every block its own FunctionBuffer."""
+IDLE_BOUND = 4
+"""Dropped :class:`BoundBlocks` kept for reuse per pose count, and pose counts kept."""
 ENGINES = ("c", "vm")
 
 _cache: OrderedDict = OrderedDict()
@@ -143,6 +145,8 @@ class BlockCall:
         self.nnz_in = [fun.nnz_in(i) for i in range(fun.n_in())]
         self.nnz_out = [fun.nnz_out(i) for i in range(fun.n_out())]
         self._local = threading.local()  # idle bound buffers per thread, reused across calls
+        self._idle: dict = {}  # pose count -> parts of dropped BoundBlocks (keep_bound)
+        self._idle_lock = threading.Lock()
 
     def prepare(self, m: int) -> None:
         """Build (or load) the maps that ``m`` poses need, ahead of the first evaluation."""
@@ -207,6 +211,25 @@ class BlockCall:
             buf.set_res(o, memoryview(outs[j]))
         return buf, run, ins, outs
 
+    def idle_bound(self, m: int):
+        """The shared inputs and FunctionBuffers a dropped :class:`BoundBlocks` of ``m`` poses left
+        (:meth:`keep_bound`), or None: a study builds a problem per trial and entry, all of one
+        pose count, so binding re-points buffers instead of creating them."""
+        with self._idle_lock:
+            free = self._idle.get(int(m))
+            return free.pop() if free else None
+
+    def keep_bound(self, m: int, parts) -> None:
+        """Keep ``parts`` of a dropped :class:`BoundBlocks` for the next :meth:`bind` of ``m`` poses
+        (at most :data:`IDLE_BOUND` per pose count, for the :data:`IDLE_BOUND` latest counts)."""
+        with self._idle_lock:
+            free = self._idle.pop(int(m), [])
+            if len(free) < IDLE_BOUND:
+                free.append(parts)
+            self._idle[int(m)] = free
+            while len(self._idle) > IDLE_BOUND:
+                self._idle.pop(next(iter(self._idle)))
+
     def bind(self, m: int, args: dict) -> "BoundBlocks":
         """Buffers for ``m`` poses with the per-pose inputs ``args`` (``{index: array}``) fixed,
         so that an evaluation only writes the shared inputs (see :class:`BoundBlocks`)."""
@@ -243,7 +266,11 @@ class BoundBlocks:
         self._nnz = [call.nnz_out[o] for o in call.outputs]
         blocks = plan(m)
         own = len(blocks) <= OWN_BUFFERS
-        self._buffers: dict = {}
+        idle = call.idle_bound(self.m)  # buffers of a BoundBlocks of as many poses that is gone
+        if idle is not None:
+            self.shared, self._buffers = idle
+        else:
+            self._buffers = {}
         self._blocks = []
         self._pinned = []  # the input slices the buffers point at
         for start, stop, block in blocks:
@@ -265,6 +292,12 @@ class BoundBlocks:
                 views = []
             n = stop - start
             self._blocks.append((start, stop, buf, run, views, [o[: n * k] for o, k in zip(outs, self._nnz)]))
+
+    def __del__(self):
+        try:
+            self.call.keep_bound(self.m, (self.shared, self._buffers))
+        except Exception:  # interpreter shutdown, or built only partly
+            pass
 
     def _buffer(self, block):
         call = self.call

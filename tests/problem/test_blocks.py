@@ -62,6 +62,28 @@ def test_new_pose_counts_build_no_new_maps():
     assert {b for _, _, b in blockmap.plan(3333)} == set(blockmap.BLOCK_SIZES)
 
 
+@pytest.mark.parametrize("m", [60, 1100, 20_000])  # one block, own buffers, shared buffers per size
+def test_bound_blocks_rebound_on_new_data_give_that_data(m):
+    """A BoundBlocks reuses the buffers of a dropped one of as many poses: its outputs are those of
+    its own data (equal to a fresh unbound evaluation), never of the data the buffers served before."""
+    layout = ParameterLayout.for_robot(ROBOT)
+    fun = pose_residual_function(ROBOT, False, False, "position", tuple(range(len(layout.nominal_kinematic))))
+    call = blockmap.BlockCall(fun, shared=(0,), engine="vm")
+    x = np.random.default_rng(2).normal(0, 1e-3, len(layout.nominal_kinematic))
+    old = call.bind(m, {1: uniform_poses(ROBOT, m, 1), 2: np.zeros((m, 3))})
+    old({0: x})
+    del old  # its buffers go to the call's idle set
+    parts = call.idle_bound(m)
+    assert parts is not None
+    call.keep_bound(m, parts)
+    Q, Y = uniform_poses(ROBOT, m, 7), np.random.default_rng(3).normal(0, 1.0, (m, 3))
+    reused = call.bind(m, {1: Q, 2: Y})
+    assert call.idle_bound(m) is None  # the new binding took them
+    got = reused({0: x})
+    want = call(m, x, Q, Y)
+    assert len(got) == len(want) and all(np.array_equal(g, w) for g, w in zip(got, want))
+
+
 @pytest.mark.parametrize("backend", ["casadi", "casadi-c", "numpy"])
 @pytest.mark.parametrize("measure", ["position", "pose"])
 def test_back_ends_agree_across_blocks(backend, measure):
