@@ -321,10 +321,16 @@ class ParameterLayout:
 
     def embedding(self, sub: "ParameterLayout") -> np.ndarray:
         """Matrix ``P`` with ``dp_self = P dp_sub`` (zeros for names not in ``sub``), shape ``(n, n_sub)``."""
-        P = np.zeros((self.n, sub.n))
-        for k, name in enumerate(sub.names):
-            P[self.index(name), k] = 1.0
-        return P
+        memo = self.__dict__.setdefault("_embeddings", {})  # by sub layout identity (sub kept alive)
+        hit = memo.get(id(sub))
+        if hit is None or hit[0] is not sub or hit[1].shape[1] != sub.n:
+            P = np.zeros((self.n, sub.n))
+            for k, name in enumerate(sub.names):
+                P[self.index(name), k] = 1.0
+            if len(memo) >= 16:
+                memo.clear()
+            hit = memo[id(sub)] = (sub, P)
+        return hit[1].copy()
 
     # ---- units --------------------------------------------------------------------------
     def file_factors(self) -> np.ndarray:

@@ -69,6 +69,7 @@ class _Context:
         self.spec = spec
         self.layout = spec.layout
         self.calibration_layout = spec.calibration_layout  # params / fix of the problem file
+        self.embedding = self.layout.embedding(self.calibration_layout)
         self.solvers = {e.solver: get_solver(e.solver) for e in spec.grid}
         self.formulations = {
             e.label: Formulation(e.formulation, lam=e.lam,
@@ -143,7 +144,7 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool, problems: 
         result = ctx.solvers[entry.solver].solve(problem, SolveOptions(**opts))
     except OptcalError as exc:
         return {"label": entry.label, "status": "error", "reason": str(exc).splitlines()[0]}
-    dp = layout.embedding(cal_layout) @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
+    dp = ctx.embedding @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
     ok = bool(np.all(np.isfinite(dp)))
     vec = position_errors(spec, layout.expand(dp), data.validation) if ok else None
     rot = rotation_errors(spec, layout.expand(dp), data.validation) if ok else None
