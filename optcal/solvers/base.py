@@ -454,7 +454,11 @@ class ScaledSpace:
 def all_finite(*arrays) -> bool:
     """True when every entry of every array is finite (one reduction per array: a NaN or an
     infinity makes the sum non-finite; so would an overflow of the sum, which is equally unusable)."""
-    return all(math.isfinite(float(np.sum(a))) for a in arrays)
+    for a in arrays:
+        total = a.sum() if isinstance(a, np.ndarray) else np.sum(a)  # the method: no dispatch layer
+        if not math.isfinite(float(total)):
+            return False
+    return True
 
 
 def small_step(step, x, tol: float) -> bool:
