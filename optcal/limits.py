@@ -2,7 +2,7 @@
 
 Each keeps one run within the memory and time of a workstation; a larger request is a usage
 error (exit status 2) naming the option or field and the maximum, never a MemoryError or a hang
-after the work. Documented in docs/cli.md ("Limits").
+after the work. Documented in docs/safety.md ("Limits"); checked by :func:`optcal.checks.check_count`.
 """
 from __future__ import annotations
 
@@ -29,9 +29,3 @@ as for robot files: larger values overflow the statistics (squares of 1e308 are 
 MAX_SEED = 2**63 - 1
 """Largest random seed."""
 
-
-def check_count(value: int, name: str, maximum: int, err, minimum: int = 1) -> int:
-    """``value`` when ``minimum <= value <= maximum``, else ``err`` naming ``name`` and the bounds."""
-    if not minimum <= value <= maximum:
-        raise err(f"option {name}: expected an integer from {minimum} to {maximum}, got {value}")
-    return value

@@ -70,10 +70,24 @@ class Status(enum.Enum):
     LOCAL_MINIMUM = "local_minimum"
     """The solver stopped at a stationary point, but the fit is far above the measurement noise
     (:func:`optcal.problem.noise.far_above_noise`): a wrong basin or a wrong set-up."""
+    ERROR = "error"
+    """No solve: the problem could not be built or solved (an OptcalError), or its result was not
+    finite. No back end returns it; studies record it for such a trial."""
 
     @property
     def ok(self) -> bool:
         return self is Status.CONVERGED
+
+
+EXTRAS = {"cvxpy": "convex", "clarabel": "convex", "osqp": "convex"}
+"""Optional back-end packages and the optcal extra that installs them (``pip install 'optcal[convex]'``)."""
+
+
+def unavailable(solver_name: str, module: str) -> str:
+    """The one-line message of a back end whose package ``module`` is not installed."""
+    root = str(module).split(".")[0]
+    hint = f" (pip install 'optcal[{EXTRAS[root]}]')" if root in EXTRAS else ""
+    return f"solver '{solver_name}' is not available: module '{module}' is not installed{hint}"
 
 
 @dataclass(frozen=True)
@@ -492,9 +506,18 @@ class Solver:
 
     name: str = ""
     supports: frozenset = frozenset()
+    OPTIONS: dict = {}
+    """Extra options (``SolveOptions.extra``) the back end reads: ``{key: (default, choices or
+    type)}`` (:func:`parse_extra`); every other key is refused."""
     requires: tuple = ()
     robust: bool = True
     STATUS_MAP: dict = {}
+
+    @classmethod
+    def declared_options(cls) -> dict:
+        """Every extra option the back end reads (:attr:`OPTIONS`, and the common and QP options
+        of the convex back ends), ``{key: (default, choices or type)}``."""
+        return {**getattr(cls, "COMMON_OPTIONS", {}), **getattr(cls, "QP_OPTIONS", {}), **cls.OPTIONS}
 
     @classmethod
     def missing_modules(cls) -> list[str]:
@@ -520,7 +543,7 @@ class Solver:
                               f"(loss '{problem.formulation.loss}')")
         missing = self.missing_modules()
         if missing:
-            raise SolverError(f"solver '{self.name}' is not available: module '{missing[0]}' is not installed")
+            raise SolverError(unavailable(self.name, missing[0]))
 
     def solve(self, problem, options=None) -> Result:
         """Identify the errors of ``problem``; never mutates it.
@@ -535,6 +558,7 @@ class Solver:
         Result
         """
         opts = SolveOptions.coerce(options)
+        parse_extra(self.name, opts.extra, self.declared_options())  # unknown keys, bad values: one line
         self.check(problem)
         recorder = HistoryRecorder(problem, opts)
         x0 = self.start(problem, opts)

@@ -17,7 +17,7 @@ Problem file (YAML, safe loader; paths relative to the problem file)::
     name: pose-selection                   # optional, default the file stem
     robot: ../yaml_robots/zhang2022_6r.yaml
     measure: position
-    true_errors: {values: {...}}           # as in a simulation file (docs/problem_files.md)
+    true_errors: {values: {...}}           # as in a simulation file (README, "Problem file reference")
     noise: {joint: {...}, measurement: {...}}
     validation: {count: 60, seed: 2023}
     grid: [{formulation: reduced, solver: gauss-newton}]   # exactly one entry (the default)
@@ -63,7 +63,7 @@ from ..io_atomic import write_json_atomic
 from ..model.layout import is_angle
 from ..io_read import file_sha256
 from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES
-from .schema import _Ctx, parse_problem
+from .schema import ProblemChecks, parse_problem
 from .stats import summarize
 
 INDICES = ("O1", "O2", "O3", "O4", "O5")
@@ -85,7 +85,7 @@ def method_label(method: str) -> str:
     return f"DETMAX-{method}" if method == "O1" else f"exchange-{method}"
 
 
-def _methods(ctx: _Ctx, value) -> list:
+def _methods(ctx: ProblemChecks, value) -> list:
     """``methods``: unique names of random and O1..O5, random first."""
     if not isinstance(value, list) or not value:
         ctx.fail("methods", f"expected a non-empty list of random, {', '.join(INDICES)}, got {value!r}")
@@ -98,7 +98,7 @@ def _methods(ctx: _Ctx, value) -> list:
     return ["random"] + [m for m in value if m != "random"]
 
 
-def _pose_counts(ctx: _Ctx, value) -> list:
+def _pose_counts(ctx: ProblemChecks, value) -> list:
     """``pose_counts``: unique positive integers, ascending."""
     if not isinstance(value, list) or not value:
         ctx.fail("pose_counts", f"expected a non-empty list of pose counts, got {value!r}")
@@ -160,7 +160,7 @@ def parse_pose_selection(doc, path, trials: int | None = None) -> dict:
     dict
         ``name``, ``counts`` (ascending), ``methods`` (random first), ``candidates``,
         ``margin``, ``index_trials``, ``figures`` and ``specs`` (one
-        :class:`~optcal.study.schema.StudySpec` per method, same order).
+        :class:`~optcal.study.spec.StudySpec` per method, same order).
 
     Raises
     ------
@@ -170,7 +170,7 @@ def parse_pose_selection(doc, path, trials: int | None = None) -> dict:
     from ..analysis.observability import reduced_layout
     from ..kinematics import rows_per_pose
 
-    ctx = _Ctx(path)
+    ctx = ProblemChecks(path)
     if not isinstance(doc, dict):
         ctx.fail(None, f"expected a mapping at the top level, got {type(doc).__name__}")
     for key in SET_HERE:
@@ -397,12 +397,18 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
     dict
         What ``results.json`` holds.
     """
+    return run_parsed_pose_selection(parse_pose_selection(doc, problem_path, trials), problem_path, outdir,
+                                     executor=executor, resume=resume, progress=progress)
+
+
+def run_parsed_pose_selection(study: dict, problem_path, outdir, *, executor=None, resume=False,
+                              progress=False) -> dict:
+    """:func:`run_pose_selection_study` of a parsed problem file (:func:`parse_pose_selection`)."""
     from .executors import make_executor
     from .output_set import OutputSet
     from .runner import study_inputs
 
     start = time.perf_counter()
-    study = parse_pose_selection(doc, problem_path, trials)
     outdir = Path(outdir)
     outputs = OutputSet(outdir, [problem_path, *study_inputs(study["specs"][0])])
     own = executor is None
@@ -428,4 +434,5 @@ def run_pose_selection_study(doc, problem_path, outdir, *, executor=None, trials
     return results
 
 
-__all__ = ["combine", "parse_pose_selection", "run_pose_selection_study", "trial_measures"]
+__all__ = ["combine", "parse_pose_selection", "run_parsed_pose_selection", "run_pose_selection_study",
+           "trial_measures"]

@@ -1,7 +1,8 @@
 """Real-data studies (problem files with ``kind: real_data``): calibrate measured data and judge
 every model by cross-validated, held-out errors.
 
-Problem file (YAML, safe loader; paths relative to the problem file)::
+Problem file (YAML, safe loader; paths relative to the problem file; checked by
+:func:`optcal.study.realdata_file.parse_real_study`)::
 
     name: ur10e-camera                  # optional, default the file stem
     kind: real_data                     # required
@@ -105,8 +106,6 @@ tables in mm and degrees.
 from __future__ import annotations
 
 import dataclasses
-import math
-import os
 import time
 from pathlib import Path
 
@@ -114,243 +113,17 @@ import numpy as np
 
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
+from ..jsonable import to_jsonable
 from ..kinematics import kinematics_for
 from ..model import ParameterLayout, load_robot, save_robot
-from ..model.layout import BASE_NAMES, TOOL_NAMES, is_angle
+from ..model.layout import is_angle
 from ..problem.frame_start import problem_start
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
+from .realdata_file import FRAME_NAMES, KIND, ModelSpec, RealStudySpec, parse_real_study  # noqa: F401 (API)
 
-KIND = "problem file"
-TOP_KEYS = ("name", "kind", "description", "robot", "chain", "limit_margin", "data", "mapping", "measures",
-            "initial_frames", "rotation_scale", "iterations", "cross_validation", "models", "reference", "keep")
-MODEL_KEYS = ("label", "parameters", "formulation", "solver", "lambda", "prior", "bounds", "loss", "loss_scale")
-PARAMETER_SETS = ("frames", "offsets", "all")
-FORMULATIONS = ("full", "reduced", "constrained", "regularized", "bounded")
-FRAME_NAMES = BASE_NAMES + TOOL_NAMES
 _START = {"hand_eye": "closed-form", "nominal": "nominal"}   # initial_frames -> CalibrationProblem start
 CALIBRATED = "calibrated.yaml"
 """File name (under OUTDIR) of the chosen model's calibrated robot file."""
-
-
-# ---- the problem file ------------------------------------------------------------------------
-
-@dataclasses.dataclass(frozen=True)
-class ModelSpec:
-    """One model of a real-data study (validated)."""
-
-    label: str
-    parameters: str
-    formulation: str
-    solver: str
-    lam: object = None              # None, float, or {"grid": tuple, "folds": int}
-    bounds: object = None           # None or {"length": b, "angle": b}
-    prior: object = None            # None or {"length": sigma, "angle": sigma}
-    loss: str = "linear"
-    loss_scale: float = 1.0
-    keep: tuple | None = None       # the study's keep: (redundancy preference)
-
-
-@dataclasses.dataclass(frozen=True)
-class RealStudySpec:
-    """A validated ``kind: real_data`` problem file."""
-
-    name: str
-    description: str
-    robot_path: Path
-    data_path: Path
-    mapping: object
-    measures: tuple
-    initial_frames: str
-    rotation_scale: object          # 'auto' or float
-    iterations: int
-    loo: bool
-    kfold: int | None
-    seed: int
-    models: tuple
-    reference: dict
-    path: Path = Path("<problem>")
-    keep: tuple | None = None
-    chain: str | None = None        # URDF robots: 'BASE_LINK:TIP_LINK'
-    limit_margin: float = 0.0       # joint values this far beyond the limits are accepted (robot units)
-
-
-def _fail(path, field, message):
-    loc = f"{KIND} '{path}'" + (f", field '{field}'" if field else "")
-    raise ProblemError(f"{loc}: {message}")
-
-
-def _positive(path, field, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-        _fail(path, field, f"expected a positive number, got {v!r}")
-    return float(v)
-
-
-def _model(path, k, m):
-    f = f"models[{k}]"
-    if not isinstance(m, dict):
-        _fail(path, f, f"expected a mapping, got {m!r}")
-    for key in m:
-        if key not in MODEL_KEYS:
-            _fail(path, f"{f}.{key}", f"unknown key (allowed: {', '.join(MODEL_KEYS)})")
-    label = m.get("label")
-    if not isinstance(label, str) or not label.strip():
-        _fail(path, f"{f}.label", f"expected a non-empty string, got {label!r}")
-    params = m.get("parameters", "all")
-    if params not in PARAMETER_SETS:
-        _fail(path, f"{f}.parameters", f"expected one of {', '.join(PARAMETER_SETS)}, got {params!r}")
-    form = m.get("formulation", "reduced")
-    if form not in FORMULATIONS:
-        _fail(path, f"{f}.formulation", f"expected one of {', '.join(FORMULATIONS)}, got {form!r}")
-    solver = m.get("solver", "ipopt" if form == "bounded" else "gauss-newton")
-    if not isinstance(solver, str):
-        _fail(path, f"{f}.solver", f"expected a solver name, got {solver!r}")
-    lam = m.get("lambda")
-    if lam is not None:
-        if form not in ("regularized", "bounded"):
-            _fail(path, f"{f}.lambda", "only regularized and bounded take a lambda")
-        if isinstance(lam, dict):
-            for key in lam:
-                if key not in ("grid", "folds"):
-                    _fail(path, f"{f}.lambda.{key}", "unknown key (allowed: grid, folds)")
-            grid = lam.get("grid")
-            if not isinstance(grid, list) or not grid:
-                _fail(path, f"{f}.lambda.grid", f"expected a non-empty list of numbers, got {grid!r}")
-            grid = tuple(_positive(path, f"{f}.lambda.grid", v) for v in grid)
-            folds = lam.get("folds", 5)
-            if isinstance(folds, bool) or not isinstance(folds, int) or folds < 2:
-                _fail(path, f"{f}.lambda.folds", f"expected an integer >= 2, got {folds!r}")
-            lam = {"grid": grid, "folds": folds}
-        else:
-            if isinstance(lam, bool) or not isinstance(lam, (int, float)) or not math.isfinite(lam) or lam < 0:
-                _fail(path, f"{f}.lambda", f"expected a number >= 0 or {{grid, folds}}, got {lam!r}")
-            lam = float(lam)
-    prior = m.get("prior")
-    if prior is not None:
-        if form != "regularized":
-            _fail(path, f"{f}.prior", "only the regularized formulation takes a prior")
-        if lam is not None:
-            _fail(path, f"{f}.prior", "give lambda or prior, not both")
-        if not isinstance(prior, dict) or set(prior) != {"length", "angle"}:
-            _fail(path, f"{f}.prior", f"expected {{length: sigma, angle: sigma}}, got {prior!r}")
-        prior = {k: _positive(path, f"{f}.prior.{k}", v) for k, v in prior.items()}
-    elif form == "regularized" and lam is None:
-        _fail(path, f"{f}.lambda", "required for the regularized formulation (or give a prior)")
-    bounds = m.get("bounds")
-    if form == "bounded":
-        if not isinstance(bounds, dict) or set(bounds) - {"length", "angle"} or not bounds:
-            _fail(path, f"{f}.bounds", f"expected {{length: b, angle: b}}, got {bounds!r}")
-        bounds = {k: _positive(path, f"{f}.bounds.{k}", v) for k, v in bounds.items()}
-    elif bounds is not None:
-        _fail(path, f"{f}.bounds", "only the bounded formulation takes bounds")
-    loss = m.get("loss", "linear")
-    if loss not in ("linear", "huber", "cauchy"):
-        _fail(path, f"{f}.loss", f"expected linear, huber or cauchy, got {loss!r}")
-    scale = _positive(path, f"{f}.loss_scale", m["loss_scale"]) if "loss_scale" in m else 1.0
-    if loss != "linear" and "loss_scale" not in m:
-        _fail(path, f"{f}.loss_scale", "required with a robust loss (robot length unit)")
-    if params == "frames" and form not in ("full", "reduced"):
-        _fail(path, f"{f}.formulation", "frames-only models use full or reduced")
-    return ModelSpec(label.strip(), params, form, solver, lam, bounds, prior, loss, scale)
-
-
-def parse_real_study(doc, path) -> RealStudySpec:
-    """Validate a ``kind: real_data`` problem document (see the module docstring).
-
-    Raises
-    ------
-    ProblemError
-        One line naming the file and the field.
-    """
-    path = Path(path)
-    if not isinstance(doc, dict):
-        _fail(path, None, f"expected a mapping at the top level, got {type(doc).__name__}")
-    for key in doc:
-        if key not in TOP_KEYS:
-            _fail(path, key, f"unknown key (allowed: {', '.join(TOP_KEYS)})")
-    if doc.get("kind") != "real_data":
-        _fail(path, "kind", f"expected real_data, got {doc.get('kind')!r}")
-    for key in ("robot", "data", "models"):
-        if key not in doc:
-            _fail(path, key, "missing")
-
-    def file(key):
-        v = doc[key]
-        if not isinstance(v, str) or not v:
-            _fail(path, key, f"expected a file path, got {v!r}")
-        p = Path(os.path.normpath(path.parent / v)) if not Path(v).is_absolute() else Path(v)
-        if not p.is_file():
-            _fail(path, key, f"file not found: {p}")
-        return p
-
-    measures = doc.get("measures", ["position"])
-    if not isinstance(measures, list) or not measures or any(m not in ("position", "pose") for m in measures):
-        _fail(path, "measures", f"expected a list of position/pose, got {measures!r}")
-    init = doc.get("initial_frames", "hand_eye")
-    if init not in ("hand_eye", "nominal"):
-        _fail(path, "initial_frames", f"expected hand_eye or nominal, got {init!r}")
-    rs = doc.get("rotation_scale", "auto")
-    if rs != "auto":
-        rs = _positive(path, "rotation_scale", rs)
-    iters = doc.get("iterations", 50)
-    if isinstance(iters, bool) or not isinstance(iters, int) or not 1 <= iters <= 10000:
-        _fail(path, "iterations", f"expected an integer in 1..10000, got {iters!r}")
-    cv = doc.get("cross_validation", {"loo": True})
-    if not isinstance(cv, dict):
-        _fail(path, "cross_validation", f"expected {{loo, kfold, seed}}, got {cv!r}")
-    for key in cv:
-        if key not in ("loo", "kfold", "seed"):
-            _fail(path, f"cross_validation.{key}", "unknown key (allowed: loo, kfold, seed)")
-    loo = cv.get("loo", True)
-    if not isinstance(loo, bool):
-        _fail(path, "cross_validation.loo", f"expected true or false, got {loo!r}")
-    kfold = cv.get("kfold")
-    if kfold is not None and (isinstance(kfold, bool) or not isinstance(kfold, int) or kfold < 2):
-        _fail(path, "cross_validation.kfold", f"expected an integer >= 2, got {kfold!r}")
-    if not loo and kfold is None:
-        _fail(path, "cross_validation", "enable loo or give kfold")
-    seed = cv.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        _fail(path, "cross_validation.seed", f"expected an integer >= 0, got {seed!r}")
-    models = doc["models"]
-    if not isinstance(models, list) or not models:
-        _fail(path, "models", "expected a non-empty list of models")
-    keep = doc.get("keep")
-    if keep is not None:
-        if not isinstance(keep, list) or not keep:
-            _fail(path, "keep", f"expected a non-empty list of parameter names, got {keep!r}")
-        known = ParameterLayout.for_robot(load_robot(file("robot")), base=True, tool=True).names
-        for k, name in enumerate(keep):
-            if name not in known:
-                _fail(path, f"keep[{k}]", f"unknown parameter {name!r} (known: {', '.join(known)})")
-        keep = tuple(keep)
-    specs = tuple(dataclasses.replace(_model(path, k, m), keep=keep) for k, m in enumerate(models))
-    labels = [m.label for m in specs]
-    for k, lab in enumerate(labels):
-        if lab in labels[:k]:
-            _fail(path, f"models[{k}].label", f"duplicated label {lab!r}")
-    ref = doc.get("reference", {}) or {}
-    if not isinstance(ref, dict):
-        _fail(path, "reference", f"expected a mapping of name: number, got {ref!r}")
-    for k, v in ref.items():
-        _positive(path, f"reference.{k}", v)
-    name = doc.get("name", path.stem)
-    if not isinstance(name, str) or not name.strip():
-        _fail(path, "name", f"expected a non-empty string, got {name!r}")
-    desc = doc.get("description", "")
-    if not isinstance(desc, str):
-        _fail(path, "description", f"expected a string, got {desc!r}")
-    mapping = doc.get("mapping")
-    if mapping is not None and not isinstance(mapping, (dict, str)):
-        _fail(path, "mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
-    chain = doc.get("chain")
-    if chain is not None and (not isinstance(chain, str) or chain.count(":") != 1):
-        _fail(path, "chain", f"expected BASE_LINK:TIP_LINK (URDF robots), got {chain!r}")
-    margin = doc.get("limit_margin", 0.0)
-    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin < 1e9:
-        _fail(path, "limit_margin", f"expected a number >= 0 (robot units), got {margin!r}")
-    return RealStudySpec(name.strip(), desc, file("robot"), file("data"), mapping, tuple(measures),
-                         init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path,
-                         keep, chain, float(margin))
 
 
 def with_limit_margin(robot, margin: float):
@@ -609,10 +382,14 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     ------
     ProblemError, DataError, ModelError, SolverError
     """
+    return run_parsed_real_study(parse_real_study(doc, problem_path), problem_path, outdir, progress)
+
+
+def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: bool = False) -> dict:
+    """:func:`run_real_study` of a parsed problem file (:func:`parse_real_study`)."""
     from .output_set import OutputSet
 
     start = time.perf_counter()
-    spec = parse_real_study(doc, problem_path)
     outputs = OutputSet(outdir, [problem_path, spec.robot_path, spec.data_path])
     nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)
@@ -676,7 +453,6 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
         "calibrated": {"file": CALIBRATED, "label": chosen["label"], "measure": chosen["measure"],
                        "position_rms": chosen["in_sample"]["position"]["rms"]},
     }
-    from ..cli.common import to_jsonable
     from ..report.real_data import write_real_data_report
 
     results = to_jsonable(results)

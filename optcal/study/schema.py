@@ -1,4 +1,4 @@
-"""Problem (study) files: schema, validation and the resolved :class:`StudySpec`.
+"""Problem (study) files: schema and validation into the resolved :class:`~optcal.study.spec.StudySpec`.
 
 A problem file is YAML read with a safe loader only (no Python objects, no expressions;
 duplicated keys are errors): a problem file cannot execute code. Every value is checked here,
@@ -12,24 +12,24 @@ angles in radians), so a worker on another machine needs nothing but the spec.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
-from dataclasses import dataclass, field, replace
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError, ModelError, ProblemError, where
+from ..checks import Checks, join, show, text
+from ..errors import DataError, ModelError, ProblemError
 from ..model import ParameterLayout, load_robot
 from ..model.layout import is_angle, split_name
 from ..io_yaml import safe_load_yaml
-from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES, MAX_SEED, MAX_TRIALS, MAX_VALUE
+from ..limits import MAX_CANDIDATES, MAX_LIST, MAX_POSES, MAX_SEED, MAX_TRIALS
 from ..problem.backends import BACKENDS, resolve_backend
 from ..problem.formulation import KINDS as FORMULATIONS
 from ..problem.formulation import LAMBDA_METHODS as LAMBDA_WORDS
 from ..problem.formulation import LOSSES
+from .spec import (STREAMS, Case, Distribution, GridEntry, Measured, NoiseModel, PoseSource,  # noqa: F401 (API)
+                   StudySpec, TrueErrors)
 
 KIND = "problem file"
 MEASURES = ("position", "pose")
@@ -46,318 +46,13 @@ GRID_KEYS = ("formulation", "solver", "label", "lambda", "bounds", "loss", "loss
 LENGTH_UNITS = {"mm": 1.0, "m": 1000.0}          # value in mm per unit
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}  # value in rad per unit
 
-#: Independent random streams of a trial (index into the seed sequence, never reorder).
-STREAMS = {"true_errors": 0, "calibration": 1, "validation": 2, "joint_noise": 3,
-           "measurement_noise": 4, "split": 5}
-
-
-# ---- resolved spec ---------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Distribution:
-    """A per-axis random distribution in internal units.
-
-    ``uniform``: ``center +- half_width``; ``normal``: ``center + sigma * N(0, 1)``. Both
-    arrays have shape ``(dim,)`` (or ``()`` for one value broadcast to every axis).
-    """
-
-    kind: str
-    center: tuple
-    spread: tuple
-
-    def sample(self, rng: np.random.Generator, shape) -> np.ndarray:
-        """Draws of shape ``shape`` (last axis = the distribution's axes)."""
-        c, s = np.asarray(self.center, dtype=float), np.asarray(self.spread, dtype=float)
-        if self.kind == "uniform":
-            return c + s * rng.uniform(-1.0, 1.0, shape)
-        return c + s * rng.standard_normal(shape)
-
-    def scaled(self, factor: float) -> "Distribution":
-        """The distribution with its spread times ``factor`` (noise-level sweeps)."""
-        return replace(self, spread=tuple(float(v) * factor for v in np.ravel(self.spread)))
-
-    @property
-    def is_zero(self) -> bool:
-        return not np.any(np.asarray(self.spread, dtype=float)) and not np.any(np.asarray(self.center, dtype=float))
-
-
-@dataclass(frozen=True)
-class NoiseModel:
-    """Joint noise ``(N,)`` (rad or length unit per joint) and measurement noise (position
-    ``(3,)`` in the robot length unit; rotation ``(3,)`` small rotation in radians, end frame)."""
-
-    joint: Distribution | None = None
-    position: Distribution | None = None
-    rotation: Distribution | None = None
-
-    def scaled(self, factor: float) -> "NoiseModel":
-        return NoiseModel(*(None if d is None else d.scaled(factor)
-                            for d in (self.joint, self.position, self.rotation)))
-
-
-@dataclass(frozen=True)
-class TrueErrors:
-    """True parameter errors: fixed ``values`` ``(n,)`` (internal units) or per-parameter
-    ``random`` distributions (one :class:`Distribution` per layout name, None = 0)."""
-
-    values: tuple | None = None
-    random: tuple | None = None
-
-    def draw(self, rng: np.random.Generator) -> np.ndarray:
-        """Errors of one trial, shape ``(n,)``, internal units."""
-        if self.values is not None:
-            return np.asarray(self.values, dtype=float)
-        return np.array([0.0 if d is None else float(d.sample(rng, (1,))[0]) for d in self.random])
-
-
-@dataclass(frozen=True)
-class PoseSource:
-    """Where joint vectors come from.
-
-    Attributes
-    ----------
-    sampler : {'uniform', 'csv', 'design'}
-    count : int
-    seed : int or None
-        Stream seed (None: derived from the study seed).
-    margin : float
-        Fraction of each joint range kept free at both ends (uniform sampler).
-    poses : tuple or None
-        ``(M, N)`` joint values from a CSV file (internal units).
-    index : str or None
-        Design index (``O1`` .. ``O5``) for the design sampler.
-    candidates : int
-        Number of random candidate poses the design chooses from.
-    vary : bool
-        New poses in every trial (True) or the same poses in all trials.
-    """
-
-    sampler: str = "uniform"
-    count: int = 60
-    seed: int | None = None
-    margin: float = 0.0
-    poses: tuple | None = None
-    index: str | None = None
-    candidates: int = 1000
-    vary: bool = True
-
-
-@dataclass(frozen=True)
-class Measured:
-    """Measurements read from a CSV instead of simulation (internal units)."""
-
-    q: tuple
-    positions: tuple
-    rotations: tuple | None
-    source: str
-    holdout: float = 0.25
-
-
-@dataclass(frozen=True)
-class GridEntry:
-    """One formulation x solver combination.
-
-    Attributes
-    ----------
-    label : str
-        Unique label, e.g. ``'reduced/gauss-newton'``.
-    formulation : str
-    solver : str
-    lam : float, str or None
-    bounds : tuple of (name, bound) or None
-        Absolute bound on each named error, robot file units.
-    loss : str
-    loss_scale : float
-    rtol : float or None
-    options : tuple of (key, value)
-        Extra solver options.
-    """
-
-    label: str
-    formulation: str
-    solver: str
-    lam: float | str | None = None
-    bounds: tuple | None = None
-    loss: str = "linear"
-    loss_scale: float = 1.0
-    rtol: float | None = None
-    options: tuple = ()
-
-
-@dataclass(frozen=True)
-class Case:
-    """One point of a sweep (``label``, noise scale, calibration pose count)."""
-
-    label: str
-    noise_scale: float = 1.0
-    calibration_poses: int | None = None
-
-
-@dataclass(frozen=True)
-class StudySpec:
-    """A validated problem file (see the module docstring), internal units throughout.
-
-    Attributes
-    ----------
-    path, name, description : str
-    robot : Robot
-        The nominal robot (frozen; sent to workers with the spec).
-    measure : {'position', 'pose'}
-    base, tool : bool
-        Calibrate the base / tool frame.
-    true_errors : TrueErrors or None
-        None with measured data.
-    calibration, validation : PoseSource
-    noise : NoiseModel
-    grid : tuple of GridEntry
-        Formulation x solver (x lambda) entries, unique labels.
-    iterations : int
-    tolerance : float or None
-    trials, seed : int
-    backend : {'casadi', 'casadi-c', 'numpy'}
-        Resolved evaluation back end ('auto' in the file is resolved once, at parsing).
-    cases : tuple of Case
-        Sweep points (one ``'base'`` case without a sweep).
-    sweep_key : {'noise_scale', 'calibration_poses'} or None
-    measured : Measured or None
-    figures : bool
-    analysis : {'study', 'trial'}
-        Redundancy analysis once per study or on every trial's calibration poses.
-    history_trials : int
-        Trials (the first ones) whose per-iteration validation error is recorded.
-    reference : tuple of (name, value)
-        Published figures to compare with (copied to results.json and the report).
-    params, fix : str or None
-        What is calibrated (``params: all|offsets|frames|NAME,...``, ``fix: NAME,...``,
-        :meth:`ParameterLayout.select`); the true errors stay on every parameter.
-    keep : tuple of str or None
-        Parameters the redundancy analysis keeps first (``keep: [d1, theta1]``; default: the
-        base/tool frames, then joints from the last to the first).
-    document : str
-        The parsed document as JSON (recorded in results.json).
-    """
-
-    path: str
-    name: str
-    description: str
-    robot: object
-    measure: str
-    base: bool
-    tool: bool
-    true_errors: TrueErrors | None
-    calibration: PoseSource
-    validation: PoseSource
-    noise: NoiseModel
-    grid: tuple
-    iterations: int
-    tolerance: float | None
-    trials: int
-    seed: int
-    backend: str
-    cases: tuple
-    sweep_key: str | None
-    measured: Measured | None
-    figures: bool
-    analysis: str = "study"
-    history_trials: int = 20
-    reference: tuple = ()
-    keep: tuple | None = None
-    document: str = field(repr=False, default="{}")
-    params: str = "all"
-    fix: str | None = None
-
-    @cached_property
-    def layout(self) -> ParameterLayout:
-        """The error parameters under study (joints, plus base/tool frames when calibrated)."""
-        return ParameterLayout.for_robot(self.robot, base=self.base, tool=self.tool)
-
-    @cached_property
-    def calibration_layout(self) -> ParameterLayout:
-        """The parameters identified (:attr:`layout` narrowed by ``params`` / ``fix``)."""
-        if self.params == "all" and self.fix is None:
-            return self.layout
-        return self.layout.select(self.params, self.fix)
-
-    @cached_property
-    def fingerprint(self) -> str:
-        """SHA-256 of everything that determines the results: the problem, the robot, the data,
-        the settings and the seeds from which every trial's seeds derive (not the trial count,
-        and no file path, so a run from another working directory has the same fingerprint)."""
-        measured = None if self.measured is None else replace(self.measured, source="")
-        spec = replace(self, trials=0, path="", robot=self.robot.replace(source=None), measured=measured)
-        return hashlib.sha256(repr(spec).encode("utf-8")).hexdigest()
-
-    def with_trials(self, trials: int) -> "StudySpec":
-        if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_TRIALS:
-            raise ProblemError(f"--trials: expected an integer from 1 to {MAX_TRIALS}, got {trials!r}")
-        return replace(self, trials=int(trials))
-
-    def stream_seed(self, stream: str) -> list[int]:
-        """Entropy of ``stream`` (:data:`STREAMS`): its own seed, or ``[study seed, stream id]``."""
-        own = {"calibration": self.calibration.seed, "validation": self.validation.seed}.get(stream)
-        return [int(own), STREAMS[stream]] if own is not None else [int(self.seed), STREAMS[stream]]
-
-
 # ---- small validators ------------------------------------------------------------------------
 
-class _Ctx:
-    """Location helper: ``ctx.fail('noise.joint', 'expected ...')``."""
+class ProblemChecks(Checks):
+    """The checkers of a problem file (:class:`optcal.checks.Checks`) and its relative file paths."""
 
     def __init__(self, path):
-        self.path = path
-
-    def loc(self, fieldname=None):
-        return where(KIND, self.path, field=fieldname)
-
-    def fail(self, fieldname, msg):
-        raise ProblemError(f"{self.loc(fieldname)}: {msg}")
-
-    def mapping(self, value, fieldname, allowed, required=()):
-        if not isinstance(value, dict):
-            self.fail(fieldname, f"expected a mapping, got {_show(value)}")
-        for key in value:
-            if key not in allowed:
-                self.fail(_join(fieldname, _text(key)), f"unknown key (allowed: {', '.join(allowed)})")
-        for key in required:
-            if key not in value:
-                self.fail(_join(fieldname, key), "missing")
-        return value
-
-    def number(self, value, fieldname, *, lo=None, lo_open=False, hi=None):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-            self.fail(fieldname, f"expected a finite number, got {_show(value)}")
-        v = float(value)
-        if abs(v) > MAX_VALUE:
-            self.fail(fieldname, f"|{v:g}| is larger than {MAX_VALUE:g}; check the units")
-        if lo is not None and (v <= lo if lo_open else v < lo):
-            self.fail(fieldname, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {_show(value)}")
-        if hi is not None and v > hi:
-            self.fail(fieldname, f"expected a number <= {hi:g}, got {_show(value)}")
-        return v
-
-    def integer(self, value, fieldname, *, lo=None, hi=None):
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(fieldname, f"expected an integer, got {_show(value)}")
-        if lo is not None and value < lo:
-            self.fail(fieldname, f"expected an integer >= {lo}, got {value}")
-        if hi is not None and value > hi:
-            self.fail(fieldname, f"expected an integer <= {hi}, got {value}")
-        return int(value)
-
-    def boolean(self, value, fieldname):
-        if not isinstance(value, bool):
-            self.fail(fieldname, f"expected true or false, got {_show(value)}")
-        return value
-
-    def choice(self, value, fieldname, allowed):
-        if not isinstance(value, str) or value not in allowed:
-            self.fail(fieldname, f"expected one of {', '.join(allowed)}, got {_show(value)}")
-        return value
-
-    def string(self, value, fieldname):
-        if not isinstance(value, str) or not value.strip() or not value.strip().isprintable():
-            self.fail(fieldname, f"expected a non-empty single-line string, got {_show(value)}")
-        return value.strip()
+        super().__init__(KIND, path, ProblemError)
 
     def file(self, value, fieldname):
         name = self.string(value, fieldname)
@@ -365,28 +60,14 @@ class _Ctx:
         if not p.is_absolute():
             p = Path(self.path).parent / p
         if p.exists() and not p.is_file():
-            self.fail(fieldname, f"{_text(name)!r} is not a regular file (a folder, FIFO or device)")
+            self.fail(fieldname, f"{text(name)!r} is not a regular file (a folder, FIFO or device)")
         if not p.is_file():
-            self.fail(fieldname, f"file not found: {_text(name)!r} (paths are relative to the problem file)")
+            self.fail(fieldname, f"file not found: {text(name)!r} (paths are relative to the problem file)")
         return p
-
-
-def _text(key) -> str:
-    """A key or name for a one-line message: itself when printable, else its repr."""
-    return key if isinstance(key, str) and key.isprintable() else repr(key)
 
 
 def _floats(a) -> tuple:
     return tuple(float(v) for v in np.ravel(a))
-
-
-def _join(prefix, key):
-    return f"{prefix}.{key}" if prefix else key
-
-
-def _show(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 # ---- sections --------------------------------------------------------------------------------
@@ -408,44 +89,44 @@ def _distribution(ctx, data, fieldname, dim, factors, *, unit_key=True, default_
     """
     allowed = ("distribution", "half_width", "low", "high", "sigma", "mean") + (("unit",) if unit_key else ())
     ctx.mapping(data, fieldname, allowed, required=("distribution",))
-    kind = ctx.choice(data["distribution"], _join(fieldname, "distribution"), DISTRIBUTIONS)
+    kind = ctx.choice(data["distribution"], join(fieldname, "distribution"), DISTRIBUTIONS)
     kind = "normal" if kind == "gaussian" else kind
     f = np.asarray(factors, dtype=float)
     if unit_key:
         unit = data.get("unit", default_unit)
         if unit is None:
-            ctx.fail(_join(fieldname, "unit"), f"missing ({' or '.join(units)})")
-        ctx.choice(unit, _join(fieldname, "unit"), tuple(units))
+            ctx.fail(join(fieldname, "unit"), f"missing ({' or '.join(units)})")
+        ctx.choice(unit, join(fieldname, "unit"), tuple(units))
         f = f * units[unit]
     if kind == "uniform":
         has_hw = "half_width" in data
         has_lh = "low" in data or "high" in data
         if "sigma" in data:
-            ctx.fail(_join(fieldname, "sigma"), "a uniform distribution takes half_width or low/high")
+            ctx.fail(join(fieldname, "sigma"), "a uniform distribution takes half_width or low/high")
         if has_hw == has_lh:
             ctx.fail(fieldname, "a uniform distribution needs half_width, or low and high (not both)")
         if has_hw:
-            hw = np.asarray(_axes(ctx, data["half_width"], _join(fieldname, "half_width"), dim, lo=0.0))
-            c = np.asarray(_axes(ctx, data.get("mean", 0.0), _join(fieldname, "mean"), dim))
+            hw = np.asarray(_axes(ctx, data["half_width"], join(fieldname, "half_width"), dim, lo=0.0))
+            c = np.asarray(_axes(ctx, data.get("mean", 0.0), join(fieldname, "mean"), dim))
         else:
             for key in ("low", "high"):
                 if key not in data:
-                    ctx.fail(_join(fieldname, key), "missing (uniform distributions take both low and high)")
+                    ctx.fail(join(fieldname, key), "missing (uniform distributions take both low and high)")
             if "mean" in data:
-                ctx.fail(_join(fieldname, "mean"), "give low/high or half_width/mean, not both")
-            low = np.asarray(_axes(ctx, data["low"], _join(fieldname, "low"), dim))
-            high = np.asarray(_axes(ctx, data["high"], _join(fieldname, "high"), dim))
+                ctx.fail(join(fieldname, "mean"), "give low/high or half_width/mean, not both")
+            low = np.asarray(_axes(ctx, data["low"], join(fieldname, "low"), dim))
+            high = np.asarray(_axes(ctx, data["high"], join(fieldname, "high"), dim))
             if np.any(low > high):
-                ctx.fail(_join(fieldname, "low"), "low is above high")
+                ctx.fail(join(fieldname, "low"), "low is above high")
             c, hw = 0.5 * (low + high), 0.5 * (high - low)
         return Distribution("uniform", _floats(c * f), _floats(hw * f))
     for key in ("half_width", "low", "high"):
         if key in data:
-            ctx.fail(_join(fieldname, key), "a normal distribution takes sigma (and mean)")
+            ctx.fail(join(fieldname, key), "a normal distribution takes sigma (and mean)")
     if "sigma" not in data:
-        ctx.fail(_join(fieldname, "sigma"), "missing")
-    s = np.asarray(_axes(ctx, data["sigma"], _join(fieldname, "sigma"), dim, lo=0.0))
-    c = np.asarray(_axes(ctx, data.get("mean", 0.0), _join(fieldname, "mean"), dim))
+        ctx.fail(join(fieldname, "sigma"), "missing")
+    s = np.asarray(_axes(ctx, data["sigma"], join(fieldname, "sigma"), dim, lo=0.0))
+    c = np.asarray(_axes(ctx, data.get("mean", 0.0), join(fieldname, "mean"), dim))
     return Distribution("normal", _floats(c * f), _floats(s * f))
 
 
@@ -593,6 +274,7 @@ def _check_solver(ctx, name, fieldname, formulation) -> str:
     """A registered, installed solver that supports ``formulation`` (:mod:`optcal.solvers`)."""
     from ..errors import SolverError
     from ..solvers import solver_class, solver_names
+    from ..solvers.base import unavailable
 
     ctx.choice(name, fieldname, tuple(solver_names()))
     try:
@@ -603,8 +285,7 @@ def _check_solver(ctx, name, fieldname, formulation) -> str:
         ctx.fail(fieldname, f"solver '{name}' does not support the {formulation} formulation "
                             f"(it supports: {', '.join(sorted(cls.supports))})")
     if cls.missing_modules():
-        ctx.fail(fieldname, f"solver '{name}' is not available: module '{cls.missing_modules()[0]}' "
-                            f"is not installed")
+        ctx.fail(fieldname, unavailable(name, cls.missing_modules()[0]))
     return name
 
 
@@ -614,22 +295,21 @@ def _check_options(ctx, name, options, fieldname) -> None:
     from ..solvers import solver_class
     from ..solvers.base import parse_extra
 
-    cls = solver_class(name)
-    declared = {**getattr(cls, "COMMON_OPTIONS", {}), **getattr(cls, "QP_OPTIONS", {}), **getattr(cls, "OPTIONS", {})}
-    known = sorted(set(declared) | set(getattr(cls, "EXTRA_OPTIONS", ())))
+    declared = solver_class(name).declared_options()
+    known = sorted(declared)
     for key in options:
         if key not in known:
-            ctx.fail(_join(fieldname, _text(key)), f"unknown option of solver '{name}' (known: "
+            ctx.fail(join(fieldname, text(key)), f"unknown option of solver '{name}' (known: "
                                                    f"{', '.join(known) or 'none'})")
     try:
-        parse_extra(name, {k: v for k, v in options.items() if k in declared}, declared)
+        parse_extra(name, options, declared)
     except SolverError as exc:
         ctx.fail(fieldname, str(exc).splitlines()[0])
 
 
 def _grid(ctx, data, layout) -> tuple:
     if not isinstance(data, list) or not data:
-        ctx.fail("grid", f"expected a non-empty list of {{formulation, solver}} entries, got {_show(data)}")
+        ctx.fail("grid", f"expected a non-empty list of {{formulation, solver}} entries, got {show(data)}")
     if len(data) > MAX_LIST:
         ctx.fail("grid", f"{len(data)} entries, at most {MAX_LIST}")
     entries, labels = [], set()
@@ -691,7 +371,7 @@ def _sweep(ctx, data):
         ctx.fail("sweep", f"expected exactly one of {', '.join(SWEEPS)}")
     key, values = next(iter(data.items()))
     if not isinstance(values, list) or not values or len(values) > MAX_LIST:
-        ctx.fail(f"sweep.{key}", f"expected a non-empty list (at most {MAX_LIST} values), got {_show(values)}")
+        ctx.fail(f"sweep.{key}", f"expected a non-empty list (at most {MAX_LIST} values), got {show(values)}")
     cases = []
     for k, v in enumerate(values):
         fld = f"sweep.{key}[{k}]"
@@ -764,10 +444,10 @@ def _keep(ctx, value, layout):
     if value is None:
         return None
     if not isinstance(value, list) or not value:
-        ctx.fail("keep", f"expected a non-empty list of parameter names, got {_show(value)}")
+        ctx.fail("keep", f"expected a non-empty list of parameter names, got {show(value)}")
     for k, name in enumerate(value):
         if name not in layout.names:
-            ctx.fail(f"keep[{k}]", f"unknown parameter {_show(name)} (known: {', '.join(layout.names)})")
+            ctx.fail(f"keep[{k}]", f"unknown parameter {show(name)} (known: {', '.join(layout.names)})")
     return tuple(value)
 
 
@@ -790,18 +470,18 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     ``check_pose_counts=False`` leaves the "enough equations for every parameter" check to the
     caller (a study that identifies only the reduced set checks against that instead).
     """
-    ctx = _Ctx(path)
+    ctx = ProblemChecks(path)
     if not isinstance(doc, dict):
         ctx.fail(None, f"expected a mapping at the top level, got {type(doc).__name__}")
     ctx.mapping(doc, None, TOP_KEYS, required=("robot", "grid"))
     kind = doc.get("kind", "simulation")
     if kind != "simulation":
         ctx.fail("kind", f"expected simulation here (real_data files are run by optcal.study.realdata), "
-                         f"got {_show(kind)}")
+                         f"got {show(kind)}")
     name = ctx.string(doc.get("name", Path(str(path)).stem), "name")
     description = doc.get("description", "")
     if not isinstance(description, str):
-        ctx.fail("description", f"expected a string, got {_show(description)}")
+        ctx.fail("description", f"expected a string, got {show(description)}")
     robot_path = ctx.file(doc["robot"], "robot")
     chain = ctx.string(doc["chain"], "chain") if doc.get("chain") is not None else None  # URDF robots
     try:
@@ -851,8 +531,8 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     analysis = ctx.choice(doc.get("analysis", "study"), "analysis", ANALYSES)
     ref = doc.get("reference") or {}
     if not isinstance(ref, dict):
-        ctx.fail("reference", f"expected a mapping of name: number, got {_show(ref)}")
-    reference = tuple((ctx.string(k, f"reference.{_text(k)}"), ctx.number(v, f"reference.{_text(k)}"))
+        ctx.fail("reference", f"expected a mapping of name: number, got {show(ref)}")
+    reference = tuple((ctx.string(k, f"reference.{text(k)}"), ctx.number(v, f"reference.{text(k)}"))
                       for k, v in ref.items())
     cal_layout = layout if params == "all" and fix is None else layout.select(params, fix)
     keep = _keep(ctx, doc.get("keep"), cal_layout)
@@ -876,7 +556,7 @@ def _selection(ctx, doc, layout):
         if isinstance(value, list) and value and all(isinstance(v, str) for v in value):
             value = ",".join(value)
         if value is not None and not (isinstance(value, str) and value.strip()):
-            ctx.fail(key, f"expected a name list (all, offsets, frames or NAME,...), got {_show(value)}")
+            ctx.fail(key, f"expected a name list (all, offsets, frames or NAME,...), got {show(value)}")
         out.append(value)
     try:
         layout.select(out[0], out[1], params_field=ctx.loc("params"), fix_field=ctx.loc("fix"))

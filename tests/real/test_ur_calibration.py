@@ -11,20 +11,21 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 from optcal.cli import main
+from optcal.cli.ur_import import nominal_combinations
 from optcal.data.ur_calibration import (apply_ur_calibration, flange_difference, group_invariants,
                                         identifiable_combinations, parallel_groups, parse_ur_calibration,
                                         read_ur_calibration, well_conditioned)
 from optcal.errors import DataError
 from optcal.model import Joint, dump_robot, load_robot, parse_robot
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 UR10E = REPO / "yaml_robots" / "ur10e.yaml"
 UR10 = REPO / "yaml_robots" / "ur10.yaml"
 FACTORY = REPO / "problems" / "data" / "real" / "ur_factory_deltas"
@@ -157,7 +158,7 @@ def test_combinations_of_parallel_group():
     assert parallel_groups(nominal) == [[1, 2]]
     raw = apply_ur_calibration(nominal, parse_ur_calibration(synthetic_conf(), "c.conf"))
     new = written_model(raw, nominal)
-    combos = identifiable_combinations(nominal, raw, new)
+    combos = identifiable_combinations(nominal, raw, new, nominal_combinations(nominal))
     assert set(combos["linear"]) == {"d4"}
     assert combos["linear"]["d4"]["terms"] == {"d4": 1.0, "d2": 1.0, "d3": 1.0}
     expected = sum(raw.joints[i].d - nominal.joints[i].d for i in (1, 2, 3))

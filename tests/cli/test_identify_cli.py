@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,9 +12,10 @@ from optcal.cli import main
 from optcal.data import write_measurements_csv
 from optcal.model import load_robot
 
-from .conformance import PAPER_ROBOT, paper_case
+from ..solvers.conformance import PAPER_ROBOT, paper_case
 
-REPO = Path(__file__).resolve().parents[2]
+from ..conftest import REPO
+
 UR10_CAMERA = REPO / "problems" / "data" / "real" / "ur10_camera" / "calibration.csv"
 
 
@@ -90,11 +90,11 @@ def test_iteration_limit_still_writes_a_finite_file(capsys, tmp_path, data_csv):
 @pytest.mark.parametrize("extra,match", [
     (["--lambda", "1"], "formulation reduced, field 'lambda': only regularized and bounded"),
     (["--solver", "newton"], "unknown solver 'newton' (available: paper"),
-    (["--formulation", "bounded", "--bound", "-1"], "option '--bound': expected a positive finite number"),
+    (["--formulation", "bounded", "--bound", "-1"], "option --bound: expected a positive finite number"),
     (["--formulation", "bounded"], "formulation bounded, field 'bounds': required"),
     (["--solver", "paper", "--formulation", "bounded", "--bound", "1"],
      "solver 'paper' does not support the bounded formulation"),
-    (["--max-iter", "x"], "option '--max-iter': expected an integer"),
+    (["--max-iter", "x"], "option --max-iter: expected an integer"),
 ])
 def test_bad_options_exit_2_and_write_nothing(capsys, tmp_path, data_csv, extra, match):
     out_yaml = tmp_path / "cal.yaml"
