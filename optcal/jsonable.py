@@ -16,6 +16,13 @@ def to_jsonable(obj):
     numpy is not imported here (``optcal --help`` stays light): when it is not loaded, no value
     can be a numpy one.
     """
+    kind = type(obj)
+    if kind is float:  # the common cases first (a study record holds thousands of floats)
+        return obj if math.isfinite(obj) else None
+    if kind is str or kind is int or obj is None:
+        return obj
+    if kind is list and all(type(v) is float and math.isfinite(v) for v in obj):
+        return list(obj)
     np = sys.modules.get("numpy")
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}

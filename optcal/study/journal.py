@@ -7,7 +7,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ProblemError
-from ..io_atomic import write_json_atomic
+from ..io_atomic import write_json_atomic, write_text_atomic
 from ..io_read import read_text
 from .spec import StudySpec
 
@@ -92,16 +92,27 @@ class Journal:
         return records
 
     def write(self, records) -> None:
+        """Write one chunk atomically as canonical (sorted, compact) JSON: the records are
+        encoded once, by json's C encoder, for both the checksum and the file (an indented
+        chunk went through the pure-Python encoder: ~1 ms per trial)."""
         c = records[0]["case"]
         first, last = records[0]["trial"], records[-1]["trial"]
-        write_json_atomic(self.dir / f"c{c:03d}-t{first:07d}-{last:07d}.json",
-                          {"format": self.FORMAT, "fingerprint": self.spec.fingerprint,
-                           "checksum": _checksum(records), "records": records})
+        text = _canonical(records)
+        head = _canonical({"checksum": _sha256(text), "fingerprint": self.spec.fingerprint,
+                           "format": self.FORMAT})
+        write_text_atomic(self.dir / f"c{c:03d}-t{first:07d}-{last:07d}.json",
+                          f'{head[:-1]},"records":{text}}}\n')
+
+
+def _canonical(obj) -> str:
+    """Sorted-key compact JSON (json's C encoder; non-finite floats refused)."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _sha256(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _checksum(records) -> str:
     """SHA-256 of the canonical JSON of ``records``."""
-    text = json.dumps(records, sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
+    return _sha256(_canonical(records))

@@ -66,12 +66,18 @@ class _Context:
         self.spec = spec
         self.layout = spec.layout
         self.calibration_layout = spec.calibration_layout  # params / fix of the problem file
+        self.embedding = self.layout.embedding(self.calibration_layout)
         self.solvers = {e.solver: get_solver(e.solver) for e in spec.grid}
         self.formulations = {
             e.label: Formulation(e.formulation, lam=e.lam,
                                  bounds=None if e.bounds is None else dict(e.bounds),
                                  loss=e.loss, loss_scale=e.loss_scale, rtol=e.rtol, keep=spec.keep)
             for e in spec.grid}
+        # entries of equal formulation settings share one problem per trial (solving never mutates it)
+        first = {}
+        self.same_problem = {e.label: first.setdefault(
+            (e.formulation, e.lam, None if e.bounds is None else tuple(sorted(dict(e.bounds).items())),
+             e.loss, e.loss_scale, e.rtol), e.label) for e in spec.grid}
         self._analysis = None
 
     @property
@@ -110,8 +116,9 @@ def _rows(a) -> list:
     return [[float(v) for v in row] for row in np.asarray(a)]
 
 
-def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> tuple:
-    """Run one grid entry on one trial's data.
+def _solve_entry(ctx: _Context, entry, data, analysis, history: bool, problems: dict) -> tuple:
+    """Run one grid entry on one trial's data. ``problems``: this trial's problems by
+    :attr:`_Context.same_problem` label (filled here).
 
     Returns
     -------
@@ -133,13 +140,16 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool) -> tuple:
     if spec.tolerance is not None:
         opts["tol"] = spec.tolerance
     try:
-        problem = CalibrationProblem(cal_layout, data.calibration, spec.measure, ctx.formulations[entry.label],
-                                     backend=spec.backend,
-                                     analysis=analysis if entry.rtol is None else None)
+        key = ctx.same_problem[entry.label]
+        problem = problems.get(key)
+        if problem is None:
+            problem = problems[key] = CalibrationProblem(
+                cal_layout, data.calibration, spec.measure, ctx.formulations[key], backend=spec.backend,
+                analysis=analysis if entry.rtol is None else None)
         result = ctx.solvers[entry.solver].solve(problem, SolveOptions(**opts))
     except OptcalError as exc:
         return {"label": entry.label, "status": Status.ERROR.value, "reason": str(exc).splitlines()[0]}, None
-    dp = layout.embedding(cal_layout) @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
+    dp = ctx.embedding @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
     ok = bool(np.all(np.isfinite(dp)))
     vec = position_errors(spec, layout.expand(dp), data.validation) if ok else None
     rot = rotation_errors(spec, layout.expand(dp), data.validation) if ok else None
@@ -196,7 +206,8 @@ def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
     before_vec = position_errors(spec, layout.nominal_kinematic, data.validation)
     _check_finite_data(spec, case, trial, data, before_vec)
     history = trial < spec.history_trials
-    solved = [_solve_entry(ctx, e, data, analysis, history) for e in spec.grid]
+    problems = {}
+    solved = [_solve_entry(ctx, e, data, analysis, history, problems) for e in spec.grid]
     entries = [part for part, _ in solved]
     record = {"case": int(case_index), "trial": int(trial),
               "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
