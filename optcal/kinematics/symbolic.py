@@ -72,7 +72,8 @@ def _dh_chain(robot: Robot, q, p):
     return T
 
 
-def _vee_skew(M):
+def vee_skew(M):
+    """``vee(skew(M))`` of an SX ``(3, 3)``, ``(3,)``: the SX twin of :func:`.transforms.rotation_error`."""
     return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
 
 
@@ -117,7 +118,7 @@ class RobotKinematics:
         r_pos = pos - y_pos
         y_pose = ca.SX.sym("y", 12)
         R_meas = ca.reshape(y_pose[3:12], 3, 3)
-        r_pose = ca.vertcat(pos - y_pose[0:3], _vee_skew(R_meas.T @ R))
+        r_pose = ca.vertcat(pos - y_pose[0:3], vee_skew(R_meas.T @ R))
         self.residual_functions = {
             "position": ca.Function("residual_position", [q, p, y_pos], [dense(r_pos), dense(ca.jacobian(r_pos, p))],
                                     ["q", "p", "y"], ["r", "dr_dp"], cse),

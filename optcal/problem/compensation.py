@@ -31,7 +31,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from ..kinematics.symbolic import symbolic_fk
+from ..kinematics.symbolic import symbolic_fk, vee_skew
 from ..model.layout import kinematic_names, kinematic_slices, kinematic_vector, offset_names
 from ..model.robot import Robot
 
@@ -83,7 +83,7 @@ def _target_functions(robot: Robot, pose: bool) -> ca.Function:
     if pose:
         y = ca.SX.sym("y", 12)
         M = ca.reshape(y[3:12], 3, 3).T @ R
-        r = ca.vertcat(pos - y[0:3], L * 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]))
+        r = ca.vertcat(pos - y[0:3], L * vee_skew(M))
     else:
         y = ca.SX.sym("y", 3)
         r = pos - y
