@@ -115,6 +115,17 @@ def group_variances(problem, x):
     return S_p / max(R_p, 1e-300), S_r / max(R_r, 1e-300), R_p, R_r
 
 
+def _sigmas(noise, s_p2, s_r2, ell):
+    """``(sigma_p, sigma_r)``: the stated sigma where ``noise`` has one, else the group estimate.
+
+    ``sigma_r`` is None when ``s_r2`` is (position data); ``ell`` is the current rotation weight.
+    """
+    sp = noise.position if noise.position is not None else math.sqrt(s_p2)
+    if s_r2 is None:
+        return sp, None
+    return sp, noise.rotation if noise.rotation is not None else math.sqrt(s_r2) / ell
+
+
 def with_rotation_scale(problem, rotation_scale: float):
     """The same problem with rotation rows weighted ``rotation_scale`` (shares the analysis)."""
     from .calibration import CalibrationProblem
@@ -151,7 +162,7 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
     s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
     if problem.measure != "pose":
         src = "stated" if noise.position is not None else "a posteriori"
-        sp = noise.position if noise.position is not None else math.sqrt(s_p2)
+        sp, _ = _sigmas(noise, s_p2, None, None)
         return result, problem, VarianceComponents(sp, None, None, src, redundancy={"position": R_p},
                                                    iterations=result.iterations)
     if noise.rotation_scale is not None:
@@ -161,8 +172,7 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
     rounds, converged, iterations = 1, False, result.iterations
     while rounds < MAX_ROUNDS and result.status.ok and min(R_p, R_r) >= MIN_REDUNDANCY:
         ell = problem.rotation_scale
-        sp = noise.position if noise.position is not None else math.sqrt(s_p2)
-        sr = noise.rotation if noise.rotation is not None else math.sqrt(s_r2) / ell
+        sp, sr = _sigmas(noise, s_p2, s_r2, ell)
         if not (sp > 0 and sr > 0 and math.isfinite(sp / sr)):
             break
         new = sp / sr
@@ -175,7 +185,6 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
         iterations += result.iterations
         s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
     ell = problem.rotation_scale
-    sp = noise.position if noise.position is not None else math.sqrt(s_p2)
-    sr = noise.rotation if noise.rotation is not None else math.sqrt(s_r2) / ell
+    sp, sr = _sigmas(noise, s_p2, s_r2, ell)
     return result, problem, VarianceComponents(sp, sr, ell, "estimated", rounds, converged,
                                                {"position": R_p, "rotation": R_r}, iterations)
