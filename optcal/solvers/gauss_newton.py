@@ -30,9 +30,8 @@ import scipy.linalg
 import scipy.linalg.lapack
 
 from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
-from .min_norm import minimum_norm_step, rank_cap
+from .min_norm import minimum_norm_step, rank_cap, step_rcond
 
-DEFAULT_RCOND = 1e-9
 ARMIJO_C = 1e-4
 MAX_HALVINGS = 40
 
@@ -95,10 +94,10 @@ class GaussNewtonSolver(Solver):
 
     name = "gauss-newton"
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
-    OPTIONS = {"rcond": (None, float)}  # None: the formulation's rtol, else DEFAULT_RCOND
+    OPTIONS = {"rcond": (None, float)}  # None: min_norm.step_rcond
 
     def _solve(self, problem, options, recorder):
-        rcond = parse_extra(self.name, options.extra, self.OPTIONS)["rcond"] or problem.formulation.rtol or DEFAULT_RCOND
+        rcond = step_rcond(problem, parse_extra(self.name, options.extra, self.OPTIONS)["rcond"])
         space = ScaledSpace(problem)
         z = space.z(self.start(problem, options))
         rw = problem.robust_weights(space.x(z)) if problem.formulation.is_robust else None

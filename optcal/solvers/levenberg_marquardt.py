@@ -27,10 +27,9 @@ from __future__ import annotations
 import numpy as np
 
 from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
-from .min_norm import minimum_norm_step, rank_cap
+from .min_norm import minimum_norm_step, rank_cap, step_rcond
 
 MU_MAX = 1e30
-DEFAULT_RCOND = 1e-9  # the redundancy analysis' default rtol
 MU0 = 1e-6  # relative initial damping; measured: 1e-3 and 1e-9 need more iterations
 
 
@@ -48,7 +47,7 @@ class LevenbergMarquardtSolver(Solver):
 
     name = "levenberg-marquardt"
     supports = frozenset({"full", "reduced", "constrained", "regularized"})
-    OPTIONS = {"mu0": (MU0, float), "rcond": (None, float)}  # rcond None: the formulation's rtol, else DEFAULT_RCOND
+    OPTIONS = {"mu0": (MU0, float), "rcond": (None, float)}  # rcond None: min_norm.step_rcond
 
     def _solve(self, problem, options, recorder):
         space = ScaledSpace(problem)
@@ -59,7 +58,7 @@ class LevenbergMarquardtSolver(Solver):
         if not all_finite(r, J):
             return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian at the start", 0)
         settings = parse_extra(self.name, options.extra, self.OPTIONS)
-        rcond = settings["rcond"] or problem.formulation.rtol or DEFAULT_RCOND
+        rcond = step_rcond(problem, settings["rcond"])
         cap = rank_cap(problem, J, rcond)
         truncated = cap is not None and cap < J.shape[1]
         mu = settings["mu0"] * max(float(np.max(np.sum(J * J, axis=0))), 1e-300)

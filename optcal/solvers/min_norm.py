@@ -27,12 +27,15 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+DEFAULT_RCOND = 1e-9
+"""Singular-value cut-off of a step when neither the option nor the formulation sets one (the
+redundancy analysis' default ``rtol``, :data:`optcal.analysis.numeric.DEFAULT_RTOL`)."""
 NORMAL_MATRIX_RCOND = 1e-7
 """Smallest relative singular-value cut-off the normal-matrix path can resolve (``> sqrt(eps)``)."""
 
 
 def minimum_norm_step(*, J=None, r=None, R=None, qtr=None, normal=None, gradient=None,
-                      rcond: float = 1e-9, rank: int | None = None, mu: float = 0.0):
+                      rcond: float = DEFAULT_RCOND, rank: int | None = None, mu: float = 0.0):
     """The truncated (minimum-norm) damped least-squares step (see the module docstring).
 
     Give exactly one of ``(J, r)``, ``(R, qtr)`` or ``(normal, gradient)``.
@@ -83,6 +86,12 @@ def triangular_factor(J, r):
         return J, r
     qtr, R = scipy.linalg.qr_multiply(J, r[None, :], mode="right")
     return R, qtr.ravel()
+
+
+def step_rcond(problem, option: float | None) -> float:
+    """The cut-off of a solver's steps: its ``rcond`` option, else the formulation's ``rtol``, else
+    :data:`DEFAULT_RCOND`."""
+    return option or problem.formulation.rtol or DEFAULT_RCOND
 
 
 def _kept(s, rcond: float, rank: int | None) -> int:
