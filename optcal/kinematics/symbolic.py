@@ -125,7 +125,6 @@ class RobotKinematics:
             "pose": ca.Function("residual_pose", [q, p, y_pose], [dense(r_pose), dense(ca.jacobian(r_pose, p))],
                                 ["q", "p", "y"], ["r", "dr_dp"], cse),
         }
-        self._maps: dict = {}
 
     # ---- mapping ------------------------------------------------------------------------
     def _blockwise(self, fun: ca.Function):
