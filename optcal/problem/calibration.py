@@ -415,7 +415,11 @@ class CalibrationProblem:
         robust_weights : array_like, shape ``(M,)``, optional
             IRLS weights ``rw_i`` (:meth:`robust_weights`); pose ``i``'s rows times ``sqrt(rw_i)``.
         """
-        r, J = self.data_residual_and_jacobian(x, robust_weights)
+        return self.with_regularization_rows(*self.data_residual_and_jacobian(x, robust_weights), x)
+
+    def with_regularization_rows(self, r, J, x):
+        """Data rows ``r`` ``(k,)``, ``J`` ``(k, n_x)`` with the rows ``sqrt(lam) S_x x`` appended
+        when ``lam > 0``, ``(k [+ n_x],)`` and ``(k [+ n_x], n_x)``."""
         if self.lam > 0:
             s = np.sqrt(self.lam) * self.regularization_scaling
             r = np.concatenate([r, s * np.asarray(x)])

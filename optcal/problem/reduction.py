@@ -127,12 +127,7 @@ def compressed_residual_and_jacobian(problem, x, robust_weights=None):
     :data:`DIRECT_ROWS` data rows) the whole rows (:meth:`CalibrationProblem.residual_and_jacobian`)."""
     if problem.n_data <= DIRECT_ROWS:
         return problem.residual_and_jacobian(x, robust_weights)
-    r, J = compressed_data(problem, x, robust_weights)
-    if problem.lam > 0:
-        s = np.sqrt(problem.lam) * problem.regularization_scaling
-        r = np.concatenate([r, s * np.asarray(x, dtype=float)])
-        J = np.vstack([J, np.diag(s)])
-    return r, J
+    return problem.with_regularization_rows(*compressed_data(problem, x, robust_weights), x)
 
 
 def compressed_rows(problem) -> int:
