@@ -14,6 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..model.layout import kinematic_slices
 from .transforms import sx_frame, sx_rot
 
 N_FIELDS = 7
@@ -36,23 +37,21 @@ def _sx_axis_motion(axis, revolute: bool, t):
 
 
 def sx_chain(robot, q, p):
-    """``prod_i origin_i M_i`` (SX 4x4) and the index in ``p`` after the joint blocks.
+    """``prod_i origin_i M_i`` (SX 4x4).
 
     Parameters
     ----------
     robot : Robot
         A joint-origin robot.
     q : SX, shape ``(n_joints,)``
-    p : SX, shape ``(n_kin,)``
+    p : SX, shape ``(n_kin,)`` (joint blocks: :func:`~optcal.model.layout.kinematic_slices`)
     """
     T = None
-    k = 0
-    for i, j in enumerate(robot.joints):
-        x, y, z, roll, pitch, yaw, offset = (p[k + m] for m in range(N_FIELDS))
-        k += N_FIELDS
+    for i, (j, block) in enumerate(zip(robot.joints, kinematic_slices(robot).joints)):
+        x, y, z, roll, pitch, yaw, offset = (p[block.start + m] for m in range(N_FIELDS))
         A = sx_frame(x, y, z, roll, pitch, yaw) @ _sx_axis_motion(j.axis, j.is_revolute, q[i] + offset)
         T = A if T is None else T @ A
-    return T, k
+    return T
 
 
 def chain_joints(ch, robot, rows, Q) -> None:

@@ -47,7 +47,7 @@ def symbolic_fk(robot: Robot, q, p, *, base: bool = True, tool: bool = True):
     numeric constant and the matching entries of ``p`` are not used: the expression, and its
     Jacobian, are then three times cheaper.
     """
-    T = sx_chain(robot, q, p)[0] if robot.convention == URDF else _dh_chain(robot, q, p)
+    T = sx_chain(robot, q, p) if robot.convention == URDF else _dh_chain(robot, q, p)
     fixed = kinematic_vector(robot)
     slices = kinematic_slices(robot)
     base_T = sx_frame(*[(p if base else fixed)[i] for i in range(slices.base.start, slices.base.stop)])
