@@ -64,12 +64,16 @@ def test_identify_table_output_and_options(capsys, tmp_path, data_csv):
     assert "status: converged" in out and "parameter" in out and f"wrote {out_yaml}" in out
 
 
-def test_pose_with_base_and_tool(capsys, tmp_path, data_csv):
+def _identify_json(capsys, tmp_path, data_csv, *options):
+    """``identify ... -o cal.yaml OPTIONS --json`` that succeeds: ``(JSON document, cal.yaml path)``."""
     out_yaml = tmp_path / "cal.yaml"
-    code, out, err = run(capsys, "identify", PAPER_ROBOT, data_csv, "-o", out_yaml, "--measure", "pose",
-                         "--base", "--tool", "--json")
+    code, out, err = run(capsys, "identify", PAPER_ROBOT, data_csv, "-o", out_yaml, *options, "--json")
     assert code == 0, err
-    doc = json.loads(out)
+    return json.loads(out), out_yaml
+
+
+def test_pose_with_base_and_tool(capsys, tmp_path, data_csv):
+    doc, out_yaml = _identify_json(capsys, tmp_path, data_csv, "--measure", "pose", "--base", "--tool")
     assert "base_x" in doc["parameters"] and "tool_yaw" in doc["parameters"]
     assert doc["analysis"]["rank"] == len(doc["analysis"]["identifiable"])
     robot = load_robot(out_yaml)
@@ -77,11 +81,7 @@ def test_pose_with_base_and_tool(capsys, tmp_path, data_csv):
 
 
 def test_iteration_limit_still_writes_a_finite_file(capsys, tmp_path, data_csv):
-    out_yaml = tmp_path / "cal.yaml"
-    code, out, err = run(capsys, "identify", PAPER_ROBOT, data_csv, "-o", out_yaml, "--max-iter", "1",
-                         "--solver", "paper", "--json")
-    assert code == 0, err
-    doc = json.loads(out)
+    doc, out_yaml = _identify_json(capsys, tmp_path, data_csv, "--max-iter", "1", "--solver", "paper")
     assert doc["status"] == "max_iterations" and doc["converged"] is False
     values = yaml.safe_load(out_yaml.read_text())["joints"]
     assert all(math.isfinite(v) for j in values for k, v in j.items() if k in ("d", "theta", "a", "alpha"))
