@@ -12,10 +12,9 @@
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..checks import option_number
 from ..errors import DataError, ProblemError
 from ..io_atomic import check_output_file, same_file, write_text_atomic
 from ..problem.noise import NoiseModel, per_pose_errors
@@ -56,16 +55,9 @@ def add_arguments(parser) -> None:
 
 
 def positive_option(text, option) -> float | None:
-    """``None`` or the positive finite number ``text`` of ``option`` (ProblemError otherwise)."""
-    if text is None:
-        return None
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise ProblemError(f"option '{option}': expected a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ProblemError(f"option '{option}': expected a positive finite number, got {text!r}")
-    return v
+    """``None`` or the positive finite number ``text`` of ``option`` (ProblemError otherwise,
+    :func:`optcal.checks.option_number`; these options are named in quotes)."""
+    return None if text is None else option_number(text, f"'{option}'", positive=True)
 
 
 def selected_layout(layout, args):
