@@ -114,11 +114,6 @@ def check_command_output(args, *, folder: bool = False) -> None:
         probe_writable(path, folder=folder and name == "output")
 
 
-def check_output_file(path, inputs=()) -> None:
-    """:func:`check_output` of one output file (for outputs beyond ``-o``)."""
-    check_output(path, inputs)
-
-
 def probe_writable(path, *, folder: bool = False) -> None:
     """Before the long work: write and remove a small file where ``path`` will be written.
 

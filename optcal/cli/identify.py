@@ -19,7 +19,7 @@ from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
-from ..io_atomic import check_output_file
+from ..io_atomic import check_output
 from ..checks import check_count, option_number
 from ..limits import MAX_ITERATIONS, MAX_VALUE
 from ..model import ParameterLayout
@@ -134,7 +134,7 @@ def run(args) -> int:
 
     check_calibrated_output(args.output, args.robot)
     if args.ur_kinematics is not None:
-        check_output_file(args.ur_kinematics)
+        check_output(args.ur_kinematics)
     result, problem, robot, extras = identify(args)
     diagnostics = diagnose(problem)
     at_solution = solution_warning(problem, result)

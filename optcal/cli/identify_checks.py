@@ -16,7 +16,7 @@ import numpy as np
 
 from ..checks import option_number
 from ..errors import DataError, ProblemError
-from ..io_atomic import check_output_file, same_file, write_text_atomic
+from ..io_atomic import check_output, same_file, write_text_atomic
 from ..problem.noise import NoiseModel, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
 
@@ -69,7 +69,7 @@ def check_outputs(args) -> None:
     """Refuse a ``--residuals`` path that is a folder or one of the inputs (before any work)."""
     if args.residuals is None:
         return
-    check_output_file(args.residuals)
+    check_output(args.residuals)
     for option, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
                          ("--validate", args.validate), ("-o", args.output)):
         # same_file: one resolved path, or hard links of one file

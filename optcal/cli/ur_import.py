@@ -15,7 +15,7 @@ from ..errors import DataError, ModelError
 from ..io_yaml import load_yaml_text
 from ..checks import check_count
 from ..limits import MAX_SAMPLES, MAX_SEED
-from ..io_atomic import check_output_file, write_text_atomic
+from ..io_atomic import check_output, write_text_atomic
 from ..model import ParameterLayout, dump_robot, load_robot, parse_robot
 from .common import format_table, print_json
 from .robot_output import add_ur_kinematics_argument, write_ur_kinematics
@@ -111,7 +111,7 @@ def run(args) -> int:
     if args.ur_kinematics is not None:  # checked before anything is written
         from ..data.ur_description import segments_from_dh
 
-        check_output_file(args.ur_kinematics)
+        check_output(args.ur_kinematics)
         written = parse_robot(load_yaml_text(text, "robot file", args.output), args.output)
         segments_from_dh(written)
     write_text_atomic(args.output, text)
