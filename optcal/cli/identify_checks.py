@@ -12,12 +12,11 @@
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..checks import option_number
 from ..errors import DataError, ProblemError
-from ..io_atomic import check_output_file, same_file, write_text_atomic
+from ..io_atomic import check_output, same_file, write_text_atomic
 from ..problem.noise import NoiseModel, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
 
@@ -56,16 +55,9 @@ def add_arguments(parser) -> None:
 
 
 def positive_option(text, option) -> float | None:
-    """``None`` or the positive finite number ``text`` of ``option`` (ProblemError otherwise)."""
-    if text is None:
-        return None
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise ProblemError(f"option '{option}': expected a number, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ProblemError(f"option '{option}': expected a positive finite number, got {text!r}")
-    return v
+    """``None`` or the positive finite number ``text`` of ``option`` (ProblemError otherwise,
+    :func:`optcal.checks.option_number`; these options are named in quotes)."""
+    return None if text is None else option_number(text, f"'{option}'", positive=True)
 
 
 def selected_layout(layout, args):
@@ -77,7 +69,7 @@ def check_outputs(args) -> None:
     """Refuse a ``--residuals`` path that is a folder or one of the inputs (before any work)."""
     if args.residuals is None:
         return
-    check_output_file(args.residuals)
+    check_output(args.residuals)
     for option, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
                          ("--validate", args.validate), ("-o", args.output)):
         # same_file: one resolved path, or hard links of one file
