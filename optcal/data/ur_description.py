@@ -35,7 +35,8 @@ import hashlib
 import numpy as np
 
 from ..errors import DataError
-from ..kinematics.transforms import homogeneous, link_matrix, matrix_to_rpy, np_rot
+from ..kinematics.transforms import homogeneous, link_matrix, np_rot
+from ..model.urdf_robot import xyz_rpy_of
 
 SEGMENTS = (("shoulder", "shoulder_pan_joint"), ("upper_arm", "shoulder_lift_joint"),
             ("forearm", "elbow_joint"), ("wrist_1", "wrist_1_joint"), ("wrist_2", "wrist_2_joint"),
@@ -44,8 +45,8 @@ FIELDS = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
 def _xyz_rpy(T: np.ndarray) -> dict:
-    vals = list(T[:3, 3]) + list(matrix_to_rpy(T[:3, :3]))
-    return {k: float(v) + 0.0 for k, v in zip(FIELDS, vals)}
+    xyz, rpy = xyz_rpy_of(T)
+    return dict(zip(FIELDS, xyz + rpy))
 
 
 def segments_from_dh(robot) -> dict:
