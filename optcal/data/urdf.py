@@ -46,8 +46,6 @@ MOVING = ("revolute", "continuous", "prismatic")
 SUPPORTED = MOVING + ("fixed",)
 
 
-# ---- link transforms and rpy -------------------------------------------------------------
-
 # ---- export --------------------------------------------------------------------------------
 
 def _origins(robot: Robot) -> list[np.ndarray]:
