@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DataError
-from ..io_read import read_text
+from ..io_read import parse_number, read_text
 from ..kinematics.transforms import frame_matrix, homogeneous, link_matrix, matrix_to_rpy, rpy_to_matrix
 from ..model.robot import Robot
 
@@ -168,7 +168,7 @@ def _axis_rotation(u: np.ndarray, q: np.ndarray) -> np.ndarray:
 def _floats(text, n, loc) -> np.ndarray:
     parts = (text or "").split()
     try:
-        vals = [float(v) for v in parts]
+        vals = [parse_number(v) for v in parts]
     except ValueError:
         vals = None
     if vals is None or len(vals) != n or not all(math.isfinite(v) for v in vals):
