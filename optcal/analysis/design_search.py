@@ -320,23 +320,21 @@ def exchange(blocks: np.ndarray, start, index: str = "O1", *, max_excursion: int
     st = _State.exact(blocks, design)
     if st is None:
         raise ValueError("the start design is singular")
+    exact = _Criterion(index, m)  # the index itself, by eigenvalues (crit may be a monotone surrogate)
     score = crit.value(st)
-    trajectory = [_index_value(index, st, m)]
+    trajectory = [exact.value(st)]
     while len(trajectory) <= max_exchanges:
         for k in range(1, max_excursion + 1):
             trial = _excursion(blocks, design, st, crit, k)
             new = _State.exact(blocks, trial) if trial is not None else None
-            if new is not None and _improves(crit.value(new), score):
-                design, st, score = trial, new, crit.value(new)
-                trajectory.append(_index_value(index, st, m))
+            value = crit.value(new) if new is not None else -np.inf
+            if _improves(value, score):
+                design, st, score = trial, new, value
+                trajectory.append(exact.value(st))
                 break
         else:
             break
     return np.array(sorted(design), dtype=int), np.array(trajectory)
-
-
-def _index_value(index: str, st: _State, m: int) -> float:
-    return float(index_from_eigenvalues(index, np.linalg.eigvalsh(st.M), m))
 
 
 def select_from_blocks(blocks: np.ndarray, count: int, index: str = "O1", *, method: str = "auto",
