@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import DataError
 from ..kinematics.transforms import frame_matrix, homogeneous
 from ..model.urdf_robot import robot_from_chain, xyz_rpy_of
-from .urdf import KIND, UrdfChain, _axis_rotation, _fmt, check_xml, parse_urdf_chain
+from .urdf import KIND, UrdfChain, _axis_rotation, _fmt, check_xml, parse_urdf_chain, urdf_difference
 
 
 def _motion(axis, revolute: bool, amount: float) -> np.ndarray:
@@ -211,16 +211,8 @@ def export_into(robot, original_path, check_count: int = 200) -> tuple[bytes, di
 
 
 def _difference(robot, patched: bytes, path, chain, count) -> tuple[float, float]:
-    from ..kinematics import kinematics_for, rotation_angle
-    from ..kinematics.sampling import uniform_poses
-    from ..model.layout import kinematic_vector
-
+    """:func:`urdf_difference` of the re-read ``patched`` chain and ``robot`` without its base (m, rad)."""
     text = patched.decode("utf-8-sig")
     again = parse_urdf_chain(text, path, chain.base_link, chain.tip_link, strict=True)
-    bare = robot.replace(base=None)
-    Q = uniform_poses(bare, count, 0)
-    T = kinematics_for(bare).fk(Q, kinematic_vector(bare))
-    scale = bare.meters_per_length_unit
-    U = again.fk(Q * np.array([1.0 if j.is_revolute else scale for j in bare.joints]))
-    return (float(np.linalg.norm(U[:, :3, 3] - T[:, :3, 3] * scale, axis=1).max()),
-            float(np.abs(rotation_angle(U[:, :3, :3], T[:, :3, :3])).max()))
+    dpos, drot = urdf_difference(robot.replace(base=None), again, count, 0)
+    return dpos * robot.meters_per_length_unit, drot
