@@ -31,19 +31,12 @@ import functools
 import math
 from pathlib import Path
 
-import numpy as np
-
-from ..errors import DataError, OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
-from ..jsonable import to_jsonable
-from ..solvers.base import Status
 from .aggregate import aggregate, timing_summary
+from .batch import batch_context, run_batched
 from .journal import Journal
 from .spec import StudySpec
-from .simulate import position_errors, rotation_errors, simulate_trial
-from .stats import error_summary
-
-_CONTEXTS: dict = {}
+from .trial import _context, _mark_non_finite, run_trial  # noqa: F401 (re-exported)
 
 
 class StudyInterrupted(KeyboardInterrupt):
@@ -54,233 +47,22 @@ class StudyInterrupted(KeyboardInterrupt):
         self.done, self.total, self.journal = done, total, journal
 
 
-# ---- per worker ------------------------------------------------------------------------------
-
-class _Context:
-    """What a worker builds once per study: layout, solver instances, formulations."""
-
-    def __init__(self, spec: StudySpec):
-        from ..problem import Formulation
-        from ..solvers import get_solver
-
-        self.spec = spec
-        self.layout = spec.layout
-        self.calibration_layout = spec.calibration_layout  # params / fix of the problem file
-        self.embedding = self.layout.embedding(self.calibration_layout)
-        self.solvers = {e.solver: get_solver(e.solver) for e in spec.grid}
-        self.formulations = {
-            e.label: Formulation(e.formulation, lam=e.lam,
-                                 bounds=None if e.bounds is None else dict(e.bounds),
-                                 loss=e.loss, loss_scale=e.loss_scale, rtol=e.rtol, keep=spec.keep)
-            for e in spec.grid}
-        # entries of equal formulation settings share one problem per trial (solving never mutates it)
-        first = {}
-        self.same_problem = {e.label: first.setdefault(
-            (e.formulation, e.lam, None if e.bounds is None else tuple(sorted(dict(e.bounds).items())),
-             e.loss, e.loss_scale, e.rtol), e.label) for e in spec.grid}
-        self._analysis = None
-
-    @property
-    def study_analysis(self):
-        """Redundancy analysis of the layout once per study (``analysis: study``): on 200 poses
-        drawn like the calibration poses (fixed seed), or on all measured joint vectors."""
-        if self._analysis is None:
-            from ..analysis.numeric import identifiability
-            from .simulate import fixed_rng, sample_poses
-
-            spec = self.spec
-            if spec.measured is not None:
-                Q = np.asarray(spec.measured.q, dtype=float)
-            elif spec.calibration.sampler == "uniform":
-                Q = sample_poses(spec, spec.calibration, fixed_rng(spec, "calibration"), max(200, spec.calibration.count))
-            else:
-                Q = sample_poses(spec, spec.calibration, fixed_rng(spec, "calibration"))
-            self._analysis = identifiability(self.layout, spec.measure, Q=Q, prefer=spec.keep)
-        return self._analysis
-
-
-def _context(spec: StudySpec) -> _Context:
-    key = spec.fingerprint
-    ctx = _CONTEXTS.get(key)
-    if ctx is None:
-        _CONTEXTS.clear()
-        ctx = _CONTEXTS[key] = _Context(spec)
-    return ctx
-
-
-def _floats(a) -> list:
-    return [float(v) for v in np.ravel(a)]
-
-
-def _rows(a) -> list:
-    return [[float(v) for v in row] for row in np.asarray(a)]
-
-
-def _solve_entry(ctx: _Context, entry, data, analysis, history: bool, problems: dict) -> tuple:
-    """Run one grid entry on one trial's data. ``problems``: this trial's problems by
-    :attr:`_Context.same_problem` label (filled here).
-
-    Returns
-    -------
-    part : dict
-        The entry's part of the record.
-    vectors : ndarray, shape (n_validation, 3), or None
-        Validation position error vectors after calibration (None without an estimate).
-    """
-    from ..problem import CalibrationProblem
-    from ..solvers import SolveOptions
-
-    spec = ctx.spec
-    layout = ctx.layout
-    cal_layout = ctx.calibration_layout
-    if cal_layout is not layout:
-        analysis = None  # the study's analysis is of every parameter
-    opts = {"max_iter": spec.iterations, "validation": data.validation if history else None,
-            "extra": dict(entry.options)}
-    if spec.tolerance is not None:
-        opts["tol"] = spec.tolerance
-    try:
-        key = ctx.same_problem[entry.label]
-        problem = problems.get(key)
-        if problem is None:
-            problem = problems[key] = CalibrationProblem(
-                cal_layout, data.calibration, spec.measure, ctx.formulations[key], backend=spec.backend,
-                analysis=analysis if entry.rtol is None else None)
-        result = ctx.solvers[entry.solver].solve(problem, SolveOptions(**opts))
-    except OptcalError as exc:
-        return {"label": entry.label, "status": Status.ERROR.value, "reason": str(exc).splitlines()[0]}, None
-    dp = ctx.embedding @ np.asarray(result.dp, dtype=float)  # fixed parameters: 0
-    ok = bool(np.all(np.isfinite(dp)))
-    vec = position_errors(spec, layout.expand(dp), data.validation) if ok else None
-    rot = rotation_errors(spec, layout.expand(dp), data.validation) if ok else None
-    out = {
-        "label": entry.label, "status": result.status.value, "reason": result.reason,
-        "iterations": int(result.iterations),
-        "after": error_summary(np.linalg.norm(vec, axis=1)) if ok else None,
-        "history": [h.validation_error for h in result.history] if history else [],
-        "cost": [float(h.cost) if math.isfinite(h.cost) else None for h in result.history] if history else [],
-        "dp": _floats(layout.to_file(dp)) if ok else None,
-        "combinations": {k: float(v) for k, v in result.combinations.items()},
-        "lambda": float(result.lam),
-        "time_s": float(result.time_s),
-    }
-    if rot is not None:  # pose data: validation orientation error (rad)
-        out["after_rotation"] = error_summary(rot)
-    out = _mark_non_finite(out)
-    return out, (vec if out["after"] is not None else None)
-
-
-def run_trial(spec: StudySpec, case_index: int, trial: int) -> dict:
-    """The record of one trial (see the module docstring).
-
-    Returns
-    -------
-    dict
-        ``case``, ``trial``, ``true_errors`` (file units, ``(n,)``) and ``true_combinations``
-        (identifiable values of the true errors), ``before`` (validation error of the nominal
-        robot), ``entries`` (one per grid entry: status, iterations, ``after``, per-iteration
-        validation error ``history``, ``cost``, identified ``dp`` (file units), combinations,
-        lambda, ``time_s``) and, for trial 0 of each case, ``detail`` (per-pose errors and
-        vectors, validation positions, singular values of the identification Jacobian).
-    """
-    from ..analysis.numeric import identifiability
-    from ..kinematics import kinematics_for, scaled_jacobian
-
-    ctx = _context(spec)
-    layout = ctx.layout
-    case = spec.cases[case_index]
-    data = _simulate(spec, case, trial)
-    trial_analysis = None
-    if spec.analysis == "trial" or trial == 0:
-        try:
-            trial_analysis = identifiability(layout, spec.measure, Q=data.calibration.q, prefer=spec.keep)
-        except OptcalError:
-            trial_analysis = None
-    if spec.analysis == "trial":
-        analysis = trial_analysis
-    else:
-        try:
-            analysis = ctx.study_analysis
-        except OptcalError:
-            analysis = None
-    before_vec = position_errors(spec, layout.nominal_kinematic, data.validation)
-    _check_finite_data(spec, case, trial, data, before_vec)
-    history = trial < spec.history_trials
-    problems = {}
-    solved = [_solve_entry(ctx, e, data, analysis, history, problems) for e in spec.grid]
-    entries = [part for part, _ in solved]
-    record = {"case": int(case_index), "trial": int(trial),
-              "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
-              "true_combinations": None,
-              "before": error_summary(np.linalg.norm(before_vec, axis=1)),
-              "entries": entries}
-    before_rot = rotation_errors(spec, layout.nominal_kinematic, data.validation)
-    if before_rot is not None:
-        record["before_rotation"] = error_summary(before_rot)
-    if analysis is not None and data.dp_true is not None:
-        kept_idx = layout.indices(analysis.kept)
-        comb = analysis.combination @ data.dp_true
-        full = np.zeros(layout.n)
-        full[kept_idx] = comb
-        vals = layout.to_file(full)[kept_idx]
-        record["true_combinations"] = {n: float(v) for n, v in zip(analysis.kept, vals)}
-    if trial == 0:
-        detail = {"validation_positions": _rows(data.validation.positions),
-                  "before_vectors": _rows(before_vec),
-                  "after_vectors": {part["label"]: _rows(vec) for part, vec in solved if vec is not None},
-                  "singular_values": None, "rank": None, "kept": None, "dropped": None}
-        if trial_analysis is not None:
-            a = trial_analysis
-            detail.update(singular_values=_floats(a.singular_values), rank=int(a.rank), kept=list(a.kept),
-                          dropped=list(a.dropped), combinations=a.combinations_file_units(),
-                          condition_number=float(a.condition_number))
-        else:
-            J = kinematics_for(layout).identification_jacobian(data.calibration.q, layout, spec.measure)
-            detail["singular_values"] = _floats(np.linalg.svd(scaled_jacobian(J, layout, spec.measure),
-                                                              compute_uv=False))
-        record["detail"] = detail
-    return to_jsonable(record)
-
-
-def _trial_error(spec, case, trial, fieldname, what) -> ProblemError:
-    return ProblemError(f"problem file '{spec.path}', field '{fieldname}': {what} are not finite in "
-                        f"trial {trial} (case {case.label}); use smaller values")
-
-
-def _simulate(spec, case, trial):
-    """:func:`simulate_trial`, whose non-finite measurements (a DataError of MeasurementSet) are
-    blamed on the problem file's noise and true errors."""
-    try:
-        return simulate_trial(spec, trial, case)
-    except DataError:
-        raise _trial_error(spec, case, trial, "noise", "the simulated measurements (noise plus the "
-                                                        "true errors' motion)") from None
-
-
-def _check_finite_data(spec, case, trial, data, before_vec) -> None:
-    """ProblemError at the first trial whose simulated data are not finite, naming the field."""
-    if data.dp_true is not None and not np.all(np.isfinite(data.dp_true)):
-        raise _trial_error(spec, case, trial, "true_errors", "the true errors")
-    if not np.all(np.isfinite(before_vec)):
-        raise _trial_error(spec, case, trial, "true_errors", "the validation errors of the nominal robot")
-
-
-def _mark_non_finite(part: dict) -> dict:
-    """A grid entry's part whose lambda or errors after calibration overflowed (a diverged solve):
-    status ``error`` with the reason, no estimate; counted in the entry's status, left out of its
-    statistics. Returns ``part``."""
-    values = [part.get("lambda")] + list((part.get("after") or {}).values())
-    if all(math.isfinite(v) for v in values if isinstance(v, float)):
-        return part
-    part.update(status=Status.ERROR.value, reason="not finite after calibration (lambda or errors overflow)",
-                after=None, dp=None)
-    part.pop("after_rotation", None)
-    return part
-
-
 def run_chunk(spec: StudySpec, chunk) -> list:
-    """Records of the tasks ``chunk`` (list of ``(case, trial)``), in that order."""
-    return [run_trial(spec, int(c), int(t)) for c, t in chunk]
+    """Records of the tasks ``chunk`` (list of ``(case, trial)``), in that order.
+
+    The trials of one case are run together by :func:`optcal.study.batch.run_batched` when some
+    grid entries can be batched, else one by one (:func:`run_trial`); a trial's record is the
+    same whichever chunk it is in.
+    """
+    ctx = _context(spec)
+    if batch_context(ctx) is None:
+        return [run_trial(spec, int(c), int(t)) for c, t in chunk]
+    records, start = [], 0
+    for end in range(1, len(chunk) + 1):
+        if end == len(chunk) or chunk[end][0] != chunk[start][0]:
+            records.extend(run_batched(spec, ctx, int(chunk[start][0]), [int(t) for _, t in chunk[start:end]]))
+            start = end
+    return records
 
 
 # ---- running ---------------------------------------------------------------------------------

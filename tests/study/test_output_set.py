@@ -157,7 +157,7 @@ def test_non_finite_trial_data_name_the_field(folder, monkeypatch):
     import numpy as np
 
     from optcal.errors import DataError
-    from optcal.study import runner
+    from optcal.study import runner, trial
     from optcal.study.simulate import TrialData, simulate_trial
 
     spec = load_problem(folder / "problem.yaml")
@@ -166,14 +166,14 @@ def test_non_finite_trial_data_name_the_field(folder, monkeypatch):
     def inf_errors(spec, trial, case=None):
         return TrialData(trial, np.full_like(good.dp_true, np.inf), good.calibration, good.validation)
 
-    monkeypatch.setattr(runner, "simulate_trial", inf_errors)
+    monkeypatch.setattr(trial, "simulate_trial", inf_errors)
     with pytest.raises(ProblemError, match=r"field 'true_errors': the true errors are not finite in trial 1"):
         runner.run_trial(spec, 0, 1)
 
     def overflow(spec, trial, case=None):
         raise DataError("measurement set 'simulated', field 'positions': non-finite values")
 
-    monkeypatch.setattr(runner, "simulate_trial", overflow)
+    monkeypatch.setattr(trial, "simulate_trial", overflow)
     with pytest.raises(ProblemError, match=r"problem file .*problem.yaml', field 'noise': the simulated "
                                            r"measurements .* are not finite in trial 2 \(case base\)"):
         runner.run_trial(spec, 0, 2)

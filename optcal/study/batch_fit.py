@@ -1,0 +1,325 @@
+"""The ``paper`` and ``gauss-newton`` solves of many trials at once (stacked numpy, one C call per step).
+
+:func:`paper_fit` and :func:`gauss_newton_fit` run the iterations of
+:class:`optcal.solvers.paper.PaperSolver` (nominal Jacobian) and
+:class:`optcal.solvers.gauss_newton.GaussNewtonSolver` on the unweighted ``full`` / ``reduced``
+problems of ``K`` trials (position or pose rows with unit weights, no frames, no bounds,
+constraints, regularization or robust loss: :func:`optcal.study.batch.batched_entries` decides),
+with the same steps, stopping tests, statuses and reasons; :func:`finish` applies what
+:meth:`optcal.solvers.base.Solver.solve` adds (best iterate for a non-finite one, the
+far-above-noise check). Each trial's evaluations go through the same C code as a single solve
+(:mod:`optcal.study.stacked`), and every linear-algebra step is a per-trial slice of a stacked
+call (``matmul`` / ``pinv`` over ``(K, ...)`` stacks, row-wise reductions, or a per-trial call):
+a trial's numbers do not depend on which, or how many, other trials share its chunk. The
+cross-check against the single-trial solvers is in ``tests/study/test_batch.py``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+
+import numpy as np
+import scipy.linalg.lapack
+
+from ..problem.noise import NoiseModel, far_above_noise
+from ..solvers.base import Status
+from ..solvers.gauss_newton import ARMIJO_C, MAX_HALVINGS, truncated_svd_step
+from ..solvers.paper import GROWTH_LIMIT, ROUNDOFF_MARGIN
+
+CLEAR_RCOND = 1e-10
+"""``dtrcon`` reciprocal condition of ``R`` above which no singular value of ``J = Q R`` can be near
+pinv's cut-off ``1e-15 s_1`` (``s_n / s_1 >= rcond_1 / n``, and the estimate is within a small
+factor of the true 1-norm value)."""
+
+
+@dataclass
+class StackedProblem:
+    """The data rows of one formulation over ``K`` trials.
+
+    Attributes
+    ----------
+    model : StackedKinematics
+    columns : tuple of int
+        Kinematic-vector columns of the variables (``n_x``).
+    scales : ndarray, shape ``(n_x,)``
+        Column scales (:meth:`ParameterLayout.column_scales`).
+    Q : ndarray, shape ``(K, M, N)``; Y : ndarray, shape ``(K, M, ydim)``
+    roundoff : ndarray, shape ``(K,)``
+        :meth:`CalibrationProblem.roundoff_residual_norm` of each trial.
+    """
+
+    model: object
+    columns: tuple
+    scales: np.ndarray
+    Q: np.ndarray
+    Y: np.ndarray
+    roundoff: np.ndarray
+
+    @property
+    def n_x(self) -> int:
+        return len(self.columns)
+
+    start: tuple = None
+    """``(r, J)`` at ``x = 0`` of all ``K`` trials, computed on first use (shared by the entries of
+    one formulation)."""
+
+    def residual(self, idx, X, jacobian=False):
+        return self.model.residual(self.columns, X, self.Q[idx], self.Y[idx], jacobian)
+
+    def at_start(self):
+        """Residual ``(K, M * rows)`` and Jacobian ``(K, M * rows, n_x)`` at ``x = 0`` (the start)."""
+        if self.start is None:
+            K = len(self.Q)
+            self.start = self.residual(np.arange(K), np.zeros((K, self.n_x)), jacobian=True)
+        return self.start
+
+
+@dataclass
+class Fit:
+    """Per-trial outcome of one entry over ``K`` trials (the parts of a Result a study records)."""
+
+    x: np.ndarray
+    status: list
+    reason: list
+    iterations: np.ndarray
+    r: np.ndarray                        # data residual at x (K, M * rows), NaN where not known
+    history: dict = field(default_factory=dict)   # trial -> [(x, cost)] for the history trials
+    best_x: np.ndarray = None
+    best_cost: np.ndarray = None
+    nonfinite: np.ndarray = None         # (K,) bool: the cost at x is not finite
+
+
+class _Run:
+    """State of a stacked solve: active trials, best iterates, histories, outcomes."""
+
+    def __init__(self, K, n_x, x0, cost0, history):
+        self.x = x0.copy()
+        self.status = [None] * K
+        self.reason = [None] * K
+        self.iterations = np.zeros(K, dtype=int)
+        self.r = None
+        self.best_x = np.full((K, n_x), np.nan)
+        self.best_cost = np.full(K, np.inf)
+        self.nonfinite = np.zeros(K, dtype=bool)  # stopped on a non-finite cost
+        self.history = {int(k): [] for k in history}
+        self._traced = np.zeros(K, dtype=bool)
+        self._traced[list(self.history)] = True
+        self.record(np.arange(K), x0, cost0)
+
+    def record(self, idx, X, cost):
+        """:meth:`HistoryRecorder.record` for the trials ``idx`` (iterates ``X``, costs)."""
+        ok = np.isfinite(X.sum(axis=1)) & np.isfinite(cost) & (cost < self.best_cost[idx])
+        self.best_cost[idx[ok]] = cost[ok]
+        self.best_x[idx[ok]] = X[ok]
+        for j in np.flatnonzero(self._traced[idx]):
+            self.history[int(idx[j])].append((X[j].copy(), float(cost[j])))
+
+    def stop(self, idx, where, status, reason, it, X=None):
+        """End the trials ``idx[where]`` at iteration(s) ``it`` with iterate ``X[where]`` (default the
+        current one). Returns the mask of trials still running."""
+        if not where.any():
+            return ~where
+        for j in np.flatnonzero(where):
+            k = idx[j]
+            self.status[k], self.reason[k] = status, reason
+            self.iterations[k] = it
+            if X is not None:
+                self.x[k] = X[j]
+        return ~where
+
+    def fit(self, r_at_x) -> Fit:
+        return Fit(self.x, self.status, self.reason, self.iterations, r_at_x, self.history, self.best_x,
+                   self.best_cost, self.nonfinite)
+
+
+def _row_dot(a, b):
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _norms(a):
+    return np.sqrt(_row_dot(a, a))
+
+
+def _finite_rows(a):
+    return np.isfinite(a.reshape(len(a), -1).sum(axis=1))
+
+
+def _small_step(step, x, tol):
+    return _norms(step) <= tol * (_norms(x) + tol)
+
+
+def _pinv(J):
+    """``numpy.linalg.pinv`` of each ``J`` ``(K, m, n)``, ``m >= n`` (default cut-off ``1e-15 s_1``),
+    from ``J = Q R``: ``R^{-1} Q^T`` where ``R`` is clearly nonsingular (LAPACK ``dtrcon``
+    estimate above :data:`CLEAR_RCOND`: every singular value is far above the cut-off, so pinv
+    keeps them all), else ``pinv(R) Q^T`` (same singular values and cut-off). Per trial, no
+    ``m x n`` singular vectors: a third of the time of the SVD of ``J``."""
+    K, m, n = J.shape
+    if m < n or not K:
+        return np.linalg.pinv(J)
+    Q, R = np.linalg.qr(J)
+    Qt = Q.transpose(0, 2, 1)
+    rc = np.array([scipy.linalg.lapack.dtrcon(R[k], norm="1", uplo="U", diag="N")[0] for k in range(K)])
+    clear = rc > CLEAR_RCOND
+    out = np.empty((K, n, m))
+    if clear.any():
+        out[clear] = np.matmul(np.linalg.inv(R[clear]), Qt[clear])
+    if not clear.all():
+        out[~clear] = np.matmul(np.linalg.pinv(R[~clear]), Qt[~clear])
+    return out
+
+
+def paper_fit(sp: StackedProblem, max_iter: int, tol: float, history=()) -> Fit:
+    """:class:`~optcal.solvers.paper.PaperSolver` (``jacobian: nominal``) on ``K`` trials:
+    ``x += pinv(J(x0)) (-r(x))`` with the relative-step and round-off stops, the growth test."""
+    K = len(sp.Q)
+    idx = np.arange(K)
+    x = np.zeros((K, sp.n_x))
+    r, J = sp.at_start()
+    cost = 0.5 * _row_dot(r, r)
+    run = _Run(K, sp.n_x, x, cost, history)
+    r_at_x = np.full_like(r, np.nan)
+    finite = _finite_rows(r) & _finite_rows(J)
+    run.stop(idx, ~finite, Status.DIVERGED, "non-finite residual or Jacobian", 0)
+    idx, x, r, J, cost = idx[finite], x[finite], r[finite], J[finite], cost[finite]
+    J_plus = _pinv(J)
+    roundoff = ROUNDOFF_MARGIN * _norms(J_plus.reshape(len(idx), -1)) * sp.roundoff[idx]
+    cost0, best, growth = cost, cost.copy(), np.zeros(len(idx), dtype=int)
+    for it in range(1, int(max_iter) + 1):
+        if not len(idx):
+            break
+        dx = -np.matmul(J_plus, r[:, :, None])[:, :, 0]  # paper eq. 38, z = 0
+        x = x + dx
+        r = sp.residual(idx, x)
+        cost = 0.5 * _row_dot(r, r)
+        cost[~_finite_rows(r)] = np.inf
+        run.record(idx, x, cost)
+        r_at_x[idx] = r
+        step = _norms(dx)
+        run.nonfinite[idx[~np.isfinite(cost)]] = True
+        keep = run.stop(idx, ~np.isfinite(cost), Status.DIVERGED, "non-finite cost", it, x)
+        growth = np.where(cost > best * (1 + 1e-4) + 1e-14 * cost0, growth + 1, 0)
+        best = np.minimum(best, cost)
+        grew = keep & (growth >= GROWTH_LIMIT)
+        keep &= run.stop(idx, grew, Status.DIVERGED, f"cost grew in {GROWTH_LIMIT} consecutive iterations; "
+                         f"best iterate returned", it, run.best_x[idx])
+        r_at_x[idx[grew]] = np.nan
+        keep &= run.stop(idx, keep & _small_step(dx, x, tol), Status.CONVERGED, "relative step below tolerance",
+                         it, x)
+        keep &= run.stop(idx, keep & (step <= roundoff), Status.CONVERGED,
+                         "step at the round-off level of the residual", it, x)
+        idx, x, r, J_plus, roundoff, cost0, best, growth = (a[keep] for a in (idx, x, r, J_plus, roundoff,
+                                                                               cost0, best, growth))
+    run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{max_iter} iterations reached",
+             int(max_iter), x)
+    return run.fit(r_at_x)
+
+
+def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float, history=()) -> Fit:
+    """:class:`~optcal.solvers.gauss_newton.GaussNewtonSolver` on ``K`` trials whose variables
+    have full structural rank (``reduced``: no rank cap): truncated-SVD steps in the scaled
+    coordinates ``z = x / s`` (:func:`truncated_svd_step`, per trial), Armijo backtracking."""
+    K = len(sp.Q)
+    s = sp.scales
+    idx = np.arange(K)
+    z = np.zeros((K, sp.n_x))
+    r, J = sp.at_start()
+    J = J * s
+    run = _Run(K, sp.n_x, z * s, 0.5 * _row_dot(r, r), history)
+    r_at_x = np.full_like(r, np.nan)
+    r0 = _norms(r)
+    for it in range(1, int(max_iter) + 1):
+        if not len(idx):
+            break
+        keep = run.stop(idx, ~(_finite_rows(r) & _finite_rows(J)), Status.DIVERGED,
+                        "non-finite residual or Jacobian", it - 1, z * s)
+        dz = np.zeros_like(z)
+        for j in np.flatnonzero(keep):
+            step, _ = truncated_svd_step(J[j], r[j], rcond)
+            if step is None:
+                keep[j] = False
+                run.stop(idx[j:j + 1], np.ones(1, bool), Status.SOLVER_FAILURE, "singular step: zero Jacobian",
+                         it - 1, (z * s)[j:j + 1])
+            else:
+                dz[j] = step
+        idx, z, r, J, dz, r0 = (a[keep] for a in (idx, z, r, J, dz, r0))
+        if not len(idx):
+            break
+        cost = 0.5 * _row_dot(r, r)
+        slope = _row_dot(np.matmul(J.transpose(0, 2, 1), r[:, :, None])[:, :, 0], dz)
+        r_new, J_new = sp.residual(idx, (z + dz) * s, jacobian=True)  # the full step is the usual case
+        J_new = J_new * s
+        alpha, r_new, ok = _backtrack(sp, idx, z, dz, cost, slope, r_new)
+        full = alpha == 1.0
+        failed = ~ok
+        floor = failed & _small_step(dz, z, np.sqrt(tol))
+        keep = run.stop(idx, floor, Status.CONVERGED, "no decrease along the step at the round-off floor",
+                        it - 1, z * s)
+        keep &= run.stop(idx, failed & ~floor, Status.DIVERGED, "line search found no decrease", it - 1, z * s)
+        idx, z, r_new, J_new, dz, r0, alpha, full = (a[keep] for a in (idx, z, r_new, J_new, dz, r0, alpha, full))
+        step = alpha[:, None] * dz
+        z = z + step
+        x = z * s
+        r, J = r_new, J_new
+        if not full.all():  # halved steps: the Jacobian at the accepted point
+            half = ~full
+            r[half], J[half] = sp.residual(idx[half], x[half], jacobian=True)
+            J[half] = J[half] * s
+        run.record(idx, x, 0.5 * _row_dot(r, r))
+        r_at_x[idx] = r
+        keep = run.stop(idx, _small_step(step, z, tol), Status.CONVERGED, "relative step below tolerance", it, x)
+        keep &= run.stop(idx, keep & (_norms(r) <= tol * r0), Status.CONVERGED,
+                         "residual below tol * initial residual (round-off level)", it, x)
+        idx, z, r, J, r0 = (a[keep] for a in (idx, z, r, J, r0))
+    run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{max_iter} iterations reached",
+             int(max_iter), z * s)
+    return run.fit(r_at_x)
+
+
+def _backtrack(sp, idx, z, dz, cost, slope, r_new):
+    """Armijo backtracking of :class:`GaussNewtonSolver`: step lengths ``1, 1/2, ...``
+    (:data:`MAX_HALVINGS` in all), the first with ``c(z + a dz) <= c(z) + ARMIJO_C a slope``.
+    The halved lengths of the trials that need them are evaluated a few at a time in one call
+    (2, 4, then 8 lengths per trial): the same values, and the same first acceptable length, as
+    one halving after the other. Returns ``alpha`` (1 where none was found), the residual at the
+    accepted point (``r_new`` rows replaced) and the mask of trials with an accepted length."""
+    s = sp.scales
+    alpha = np.ones(len(idx))
+    c_new = 0.5 * _row_dot(r_new, r_new)
+    ok = np.isfinite(c_new) & (c_new <= cost + ARMIJO_C * alpha * slope)
+    bad = np.flatnonzero(~ok)
+    tried, batch = 1, 2
+    while len(bad) and tried < MAX_HALVINGS:
+        n = min(batch, MAX_HALVINGS - tried)
+        a = 0.5 ** np.arange(tried, tried + n)
+        Z = z[bad, None, :] + a[None, :, None] * dz[bad, None, :]
+        R = sp.residual(np.repeat(idx[bad], n), Z.reshape(len(bad) * n, -1) * s).reshape(len(bad), n, -1)
+        C = 0.5 * np.einsum("btj,btj->bt", R, R)
+        accept = np.isfinite(C) & (C <= cost[bad, None] + ARMIJO_C * a[None, :] * slope[bad, None])
+        found = accept.any(axis=1)
+        first = accept.argmax(axis=1)
+        for j in np.flatnonzero(found):
+            b = bad[j]
+            alpha[b], r_new[b], ok[b] = a[first[j]], R[j, first[j]], True
+        bad = bad[~found]
+        tried, batch = tried + n, min(2 * batch, 8)
+    return alpha, r_new, ok
+
+
+def finish(fit: Fit, layout, rows: int) -> Fit:
+    """What :meth:`Solver.solve` adds to a solution (:func:`optcal.solvers.base.make_result`): a
+    non-finite final iterate is replaced by the best recorded one (status ``diverged``); a
+    converged fit far above the noise becomes ``local_minimum``
+    (:func:`optcal.problem.noise.far_above_noise`, no stated noise in a study). Returns ``fit``."""
+    shim = SimpleNamespace(noise=NoiseModel(), layout=layout)
+    for k in range(len(fit.x)):
+        if fit.nonfinite[k] or not np.isfinite(fit.x[k].sum()):
+            fit.x[k] = fit.best_x[k] if np.isfinite(fit.best_cost[k]) else 0.0
+            fit.status[k] = Status.DIVERGED
+            fit.reason[k] = f"{fit.reason[k]}; non-finite iterate, best iterate returned"
+        elif fit.status[k] is Status.CONVERGED:
+            pos = np.linalg.norm(fit.r[k].reshape(-1, rows)[:, :3], axis=1)
+            why = far_above_noise(shim, fit.x[k], (pos, None))
+            if why is not None:
+                fit.status[k], fit.reason[k] = Status.LOCAL_MINIMUM, f"{fit.reason[k]}; {why}"
+    return fit

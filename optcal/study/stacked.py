@@ -1,0 +1,100 @@
+"""Evaluation over the poses of many trials at once: one generated-C call per pose block.
+
+The trials of a study chunk share the robot, the measure and the parameter columns, but not
+their poses nor their parameter values. Here the per-pose CasADi Functions of a single solve
+(:func:`optcal.problem.backends.pose_residual_function`, the kinematics' ``T_base_tool``) are
+mapped with **every** input per pose (:func:`optcal.kinematics.blockmap.block_call` with
+``shared=()``): trial ``k``'s parameter vector is repeated over its poses, and the ``K x M``
+poses of a chunk go through the fixed-size block maps in a few calls. A pose's value is computed
+by the same C code as in a single solve, so it does not depend on the other poses of the call
+(bit-identical to :class:`optcal.problem.backends.CasadiBackend` and
+:meth:`optcal.kinematics.RobotKinematics.fk`; tests).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinematics import kinematics_for, rows_per_pose
+from ..kinematics.blockmap import BLOCK_SIZES, block_call
+from ..problem.backends import pose_residual_function
+
+ENGINES = {"casadi-c": "c", "casadi": "vm"}
+"""Evaluation back ends of a study that the stacked evaluation serves (block-map engines)."""
+
+
+class StackedKinematics:
+    """Residuals, Jacobians and forward kinematics of ``K`` trials with per-trial parameters.
+
+    Parameters
+    ----------
+    layout : ParameterLayout
+        The study's parameters (base/tool frames decide the kinematics, as in a single solve).
+    measure : {'position', 'pose'}
+    backend : {'casadi-c', 'casadi'}
+        The study's evaluation back end (generated C or the CasADi VM) of the residuals; the
+        forward kinematics use the engine of :meth:`RobotKinematics.fk`.
+    """
+
+    def __init__(self, layout, measure: str, backend: str):
+        self.layout = layout
+        self.measure = measure
+        self.rows = rows_per_pose(measure)
+        self.engine = ENGINES[backend]
+        kin = kinematics_for(layout)
+        self._key = (layout.robot, kin.base, kin.tool, measure)
+        # forward kinematics as RobotKinematics.fk evaluates it: the process's default engine
+        self._fk_frames = block_call(kinematics_for(layout.robot, base=True, tool=True).fk_function, shared=())
+        self._fk_layout = block_call(kin.fk_function, shared=())
+        self._calls = {}
+
+    def _residual_call(self, columns: tuple, jacobian: bool):
+        key = (columns, jacobian)
+        call = self._calls.get(key)
+        if call is None:
+            call = self._calls[key] = block_call(pose_residual_function(*self._key, tuple(columns), jacobian),
+                                                 shared=(), engine=self.engine)
+        return call
+
+    def prepare(self, columns: tuple) -> None:
+        """Build (or load) every block map the residuals of ``columns`` and the kinematics use."""
+        m = sum(BLOCK_SIZES)
+        for call in (self._residual_call(columns, True), self._residual_call(columns, False),
+                     self._fk_frames, self._fk_layout):
+            call.prepare(m)
+
+    def residual(self, columns: tuple, X, Q, Y, jacobian: bool = False):
+        """Raw residuals ``f(q, p0 + E x_k) - y`` of trials ``k`` (and their Jacobians).
+
+        Parameters
+        ----------
+        columns : tuple of int
+            Kinematic-vector columns of the variables ``x`` (``n_x`` of them).
+        X : ndarray, shape ``(K, n_x)``
+        Q : ndarray, shape ``(K, M, N)``
+        Y : ndarray, shape ``(K, M, ydim)``
+        jacobian : bool
+
+        Returns
+        -------
+        r : ndarray, shape ``(K, M * rows)``
+            Pose by pose (the rows of :meth:`CalibrationProblem.data_residual` with unit weights).
+        J : ndarray, shape ``(K, M * rows, n_x)``, only with ``jacobian``
+        """
+        K, M = Q.shape[0], Q.shape[1]
+        n_x = X.shape[1]
+        outs = self._residual_call(columns, jacobian)(K * M, np.repeat(X, M, axis=0), Q.reshape(K * M, -1),
+                                                      Y.reshape(K * M, -1))
+        r = outs[0].reshape(K, M * self.rows)
+        if not jacobian:
+            return r
+        J = outs[1].reshape(K, M, n_x, self.rows).transpose(0, 1, 3, 2).reshape(K, M * self.rows, n_x)
+        return r, J
+
+    def positions(self, P, Q, frames: bool = True) -> np.ndarray:
+        """Tool positions ``(K, M, 3)`` of kinematic vectors ``P`` ``(K, n_kin)`` at joints ``Q``
+        ``(K, M, N)``: with ``frames`` by ``kinematics_for(robot, base=True, tool=True)`` (the
+        study's simulation and validation), else by the layout's kinematics (a solve's history)."""
+        K, M = Q.shape[0], Q.shape[1]
+        call = self._fk_frames if frames else self._fk_layout
+        (T,) = call(K * M, Q.reshape(K * M, -1), np.repeat(P, M, axis=0))
+        return T.reshape(K, M, 4, 4)[:, :, 3, :3]  # column-major 4x4: row 3 holds the translation
