@@ -26,6 +26,7 @@ import time
 import numpy as np
 
 from ..errors import OptcalError
+from ..jsonable import to_jsonable
 from ..solvers.min_norm import DEFAULT_RCOND
 from .batch_fit import StackedProblem, finish, gauss_newton_fit, paper_fit
 from .simulate import TrialData, _poses_for, trial_rng
@@ -122,8 +123,13 @@ class StackedTrials:
     def check(self, spec, case, before) -> None:
         """The ProblemError of :func:`optcal.study.trial.run_trial` at the first trial whose data
         are not finite (measurements: field ``noise``; true errors or validation errors)."""
+        K = len(self.trials)
+        data_ok = np.logical_and.reduce([np.isfinite(a.reshape(K, -1).sum(axis=1))
+                                         for a in (self.Q, self.Y, self.Q_val, self.Y_val)])
+        if data_ok.all() and np.isfinite(self.dp_true.sum()) and np.isfinite(before.sum()):
+            return
         for k, t in enumerate(self.trials):
-            if not all(np.isfinite(a[k].sum()) for a in (self.Q, self.Y, self.Q_val, self.Y_val)):
+            if not data_ok[k]:
                 raise _trial_error(spec, case, t, "noise", "the simulated measurements (noise plus the "
                                                             "true errors' motion)")
             _check_finite_data(spec, case, t, self.dp_true[k], before[k])
@@ -148,7 +154,8 @@ def run_batched(spec, ctx, case_index: int, trials) -> list:
         problems = {}
         solved = [parts[e.label][k] if e.label in parts
                   else _solve_entry(ctx, e, td, analysis, t < spec.history_trials, problems) for e in spec.grid]
-        records.append(trial_record(spec, ctx, case_index, td, before[k], None, solved, analysis, trial_analysis))
+        records.append(trial_record(spec, ctx, case_index, td, before[k], None, solved, analysis, trial_analysis,
+                                    plain=parts))
     return records
 
 
@@ -176,9 +183,11 @@ def _entry_parts(spec, bc, data, entry, history, problems) -> list:
     vectors = np.full((K, data.Y_val.shape[1], 3), np.nan)
     if ok.any():
         vectors[ok] = bc.model.positions(layout.expand(dp[ok]), data.Q_val[ok]) - data.Y_val[ok]
-    after = error_summaries(np.linalg.norm(vectors, axis=2))
+    errors = np.linalg.norm(vectors, axis=2)
+    after = error_summaries(errors)
     comb = np.matmul(bc.analysis.combination, dp[:, :, None])[:, :, 0] * layout.file_factors()[bc.kept_idx]
     dp_file = layout.to_file(dp)
+    plain = np.isfinite(comb.sum(axis=1) + dp_file.sum(axis=1)) & np.isfinite(errors.sum(axis=1))
     curves = _history_curves(layout, bc.model, data, var_idx, fit.history)
     out = []
     for k in range(K):
@@ -190,7 +199,7 @@ def _entry_parts(spec, bc, data, entry, history, problems) -> list:
                 "dp": dp_file[k].tolist() if ok[k] else None,
                 "combinations": dict(zip(bc.analysis.kept, comb[k].tolist())),
                 "lambda": 0.0, "time_s": time_s}
-        part = _mark_non_finite(part)
+        part = _mark_non_finite(part if plain[k] else to_jsonable(part))
         out.append((part, vectors[k] if part["after"] is not None else None))
     return out
 

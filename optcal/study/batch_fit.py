@@ -21,7 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 import scipy.linalg.lapack
 
-from ..problem.noise import NoiseModel, far_above_noise
+from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
 from ..solvers.base import Status
 from ..solvers.gauss_newton import ARMIJO_C, MAX_HALVINGS, truncated_svd_step
 from ..solvers.paper import GROWTH_LIMIT, ROUNDOFF_MARGIN
@@ -132,6 +132,11 @@ class _Run:
                    self.best_cost, self.nonfinite)
 
 
+def _running(keep, *arrays):
+    """``arrays`` restricted to the trials still running (``keep``; the arrays themselves when all are)."""
+    return arrays if keep.all() else tuple(a[keep] for a in arrays)
+
+
 def _row_dot(a, b):
     return np.einsum("ij,ij->i", a, b)
 
@@ -158,15 +163,16 @@ def _pinv(J):
     if m < n or not K:
         return np.linalg.pinv(J)
     Q, R = np.linalg.qr(J)
-    Qt = Q.transpose(0, 2, 1)
     rc = np.array([scipy.linalg.lapack.dtrcon(R[k], norm="1", uplo="U", diag="N")[0] for k in range(K)])
     clear = rc > CLEAR_RCOND
-    out = np.empty((K, n, m))
-    if clear.any():
-        out[clear] = np.matmul(np.linalg.inv(R[clear]), Qt[clear])
-    if not clear.all():
-        out[~clear] = np.matmul(np.linalg.pinv(R[~clear]), Qt[~clear])
-    return out
+    if clear.all():
+        R_plus = np.linalg.inv(R)
+    elif not clear.any():
+        R_plus = np.linalg.pinv(R)
+    else:
+        R_plus = np.empty_like(R)
+        R_plus[clear], R_plus[~clear] = np.linalg.inv(R[clear]), np.linalg.pinv(R[~clear])
+    return np.matmul(R_plus, Q.transpose(0, 2, 1))
 
 
 def paper_fit(sp: StackedProblem, max_iter: int, tol: float, history=()) -> Fit:
@@ -208,8 +214,8 @@ def paper_fit(sp: StackedProblem, max_iter: int, tol: float, history=()) -> Fit:
                          it, x)
         keep &= run.stop(idx, keep & (step <= roundoff), Status.CONVERGED,
                          "step at the round-off level of the residual", it, x)
-        idx, x, r, J_plus, roundoff, cost0, best, growth = (a[keep] for a in (idx, x, r, J_plus, roundoff,
-                                                                               cost0, best, growth))
+        idx, x, r, J_plus, roundoff, cost0, best, growth = _running(keep, idx, x, r, J_plus, roundoff, cost0,
+                                                                    best, growth)
     run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{max_iter} iterations reached",
              int(max_iter), x)
     return run.fit(r_at_x)
@@ -242,7 +248,7 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
                          it - 1, (z * s)[j:j + 1])
             else:
                 dz[j] = step
-        idx, z, r, J, dz, r0 = (a[keep] for a in (idx, z, r, J, dz, r0))
+        idx, z, r, J, dz, r0 = _running(keep, idx, z, r, J, dz, r0)
         if not len(idx):
             break
         cost = 0.5 * _row_dot(r, r)
@@ -256,7 +262,7 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
         keep = run.stop(idx, floor, Status.CONVERGED, "no decrease along the step at the round-off floor",
                         it - 1, z * s)
         keep &= run.stop(idx, failed & ~floor, Status.DIVERGED, "line search found no decrease", it - 1, z * s)
-        idx, z, r_new, J_new, dz, r0, alpha, full = (a[keep] for a in (idx, z, r_new, J_new, dz, r0, alpha, full))
+        idx, z, r_new, J_new, dz, r0, alpha, full = _running(keep, idx, z, r_new, J_new, dz, r0, alpha, full)
         step = alpha[:, None] * dz
         z = z + step
         x = z * s
@@ -270,7 +276,7 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
         keep = run.stop(idx, _small_step(step, z, tol), Status.CONVERGED, "relative step below tolerance", it, x)
         keep &= run.stop(idx, keep & (_norms(r) <= tol * r0), Status.CONVERGED,
                          "residual below tol * initial residual (round-off level)", it, x)
-        idx, z, r, J, r0 = (a[keep] for a in (idx, z, r, J, r0))
+        idx, z, r, J, r0 = _running(keep, idx, z, r, J, r0)
     run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{max_iter} iterations reached",
              int(max_iter), z * s)
     return run.fit(r_at_x)
@@ -310,16 +316,25 @@ def finish(fit: Fit, layout, rows: int) -> Fit:
     """What :meth:`Solver.solve` adds to a solution (:func:`optcal.solvers.base.make_result`): a
     non-finite final iterate is replaced by the best recorded one (status ``diverged``); a
     converged fit far above the noise becomes ``local_minimum``
-    (:func:`optcal.problem.noise.far_above_noise`, no stated noise in a study). Returns ``fit``."""
+    (:func:`optcal.problem.noise.far_above_noise`). A study states no noise, so on position data
+    that test is "median position error above ``LENGTH_CEILING * L``": fits whose median (computed
+    for all at once, the same numbers) is at most that pass without the call. Returns ``fit``."""
     shim = SimpleNamespace(noise=NoiseModel(), layout=layout)
+    converged = []
     for k in range(len(fit.x)):
         if fit.nonfinite[k] or not np.isfinite(fit.x[k].sum()):
             fit.x[k] = fit.best_x[k] if np.isfinite(fit.best_cost[k]) else 0.0
             fit.status[k] = Status.DIVERGED
             fit.reason[k] = f"{fit.reason[k]}; non-finite iterate, best iterate returned"
         elif fit.status[k] is Status.CONVERGED:
-            pos = np.linalg.norm(fit.r[k].reshape(-1, rows)[:, :3], axis=1)
-            why = far_above_noise(shim, fit.x[k], (pos, None))
-            if why is not None:
-                fit.status[k], fit.reason[k] = Status.LOCAL_MINIMUM, f"{fit.reason[k]}; {why}"
+            converged.append(k)
+    if not converged:
+        return fit
+    pos = np.linalg.norm(fit.r[converged].reshape(len(converged), -1, rows)[:, :, :3], axis=2)
+    clear = np.median(pos, axis=1) <= LENGTH_CEILING * layout.robot.characteristic_length()
+    for j in np.flatnonzero(~clear):
+        k = converged[j]
+        why = far_above_noise(shim, fit.x[k], (pos[j], None))
+        if why is not None:
+            fit.status[k], fit.reason[k] = Status.LOCAL_MINIMUM, f"{fit.reason[k]}; {why}"
     return fit

@@ -65,10 +65,25 @@ def run_chunk(spec: StudySpec, chunk) -> list:
     return records
 
 
+def warm_up(spec: StudySpec, chunk) -> None:
+    """Build what a worker needs before its first chunk (the process executor runs this before
+    forking, so the workers inherit it): the batched path's context and compiled maps, else one
+    trial of ``chunk`` (result discarded: its problems' maps)."""
+    if batch_context(_context(spec)) is None:
+        run_chunk(spec, chunk[:1])
+
+
 # ---- running ---------------------------------------------------------------------------------
 
-def chunk_tasks(tasks, n_workers: int, max_chunk: int = 25) -> list:
-    """Split ``tasks`` ``[(case, trial), ...]`` into chunks of consecutive trials of one case."""
+MAX_CHUNK = 50
+"""Most trials per chunk: a batched chunk costs less per trial the more trials it has
+(:mod:`optcal.study.batch`), and each chunk is one journal file; at least 4 chunks per worker
+keep the workers evenly loaded."""
+
+
+def chunk_tasks(tasks, n_workers: int, max_chunk: int = MAX_CHUNK) -> list:
+    """Split ``tasks`` ``[(case, trial), ...]`` into chunks of consecutive trials of one case,
+    about 4 per worker, at most ``max_chunk`` trials each."""
     if not tasks:
         return []
     size = max(1, min(max_chunk, math.ceil(len(tasks) / (4 * max(1, n_workers)))))
@@ -147,7 +162,7 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
                    desc=spec.name, file=sys.stderr, disable=None)
     start = time.perf_counter()
     run = functools.partial(run_chunk, spec)
-    warmup = functools.partial(run_chunk, spec, chunks[0][:1]) if chunks else None  # built before forking
+    warmup = functools.partial(warm_up, spec, chunks[0][:1]) if chunks else None  # built before forking
     results_iter = executor.map(run, chunks, warmup=warmup)
     try:
         for chunk, records in results_iter:

@@ -15,11 +15,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..kinematics import kinematics_for, rows_per_pose
-from ..kinematics.blockmap import BLOCK_SIZES, block_call
+from ..kinematics.blockmap import block_call, mapped
 from ..problem.backends import pose_residual_function
 
 ENGINES = {"casadi-c": "c", "casadi": "vm"}
 """Evaluation back ends of a study that the stacked evaluation serves (block-map engines)."""
+BLOCK = (64,)
+"""The one block size of the stacked maps (a chunk of trials is many small blocks; one compiled
+map per Function to build or load in each worker)."""
 
 
 class StackedKinematics:
@@ -56,11 +59,11 @@ class StackedKinematics:
         return call
 
     def prepare(self, columns: tuple) -> None:
-        """Build (or load) every block map the residuals of ``columns`` and the kinematics use."""
-        m = sum(BLOCK_SIZES)
+        """Build (or load) the block maps the residuals of ``columns`` and the kinematics use."""
         for call in (self._residual_call(columns, True), self._residual_call(columns, False),
                      self._fk_frames, self._fk_layout):
-            call.prepare(m)
+            for size in BLOCK:
+                mapped(call.fun, size, call.shared, call.engine)
 
     def residual(self, columns: tuple, X, Q, Y, jacobian: bool = False):
         """Raw residuals ``f(q, p0 + E x_k) - y`` of trials ``k`` (and their Jacobians).
@@ -82,8 +85,8 @@ class StackedKinematics:
         """
         K, M = Q.shape[0], Q.shape[1]
         n_x = X.shape[1]
-        outs = self._residual_call(columns, jacobian)(K * M, np.repeat(X, M, axis=0), Q.reshape(K * M, -1),
-                                                      Y.reshape(K * M, -1))
+        outs = _evaluate(self._residual_call(columns, jacobian), K * M, np.repeat(X, M, axis=0),
+                         Q.reshape(K * M, -1), Y.reshape(K * M, -1))
         r = outs[0].reshape(K, M * self.rows)
         if not jacobian:
             return r
@@ -96,5 +99,15 @@ class StackedKinematics:
         study's simulation and validation), else by the layout's kinematics (a solve's history)."""
         K, M = Q.shape[0], Q.shape[1]
         call = self._fk_frames if frames else self._fk_layout
-        (T,) = call(K * M, Q.reshape(K * M, -1), np.repeat(P, M, axis=0))
+        (T,) = _evaluate(call, K * M, Q.reshape(K * M, -1), np.repeat(P, M, axis=0))
         return T.reshape(K, M, 4, 4)[:, :, 3, :3]  # column-major 4x4: row 3 holds the translation
+
+
+def _evaluate(call, m: int, *args) -> list:
+    """:meth:`BlockCall.__call__` in blocks of :data:`BLOCK` poses: the outputs ``(nnz_out * m,)``."""
+    nnz = [call.nnz_out[o] for o in call.outputs]
+    full = [np.empty(k * m) for k in nnz]
+    for a, b, outs in call.blocks(m, args, BLOCK):
+        for f, o, k in zip(full, outs, nnz):
+            f[a * k: b * k] = o
+    return full

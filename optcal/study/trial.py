@@ -188,7 +188,7 @@ def trial_analyses(spec: StudySpec, ctx: _Context, data, trial: int) -> tuple:
 
 
 def trial_record(spec: StudySpec, ctx: _Context, case_index: int, data, before_vec, before_rot, solved,
-                 analysis, trial_analysis) -> dict:
+                 analysis, trial_analysis, plain=()) -> dict:
     """The record of trial ``data.trial`` (:func:`run_trial`) from its parts.
 
     Parameters
@@ -203,6 +203,8 @@ def trial_record(spec: StudySpec, ctx: _Context, case_index: int, data, before_v
         Per grid entry: its part of the record and its validation error vectors after calibration.
     analysis, trial_analysis : Identifiability or None
         See :func:`trial_analyses`.
+    plain : collection of str
+        Labels of entries whose parts are plain JSON data already (not sanitized again).
     """
     from ..kinematics import kinematics_for, scaled_jacobian
 
@@ -211,8 +213,7 @@ def trial_record(spec: StudySpec, ctx: _Context, case_index: int, data, before_v
     record = {"case": int(case_index), "trial": int(trial),
               "true_errors": None if data.dp_true is None else _floats(layout.to_file(data.dp_true)),
               "true_combinations": None,
-              "before": error_summary(np.linalg.norm(before_vec, axis=1)),
-              "entries": [part for part, _ in solved]}
+              "before": error_summary(np.linalg.norm(before_vec, axis=1))}
     if before_rot is not None:
         record["before_rotation"] = error_summary(before_rot)
     if analysis is not None and data.dp_true is not None:
@@ -237,7 +238,9 @@ def trial_record(spec: StudySpec, ctx: _Context, case_index: int, data, before_v
             detail["singular_values"] = _floats(np.linalg.svd(scaled_jacobian(J, layout, spec.measure),
                                                               compute_uv=False))
         record["detail"] = detail
-    return to_jsonable(record)
+    record = to_jsonable(record)
+    record["entries"] = [part if part["label"] in plain else to_jsonable(part) for part, _ in solved]
+    return record
 
 
 def _trial_error(spec, case, trial, fieldname, what) -> ProblemError:
