@@ -166,7 +166,9 @@ def _entry_parts(spec, bc, data, entry, history, problems) -> list:
     sp = problems.get(entry.formulation)
     if sp is None:
         roundoff = np.finfo(float).eps * np.sqrt(np.einsum("kmi,kmi->k", data.Y, data.Y))
-        sp = problems[entry.formulation] = StackedProblem(bc.model, columns, scales, data.Q, data.Y, roundoff)
+        shared = not spec.calibration.vary or spec.calibration.sampler == "csv"
+        sp = problems[entry.formulation] = StackedProblem(bc.model, columns, scales, data.Q, data.Y, roundoff,
+                                                          shared_poses=shared)
     tol = 1e-12 if spec.tolerance is None else spec.tolerance
     start = time.perf_counter()
     if entry.solver == "paper":

@@ -59,6 +59,9 @@ class StackedProblem:
     def n_x(self) -> int:
         return len(self.columns)
 
+    shared_poses: bool = False
+    """Every trial has the same commanded poses (``vary: false`` or a pose file): the Jacobian at
+    the start is that of trial 0 for all (and so is its pseudo-inverse)."""
     start: tuple = None
     """``(r, J)`` at ``x = 0`` of all ``K`` trials, computed on first use (shared by the entries of
     one formulation)."""
@@ -70,7 +73,12 @@ class StackedProblem:
         """Residual ``(K, M * rows)`` and Jacobian ``(K, M * rows, n_x)`` at ``x = 0`` (the start)."""
         if self.start is None:
             K = len(self.Q)
-            self.start = self.residual(np.arange(K), np.zeros((K, self.n_x)), jacobian=True)
+            idx, x = np.arange(K), np.zeros((K, self.n_x))
+            if self.shared_poses:
+                _, J = self.residual(idx[:1], x[:1], jacobian=True)
+                self.start = self.residual(idx, x), np.broadcast_to(J, (K, *J.shape[1:]))
+            else:
+                self.start = self.residual(idx, x, jacobian=True)
         return self.start
 
 
@@ -185,11 +193,16 @@ def paper_fit(sp: StackedProblem, max_iter: int, tol: float, history=()) -> Fit:
     cost = 0.5 * _row_dot(r, r)
     run = _Run(K, sp.n_x, x, cost, history)
     r_at_x = np.full_like(r, np.nan)
-    finite = _finite_rows(r) & _finite_rows(J)
+    J_ok = np.repeat(_finite_rows(J[:1]), K) if sp.shared_poses else _finite_rows(J)
+    finite = _finite_rows(r) & J_ok
     run.stop(idx, ~finite, Status.DIVERGED, "non-finite residual or Jacobian", 0)
-    idx, x, r, J, cost = idx[finite], x[finite], r[finite], J[finite], cost[finite]
-    J_plus = _pinv(J)
-    roundoff = ROUNDOFF_MARGIN * _norms(J_plus.reshape(len(idx), -1)) * sp.roundoff[idx]
+    idx, x, r, cost = idx[finite], x[finite], r[finite], cost[finite]
+    if sp.shared_poses:  # one factorization, K right-hand sides
+        J_plus = np.broadcast_to(_pinv(J[:1]), (len(idx), sp.n_x, J.shape[1]))
+    else:
+        J_plus = _pinv(J[finite])
+    fro = _norms(J_plus[:1].reshape(1, -1)) if sp.shared_poses else _norms(J_plus.reshape(len(idx), -1))
+    roundoff = ROUNDOFF_MARGIN * fro * sp.roundoff[idx]
     cost0, best, growth = cost, cost.copy(), np.zeros(len(idx), dtype=int)
     for it in range(1, int(max_iter) + 1):
         if not len(idx):

@@ -114,6 +114,21 @@ def test_batched_records_match_the_single_trial_solvers(spec):
     """Two implementations of paper / gauss-newton: same statuses, reasons and iterations, the same
     numbers to round-off; the data-derived parts (before, true combinations, trial 0's detail)
     exactly equal."""
+    _assert_same_as_single_trials(spec)
+
+
+def test_shared_poses_match_the_single_trial_solvers_in_any_chunk(tmp_path):
+    """``vary: false``: one Jacobian and one pseudo-inverse for all trials of a chunk, the same
+    records as the single-trial solvers, and as chunks of one."""
+    spec = _problem(tmp_path, trials=7, calibration={"count": 30, "seed": 1, "vary": False})
+    data = StackedTrials(spec, batch_context(_context(spec)).model, spec.cases[0], range(7))
+    assert all(np.array_equal(q, data.Q[0]) for q in data.Q) and not np.array_equal(data.Y[0], data.Y[1])
+    _assert_same_as_single_trials(spec)
+    whole = _without_times(run_chunk(spec, [(0, t) for t in range(7)]))
+    assert whole == _without_times([run_chunk(spec, [(0, t)])[0] for t in range(7)])
+
+
+def _assert_same_as_single_trials(spec):
     batched = _without_times(run_chunk(spec, [(0, t) for t in range(spec.trials)]))
     single = _without_times([run_trial(spec, 0, t) for t in range(spec.trials)])
     for b, s in zip(batched, single):
