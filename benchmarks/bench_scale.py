@@ -20,7 +20,8 @@
 
 3. **The paper study**: ``optcal run problems/zhang2022_noise.yaml --trials 1000`` per executor
    (serial, 2 processes, Dask LocalCluster with 2 workers): the study's own time
-   (``timings.json`` ``elapsed_s``) and the whole process.
+   (``timings.json`` ``elapsed_s``), the whole process, and the CPU time of the process and its
+   workers per trial (start-up, imports and report included).
 
 Each figure is the median of ``--repeat`` runs (fewer for the largest sizes). Wall times depend on
 the machine and its load (recorded in the JSON with the thread settings). Targets (issue 14, 2
@@ -253,25 +254,36 @@ def dof_scaling(dofs, repeat):
 
 
 # ---- the study ------------------------------------------------------------------------------------
+def _children_cpu_s() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)  # waited-for children and their workers
+    return r.ru_utime + r.ru_stime
+
+
 def study_times(trials, repeat):
+    """The 1000-trial study per executor: ``elapsed_s`` of timings.json (the study itself), the whole
+    process, and the CPU time of the process and its workers per trial (steadier on a shared machine)."""
     rows = []
     for label, opts in (("serial", ["--workers", "1"]), ("processes-2", ["--workers", "2"]),
                         ("dask-local-2", ["--dask", "local", "--workers", "2"])):
-        elapsed, walls = [], []
+        elapsed, walls, cpus = [], [], []
         for _ in range(repeat):
             with tempfile.TemporaryDirectory() as tmp:
                 cmd = [sys.executable, "-c", "from optcal.cli import run_main; run_main()", "run", str(STUDY),
                        "-o", tmp, "--trials", str(trials), "--quiet", *opts]
-                t = time.perf_counter()
+                c, t = _children_cpu_s(), time.perf_counter()
                 done = subprocess.run(cmd, capture_output=True, text=True)
                 walls.append(time.perf_counter() - t)
+                cpus.append(_children_cpu_s() - c)
                 if done.returncode != 0:
                     raise RuntimeError(f"optcal run failed: {done.stderr[-500:]}")
                 elapsed.append(json.loads((Path(tmp) / "timings.json").read_text())["elapsed_s"])
         rows.append({"executor": label, "trials": trials, "study_elapsed_s": median(elapsed),
-                     "study_elapsed_runs": elapsed, "process_s": median(walls)})
-        print(f"study {trials} trials, {label}: {median(elapsed):.2f} s (trials), {median(walls):.2f} s (process)",
-              flush=True)
+                     "study_elapsed_runs": elapsed, "process_s": median(walls),
+                     "process_cpu_ms_per_trial": 1e3 * median(cpus) / trials})
+        print(f"study {trials} trials, {label}: {median(elapsed):.2f} s (trials), {median(walls):.2f} s (process), "
+              f"CPU {1e3 * median(cpus) / trials:.2f} ms per trial (process and workers)", flush=True)
     return rows
 
 

@@ -1,21 +1,29 @@
-"""Study throughput: trials per second of the noisy paper study (issue 5 benchmark; not a test).
+"""Study throughput: the noisy paper study's 1000 trials per executor (issue 14 benchmark; not a test).
 
-Runs ``problems/zhang2022_noise.yaml`` (every grid entry of the file, no report) with 1 and 2
-local worker processes, and with the numpy and the CasADi evaluation back ends, checks that
-``results.json`` is the same for every worker count, prints a table and writes JSON.
-Target (issue 5): 1000 trials in <= 10 s on a 2-core machine.
+Runs ``problems/zhang2022_noise.yaml`` (every grid entry of the file, no report) in this process
+with :func:`optcal.study.run_study`:
 
-    python benchmarks/bench_study.py [--trials 1000] [--workers 1,2] [--repeat 2] [--backend-trials 100]
+* per executor (serial, 2 worker processes, a Dask ``LocalCluster`` of 2 worker processes):
+  the study's own wall time (``timings.json`` ``elapsed_s``: warm-up, pool, trials, journal) and
+  the CPU time of this process plus its workers per trial (steadier than wall time on a shared
+  machine), median of ``--repeat`` runs; ``results.json`` must be the same bytes for every run;
+* the trial path alone, serial, CPU per trial: the batched chunks of :mod:`optcal.study.batch`
+  (chunks of 50 trials) against the single-trial path (:func:`optcal.study.runner.run_trial`,
+  what every trial did before batching) in the same run, and the ratio.
+
+Target (issue 14): 1000 trials in <= 2 s wall with 2 workers on 2 idle cores.
+
+    python benchmarks/bench_study.py [--trials 1000] [--repeat 3] [--executors serial,processes,dask]
                                      [--problem problems/zhang2022_noise.yaml]
                                      [--out benchmarks/results/study.json]
 """
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import platform
 import resource
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -23,9 +31,12 @@ from pathlib import Path
 from optcal import __version__
 from optcal.io_atomic import write_json_atomic
 from optcal.study import ProcessExecutor, SerialExecutor, load_problem, run_study
+from optcal.study.batch import batched_entries
+from optcal.study.runner import run_chunk, run_trial
+from optcal.threads import limit_threads
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGET = {"trials": 1000, "seconds": 10.0}
+TARGET = {"trials": 1000, "seconds": 2.0, "workers": 2}
 
 
 def _cpu_seconds() -> float:
@@ -35,72 +46,95 @@ def _cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def timed_run(spec, workers: int):
-    """Wall time and CPU time of one study run (pool start-up included), results.json bytes.
+def _executor(name: str):
+    if name == "serial":
+        return SerialExecutor()
+    if name == "processes":
+        return ProcessExecutor(TARGET["workers"])
+    from optcal.study import DaskExecutor
 
-    The machine may be shared: CPU seconds per trial (all processes) are reported beside the
-    wall time, as the contention-free cost.
-    """
-    executor = SerialExecutor() if workers == 1 else ProcessExecutor(workers)
-    with tempfile.TemporaryDirectory() as out:
-        c0, t0 = _cpu_seconds(), time.perf_counter()
-        run_study(spec, out, executor=executor)
-        elapsed, cpu = time.perf_counter() - t0, _cpu_seconds() - c0
-        return elapsed, cpu, (Path(out) / "results.json").read_bytes()
+    return DaskExecutor("local", workers=TARGET["workers"])
+
+
+def timed_run(spec, name: str):
+    """``elapsed_s``, CPU seconds (this process and its workers) and the results.json bytes of one run."""
+    executor = _executor(name)
+    try:
+        with tempfile.TemporaryDirectory() as out:
+            c0 = _cpu_seconds()
+            _, timings = run_study(spec, out, executor=executor)
+            cpu = _cpu_seconds() - c0
+            return timings["elapsed_s"], cpu, (Path(out) / "results.json").read_bytes()
+    finally:
+        executor.close()
+
+
+def trial_path_cpu(spec, trials: int, repeat: int) -> dict:
+    """CPU ms per trial, serial, of the batched chunks and of the single-trial path (same trials)."""
+    run_chunk(spec, [(0, t) for t in range(2)])  # context and maps built
+    run_trial(spec, 0, 1)
+    batched, single = [], []
+    tasks = [(0, t) for t in range(1, trials + 1)]
+    for _ in range(repeat):
+        t = time.process_time()
+        for a in range(0, len(tasks), 50):
+            run_chunk(spec, tasks[a:a + 50])
+        batched.append(1e3 * (time.process_time() - t) / trials)
+        t = time.process_time()
+        for c, k in tasks:
+            run_trial(spec, c, k)
+        single.append(1e3 * (time.process_time() - t) / trials)
+    b, s = statistics.median(batched), statistics.median(single)
+    return {"trials": trials, "batched_cpu_ms_per_trial": b, "single_trial_cpu_ms_per_trial": s,
+            "ratio_single_over_batched": s / b, "batched_runs": batched, "single_runs": single}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problem", default=str(ROOT / "problems" / "zhang2022_noise.yaml"))
     ap.add_argument("--trials", type=int, default=TARGET["trials"])
-    ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
-    ap.add_argument("--repeat", type=int, default=2, help="runs per worker count; the best is reported "
-                    "(the machine may be shared)")
-    ap.add_argument("--backend-trials", type=int, default=100,
-                    help="trials of the numpy-versus-casadi comparison (1 worker)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per executor (median; the machine may be shared)")
+    ap.add_argument("--executors", default="serial,processes,dask")
+    ap.add_argument("--path-trials", type=int, default=200, help="trials of the batched / single-trial comparison")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "study.json"))
     args = ap.parse_args(argv)
+    limit_threads()
 
     spec = load_problem(args.problem).with_trials(args.trials)
     grid = [e.label for e in spec.grid]
-    print(f"{spec.name}: {args.trials} trials, grid {', '.join(grid)}, backend {spec.backend}, "
-          f"{os.cpu_count()} CPUs")
+    print(f"{spec.name}: {args.trials} trials, grid {', '.join(grid)} (batched: {', '.join(batched_entries(spec))}), "
+          f"backend {spec.backend}, {os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}")
     runs, reference, identical = [], None, True
-    for w in (int(x) for x in args.workers.split(",")):
-        trials_runs = [timed_run(spec, w) for _ in range(max(1, args.repeat))]
-        elapsed, cpu, data = min(trials_runs, key=lambda r: r[0])
-        identical &= all(r[2] == data for r in trials_runs)
-        if reference is None:
-            reference = data
-        identical &= data == reference
-        rate = args.trials / elapsed
-        runs.append({"workers": w, "trials": args.trials, "seconds": elapsed, "trials_per_s": rate,
-                     "all_seconds": [r[0] for r in trials_runs],
-                     "seconds_per_1000_trials": 1000.0 / rate, "cpu_seconds": cpu,
-                     "cpu_ms_per_trial": 1000.0 * cpu / args.trials})
-        print(f"  workers {w}: {elapsed:7.2f} s  {rate:7.1f} trials/s  ({1000.0 / rate:6.2f} s per 1000 trials; "
-              f"CPU {1000.0 * cpu / args.trials:5.1f} ms per trial)")
-    print(f"  results.json identical across worker counts: {identical}")
-
-    backends = []
-    for backend in ("numpy", "casadi"):
-        s = dataclasses.replace(spec, backend=backend).with_trials(args.backend_trials)
-        elapsed, cpu, _ = timed_run(s, 1)
-        backends.append({"backend": backend, "workers": 1, "trials": args.backend_trials, "seconds": elapsed,
-                         "trials_per_s": args.backend_trials / elapsed,
-                         "cpu_ms_per_trial": 1000.0 * cpu / args.backend_trials})
-        print(f"  backend {backend:6s} (1 worker, {args.backend_trials} trials): {elapsed:6.2f} s "
-              f"{args.backend_trials / elapsed:7.1f} trials/s (CPU {1000.0 * cpu / args.backend_trials:5.1f} ms per trial)")
-    best = max(r["trials_per_s"] for r in runs)
-    met = 1000.0 / best <= TARGET["seconds"]
-    cpu_ms = min(r["cpu_ms_per_trial"] for r in runs)
-    ideal = cpu_ms * 1000.0 / 1000.0 / max(1, os.cpu_count() or 1)
-    print(f"  target 1000 trials in <= {TARGET['seconds']:g} s: {'met' if met else 'not met'} "
-          f"(best {1000.0 / best:.2f} s; on an idle machine at the measured CPU cost: ~{ideal:.1f} s)")
+    for name in args.executors.split(","):
+        if name == "dask":
+            try:
+                import distributed  # noqa: F401
+            except ImportError:
+                print("  dask: distributed is not installed, skipped")
+                continue
+        got = [timed_run(spec, name) for _ in range(max(1, args.repeat))]
+        reference = got[0][2] if reference is None else reference
+        identical &= all(g[2] == reference for g in got)
+        elapsed = statistics.median(g[0] for g in got)
+        cpu_ms = 1e3 * statistics.median(g[1] for g in got) / args.trials
+        runs.append({"executor": name, "workers": 1 if name == "serial" else TARGET["workers"],
+                     "trials": args.trials, "elapsed_s": elapsed, "elapsed_runs": [g[0] for g in got],
+                     "cpu_ms_per_trial": cpu_ms, "cpu_runs_s": [g[1] for g in got]})
+        print(f"  {name:9s}: elapsed {elapsed:6.2f} s (runs {', '.join(f'{g[0]:.2f}' for g in got)}), "
+              f"CPU {cpu_ms:5.2f} ms per trial (process and workers)", flush=True)
+    print(f"  results.json identical across executors and runs: {identical}")
+    path = trial_path_cpu(spec, args.path_trials, args.repeat)
+    print(f"  trial path, serial, {path['trials']} trials: batched {path['batched_cpu_ms_per_trial']:.2f} ms, "
+          f"single-trial {path['single_trial_cpu_ms_per_trial']:.2f} ms CPU per trial "
+          f"({path['ratio_single_over_batched']:.2f}x)")
+    parallel = [r for r in runs if r["executor"] != "serial"]
+    met = bool(parallel) and min(r["elapsed_s"] for r in parallel) * 1000 / args.trials <= TARGET["seconds"]
+    print(f"  target {TARGET['trials']} trials in <= {TARGET['seconds']:g} s with {TARGET['workers']} workers: "
+          f"{'met' if met else 'not met'} (on this machine and load)")
     write_json_atomic(args.out, {
-        "benchmark": "study", "problem": spec.name, "grid": grid, "backend": spec.backend,
-        "runs": runs, "backends": backends, "identical_results": identical, "target": TARGET,
-        "target_met": met, "idle_machine_estimate_s_per_1000": ideal, "optcal": __version__, "python": platform.python_version(),
+        "benchmark": "study", "problem": spec.name, "grid": grid, "batched": list(batched_entries(spec)),
+        "backend": spec.backend, "runs": runs, "trial_path": path, "identical_results": identical,
+        "target": TARGET, "target_met": met, "optcal": __version__, "python": platform.python_version(),
         "machine": platform.machine(), "cpus": os.cpu_count(),
         "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None})
     print(f"wrote {args.out}")

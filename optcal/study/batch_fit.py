@@ -23,7 +23,7 @@ import scipy.linalg.lapack
 
 from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
 from ..solvers.base import Status
-from ..solvers.gauss_newton import ARMIJO_C, MAX_HALVINGS, truncated_svd_step
+from ..solvers.gauss_newton import ARMIJO_C, MAX_HALVINGS, NORMAL_EQUATIONS_RCOND, truncated_svd_step
 from ..solvers.paper import GROWTH_LIMIT, ROUNDOFF_MARGIN
 
 CLEAR_RCOND = 1e-10
@@ -252,15 +252,8 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
             break
         keep = run.stop(idx, ~(_finite_rows(r) & _finite_rows(J)), Status.DIVERGED,
                         "non-finite residual or Jacobian", it - 1, z * s)
-        dz = np.zeros_like(z)
-        for j in np.flatnonzero(keep):
-            step, _ = truncated_svd_step(J[j], r[j], rcond)
-            if step is None:
-                keep[j] = False
-                run.stop(idx[j:j + 1], np.ones(1, bool), Status.SOLVER_FAILURE, "singular step: zero Jacobian",
-                         it - 1, (z * s)[j:j + 1])
-            else:
-                dz[j] = step
+        dz, singular = _gauss_newton_steps(J, r, rcond, keep)
+        keep &= run.stop(idx, singular, Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1, z * s)
         idx, z, r, J, dz, r0 = _running(keep, idx, z, r, J, dz, r0)
         if not len(idx):
             break
@@ -293,6 +286,36 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
     run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{max_iter} iterations reached",
              int(max_iter), z * s)
     return run.fit(r_at_x)
+
+
+def _gauss_newton_steps(J, r, rcond, which):
+    """:func:`truncated_svd_step` of the trials ``which`` ``(K,)`` (bool): ``dz`` ``(K, n)`` (0 for
+    the others) and the mask of trials whose Jacobian is zero. ``J^T J`` and ``J^T r`` of all
+    trials in two stacked products; a trial whose ``J^T J`` is well conditioned (LAPACK
+    ``dpocon`` above :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test)
+    takes the Cholesky solve, any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
+    lapack = scipy.linalg.lapack
+    K, m, n = J.shape
+    dz = np.zeros((K, n))
+    singular = np.zeros(K, dtype=bool)
+    JT = J.transpose(0, 2, 1)
+    A = np.matmul(JT, J)
+    g = np.matmul(JT, r[:, :, None])[:, :, 0]
+    anorm = np.abs(A).sum(axis=1).max(axis=1)
+    for j in np.flatnonzero(which):
+        if m >= n:
+            c, info = lapack.dpotrf(A[j], lower=0)
+            if info == 0:
+                rc, info = lapack.dpocon(c, float(anorm[j]))
+                if info == 0 and rc > NORMAL_EQUATIONS_RCOND:
+                    dz[j] = -lapack.dpotrs(c, g[j], lower=0)[0]
+                    continue
+        step, _ = truncated_svd_step(J[j], r[j], rcond)
+        if step is None:
+            singular[j] = True
+        else:
+            dz[j] = step
+    return dz, singular
 
 
 def _backtrack(sp, idx, z, dz, cost, slope, r_new):

@@ -216,3 +216,34 @@ def test_serial_processes_and_dask_give_the_same_results(tmp_path):
         ex.close()
     outs["dask"] = (tmp_path / "dask" / "results.json").read_bytes()
     assert outs["serial"] == outs["processes"] == outs["dask"]
+
+
+def test_stacked_pseudo_inverse_is_numpys_for_clear_and_rank_deficient_jacobians():
+    from optcal.study.batch_fit import _pinv
+
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(4, 40, 6))
+    J[1, :, 5] = J[1, :, 4]          # exactly redundant column: pinv's cut-off decides
+    J[2, :, 0] *= 1e-9               # badly scaled but full rank
+    J[3] = 0.0                       # zero
+    got = _pinv(J)
+    for k in range(4):
+        np.testing.assert_allclose(got[k], np.linalg.pinv(J[k]), rtol=1e-8, atol=1e-12 * np.abs(got[k]).max())
+    assert np.array_equal(_pinv(J[1:2])[0], got[1])  # a trial's value does not depend on its stack
+
+
+def test_stacked_gauss_newton_steps_are_truncated_svd_steps():
+    from optcal.solvers.gauss_newton import truncated_svd_step
+    from optcal.study.batch_fit import _gauss_newton_steps
+
+    rng = np.random.default_rng(6)
+    J = rng.normal(size=(5, 30, 4))
+    J[1, :, 3] = J[1, :, 2]          # rank deficient: truncated SVD
+    J[2, :, 1] *= 1e-7               # ill conditioned: QR or SVD path
+    J[3] = 0.0                       # zero Jacobian: singular
+    r = rng.normal(size=(5, 30))
+    which = np.array([True, True, True, True, False])
+    dz, singular = _gauss_newton_steps(J, r, 1e-9, which)
+    assert singular.tolist() == [False, False, False, True, False] and not dz[4].any()
+    for k in range(3):
+        np.testing.assert_allclose(dz[k], truncated_svd_step(J[k], r[k], 1e-9)[0], rtol=1e-7, atol=1e-12)
