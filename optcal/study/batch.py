@@ -25,15 +25,15 @@ import time
 
 import numpy as np
 
+from ..data import MeasurementSet
 from ..errors import OptcalError
 from ..jsonable import to_jsonable
 from ..solvers.min_norm import DEFAULT_RCOND
 from .batch_fit import StackedProblem, finish, gauss_newton_fit, paper_fit
 from .simulate import TrialData, _poses_for, trial_rng
 from .stacked import ENGINES, StackedKinematics
-from .trial import (_check_finite_data, _floats, _mark_non_finite, _solve_entry, _trial_error,
+from .trial import (_check_finite_data, _mark_non_finite, _solve_entry, _trial_error,
                     trial_analyses, trial_record)
-from ..data import MeasurementSet
 
 BATCHED = {("full", "paper"), ("reduced", "paper"), ("reduced", "gauss-newton")}
 """(formulation, solver) pairs :mod:`optcal.study.batch_fit` solves for many trials at once."""

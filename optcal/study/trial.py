@@ -17,11 +17,15 @@ import math
 
 import numpy as np
 
+from ..analysis.numeric import identifiability
 from ..errors import DataError, OptcalError, ProblemError
 from ..jsonable import to_jsonable
+from ..kinematics import kinematics_for, scaled_jacobian
+from ..problem import CalibrationProblem, Formulation
+from ..solvers import SolveOptions, get_solver
 from ..solvers.base import Status
 from .spec import StudySpec
-from .simulate import position_errors, rotation_errors, simulate_trial
+from .simulate import fixed_rng, position_errors, rotation_errors, sample_poses, simulate_trial
 from .stats import error_summary
 
 _CONTEXTS: dict = {}
@@ -31,9 +35,6 @@ class _Context:
     """What a worker builds once per study: layout, solver instances, formulations."""
 
     def __init__(self, spec: StudySpec):
-        from ..problem import Formulation
-        from ..solvers import get_solver
-
         self.spec = spec
         self.layout = spec.layout
         self.calibration_layout = spec.calibration_layout  # params / fix of the problem file
@@ -56,9 +57,6 @@ class _Context:
         """Redundancy analysis of the layout once per study (``analysis: study``): on 200 poses
         drawn like the calibration poses (fixed seed), or on all measured joint vectors."""
         if self._analysis is None:
-            from ..analysis.numeric import identifiability
-            from .simulate import fixed_rng, sample_poses
-
             spec = self.spec
             if spec.measured is not None:
                 Q = np.asarray(spec.measured.q, dtype=float)
@@ -98,9 +96,6 @@ def _solve_entry(ctx: _Context, entry, data, analysis, history: bool, problems: 
     vectors : ndarray, shape (n_validation, 3), or None
         Validation position error vectors after calibration (None without an estimate).
     """
-    from ..problem import CalibrationProblem
-    from ..solvers import SolveOptions
-
     spec = ctx.spec
     layout = ctx.layout
     cal_layout = ctx.calibration_layout
@@ -171,8 +166,6 @@ def trial_analyses(spec: StudySpec, ctx: _Context, data, trial: int) -> tuple:
     """``(analysis, trial_analysis)``: the analysis the trial's problems use (the study's, or
     with ``analysis: trial`` the trial's own; None when it failed) and the trial's own analysis
     (trial 0 and ``analysis: trial`` only, else None)."""
-    from ..analysis.numeric import identifiability
-
     trial_analysis = None
     if spec.analysis == "trial" or trial == 0:
         try:
@@ -206,8 +199,6 @@ def trial_record(spec: StudySpec, ctx: _Context, case_index: int, data, before_v
     plain : collection of str
         Labels of entries whose parts are plain JSON data already (not sanitized again).
     """
-    from ..kinematics import kinematics_for, scaled_jacobian
-
     layout = ctx.layout
     trial = data.trial
     record = {"case": int(case_index), "trial": int(trial),
