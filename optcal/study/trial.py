@@ -51,6 +51,14 @@ class _Context:
             (e.formulation, e.lam, None if e.bounds is None else tuple(sorted(dict(e.bounds).items())),
              e.loss, e.loss_scale, e.rtol), e.label) for e in spec.grid}
         self._analysis = None
+        self._indices = {}
+
+    def indices(self, names: tuple) -> np.ndarray:
+        """:meth:`ParameterLayout.indices` of ``names`` (a tuple), cached."""
+        idx = self._indices.get(names)
+        if idx is None:
+            idx = self._indices[names] = self.layout.indices(names)
+        return idx
 
     @property
     def study_analysis(self):
@@ -208,11 +216,7 @@ def trial_record(spec: StudySpec, ctx: _Context, case_index: int, data, before_v
     if before_rot is not None:
         record["before_rotation"] = error_summary(before_rot)
     if analysis is not None and data.dp_true is not None:
-        kept_idx = layout.indices(analysis.kept)
-        comb = analysis.combination @ data.dp_true
-        full = np.zeros(layout.n)
-        full[kept_idx] = comb
-        vals = layout.to_file(full)[kept_idx]
+        vals = (analysis.combination @ data.dp_true) * layout.file_factors()[ctx.indices(analysis.kept)]
         record["true_combinations"] = {n: float(v) for n, v in zip(analysis.kept, vals)}
     if trial == 0:
         detail = {"validation_positions": _rows(data.validation.positions),
