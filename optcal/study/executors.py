@@ -26,6 +26,7 @@ its trials.
 """
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import signal
@@ -134,6 +135,8 @@ class ProcessExecutor:
         ctx = multiprocessing.get_context("fork" if fork else "spawn")
         if fork and items and warmup is not None:  # workers inherit what it builds (~1 s less per 1000 trials)
             warmup()
+        if fork:  # the inherited objects stay out of the workers' garbage collections (no copy-on-write)
+            gc.freeze()
         pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=_init_worker,
                                    initargs=(fn, os.getpid(), thread_limit()))
         try:
@@ -145,6 +148,8 @@ class ProcessExecutor:
                     yield item, fut.result()
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+            if fork:
+                gc.unfreeze()
 
     def close(self):
         pass
