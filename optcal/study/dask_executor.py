@@ -96,7 +96,10 @@ def quiet_distributed() -> None:
 def dask_setup(worker):
     """Preload hook of a ``LocalCluster``'s worker processes: Ctrl-C in the terminal reaches the
     whole process group; only the parent (optcal) reacts to it, the workers ignore it (and stay
-    quiet) and are closed by the parent; a worker never outlives that parent (even SIGKILLed)."""
+    quiet) and are closed by the parent; a worker never outlives that parent (even SIGKILLed).
+    The study runner and its numerics (numpy, scipy, CasADi) are imported here, as the worker
+    starts, like a forked worker that inherits them, not by the first chunk of trials."""
+    import importlib
     import signal
     import threading
 
@@ -106,6 +109,7 @@ def dask_setup(worker):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     quiet_distributed()
     die_with_parent(os.getppid())  # the optcal process that started the LocalCluster
+    importlib.import_module(f"{__package__}.runner")
 
 
 class DaskExecutor:
