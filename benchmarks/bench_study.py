@@ -57,16 +57,18 @@ def _executor(name: str):
 
 
 def timed_run(spec, name: str):
-    """``elapsed_s``, CPU seconds (this process and its workers) and the results.json bytes of one run."""
-    executor = _executor(name)
-    try:
-        with tempfile.TemporaryDirectory() as out:
-            c0 = _cpu_seconds()
+    """``elapsed_s``, CPU seconds and the results.json bytes of one run. The CPU time is this
+    process's and its workers' from the start of the run until the executor is closed (a Dask
+    LocalCluster's worker processes are counted once they exit: their start-up is included)."""
+    with tempfile.TemporaryDirectory() as out:
+        c0 = _cpu_seconds()
+        executor = _executor(name)
+        try:
             _, timings = run_study(spec, out, executor=executor)
-            cpu = _cpu_seconds() - c0
-            return timings["elapsed_s"], cpu, (Path(out) / "results.json").read_bytes()
-    finally:
-        executor.close()
+        finally:
+            executor.close()
+        cpu = _cpu_seconds() - c0
+        return timings["elapsed_s"], cpu, (Path(out) / "results.json").read_bytes()
 
 
 def trial_path_cpu(spec, trials: int, repeat: int) -> dict:
