@@ -247,3 +247,27 @@ def test_stacked_gauss_newton_steps_are_truncated_svd_steps():
     assert singular.tolist() == [False, False, False, True, False] and not dz[4].any()
     for k in range(3):
         np.testing.assert_allclose(dz[k], truncated_svd_step(J[k], r[k], 1e-9)[0], rtol=1e-7, atol=1e-12)
+
+
+@pytest.mark.parametrize("spoil, message", [
+    ("Y", r"field 'noise': the simulated measurements .* are not finite in trial 3 \(case base\)"),
+    ("dp_true", r"field 'true_errors': the true errors are not finite in trial 3"),
+])
+def test_non_finite_batched_data_name_the_field_and_the_first_bad_trial(tmp_path, monkeypatch, spoil, message):
+    """The message of run_trial for the same data (tests/study/test_output_set.py), at the first
+    trial of the chunk whose data are not finite."""
+    from optcal.errors import ProblemError
+    from optcal.study import batch
+
+    spec = _problem(tmp_path)
+    real_init = batch.StackedTrials.__init__
+
+    def spoiled(self, *args):
+        real_init(self, *args)
+        for k, t in enumerate(self.trials):
+            if t in (3, 5):
+                getattr(self, spoil)[k] = np.inf
+
+    monkeypatch.setattr(batch.StackedTrials, "__init__", spoiled)
+    with pytest.raises(ProblemError, match=message):
+        run_chunk(spec, [(0, t) for t in range(1, 7)])
