@@ -15,6 +15,13 @@ JOURNAL = "journal"
 """The journal's folder name under ``OUTDIR``."""
 
 
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a study: ``done`` of ``total`` trials are kept in ``journal``."""
+
+    def __init__(self, done: int, total: int, journal: Path):
+        super().__init__(f"{done} of {total} trials kept in {journal}")
+        self.done, self.total, self.journal = done, total, journal
+
 class Journal:
     """Finished trials of a study under ``OUTDIR/journal`` (see the module docstring).
 

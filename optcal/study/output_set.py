@@ -126,3 +126,12 @@ class OutputSet:
     def __exit__(self, exc_type, exc, tb) -> None:
         if self._started:  # left without commit (error, Ctrl-C, early return)
             self.discard()
+
+
+def study_inputs(spec) -> list:
+    """The files a simulation study (a :class:`~optcal.study.spec.StudySpec`) reads: problem,
+    robot and measurement file, for the output checks."""
+    files = [spec.path, spec.robot.source]
+    if spec.measured is not None:
+        files.append(spec.measured.source)
+    return [f for f in files if f]

@@ -34,24 +34,16 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, OptcalError, ProblemError
-from ..io_atomic import write_json_atomic
 from ..jsonable import to_jsonable
 from ..solvers.base import Status
-from .aggregate import aggregate, timing_summary
-from .journal import Journal
+from .aggregate import aggregate, save_results  # noqa: F401 (aggregate: API)
+from .journal import Journal, StudyInterrupted
 from .spec import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial
+from .output_set import OutputSet, study_inputs
 from .stats import error_summary
 
 _CONTEXTS: dict = {}
-
-
-class StudyInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a study: ``done`` of ``total`` trials are kept in ``journal``."""
-
-    def __init__(self, done: int, total: int, journal: Path):
-        super().__init__(f"{done} of {total} trials kept in {journal}")
-        self.done, self.total, self.journal = done, total, journal
 
 
 # ---- per worker ------------------------------------------------------------------------------
@@ -300,8 +292,8 @@ def chunk_tasks(tasks, n_workers: int, max_chunk: int = 25) -> list:
     return chunks
 
 
-def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False,
-              outputs=None):
+def run_study_results(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False,
+                      outputs=None):
     """Run (or resume) a study and write ``results.json`` and ``timings.json`` under ``outdir``.
 
     Parameters
@@ -321,8 +313,8 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
 
     Returns
     -------
-    results : dict
-        What ``results.json`` holds.
+    results : SimulationResults
+        What ``results.json`` holds (:mod:`optcal.study.simulation_results`).
     timings : dict
         What ``timings.json`` holds.
 
@@ -334,8 +326,6 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
     import time
 
     from .executors import make_executor
-
-    from .output_set import OutputSet
 
     outdir = Path(outdir)
     own_outputs = outputs is None
@@ -384,21 +374,14 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
             bar.close()
         if own_executor:
             executor.close()
-    elapsed = time.perf_counter() - start
-    records = [done[t] for t in all_tasks]
-    results = aggregate(spec, records)
-    timings = timing_summary(spec, records, elapsed, executor, len(tasks))
-    stage = outputs.start()
-    write_json_atomic(stage / "results.json", results)
-    write_json_atomic(stage / "timings.json", timings)
+    results, timings = save_results(spec, [done[t] for t in all_tasks], time.perf_counter() - start, executor,
+                                    len(tasks), outputs.start())
     if own_outputs:
         outputs.commit()
     return results, timings
 
 
-def study_inputs(spec: StudySpec) -> list:
-    """The files a study reads (problem, robot, measurement file), for the output checks."""
-    files = [spec.path, spec.robot.source]
-    if spec.measured is not None:
-        files.append(spec.measured.source)
-    return [f for f in files if f]
+def run_study(spec: StudySpec, outdir, **options):
+    """:func:`run_study_results` with the results as their ``results.json`` document (a dict)."""
+    results, timings = run_study_results(spec, outdir, **options)
+    return results.to_json(), timings

@@ -1,0 +1,157 @@
+"""Value types shared by the typed results of every study kind (:mod:`.simulation_results`,
+:mod:`.real_results`, :mod:`.pose_results`).
+
+Each is a frozen dataclass with ``from_json(doc)`` (a part of a ``results.json`` document) and
+``to_json()`` (that part again, key for key: ``from_json(d).to_json() == d``). Mappings are
+read-only views (:class:`types.MappingProxyType`); statuses are
+:class:`optcal.solvers.base.Status` values.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from types import MappingProxyType
+
+from ..solvers.base import Status
+from .stats import PERCENTILES
+
+EMPTY = MappingProxyType({})
+
+
+def frozen_map(d) -> MappingProxyType:
+    """A read-only view of a copy of mapping ``d`` (None: empty)."""
+    return MappingProxyType(dict(d or {}))
+
+
+def plain(value):
+    """``value`` with read-only mappings and tuples as dicts and lists, recursively (JSON data)."""
+    if isinstance(value, (dict, MappingProxyType)):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    return value
+
+
+def frozen(value):
+    """``value`` (JSON data) with dicts and lists as read-only mappings and tuples, recursively."""
+    if isinstance(value, dict):
+        return MappingProxyType({k: frozen(v) for k, v in value.items()})
+    if isinstance(value, list):
+        return tuple(frozen(v) for v in value)
+    return value
+
+
+def status_counts(doc) -> MappingProxyType:
+    """``{Status: trials}`` of a ``{"converged": 3, ...}`` document."""
+    return MappingProxyType({Status(k): int(v) for k, v in doc.items()})
+
+
+def status_counts_json(counts) -> dict:
+    """The ``{"converged": 3, ...}`` document of ``{Status: trials}`` (sorted by value)."""
+    return {s.value: n for s, n in sorted(counts.items(), key=lambda kv: kv[0].value)}
+
+
+def status_text(counts) -> str:
+    """``converged 3, max_iterations 1``."""
+    return ", ".join(f"{s.value} {n}" for s, n in counts.items())
+
+
+STAT_KEYS = ("n", "mean", "std", "min", *(f"p{p}" for p in PERCENTILES), "max")
+
+
+@dataclass(frozen=True)
+class Stats:
+    """Monte Carlo statistics over trials (:func:`optcal.study.stats.summarize`).
+
+    Attributes
+    ----------
+    n : int
+        Finite values summarized.
+    mean, std, min, p5, p25, p50, p75, p95, max : float or None
+        None when no value is finite; ``std`` has ``ddof=1`` (0 for one value).
+    """
+
+    n: int = 0
+    mean: float | None = None
+    std: float | None = None
+    min: float | None = None
+    p5: float | None = None
+    p25: float | None = None
+    p50: float | None = None
+    p75: float | None = None
+    p95: float | None = None
+    max: float | None = None
+
+    @classmethod
+    def from_json(cls, doc) -> Stats | None:
+        """A :func:`summarize` dict (None stays None)."""
+        return None if doc is None else cls(**{k: doc.get(k) for k in STAT_KEYS})
+
+    def to_json(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def scaled(self, factor: float) -> Stats:
+        """Every statistic but ``n`` times ``factor`` (e.g. rad -> deg)."""
+        return Stats(self.n, *(None if getattr(self, k) is None else getattr(self, k) * factor
+                               for k in STAT_KEYS[1:]))
+
+
+def stats_map(doc) -> MappingProxyType:
+    """``{name: Stats}`` of ``{name: summarize dict}``."""
+    return MappingProxyType({k: Stats.from_json(v) for k, v in doc.items()})
+
+
+def stats_map_json(m) -> dict:
+    return {k: None if v is None else v.to_json() for k, v in m.items()}
+
+
+@dataclass(frozen=True)
+class ErrorSpread:
+    """Statistics over trials of each trial's mean, max and RMS validation error.
+
+    Attributes
+    ----------
+    mean, max, rms : Stats
+        Of the per-trial mean / max / RMS error over the validation poses.
+    """
+
+    mean: Stats
+    max: Stats
+    rms: Stats
+
+    @classmethod
+    def from_json(cls, doc) -> ErrorSpread:
+        """``{"mean": summarize, "max": ..., "rms": ...}``."""
+        return cls(*(Stats.from_json(doc[k]) for k in ("mean", "max", "rms")))
+
+    def to_json(self) -> dict:
+        return {"mean": self.mean.to_json(), "max": self.max.to_json(), "rms": self.rms.to_json()}
+
+
+@dataclass(frozen=True)
+class ParameterValues:
+    """Per-parameter values of trial 0 and their mean / std over trials (robot file units).
+
+    Attributes
+    ----------
+    trial0 : mapping of str to float, or None
+        Trial 0's values (None: none, e.g. no true errors or a failed trial 0).
+    mean, std : mapping of str to float or None
+        Over trials (:func:`optcal.study.stats.parameter_stats`).
+    """
+
+    trial0: MappingProxyType | None
+    mean: MappingProxyType
+    std: MappingProxyType
+
+    @classmethod
+    def from_json(cls, doc) -> ParameterValues:
+        t0 = doc.get("trial0")
+        return cls(None if t0 is None else frozen_map(t0), frozen_map(doc.get("mean")), frozen_map(doc.get("std")))
+
+    def to_json(self) -> dict:
+        return {"trial0": None if self.trial0 is None else dict(self.trial0), "mean": dict(self.mean),
+                "std": dict(self.std)}
+
+    def values(self, which: str):
+        """``trial0`` or ``mean`` values (an empty mapping for none)."""
+        return (self.trial0 if which == "trial0" else self.mean) or EMPTY
