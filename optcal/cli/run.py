@@ -107,7 +107,7 @@ def _print_pose_selection(result, args) -> None:
 
     results = result.results
     print(f"{result.name}: {results['trials']} trial(s), methods {', '.join(results['methods'])}")
-    print(main_table(results))
+    print(main_table(result.summary))
     print(f"\nreport: {result.report}  results: {result.results_path}")
 
 

@@ -5,7 +5,7 @@
 * real-data studies: :func:`optcal.report.real_data.write_real_data_report`;
 * pose-selection studies: :func:`optcal.report.pose_selection.write_pose_selection_report`.
 
-Study modules hand their ``results.json`` dict to these functions; all files go through
+Study modules hand their typed results (``optcal.study.*_results``) to these functions; all files go through
 :func:`optcal.report.output.write_outputs`.
 """
 from __future__ import annotations

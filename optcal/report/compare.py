@@ -88,10 +88,9 @@ def trial_items(entries):
     validation error after calibration and its standard error ``std / sqrt(n)``."""
     out = []
     for e in entries:
-        st = e["after"]["stats"]["mean"]
-        n = st.get("n") or 0
-        se = st["std"] / math.sqrt(n) if n > 1 and st.get("std") is not None else None
-        out.append((e["label"], st.get("mean"), se))
+        st = e.after.mean
+        se = st.std / math.sqrt(st.n) if st.n > 1 and st.std is not None else None
+        out.append((e.label, st.mean, se))
     return out
 
 

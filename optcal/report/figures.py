@@ -1,6 +1,6 @@
 """The PNG figures of a simulation study and where they come from.
 
-:data:`FIGURES` maps each file name to its figure function (results, timings) -> PNG bytes or
+:data:`FIGURES` maps each file name to its figure function (typed results, timings) -> PNG bytes or
 None; :func:`write_figures` writes those that have data. The figures themselves live in
 :mod:`.figures_errors` (paper Figures 7-10: iterations, per pose, spatial) and
 :mod:`.figures_study` (singular values, solvers, lambda path, sweep, Monte Carlo).

@@ -7,7 +7,7 @@
 * :func:`plot_spatial`: the error magnitude at each validation position in the workspace,
   XY and XZ projections, before and after (paper Figure 10).
 
-Each takes ``results`` (the ``results.json`` dict) and a case index and returns PNG bytes or
+Each takes ``results`` (:class:`~optcal.study.simulation_results.SimulationResults`) and a case index and returns PNG bytes or
 None when the study has nothing to show.
 """
 from __future__ import annotations
@@ -34,19 +34,19 @@ def plot_iterations(results, case_index: int = 0) -> bytes | None:
     are drawn over the same iterations, ``0 .. max`` of both: a curve that stopped early keeps
     its last value.
     """
-    entries = [e for e in case_entries(results, case_index) if e["history"]["trial0"]]
+    entries = [e for e in case_entries(results, case_index) if e.history.trial0]
     if not entries:
         return None
     fig, ax = axes()
-    many = results["trials"] > 1
+    many = results.trials > 1
     for k, e in enumerate(entries):
         c = color(k, len(entries))
-        h0 = e["history"]["trial0"]
-        hm = e["history"]["validation_mean"] if many else []
+        h0 = e.history.trial0
+        hm = e.history.validation_mean if many else []
         n = max(len(h0), len(hm))
         lw = 2.4 - 1.6 * k / max(len(entries) - 1, 1)   # later entries thinner: overlaps stay visible
         ax.plot(range(n), positive(_padded(h0, n)), "-", marker=marker(k), ms=4, mfc="none", lw=lw, color=c,
-                label=e["label"])
+                label=e.label)
         if hm:
             ax.plot(range(n), positive(_padded(hm, n)), "--", lw=lw, color=c, alpha=0.75)
     levels = error_levels(results)
@@ -56,11 +56,11 @@ def plot_iterations(results, case_index: int = 0) -> bytes | None:
                     va="bottom", fontsize=7, color="0.25")
     ax.set_yscale("log")
     ax.set_xlabel("iteration")
-    ax.set_ylabel(f"mean validation position error ({results['length_unit']})")
+    ax.set_ylabel(f"mean validation position error ({results.length_unit})")
     from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    title = results["problem"]["name"] + case_suffix(results, case_index)
+    title = results.problem.name + case_suffix(results, case_index)
     if many:
         title += "\nsolid: trial 0, dashed: mean over trials (a stopped run keeps its last value)"
     ax.set_title(title, fontsize=9)
@@ -79,13 +79,13 @@ def plot_per_sample(results, case_index: int = 0) -> bytes | None:
     Markers only (the poses are independent draws, not a sequence); the entries of one pose are
     spread side by side over +-0.35 of its index with distinct hollow markers.
     """
-    d = results["cases"][case_index]["trial0"]
-    if not d or not d.get("before_vectors"):
+    d = results.cases[case_index].trial0
+    if d is None or not len(d.before_vectors):
         return None
-    before = _norms(d["before_vectors"])
-    order = [e["label"] for e in case_entries(results, case_index)]
-    after = {k: d["after_vectors"][k] for k in sorted(d["after_vectors"], key=lambda k: (k not in order,
-                                                                                     order.index(k) if k in order else 0))}
+    before = _norms(d.before_vectors)
+    order = [e.label for e in case_entries(results, case_index)]
+    after = {k: d.after_vectors[k] for k in sorted(d.after_vectors, key=lambda k: (k not in order,
+                                                                               order.index(k) if k in order else 0))}
     fig, ax = axes((max(7.0, min(14.0, 0.12 * len(before) + 4)), 4.2))
     idx = np.arange(1, len(before) + 1)
     ax.plot(idx, before, "o", ms=4, color="k", label="before calibration", linestyle="none")
@@ -96,9 +96,9 @@ def plot_per_sample(results, case_index: int = 0) -> bytes | None:
                 mfc="none", mew=0.9, color=color(k, n), label=label)
     ax.set_yscale("log")
     ax.set_xlabel("validation pose (after: entries side by side)")
-    ax.set_ylabel(f"position error ({results['length_unit']})")
+    ax.set_ylabel(f"position error ({results.length_unit})")
     ax.set_xlim(0.3, len(before) + 0.7)
-    ax.set_title(f"{results['problem']['name']}{case_suffix(results, case_index)}: error at each "
+    ax.set_title(f"{results.problem.name}{case_suffix(results, case_index)}: error at each "
                  f"validation pose (trial 0)", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     legend(ax, n + 1)
@@ -112,18 +112,17 @@ def plot_spatial(results, case_index: int = 0) -> bytes | None:
     XZ projections of the validation positions, robot base frame); colour: position error
     magnitude, one colour bar per row.
     """
-    d = results["cases"][case_index]["trial0"]
+    d = results.cases[case_index].trial0
     best = best_entry(results, case_index)
-    if not d or best is None or best["label"] not in d.get("after_vectors", {}) \
-            or not d.get("validation_positions"):
+    if d is None or best is None or best.label not in d.after_vectors or not len(d.validation_positions):
         return None
     from matplotlib.ticker import ScalarFormatter
 
-    P = np.asarray(d["validation_positions"], dtype=float)
-    unit = results["length_unit"]
+    P = d.validation_positions
+    unit = results.length_unit
     fig = figure((9.6, 7.6))
     grid = fig.subplots(2, 2, gridspec_kw={"hspace": 0.42, "wspace": 0.28})
-    rows = (("before calibration", d["before_vectors"]), (f"after: {best['label']}", d["after_vectors"][best["label"]]))
+    rows = (("before calibration", d.before_vectors), (f"after: {best.label}", d.after_vectors[best.label]))
     for (title, vec), row in zip(rows, grid):
         e = _norms(vec)
         sc = None
@@ -141,6 +140,6 @@ def plot_spatial(results, case_index: int = 0) -> bytes | None:
             ax.set_title(f"{title}: x{name} projection", fontsize=9)
             ax.grid(True, alpha=0.3)
         fig.colorbar(sc, ax=list(row), shrink=0.9, label=f"position error ({unit})", format="%.3g")  # no offset text
-    fig.suptitle(f"{results['problem']['name']}{case_suffix(results, case_index)}: error at the validation "
+    fig.suptitle(f"{results.problem.name}{case_suffix(results, case_index)}: error at the validation "
                  f"positions (trial 0)", fontsize=10)
     return png(fig)

@@ -6,7 +6,8 @@
 * :func:`plot_sweep`: error after calibration versus the swept quantity;
 * :func:`plot_monte_carlo`: distribution over trials of the error after calibration.
 
-Each takes ``results`` (the ``results.json`` dict) and returns PNG bytes or None.
+Each takes ``results`` (:class:`~optcal.study.simulation_results.SimulationResults`) and returns PNG
+bytes or None.
 """
 from __future__ import annotations
 
@@ -20,11 +21,10 @@ from .selection import case_entries
 
 def plot_singular_values(results, case_index: int = 0) -> bytes | None:
     """Singular values of the scaled identification Jacobian of trial 0's calibration poses."""
-    d = results["cases"][case_index]["trial0"]
-    s = d.get("singular_values") if d else None
-    if not s:
+    d = results.cases[case_index].trial0
+    s = None if d is None else d.singular_values
+    if s is None or not s.size:
         return None
-    s = np.asarray(s, dtype=float)
     fig, ax = axes()
     floor = 1e-18 * s.max()  # below round-off: exact zeros are drawn here
     ax.semilogy(np.arange(1, len(s) + 1), np.maximum(s, floor), "o-", ms=4)
@@ -32,13 +32,13 @@ def plot_singular_values(results, case_index: int = 0) -> bytes | None:
     if np.any(s < floor):
         ax.annotate(f"values below {floor:.1e} (exact zeros) drawn at that floor", (0.02, 0.04),
                     xycoords="axes fraction", fontsize=7)
-    rank = d.get("rank")
+    rank = d.rank
     if rank:
         ax.axvline(rank + 0.5, color="r", ls="--", lw=1, label=f"rank {rank} of {len(s)}")
         ax.legend(fontsize=8)
     ax.set_xlabel("index")
     ax.set_ylabel("singular value (scaled Jacobian)")
-    ax.set_title(f"{results['problem']['name']}: identification Jacobian, {results['measure']} "
+    ax.set_title(f"{results.problem.name}: identification Jacobian, {results.measure} "
                  f"measurements", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     return png(fig)
@@ -87,27 +87,27 @@ def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
     trials (thin) and +- one standard deviation (thick). Right: solver time per identification
     (``timings.json``), median with the 5-95 % range. Marker: formulation.
     """
-    entries = [e for e in case_entries(results, case_index) if e["after"]["mean"] is not None]
+    entries = [e for e in case_entries(results, case_index) if e.after_mean is not None]
     if not entries:
         return None
     times = (timings or {}).get("solver_time_s", {})
-    case = results["cases"][case_index]["label"]
+    case = results.cases[case_index].label
     n = len(entries)
     fig = figure((9.5, 1.2 + 0.32 * n))
     ax_err, ax_t = fig.subplots(1, 2, sharey=True, gridspec_kw={"wspace": 0.06})
     y = np.arange(n)[::-1]
     lo_all, hi_all, t_all = [], [], []
     for k, (e, yk) in enumerate(zip(entries, y)):
-        st = e["after"]["stats"]["mean"]
+        st = e.after.mean
         c = color(k, n)
-        m = MARKERS.get(e["formulation"], "o")
-        ax_err.plot([st["min"], st["max"]], [yk, yk], "-", lw=1, color=c)
-        sd = st.get("std") or 0.0
-        ax_err.plot([max(st["mean"] - sd, st["min"]), st["mean"] + sd], [yk, yk], "-", lw=3, color=c, alpha=0.6)
-        ax_err.plot([st["mean"]], [yk], m, color=c, ms=6)
-        lo_all.append(st["min"])
-        hi_all.append(st["max"])
-        t = times.get(f"{case} {e['label']}") or {}
+        m = MARKERS.get(e.formulation, "o")
+        ax_err.plot([st.min, st.max], [yk, yk], "-", lw=1, color=c)
+        sd = st.std or 0.0
+        ax_err.plot([max(st.mean - sd, st.min), st.mean + sd], [yk, yk], "-", lw=3, color=c, alpha=0.6)
+        ax_err.plot([st.mean], [yk], m, color=c, ms=6)
+        lo_all.append(st.min)
+        hi_all.append(st.max)
+        t = times.get(f"{case} {e.label}") or {}
         if t.get("p50"):
             lo_t, hi_t = (t.get("p5") or t["p50"]) * 1e3, (t.get("p95") or t["p50"]) * 1e3
             ax_t.plot([lo_t, hi_t], [yk, yk], "-", lw=1.5, color=c)
@@ -116,11 +116,11 @@ def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
     pos = [v for v in lo_all + hi_all if v and v > 0]
     if pos:
         value_axis(ax_err, "x", min(pos), max(pos))
-    ax_err.set_yticks(y, [e["label"] for e in entries], fontsize=8)
+    ax_err.set_yticks(y, [e.label for e in entries], fontsize=8)
     ax_err.set_ylim(-0.7, n - 0.3)
     ax_err.tick_params(axis="x", labelsize=7, which="both")
-    ax_err.set_xlabel(f"mean validation error after ({results['length_unit']})\n"
-                      f"marker: mean over {results['trials']} trials, thick: ± std, thin: min-max", fontsize=8)
+    ax_err.set_xlabel(f"mean validation error after ({results.length_unit})\n"
+                      f"marker: mean over {results.trials} trials, thick: ± std, thin: min-max", fontsize=8)
     ax_err.grid(True, which="both", axis="x", alpha=0.3)
     if t_all:
         value_axis(ax_t, "x", min(t_all), max(t_all))
@@ -130,7 +130,7 @@ def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
         ax_t.set_xticks([])
     ax_t.tick_params(axis="x", labelsize=7, which="both")
     ax_t.grid(True, which="both", axis="x", alpha=0.3)
-    fig.suptitle(f"{results['problem']['name']}: accuracy and solver time per entry (marker: formulation)",
+    fig.suptitle(f"{results.problem.name}: accuracy and solver time per entry (marker: formulation)",
                  fontsize=9)
     return png(fig)
 
@@ -144,13 +144,11 @@ def plot_lambda_path(results, case_index: int = 0) -> bytes | None:
     present, are horizontal reference lines.
     """
     entries = [e for e in case_entries(results, case_index)
-               if e["formulation"] in ("regularized", "bounded") and e["lambda"] is not None
-               and e["after"]["mean"] is not None]
+               if e.formulation in ("regularized", "bounded") and e.lam is not None and e.after_mean is not None]
     if len(entries) < 2:
         return None
-    numeric = [float(e["lambda"]) for e in entries if not isinstance(e["lambda"], str)]
-    chosen = [e["lambda_used"]["p50"] for e in entries
-              if isinstance(e["lambda"], str) and e["lambda_used"]["mean"] is not None]
+    numeric = [float(e.lam) for e in entries if not isinstance(e.lam, str)]
+    chosen = [e.lambda_used.p50 for e in entries if isinstance(e.lam, str) and e.lambda_used.mean is not None]
     positive_l = [v for v in numeric + chosen if v and v > 0]
     zero_at = 10 ** (math.floor(math.log10(min(positive_l))) - 1) if positive_l else 1e-16
 
@@ -160,28 +158,28 @@ def plot_lambda_path(results, case_index: int = 0) -> bytes | None:
     fig, ax = axes()
     by_solver = {}
     for e in entries:
-        by_solver.setdefault((e["formulation"], e["solver"]), []).append(e)
+        by_solver.setdefault((e.formulation, e.solver), []).append(e)
     choice_style = {"gcv": ("*", 14), "lcurve": ("P", 11)}
     n_col = 0
     for (form, solver), es in sorted(by_solver.items()):
         c = color(n_col, 10)
         n_col += 1
-        path = sorted((float(e["lambda"]), e["after"]["mean"]) for e in es if not isinstance(e["lambda"], str))
+        path = sorted((float(e.lam), e.after_mean) for e in es if not isinstance(e.lam, str))
         if path:
             lam, err = zip(*path)
             ax.plot([at(v) for v in lam], err, "o-", color=c, label=f"{form}/{solver}, fixed lambda")
         for e in es:
-            if isinstance(e["lambda"], str) and e["lambda_used"]["mean"] is not None:
-                mk, ms = choice_style.get(e["lambda"], ("X", 10))
+            if isinstance(e.lam, str) and e.lambda_used.mean is not None:
+                mk, ms = choice_style.get(e.lam, ("X", 10))
                 cc = color(n_col, 10)
                 n_col += 1
-                ax.plot([at(e["lambda_used"]["p50"])], [e["after"]["mean"]], mk, ms=ms, color=cc, mec="k",
+                ax.plot([at(e.lambda_used.p50)], [e.after_mean], mk, ms=ms, color=cc, mec="k",
                         mew=0.6, linestyle="none",
-                        label=f"{e['lambda']} choice ({solver}): median lambda {fmt_num(e['lambda_used']['p50'])}")
+                        label=f"{e.lam} choice ({solver}): median lambda {fmt_num(e.lambda_used.p50)}")
     for e in case_entries(results, case_index):
-        if e["formulation"] == "reduced" and e["after"]["mean"] is not None:
-            ax.axhline(e["after"]["mean"], color="0.4", ls=":", lw=1)
-            ax.annotate(e["label"], (0.01, e["after"]["mean"]), xycoords=("axes fraction", "data"), fontsize=7,
+        if e.formulation == "reduced" and e.after_mean is not None:
+            ax.axhline(e.after_mean, color="0.4", ls=":", lw=1)
+            ax.annotate(e.label, (0.01, e.after_mean), xycoords=("axes fraction", "data"), fontsize=7,
                         va="bottom", color="0.3")
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -192,8 +190,8 @@ def plot_lambda_path(results, case_index: int = 0) -> bytes | None:
         ax.set_xlabel("lambda (log scale; lambda = 0 drawn at the tick '0')")
     else:
         ax.set_xlabel("lambda")
-    ax.set_ylabel(f"mean validation error after ({results['length_unit']})")
-    ax.set_title(f"{results['problem']['name']}: regularization path (mean over {results['trials']} trials)",
+    ax.set_ylabel(f"mean validation error after ({results.length_unit})")
+    ax.set_title(f"{results.problem.name}: regularization path (mean over {results.trials} trials)",
                  fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
@@ -202,29 +200,29 @@ def plot_lambda_path(results, case_index: int = 0) -> bytes | None:
 
 def plot_sweep(results) -> bytes | None:
     """Error after calibration (mean +- std over trials) versus the swept quantity."""
-    key = results["problem"].get("sweep")
-    if not key or len(results["cases"]) < 2:
+    key = results.problem.sweep
+    if not key or len(results.cases) < 2:
         return None
     fig, ax = axes()
-    xs = [c[key] for c in results["cases"]]
+    xs = [getattr(c, key) for c in results.cases]
     labels = []
-    for e in results["entries"]:
-        if e["label"] not in labels:
-            labels.append(e["label"])
-    before = [c["before"]["mean"]["mean"] for c in results["cases"]]
+    for e in results.entries:
+        if e.label not in labels:
+            labels.append(e.label)
+    before = [c.before.mean.mean for c in results.cases]
     ax.plot(xs, before, "k-s", ms=4, label="before calibration")
     for k, label in enumerate(labels):
         ys, yerr = [], []
-        for c in results["cases"]:
-            e = next((x for x in results["entries"] if x["case"] == c["label"] and x["label"] == label), None)
-            st = e["after"]["stats"]["mean"] if e else {}
-            ys.append(st.get("mean") if st.get("mean") is not None else np.nan)
-            yerr.append(st.get("std") or 0.0)
+        for c in results.cases:
+            e = next((x for x in results.entries if x.case == c.label and x.label == label), None)
+            st = e.after.mean if e else None
+            ys.append(st.mean if st is not None and st.mean is not None else np.nan)
+            yerr.append((st.std if st is not None else None) or 0.0)
         ax.errorbar(xs, ys, yerr=yerr, fmt="o-", ms=4, capsize=3, color=color(k, len(labels)), label=label)
     ax.set_yscale("log")
     ax.set_xlabel(key.replace("_", " "))
-    ax.set_ylabel(f"mean validation error ({results['length_unit']})")
-    ax.set_title(f"{results['problem']['name']}: sweep over {key}", fontsize=9)
+    ax.set_ylabel(f"mean validation error ({results.length_unit})")
+    ax.set_title(f"{results.problem.name}: sweep over {key}", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     legend(ax, len(labels) + 1)
     return png(fig)
@@ -240,7 +238,7 @@ def bin_count(n: int) -> int:
 
 
 def _monte_carlo_values(entries):
-    vals = [np.array([v for v in e["per_trial"]["after_mean"] if v is not None], dtype=float) for e in entries]
+    vals = [np.array([v for v in e.per_trial_after_mean if v is not None], dtype=float) for e in entries]
     return [v[np.isfinite(v) & (v > 0)] for v in vals]
 
 
@@ -252,17 +250,17 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
     horizontal box plot row each (box: quartiles, whiskers: 5-95 %, dots: every trial when
     there are at most 200).
     """
-    if results["trials"] < 5:
+    if results.trials < 5:
         return None
-    entries = [e for e in case_entries(results, case_index) if e["after"]["mean"] is not None]
+    entries = [e for e in case_entries(results, case_index) if e.after_mean is not None]
     vals = _monte_carlo_values(entries)
     keep = [(e, v) for e, v in zip(entries, vals) if v.size]
     if not keep:
         return None
     entries, vals = zip(*keep)
     allv = np.concatenate(vals)
-    unit = results["length_unit"]
-    title = f"{results['problem']['name']}: distribution over {results['trials']} trials"
+    unit = results.length_unit
+    title = f"{results.problem.name}: distribution over {results.trials} trials"
     if len(entries) <= HISTOGRAM_ENTRIES:
         from matplotlib.ticker import MaxNLocator
 
@@ -277,7 +275,7 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
             ax.hist(v, bins=bins, color=color(k, len(entries)), alpha=0.8, edgecolor="k", linewidth=0.4)
             ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.set_ylabel("trials", fontsize=8)
-            ax.text(0.99, 0.9, e["label"], transform=ax.transAxes, ha="right", va="top", fontsize=8)
+            ax.text(0.99, 0.9, e.label, transform=ax.transAxes, ha="right", va="top", fontsize=8)
             ax.grid(True, which="both", alpha=0.3)
         axs[-1].set_xlabel(f"mean validation error after ({unit})")
         axs[0].set_title(title, fontsize=9)
@@ -293,7 +291,7 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
             ax.plot(v, p + rng.uniform(-0.18, 0.18, v.size), ".", ms=3, color=color(k, n), alpha=0.7)
     value_axis(ax, "x", allv.min(), allv.max())
     ax.tick_params(axis="x", labelsize=7, which="both")
-    ax.set_yticks(pos, [e["label"] for e in entries], fontsize=8)
+    ax.set_yticks(pos, [e.label for e in entries], fontsize=8)
     ax.set_xlabel(f"mean validation error after ({unit}); box: quartiles, whiskers: 5-95 %, dots: trials")
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", axis="x", alpha=0.3)

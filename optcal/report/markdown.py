@@ -1,7 +1,8 @@
-"""``report.md`` of a study: summary, error tables, paper-style parameter tables, figures,
+"""``report.md`` of a simulation study (from its typed results): summary, error tables, paper-style parameter tables, figures,
 reproducibility (versions, seeds) and timings."""
 from __future__ import annotations
 
+from ..study.result_values import plain
 from .compare import CRITERION, judge, sentence, trial_items
 from .reference import reference_table
 from .selection import case_entries, reference_case
@@ -24,11 +25,11 @@ def report_header(title: str, results) -> list[str]:
 
     Returns the lines up to and including ``- problem file: ... (sha256 ...)``.
     """
-    p = results["problem"]
-    lines = [f"# {title}: {p['name']}", ""]
-    if p.get("description"):
-        lines += [p["description"], ""]
-    return lines + [f"- problem file: `{p['file']}` (sha256 `{(p.get('sha256') or '-')[:16]}`)"]
+    p = results.problem
+    lines = [f"# {title}: {p.name}", ""]
+    if p.description:
+        lines += [p.description, ""]
+    return lines + [f"- problem file: `{p.file}` (sha256 `{(p.sha256 or '-')[:16]}`)"]
 
 
 def render_report(results, timings=None, figures=()) -> str:
@@ -36,36 +37,36 @@ def render_report(results, timings=None, figures=()) -> str:
 
     Parameters
     ----------
-    results : dict
-        ``results.json``.
+    results : SimulationResults
+        The study's typed ``results.json``.
     timings : dict, optional
         ``timings.json`` (wall times are reported here, never in ``results.json``).
     figures : sequence of str
         Figure file names under ``figures/``.
     """
-    p = results["problem"]
-    unit = results["length_unit"]
+    p = results.problem
+    unit = results.length_unit
     lines = report_header("Study", results)
-    lines += [f"- robot: {results['robot']} (`{p.get('robot_file')}`), {results['measure']} measurements, "
-              f"{p['calibration_poses']} calibration poses ({p['sampler']}), {p['validation_poses']} "
+    lines += [f"- robot: {results.robot} (`{p.robot_file}`), {results.measure} measurements, "
+              f"{p.calibration_poses} calibration poses ({p.sampler}), {p.validation_poses} "
               f"validation poses",
-              f"- trials: {results['trials']}, evaluation back end: {p['backend']}, at most "
-              f"{p['iterations']} iterations",
-              f"- parameters: {len(results['parameters'])}, numeric rank {results.get('rank')}; redundant: "
-              f"{', '.join(results.get('redundant') or []) or 'none'}", ""]
+              f"- trials: {results.trials}, evaluation back end: {p.backend}, at most "
+              f"{p.iterations} iterations",
+              f"- parameters: {len(results.parameters)}, numeric rank {results.rank}; redundant: "
+              f"{', '.join(results.redundant or []) or 'none'}", ""]
     lines += ["## Validation position error", "",
               f"Mean / max / RMS of the position error norm at the validation poses ({unit}); "
               "`a ± s` is the mean and standard deviation over trials, p50 / p95 percentiles of the "
               "per-trial mean. " + CRITERION[0].upper() + CRITERION[1:] + ".", ""]
-    for ci, case in enumerate(results["cases"]):
-        if len(results["cases"]) > 1:
-            lines += [f"### {case['label']}", ""]
-        lines += [error_table(results, case["label"]), ""]
+    for ci, case in enumerate(results.cases):
+        if len(results.cases) > 1:
+            lines += [f"### {case.label}", ""]
+        lines += [error_table(results, case.label), ""]
         verdict = judge(trial_items(case_entries(results, ci)))
         if verdict is not None:
-            lines += [f"Mean error before calibration {fmt(case['before']['mean']['mean'])} {unit}. "
+            lines += [f"Mean error before calibration {fmt(case.before.mean.mean)} {unit}. "
                       + sentence(verdict, fmt, unit, criterion=False), ""]
-        rot = rotation_table(results, case["label"])
+        rot = rotation_table(results, case.label)
         if rot:
             lines += ["Validation orientation error (pose measurements): angle of R_model^T R_true at the "
                       "validation poses, degrees, mean ± std over trials.", "", rot, ""]
@@ -75,13 +76,13 @@ def render_report(results, timings=None, figures=()) -> str:
                   "The problem file's reference figures (robot file units) and optcal's number for the same "
                   "quantity in this run.", "", ref_table, ""]
     ref = reference_case(results)
-    if results["cases"][ref]["true_errors"].get("mean"):
-        where = f" ({results['cases'][ref]['label']})" if len(results["cases"]) > 1 else ""
+    if results.cases[ref].true_errors.mean:
+        where = f" ({results.cases[ref].label})" if len(results.cases) > 1 else ""
         lines += [f"## Identified parameters (paper Tables 4-5){where}", "",
                   "True errors, their identifiable values (combinations) and the identified errors of "
                   "trial 0, robot file units. `--` marks a redundant parameter the reduced formulation "
                   "holds at 0.", "", parameter_table(results, ref, "trial0"), ""]
-        if results["trials"] > 1:
+        if results.trials > 1:
             lines += ["Mean over trials (true errors: their mean when drawn per trial):", "",
                       parameter_table(results, ref, "mean"), ""]
         comb = combination_table(results, ref)
@@ -92,11 +93,11 @@ def render_report(results, timings=None, figures=()) -> str:
         for name in figures:
             lines += [f"### {FIGURE_TITLES.get(name, name)}", "", f"![{name}](figures/{name})", ""]
     lines += ["## Reproducibility", "",
-              f"optcal {results['optcal_version']}; seeds: study seed {results['seeds']['seed']}, "
-              f"{results['seeds']['scheme']}.", "",
-              markdown_table(["stream", "entropy"], [[k, str(v)] for k, v in results["seeds"]["streams"].items()],
+              f"optcal {results.optcal_version}; seeds: study seed {results.seeds.seed}, "
+              f"{results.seeds.scheme}.", "",
+              markdown_table(["stream", "entropy"], [[k, str(plain(v))] for k, v in results.seeds.streams.items()],
                              ["l", "l"]), "",
-              markdown_table(["package", "version"], [[k, v] for k, v in results["versions"].items()],
+              markdown_table(["package", "version"], [[k, v] for k, v in results.versions.items()],
                              ["l", "l"]), ""]
     if timings:
         lines += ["## Timings (this run; not part of results.json)", "",

@@ -1,9 +1,10 @@
 """``report.md`` and the figure of a pose-selection study (:mod:`optcal.study.pose_selection`).
 
-Everything here reads the study's ``results.json`` dict: ``rows`` per (pose count, method) with
-:func:`optcal.study.stats.summarize` statistics per measure (``measures``: held-out mean
-position error, RMS length / angle combination error, and the held-out mean orientation error
-in rad for pose measurements) and paired comparisons with random poses (``vs_random``).
+Everything here reads the study's typed results
+(:class:`~optcal.study.pose_results.PoseSelectionResults`): ``rows`` per (pose count, method)
+with statistics per measure (``measures``: held-out mean position error, RMS length / angle
+combination error, and the held-out mean orientation error in rad for pose measurements) and
+paired comparisons with random poses (``vs_random``).
 """
 from __future__ import annotations
 
@@ -22,8 +23,8 @@ HEADERS = {"position": "position ({lu})", "length": "length comb. RMS ({lu})", "
 
 
 def measures(results) -> tuple:
-    """The per-trial measures of the study (``results["measures"]``, older files: the three)."""
-    return tuple(results.get("measures") or DEFAULT_MEASURES)
+    """The per-trial measures of the study (``results.measures``, older files: the three)."""
+    return tuple(results.measures or DEFAULT_MEASURES)
 
 
 def _scale(key) -> float:
@@ -32,16 +33,16 @@ def _scale(key) -> float:
 
 
 def _band(ax, xs, stats, c, label, f=1.0):
-    """Mean line and 5-95 % band of :func:`~optcal.study.stats.summarize` dicts versus ``xs``."""
+    """Mean line and 5-95 % band of :class:`~optcal.study.result_values.Stats` versus ``xs``."""
     def get(s, k):
-        return s[k] * f if s and s.get(k) is not None else math.nan
+        return getattr(s, k) * f if s is not None and getattr(s, k) is not None else math.nan
 
     ax.plot(xs, [get(s, "mean") for s in stats], "o-", ms=4, color=c, label=label)
     ax.fill_between(xs, [get(s, "p5") for s in stats], [get(s, "p95") for s in stats], color=c, alpha=0.18,
                     linewidth=0)
 
 
-def plot_pose_selection(results: dict) -> bytes:
+def plot_pose_selection(results) -> bytes:
     """Held-out errors and combination errors versus pose count, per method.
 
     Log-log; lines are means over trials, bands the 5-95 % range over trials; one panel per
@@ -55,13 +56,13 @@ def plot_pose_selection(results: dict) -> bytes:
     keys = measures(results)
     fig = figure((4.3 * len(keys), 4.2))
     axes = fig.subplots(1, len(keys), gridspec_kw={"wspace": 0.3})
-    units = {"position": results["length_unit"], "length": results["length_unit"], "angle": results["angle_unit"],
+    units = {"position": results.length_unit, "length": results.length_unit, "angle": results.angle_unit,
              "rotation": "deg"}
-    methods = results["methods"]
+    methods = results.methods
     for ax, key in zip(axes, keys):
         for k, m in enumerate(methods):
-            rows = [r for r in results["rows"] if r["method"] == m]
-            _band(ax, [r["count"] for r in rows], [r[key] for r in rows], color(k, len(methods)), m, _scale(key))
+            rows = [r for r in results.rows if r.method == m]
+            _band(ax, [r.count for r in rows], [r.errors[key] for r in rows], color(k, len(methods)), m, _scale(key))
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("calibration poses")
@@ -69,35 +70,35 @@ def plot_pose_selection(results: dict) -> bytes:
         ax.set_title(TITLES[key], fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.suptitle(f"{results['problem']['name']}: {results['trials']} trials, mean and 5-95 % band", fontsize=9)
+    fig.suptitle(f"{results.problem.name}: {results.trials} trials, mean and 5-95 % band", fontsize=9)
     return png(fig)
 
 
 def _pm(stats, f=1.0) -> str:
-    if stats is None or stats.get("mean") is None:
+    if stats is None or stats.mean is None:
         return "-"
-    return plus_minus(stats["mean"] * f, stats["std"] * f, lambda v: fmt(v, 3))
+    return plus_minus(stats.mean * f, stats.std * f, lambda v: fmt(v, 3))
 
 
 def _index_names(results) -> list:
-    used = [m.split("-")[-1] for m in results["methods"] if m != "random"]
+    used = [m.split("-")[-1] for m in results.methods if m != "random"]
     return sorted(set(["O1"] + used)) + ["condition_number"]
 
 
 def main_table(results) -> str:
     """Markdown table: pose count x method, errors (mean ± std, p95) and index means."""
-    lu, au = results["length_unit"], results["angle_unit"]
+    lu, au = results.length_unit, results.angle_unit
     names = _index_names(results)
     keys = measures(results)
     headers = (["poses", "method", f"position ({lu})", f"p95 ({lu})"]
                + [HEADERS[k].format(lu=lu, au=au) for k in keys if k != "position"]
                + [n.replace("condition_number", "cond") for n in names])
     rows = []
-    for r in results["rows"]:
-        idx = r["indices"] or {}
-        rows.append([r["count"], r["method"], _pm(r["position"]), fmt(r["position"]["p95"], 3)]
-                    + [_pm(r[k], _scale(k)) for k in keys if k != "position"]
-                    + [fmt((idx.get(n) or {}).get("mean"), 3) for n in names])
+    for r in results.rows:
+        idx = r.indices or {}
+        rows.append([r.count, r.method, _pm(r.errors["position"]), fmt(r.errors["position"].p95, 3)]
+                    + [_pm(r.errors[k], _scale(k)) for k in keys if k != "position"]
+                    + [fmt(idx[n].mean if idx.get(n) is not None else None, 3) for n in names])
     return markdown_table(headers, rows, ["r", "l"] + ["r"] * (len(headers) - 2))
 
 
@@ -106,30 +107,29 @@ def comparison_table(results) -> str:
     keys = measures(results)
     headers = ["poses", "method"] + [f"{k} ratio (wins)" for k in keys]
     rows = []
-    for r in results["rows"]:
-        if "vs_random" in r:
-            rows.append([r["count"], r["method"]] + [f"{fmt(r['vs_random'][k]['ratio'], 3)} "
-                                                     f"({fmt(r['vs_random'][k]['wins'], 2)})" for k in keys])
+    for r in results.rows:
+        if r.vs_random is not None:
+            rows.append([r.count, r.method] + [f"{fmt(r.vs_random[k].ratio, 3)} ({fmt(r.vs_random[k].wins, 2)})"
+                                               for k in keys])
     return markdown_table(headers, rows, ["r", "l"] + ["r"] * len(keys))
 
 
-def render_pose_selection_report(results: dict, figures=()) -> str:
-    """``report.md`` of a pose-selection study."""
-    p = results["problem"]
-    before = results["before"]
+def render_pose_selection_report(results, figures=()) -> str:
+    """``report.md`` of a pose-selection study (:class:`~optcal.study.pose_results.PoseSelectionResults`)."""
+    p = results.problem
     lines = report_header("Pose-selection study", results)
-    lines += [f"- robot: {results['robot']} (`{p.get('robot_file')}`), {results['measure']} measurements, "
-              f"identification {results['solver']}",
-              f"- {results['trials']} trials (common random numbers: the same true errors, noise streams and "
-              f"{results['validation_poses']} validation poses in trial k for every method; fresh random "
-              f"set / {results['candidates']} candidates per trial)",
-              f"- held-out mean position error before calibration: {_pm(before)} {results['length_unit']}"]
-    if results.get("before_rotation"):
+    lines += [f"- robot: {results.robot} (`{p.robot_file}`), {results.measure} measurements, "
+              f"identification {results.solver}",
+              f"- {results.trials} trials (common random numbers: the same true errors, noise streams and "
+              f"{results.validation_poses} validation poses in trial k for every method; fresh random "
+              f"set / {results.candidates} candidates per trial)",
+              f"- held-out mean position error before calibration: {_pm(results.before)} {results.length_unit}"]
+    if results.before_rotation is not None:
         lines.append(f"- held-out mean orientation error before calibration: "
-                     f"{_pm(results['before_rotation'], _scale('rotation'))} deg")
-    lines += [f"- identifiable combinations ({len(results['identifiable'])}): {', '.join(results['identifiable'])}"
-              + ("" if results["combinations_consistent"] else " (WARNING: differ between methods)"),
-              f"- indices: means over the first {results['index_trials']} trials' pose sets (scaled, reduced "
+                     f"{_pm(results.before_rotation, _scale('rotation'))} deg")
+    lines += [f"- identifiable combinations ({len(results.identifiable)}): {', '.join(results.identifiable)}"
+              + ("" if results.combinations_consistent else " (WARNING: differ between methods)"),
+              f"- indices: means over the first {results.index_trials} trials' pose sets (scaled, reduced "
               f"Jacobian; docs/observability.md)", "",
               "## Errors versus pose count", "",
               "Mean ± std over trials of each trial's held-out mean position error, its 95th percentile over "
@@ -142,7 +142,7 @@ def render_pose_selection_report(results: dict, figures=()) -> str:
               comparison_table(results), ""]
     for name in figures:
         lines += [f"![{name}](figures/{name})", ""]
-    lines += [f"optcal {results['optcal_version']}, seed {results['seeds']['seed']}; per-method runner outputs "
+    lines += [f"optcal {results.optcal_version}, seed {results.seeds.seed}; per-method runner outputs "
               f"in `runs/`.", ""]
     return "\n".join(lines)
 

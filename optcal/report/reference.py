@@ -39,38 +39,38 @@ def optcal_value(results, key: str):
     """``(kind, text, entry label or None)`` of optcal's number for reference ``key``; kind is
     ``before``, ``after``, ``combination``, ``parameter`` or None (no match)."""
     ci = reference_case(results)
-    case = results["cases"][ci]
+    case = results.cases[ci]
     entries = case_entries(results, ci)
     k = key.lower()
     if "before" in k:
-        return "before", pm(case["before"]["mean"]), None
+        return "before", pm(case.before.mean), None
     if "after" in k:
         form = _formulation(k)
-        pool = [e for e in entries if e["after"]["mean"] is not None and (form is None or e["formulation"] == form)]
+        pool = [e for e in entries if e.after_mean is not None and (form is None or e.formulation == form)]
         if not pool:
             return None, "-", None
-        e = min(pool, key=lambda x: x["after"]["mean"])
-        return "after", pm(e["after"]["stats"]["mean"]), e["label"]
-    names = results.get("parameters") or []
+        e = min(pool, key=lambda x: x.after_mean)
+        return "after", pm(e.after.mean), e.label
+    names = results.parameters
     m = re.search(r"(?:^|_)([a-z]+\d+)_combined", k)
     if m and m.group(1) in names:
-        e = next((x for x in entries if x["formulation"] == "reduced"), None)
-        v = None if e is None else (e["combinations"].get("trial0") or {}).get(m.group(1))
-        return "combination", fmt(v), None if e is None else e["label"]
+        e = next((x for x in entries if x.formulation == "reduced"), None)
+        v = None if e is None else e.combinations.values("trial0").get(m.group(1))
+        return "combination", fmt(v), None if e is None else e.label
     m = re.search(r"full_([a-z]+\d+)(?:_|$)", k)
     if m and m.group(1) in names:
-        e = next((x for x in entries if x["formulation"] == "full"), None)
-        v = None if e is None else (e["parameters"].get("trial0") or {}).get(m.group(1))
-        return "parameter", fmt(v), None if e is None else e["label"]
+        e = next((x for x in entries if x.formulation == "full"), None)
+        v = None if e is None else e.parameters.values("trial0").get(m.group(1))
+        return "parameter", fmt(v), None if e is None else e.label
     return None, "-", None
 
 
 def why(results, kind, key: str) -> str:
     """One sentence on why optcal's number differs from the published one."""
-    trials = results["trials"]
+    trials = results.trials
     if kind == "before":
         return (f"the paper's validation poses are not published: optcal draws "
-                f"{results['problem'].get('validation_poses', '?')} random poses per trial, so the mean moves "
+                f"{results.problem.validation_poses} random poses per trial, so the mean moves "
                 f"with the pose set" + (f" (± is the spread over {trials} trials)." if trials > 1 else " (one trial here)."))
     if kind == "after":
         return (f"the paper reports one run with its own, unpublished noise realisation and poses; optcal's is "
@@ -82,7 +82,7 @@ def why(results, kind, key: str) -> str:
                 "terms a linearized error model leaves out (and, with noise, by the noise).")
     if kind == "parameter":
         name = re.search(r"full_([a-z]+\d+)", key.lower()).group(1)
-        if name in (results.get("redundant") or []) or name in (results.get("combinations") or {}):
+        if name in (results.redundant or ()) or name in results.combinations:
             return (f"{name} is redundant or absorbs a redundant parameter: the data fix only the combination, "
                     f"and how the full (minimum-norm pseudo-inverse) solution splits it depends on the column "
                     f"scaling, which the paper does not give.")
@@ -93,7 +93,7 @@ def why(results, kind, key: str) -> str:
 def reference_table(results) -> str:
     """Markdown table: published figure, optcal's number, the entry it comes from, why they differ;
     '' when the study has no reference figures."""
-    ref = results.get("reference") or {}
+    ref = results.reference
     if not ref:
         return ""
     rows = []
@@ -108,7 +108,7 @@ def error_levels(results) -> list:
     """``[(key, value, kind)]`` of the reference figures that are mean validation errors
     (kind ``before`` / ``after``), for drawing beside optcal's curves."""
     out = []
-    for key, value in (results.get("reference") or {}).items():
+    for key, value in results.reference.items():
         kind = optcal_value(results, key)[0]
         if kind in ("before", "after"):
             out.append((key, float(value), kind))

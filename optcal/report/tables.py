@@ -1,4 +1,5 @@
-"""Markdown tables of a study's ``results.json`` (plain strings, no I/O).
+"""Markdown tables of a simulation study's typed results
+(:class:`~optcal.study.simulation_results.SimulationResults`; plain strings, no I/O).
 
 * :func:`error_table`: validation position error before / after per grid entry (mean, max,
   RMS; Monte Carlo mean +- std and percentiles over trials);
@@ -9,6 +10,8 @@
 from __future__ import annotations
 
 import math
+
+from ..study.result_values import Stats, status_text
 
 
 def fmt(value, digits: int = 4) -> str:
@@ -52,27 +55,27 @@ def plus_minus(value, spread, value_format=fmt, spread_format=lambda v: fmt(v, 2
 
 
 def pm(stats) -> str:
-    """``mean ± std`` of a :func:`optcal.study.stats.summarize` dict (the mean alone for one
+    """``mean ± std`` of a :class:`~optcal.study.result_values.Stats` (the mean alone for one
     value, ``-`` for none)."""
-    if not stats or stats.get("mean") is None:
+    if stats is None or stats.mean is None:
         return "-"
-    if stats.get("n", 1) > 1:
-        return plus_minus(stats["mean"], stats["std"])
-    return fmt(stats["mean"])
+    if stats.n > 1:
+        return plus_minus(stats.mean, stats.std)
+    return fmt(stats.mean)
+
+
+def _entries(results, case):
+    return [e for e in results.entries if case is None or e.case == case]
 
 
 def error_table(results, case: str | None = None) -> str:
     """Validation position error (robot length unit) before and after, per entry of ``case``."""
-    unit = results.get("length_unit", "")
+    unit = results.length_unit
     rows = []
-    for e in results["entries"]:
-        if case is not None and e["case"] != case:
-            continue
-        a = e["after"]["stats"]
-        b = e["before"]["stats"]
-        status = ", ".join(f"{k} {v}" for k, v in e["status"].items())
-        rows.append([e["label"], pm(b["mean"]), pm(a["mean"]), fmt(a["mean"].get("p50")),
-                     fmt(a["mean"].get("p95")), pm(a["max"]), pm(a["rms"]), pm(e["iterations"]), status])
+    for e in _entries(results, case):
+        a, b = e.after, e.before
+        rows.append([e.label, pm(b.mean), pm(a.mean), fmt(a.mean.p50), fmt(a.mean.p95), pm(a.max), pm(a.rms),
+                     pm(e.iterations), status_text(e.status)])
     headers = ["formulation/solver", f"before mean ({unit})", f"after mean ({unit})", "after p50",
                "after p95", f"after max ({unit})", f"after RMS ({unit})", "iterations", "status"]
     return markdown_table(headers, rows, ["l"] + ["r"] * 7 + ["l"])
@@ -83,26 +86,25 @@ def parameter_table(results, case_index: int = 0, which: str = "trial0") -> str:
 
     Parameters
     ----------
-    results : dict
+    results : SimulationResults
     case_index : int
     which : {'trial0', 'mean'}
         Identified values of trial 0 or the mean over trials.
     """
-    case = results["cases"][case_index]
-    units = results["problem"]["units"]
-    entries = [e for e in results["entries"] if e["case"] == case["label"]]
-    true = case["true_errors"].get(which) or case["true_errors"].get("mean") or {}
-    true_comb = case["true_combinations"].get(which) or case["true_combinations"].get("mean") or {}
-    redundant = set(results.get("redundant") or ())
-    headers = ["parameter", "unit", "true", "true combination"] + [e["label"] for e in entries]
+    case = results.cases[case_index]
+    units = results.problem.units
+    entries = results.case_entries(case_index)
+    true = case.true_errors.values(which) or case.true_errors.mean
+    true_comb = case.true_combinations.values(which) or case.true_combinations.mean
+    redundant = set(results.redundant or ())
+    headers = ["parameter", "unit", "true", "true combination"] + [e.label for e in entries]
     rows = []
-    for name in results["parameters"]:
+    for name in results.parameters:
         row = [name + (" (redundant)" if name in redundant else ""), units[name], fmt(true.get(name)),
-               fmt(true_comb.get(name)) if name in (results.get("combinations") or {}) else ""]
+               fmt(true_comb.get(name)) if name in results.combinations else ""]
         for e in entries:
-            vals = e["parameters"].get(which) or {}
-            cell = fmt(vals.get(name))
-            if e["formulation"] == "reduced" and name in redundant:
+            cell = fmt(e.parameters.values(which).get(name))
+            if e.formulation == "reduced" and name in redundant:
                 cell = "--"
             row.append(cell)
         rows.append(row)
@@ -111,24 +113,24 @@ def parameter_table(results, case_index: int = 0, which: str = "trial0") -> str:
 
 def combination_table(results, case_index: int = 0) -> str:
     """The identifiable combinations (paper eq. 42), true value, and each entry's identified value."""
-    combos = results.get("combinations") or {}
+    combos = results.combinations
     if not combos:
         return ""
-    case = results["cases"][case_index]
-    units = results["problem"]["units"]
-    entries = [e for e in results["entries"] if e["case"] == case["label"]]
-    true_comb = case["true_combinations"].get("trial0") or {}
-    headers = ["combination", "unit", "true"] + [e["label"] for e in entries]
+    case = results.cases[case_index]
+    units = results.problem.units
+    entries = results.case_entries(case_index)
+    true_comb = case.true_combinations.values("trial0")
+    headers = ["combination", "unit", "true"] + [e.label for e in entries]
     rows = []
-    for kept in [n for n in results["parameters"] if n in combos]:
+    for kept in [n for n in results.parameters if n in combos]:
         terms = combos[kept]
-        order = [kept] + [n for n in results["parameters"] if n in terms and n != kept]
+        order = [kept] + [n for n in results.parameters if n in terms and n != kept]
         expr = ""
         for k, (n, c) in enumerate((n, terms[n]) for n in order):
             term = n if abs(c) == 1.0 else f"{fmt(abs(c), 6)}·{n}"
             expr += (term if c > 0 else f"-{term}") if k == 0 else (f" + {term}" if c > 0 else f" - {term}")
         row = [f"{kept}~ = {expr}", units[kept], fmt(true_comb.get(kept))]
-        row += [fmt((e["combinations"].get("trial0") or {}).get(kept)) for e in entries]
+        row += [fmt(e.combinations.values("trial0").get(kept)) for e in entries]
         rows.append(row)
     return markdown_table(headers, rows, ["l", "l"] + ["r"] * (len(headers) - 2))
 
@@ -136,22 +138,22 @@ def combination_table(results, case_index: int = 0) -> str:
 def rotation_table(results, case: str | None = None) -> str:
     """Validation orientation error (deg) before and after per entry of ``case`` (pose studies);
     '' when no entry has one."""
-    rows = []
     deg = 180.0 / math.pi
 
     def in_deg(stats):
-        if not stats or stats.get("mean") is None:
+        if stats is None or stats.mean is None:
             return "-"
-        return pm({**stats, "mean": stats["mean"] * deg, "std": (stats.get("std") or 0.0) * deg})
+        return pm(Stats(stats.n, stats.mean * deg, (stats.std or 0.0) * deg))
 
-    for e in results["entries"]:
-        rot = e.get("rotation")
-        if rot is None or (case is not None and e["case"] != case):
+    rows = []
+    for e in _entries(results, case):
+        rot = e.rotation
+        if rot is None:
             continue
-        a, b = rot["after"], rot["before"]
-        p95 = a["mean"].get("p95")
-        rows.append([e["label"], in_deg(b["mean"]), in_deg(a["mean"]), fmt(None if p95 is None else p95 * deg),
-                     in_deg(a["max"]), in_deg(a["rms"])])
+        a, b = rot.after, rot.before
+        p95 = a.mean.p95
+        rows.append([e.label, in_deg(b.mean), in_deg(a.mean), fmt(None if p95 is None else p95 * deg),
+                     in_deg(a.max), in_deg(a.rms)])
     if not rows:
         return ""
     return markdown_table(["formulation/solver", "before mean (deg)", "after mean (deg)", "after p95 (deg)",

@@ -6,15 +6,15 @@ parser, runner and report.
 
 >>> from optcal.study import load_problem, run_study
 >>> spec = load_problem("problems/zhang2022_noise.yaml")
->>> results, timings = run_study(spec, "out", progress=True)
+>>> results, timings = run_study(spec, "out", progress=True)   # results.json document, timings.json
 """
-from .kinds import KINDS, RunOptions, StudyKind, StudyResult, run_simulation, study_kind
+from .kinds import KINDS, RunOptions, StudyKind, StudyResult, study_kind
 from .executors import DaskExecutor, ProcessExecutor, SerialExecutor, default_workers, make_executor
 from .runner import StudyInterrupted, aggregate, run_chunk, run_study, run_trial
 from .schema import load_problem, parse_problem
 from .spec import StudySpec
 from .simulate import TrialData, simulate_trial
 
-__all__ = ["KINDS", "RunOptions", "StudyKind", "StudyResult", "run_simulation", "study_kind", "DaskExecutor", "ProcessExecutor", "SerialExecutor", "StudyInterrupted", "StudySpec", "TrialData",
+__all__ = ["KINDS", "RunOptions", "StudyKind", "StudyResult", "study_kind", "DaskExecutor", "ProcessExecutor", "SerialExecutor", "StudyInterrupted", "StudySpec", "TrialData",
            "aggregate", "default_workers", "load_problem", "make_executor", "parse_problem", "run_chunk",
            "run_study", "run_trial", "simulate_trial"]

@@ -2,25 +2,26 @@
 
 A problem file's ``kind`` (default ``simulation``) picks its :class:`StudyKind`:
 
-* ``simulation``: :func:`optcal.study.schema.parse_problem`, :func:`run_simulation`
-  (Monte Carlo trials, :func:`optcal.study.runner.run_study`), :func:`optcal.report.write_report`;
-* ``real_data``: :func:`optcal.study.realdata.parse_real_study`,
-  :func:`optcal.study.realdata.run_parsed_real_study`;
-* ``pose_selection``: :func:`optcal.study.pose_selection.parse_pose_selection`,
-  :func:`optcal.study.pose_selection.run_parsed_pose_selection`.
+* ``simulation``: :mod:`optcal.study.simulation_kind` (Monte Carlo trials,
+  :class:`~optcal.study.simulation_results.SimulationResults`);
+* ``real_data``: :mod:`optcal.study.realdata` (cross-validated models on measured data,
+  :class:`~optcal.study.real_results.RealDataResults`);
+* ``pose_selection``: :mod:`optcal.study.pose_selection` (random versus designed pose
+  sets, :class:`~optcal.study.pose_results.PoseSelectionResults`).
 
 Every runner writes ``OUTDIR/results.json``, ``timings.json``, ``report.md`` (and figures) as one
-output set and returns a :class:`StudyResult`: the ``results.json`` content plus typed
-attributes for callers (the CLI reads those, never the document's ``kind``).
+output set and returns a :class:`StudyResult` carrying the typed results (``summary``); the CLI
+reads its attributes, never the document's ``kind``.
 
-The kinds' modules are imported when a kind is parsed or run (the report stack loads
-matplotlib, the runners CasADi): ``optcal run --help`` loads neither.
+The kinds' modules are imported when a kind is first used (the report stack loads
+matplotlib, the runners CasADi): importing this module, and ``optcal run --help``, loads neither.
 
 >>> kind = study_kind(doc, "problems/zhang2022_noise.yaml")
 >>> result = kind.run(kind.parse(doc, path, RunOptions()), path, "out", RunOptions())
 """
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -65,8 +66,8 @@ class StudyResult:
         The study's name.
     outdir : Path
         The output folder.
-    results : dict
-        What ``OUTDIR/results.json`` holds (bit-identical across runs).
+    summary : SimulationResults, RealDataResults or PoseSelectionResults
+        The typed ``results.json`` (``summary.to_json()`` is the file's document).
     timings : dict
         What ``OUTDIR/timings.json`` holds (wall times, executor).
     report : Path
@@ -78,10 +79,15 @@ class StudyResult:
     kind: str
     name: str
     outdir: Path
-    results: dict = field(repr=False)
+    summary: Any = field(repr=False)
     timings: dict = field(repr=False)
     report: Path
     figures: tuple = ()
+
+    @property
+    def results(self) -> dict:
+        """The ``results.json`` document (``summary.to_json()``)."""
+        return self.summary.to_json()
 
     @property
     def results_path(self) -> Path:
@@ -93,129 +99,56 @@ class StudyResult:
 class StudyKind:
     """One study kind: how its problem file is parsed, run and reported.
 
+    The functions live in the kind's module (:attr:`module`), imported when first used: the
+    runners load CasADi and the reports matplotlib, which ``optcal run --help`` never needs.
+
     Attributes
     ----------
     name : str
         The ``kind`` value of its problem files.
-    parse : callable
-        ``parse(doc, path, options) -> spec``; raises ProblemError (one line) on a bad file.
-    run : callable
-        ``run(spec, path, outdir, options) -> StudyResult``; writes every output.
-    report : callable
-        ``report(results, outdir)``: writes ``report.md`` (and figures) from a ``results.json``
-        document (the function the runner uses).
+    module : str
+        The module defining ``parse(doc, path, options) -> spec`` (raises ProblemError, one
+        line, on a bad file), ``run(spec, path, outdir, options) -> StudyResult`` (writes every
+        output), ``report(results, outdir)`` (writes ``report.md`` and figures from the typed
+        results or a ``results.json`` document) and ``RESULTS``, the typed results class.
     """
 
     name: str
-    parse: Callable[[Any, Any, RunOptions], Any]
-    run: Callable[[Any, Any, Any, RunOptions], StudyResult]
-    report: Callable[[dict, Any], Any]
+    module: str
 
+    def _get(self, attr: str):
+        return getattr(importlib.import_module(self.module), attr)
 
-# ---- simulation ------------------------------------------------------------------------------
+    @property
+    def parse(self) -> Callable[[Any, Any, RunOptions], Any]:
+        return self._get("parse")
 
-def _parse_simulation(doc, path, options: RunOptions):
-    from .schema import parse_problem
+    @property
+    def run(self) -> Callable[[Any, Any, Any, RunOptions], StudyResult]:
+        return self._get("run")
 
-    spec = parse_problem(doc, path)
-    return spec if options.trials is None else spec.with_trials(options.trials)
+    @property
+    def report(self) -> Callable[[Any, Any], Any]:
+        return self._get("report")
 
-
-def _simulation_report(results, outdir, timings=None, figures: bool = True) -> dict:
-    from ..report import write_report
-
-    return write_report(results, outdir, timings, figures=figures)
-
-
-def run_simulation(spec, path, outdir, options: RunOptions = RunOptions()) -> StudyResult:
-    """Run a simulation study (Monte Carlo trials on the executor of ``options``) and write its
-    results, timings, report and figures as one output set."""
-    from .executors import make_executor
-    from .output_set import OutputSet
-    from .runner import run_study, study_inputs
-
-    outdir = Path(outdir)
-    with OutputSet(outdir, study_inputs(spec)) as outputs:  # the previous set stays until the end
-        executor = make_executor(options.workers, options.dask, n_tasks=spec.trials * len(spec.cases))
-        try:
-            results, timings = run_study(spec, outdir, executor=executor, resume=options.resume,
-                                         progress=options.progress, outputs=outputs)
-        finally:
-            executor.close()
-        staged = _simulation_report(results, outputs.start(), timings, figures=spec.figures)
-        outputs.commit()
-    return StudyResult("simulation", results["problem"]["name"], outdir, results, timings,
-                       Path(outputs.final(staged["report"])),
-                       tuple(Path(outputs.final(f)) for f in staged["figures"]))
-
-
-# ---- real data -------------------------------------------------------------------------------
-
-def _parse_real(doc, path, options: RunOptions):
-    from .realdata_file import parse_real_study
-
-    return parse_real_study(doc, path)
-
-
-def _run_real(spec, path, outdir, options: RunOptions) -> StudyResult:
-    from .realdata import run_parsed_real_study
-
-    outdir = Path(outdir)
-    results = run_parsed_real_study(spec, path, outdir, options.progress)
-    figures = sorted((outdir / "figures").glob("*.png")) if (outdir / "figures").is_dir() else []
-    return StudyResult("real_data", results["name"], outdir, results, _timings(outdir),
-                       outdir / "report.md", tuple(figures))
-
-
-def _real_report(results, outdir):
-    from ..report.real_data import write_real_data_report
-
-    return write_real_data_report(results, outdir, (results.get("calibrated") or {}).get("file"))
-
-
-# ---- pose selection --------------------------------------------------------------------------
-
-def _parse_pose(doc, path, options: RunOptions):
-    from .pose_selection import parse_pose_selection
-
-    return parse_pose_selection(doc, path, options.trials)
-
-
-def _run_pose(study, path, outdir, options: RunOptions) -> StudyResult:
-    from .executors import make_executor
-    from .pose_selection import run_parsed_pose_selection
-
-    outdir = Path(outdir)
-    executor = make_executor(options.workers, options.dask)
-    try:
-        results = run_parsed_pose_selection(study, path, outdir, executor=executor, resume=options.resume,
-                                            progress=options.progress)
-    finally:
-        executor.close()
-    figures = sorted((outdir / "figures").glob("*.png")) if (outdir / "figures").is_dir() else []
-    return StudyResult("pose_selection", results["problem"]["name"], outdir, results, _timings(outdir),
-                       outdir / "report.md", tuple(figures))
-
-
-def _pose_report(results, outdir):
-    from ..report.pose_selection import write_pose_selection_report
-
-    return write_pose_selection_report(results, outdir)
-
-
-def _timings(outdir) -> dict:
-    import json
-
-    p = Path(outdir) / "timings.json"
-    return json.loads(p.read_text(encoding="utf-8")) if p.is_file() else {}
+    @property
+    def results_type(self) -> type:
+        """The typed results class (``from_json(doc)`` reads a saved ``results.json``)."""
+        return self._get("RESULTS")
 
 
 KINDS = {
-    "simulation": StudyKind("simulation", _parse_simulation, run_simulation, _simulation_report),
-    "real_data": StudyKind("real_data", _parse_real, _run_real, _real_report),
-    "pose_selection": StudyKind("pose_selection", _parse_pose, _run_pose, _pose_report),
+    "simulation": StudyKind("simulation", "optcal.study.simulation_kind"),
+    "real_data": StudyKind("real_data", "optcal.study.realdata"),
+    "pose_selection": StudyKind("pose_selection", "optcal.study.pose_selection"),
 }
 """Every study kind, by its problem files' ``kind`` value."""
+
+
+def typed_results(results, results_type):
+    """``results`` as a ``results_type`` object: a typed object as it is, a ``results.json``
+    document through ``results_type.from_json``."""
+    return results if isinstance(results, results_type) else results_type.from_json(results)
 
 
 def study_kind(doc, path="<problem>") -> StudyKind:
