@@ -66,7 +66,8 @@ the ratio of the RMS position error norm to the RMS rotation angle of the frames
 on the *training* data (two passes starting from ``ell = L``), i.e. both blocks weighted by
 their own noise level (maximum likelihood for isotropic noise).
 
-Results (``OUTDIR/results.json``, robot length unit and radians unless stated)::
+Results (``OUTDIR/results.json``, :class:`~optcal.study.real_results.RealDataResults`; robot
+length unit and radians unless stated)::
 
     {"name", "kind": "real_data", "description", "robot", "data": {"file", "n"},
      "units": {"length", "angle"},
@@ -106,189 +107,35 @@ tables in mm and degrees.
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from ..analysis.numeric import identifiability
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
-from ..jsonable import to_jsonable
-from ..kinematics import kinematics_for
+from ..kinematics import kinematics_for, scaled_jacobian
 from ..model import ParameterLayout, load_robot, save_robot
-from ..model.layout import is_angle
 from ..problem.frame_start import problem_start
+from ..report.real_data import write_real_data_report
 from .crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
+from .kinds import RunOptions, StudyResult, typed_results
+from .output_set import OutputSet
+from .real_results import (Choice, ErrorFigures, HeldOut, Identifiability, ModelResult, PairedDifference,
+                           RealDataResults)
 from .realdata_file import FRAME_NAMES, KIND, ModelSpec, RealStudySpec, parse_real_study  # noqa: F401 (API)
+from .realdata_fit import (START, CALIBRATED, Fit, auto_rotation_scale, cross_validated_lambda,  # noqa: F401
+                           fit_model, model_layout, noise_variance, read_data, with_file_limits, with_limit_margin)
+from .result_values import frozen, frozen_map
 
-_START = {"hand_eye": "closed-form", "nominal": "nominal"}   # initial_frames -> CalibrationProblem start
-CALIBRATED = "calibrated.yaml"
-"""File name (under OUTDIR) of the chosen model's calibrated robot file."""
-
-
-def with_limit_margin(robot, margin: float):
-    """``robot`` with every joint range widened by ``margin`` (angle unit / length unit of the robot).
-
-    For data recorded slightly beyond a description's (soft) limits, declared in the problem file
-    (``limit_margin``) rather than dropping rows.
-    """
-    if margin == 0.0:
-        return robot
-    joints = []
-    for i, j in enumerate(robot.joints):
-        m = margin / robot.joint_factor(i)
-        joints.append(dataclasses.replace(j, limits=(j.limits[0] - m, j.limits[1] + m)))
-    return robot.replace(joints=tuple(joints))
+RESULTS = RealDataResults
 
 
-def with_file_limits(robot, spec: RealStudySpec):
-    """``robot`` with the joint limits of the robot file (undoing ``limit_margin``, which only
-    widens them for reading the data), e.g. for the calibrated robot file."""
-    if spec.limit_margin == 0.0:
-        return robot
-    original = load_robot(spec.robot_path, spec.chain)
-    return robot.replace(joints=tuple(dataclasses.replace(j, limits=o.limits)
-                                      for j, o in zip(robot.joints, original.joints)))
-
-
-def read_data(spec: RealStudySpec, robot):
-    """The measurements of the study, read through the column mapping (:mod:`optcal.data.csv_io`).
-
-    ``mapping`` is an inline block (:meth:`ColumnMapping.from_dict`) or the path of a mapping
-    YAML file (:func:`load_mapping`); without it the CSV must have the SPEC section 3 columns.
-
-    Raises
-    ------
-    DataError
-        Bad mapping, a column it names missing from the CSV, bad rows (csv_io's messages).
-    """
-    from ..data.csv_io import ColumnMapping, load_mapping, read_measurements_csv
-
-    m = spec.mapping
-    if isinstance(m, dict):
-        m = ColumnMapping.from_dict(m, source=f"{spec.path}, field mapping")
-    elif isinstance(m, str):
-        m = load_mapping(spec.path.parent / m)
-    return read_measurements_csv(spec.data_path, robot, mapping=m)
-
-
-# ---- fitting one model ----------------------------------------------------------------------
-
-def model_layout(robot, parameters: str) -> ParameterLayout:
-    """Layout of a parameter set: ``frames`` (12), ``offsets`` (+ joint offsets) or ``all``
-    (:meth:`ParameterLayout.select`, the selection ``identify --params`` uses)."""
-    return ParameterLayout.for_robot(robot, base=True, tool=True).select(parameters, params_field="field 'parameters'")
-
-
-def _formulation(model: ModelSpec, layout, lam):
-    from ..problem import Formulation
-
-    scaling = None  # default: the frames are not regularized (nuisance parameters)
-    kind = {n: "angle" if is_angle(n, layout.robot) else "length" for n in layout.names}
-    if model.prior is not None:
-        scaling = {n: 1.0 / model.prior[kind[n]] for n in layout.names if n not in FRAME_NAMES}
-    bounds = None
-    if model.formulation == "bounded":
-        bounds = {n: model.bounds[kind[n]] for n in layout.names if n not in FRAME_NAMES and kind[n] in model.bounds}
-    keep = tuple(n for n in model.keep or () if n in layout.names) or None
-    return Formulation(model.formulation, lam=lam, scaling=scaling, bounds=bounds, loss=model.loss,
-                       loss_scale=model.loss_scale, keep=keep)
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class Fit:
-    """A fitted model: its problem, the solver result, and the hyper-parameters used."""
-
-    problem: object
-    result: object
-    rotation_scale: float | None
-    lam: float | None
-
-    def predict(self, Q) -> np.ndarray:
-        """Predicted measured poses ``(K, 4, 4)`` at joint values ``Q`` ``(K, N)``."""
-        return self.problem.predict_poses(self.result.x, Q)
-
-
-def _solve(robot, model: ModelSpec, measure, data, rotation_scale, lam, iterations, start="closed-form"):
-    from ..problem import CalibrationProblem
-    from ..solvers import get_solver
-
-    layout = model_layout(robot, model.parameters)
-    problem = CalibrationProblem(layout, data, measure, _formulation(model, layout, lam), backend="numpy",
-                                 rotation_scale=rotation_scale, start=start)
-    result = get_solver(model.solver).solve(problem, {"max_iter": iterations})
-    return Fit(problem, result, rotation_scale, lam)
-
-
-def noise_variance(robot, measure, data, rotation_scale, iterations: int, start="closed-form") -> float:
-    """Variance of one whitened residual row, ``||r||^2 / (n_rows - 12)``, of the frames-only fit."""
-    fit = _solve(robot, ModelSpec("frames", "frames", "full", "gauss-newton"), measure, data, rotation_scale,
-                 None, iterations, start)
-    r = fit.problem.data_residual(fit.result.x)
-    return float(r @ r) / max(len(r) - fit.problem.n_x, 1)
-
-
-def auto_rotation_scale(robot, data, iterations: int, start="closed-form") -> float:
-    """``sigma_p / sigma_r`` of the frames-only pose fit on ``data`` (two passes, see module docstring)."""
-    frames = ModelSpec("frames", "frames", "full", "gauss-newton")
-    ell = robot.characteristic_length()
-    for _ in range(2):
-        fit = _solve(robot, frames, "pose", data, ell, None, iterations, start)
-        e, a = pose_errors(fit.predict(data.q), data)
-        ell = float(np.sqrt(np.mean(e ** 2)) / max(np.sqrt(np.mean(a ** 2)), 1e-300))
-    return ell
-
-
-def cross_validated_lambda(robot, model: ModelSpec, measure, data, ell, grid, folds, iterations, seed=0,
-                           start="closed-form") -> float:
-    """Tikhonov weight by inner k-fold CV on ``data`` with the one-standard-error rule.
-
-    Every ``lam`` of ``grid`` is scored by the held-out position RMS of a k-fold CV on ``data``
-    (same splits for all); the chosen value is the *largest* ``lam`` whose score is within one
-    standard error (:meth:`HeldOut.summary` ``rms_se``) of the best score (Hastie, Tibshirani &
-    Friedman, "The Elements of Statistical Learning", 2nd ed., section 7.10). With ~20
-    measurements the plain minimum is noisy and now and then picks a tiny ``lam`` that
-    extrapolates badly; the rule prefers the stronger prior unless the data clearly asks for less.
-    """
-    splits = kfold_splits(data.n_poses, min(int(folds), data.n_poses), seed)
-    scores = []
-    for value in grid:
-        held = cross_validate(lambda tr, v=value: _solve(robot, model, measure, tr, ell, v, iterations, start),
-                              lambda fit, Q: fit.predict(Q), data, splits)
-        s = held.summary()["position"]
-        scores.append((s["rms"], s["rms_se"]))
-    best = int(np.argmin([r for r, _ in scores]))
-    limit = scores[best][0] + scores[best][1]
-    return float(max(v for v, (r, _) in zip(grid, scores) if r <= limit))
-
-
-def fit_model(robot, model: ModelSpec, measure: str, data, rotation_scale, iterations: int, seed: int = 0,
-              start="closed-form") -> Fit:
-    """Fit ``model`` to ``data``; hyper-parameters (``auto`` rotation scale, lambda grid, noise
-    level of a prior) and the start frames (``start``: ``'closed-form'`` or ``'nominal'``,
-    :class:`~optcal.problem.CalibrationProblem`) are chosen on ``data`` alone (inner k-fold CV
-    for a lambda grid)."""
-    ell = None
-    if measure == "pose":
-        ell = (auto_rotation_scale(robot, data, iterations, start) if rotation_scale == "auto"
-               else float(rotation_scale))
-    lam = model.lam
-    if model.prior is not None:
-        lam = noise_variance(robot, measure, data, ell, iterations, start)
-    elif isinstance(lam, dict):
-        lam = cross_validated_lambda(robot, model, measure, data, ell, lam["grid"], lam["folds"], iterations, seed,
-                                     start)
-    return _solve(robot, model, measure, data, ell, lam, iterations, start)
-
-
-# ---- the study ----------------------------------------------------------------------------
-
-def _identifiability(robot, measure, data, start, keep=None) -> dict:
+def _identifiability(robot, measure, data, start, keep=None) -> Identifiability:
     """Identifiability of all parameters on ``data``, linearized at the frame ``start``."""
-    from ..analysis.numeric import identifiability
-
-    from ..kinematics import scaled_jacobian
-
     layout = ParameterLayout.for_robot(robot, base=True, tool=True)
     dp = layout.embedding(model_layout(robot, "frames")) @ start.dp
     an = identifiability(layout, measure, Q=data.q, dp=dp, prefer=keep)
@@ -299,22 +146,30 @@ def _identifiability(robot, measure, data, start, keep=None) -> dict:
     _, sv, Vt = np.linalg.svd(Js, full_matrices=False)
     weak = Vt[-1]
     order = np.argsort(-np.abs(weak))[:6]
-    return {"n_parameters": an.n, "rank": an.rank, "kept": list(an.kept), "dropped": list(an.dropped),
-            "condition_number": an.condition_number, "singular_values": [float(s) for s in an.singular_values],
-            "weakest_direction": {"singular_value_ratio": float(sv[-1] / sv[0]),
-                                  "components": {kept.names[k]: float(weak[k]) for k in order}}}
+    return Identifiability(int(an.n), int(an.rank), tuple(an.kept), tuple(an.dropped), float(an.condition_number),
+                           np.asarray(an.singular_values, dtype=float), float(sv[-1] / sv[0]),
+                           frozen_map({kept.names[k]: float(weak[k]) for k in order}))
 
 
-def _stats(e, f=1.0):
+def _stats(e, f=1.0) -> ErrorFigures | None:
     if e is None:
         return None
-    return {"rms": float(np.sqrt(np.mean(e ** 2))) * f, "mean": float(np.mean(e)) * f, "max": float(np.max(e)) * f}
+    return ErrorFigures(float(np.sqrt(np.mean(e ** 2))) * f, float(np.mean(e)) * f, float(np.max(e)) * f)
 
 
-def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec, fits=None) -> dict:
-    """In-sample fit and cross-validated held-out errors of one model (one results.json entry);
-    the in-sample :class:`Fit` goes to ``fits[(label, measure)]`` when ``fits`` is given."""
-    start = _START[spec.initial_frames]
+def _held_out(summary: dict, lam, position_errors) -> HeldOut:
+    """:class:`HeldOut` of a :meth:`~optcal.study.crossval.HeldOut.summary` dict."""
+    def figures(s):
+        return None if s is None else ErrorFigures(s["rms"], s["mean"], s["max"], s["rms_se"])
+
+    return HeldOut(figures(summary["position"]), figures(summary["rotation"]), summary["n"], summary["folds"],
+                   lam, np.asarray(position_errors, dtype=float))
+
+
+def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec, fits=None) -> ModelResult:
+    """In-sample fit and cross-validated held-out errors of one model; the in-sample :class:`Fit`
+    goes to ``fits[(label, measure)]`` when ``fits`` is given."""
+    start = START[spec.initial_frames]
     fit = fit_model(robot, model, measure, data, spec.rotation_scale, spec.iterations, spec.seed, start)
     if fits is not None:
         fits[(model.label, measure)] = fit
@@ -328,23 +183,20 @@ def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec, 
         out = held.summary(1.0, 1.0)
         if measure == "position":  # positions do not see the tool orientation: no rotation figures
             out["rotation"] = None
-        out["lambda"] = [m.lam for m in held.models] if isinstance(model.lam, dict) else None
-        out["position_errors"] = [float(v) for v in held.position]
-        return out
+        lam = tuple(m.lam for m in held.models) if isinstance(model.lam, dict) else None
+        return _held_out(out, lam, held.position)
 
-    loo = cv(loo_splits(data.n_poses)) if spec.loo else None
-    kf = cv(kfold_splits(data.n_poses, spec.kfold, spec.seed)) if spec.kfold else None
     est = {k: float(v) for k, v in res.combinations.items()}
     std = {k: float(v) for k, v in res.std.items()}
     determined = [k for k in std if k not in FRAME_NAMES and abs(est.get(k, 0.0)) > 2 * std[k]]
-    undetermined = [k for k in std if k not in FRAME_NAMES and k not in determined]
-    return {"label": model.label, "measure": measure, "parameters": model.parameters,
-            "formulation": _describe(model, fit), "solver": model.solver,
-            "status": res.status.value, "n_x": int(fit.problem.n_x),
-            "rotation_scale": fit.rotation_scale, "lambda": fit.lam,
-            "in_sample": {"position": _stats(e), "rotation": _stats(a) if measure == "pose" else None},
-            "loo": loo, "kfold": kf, "estimates": est, "std": std,
-            "determined": determined, "undetermined": undetermined}
+    return ModelResult(
+        label=model.label, measure=measure, parameters=model.parameters, formulation=_describe(model, fit),
+        solver=model.solver, status=res.status, n_x=int(fit.problem.n_x), rotation_scale=fit.rotation_scale,
+        lam=fit.lam, in_sample_position=_stats(e), in_sample_rotation=_stats(a) if measure == "pose" else None,
+        loo=cv(loo_splits(data.n_poses)) if spec.loo else None,
+        kfold=cv(kfold_splits(data.n_poses, spec.kfold, spec.seed)) if spec.kfold else None,
+        estimates=frozen_map(est), std=frozen_map(std), determined=tuple(determined),
+        undetermined=tuple(k for k in std if k not in FRAME_NAMES and k not in determined))
 
 
 def _describe(model: ModelSpec, fit: Fit) -> str:
@@ -355,9 +207,41 @@ def _describe(model: ModelSpec, fit: Fit) -> str:
     return fit.problem.formulation.describe()
 
 
-def _headline(entry):
-    cvres = entry["loo"] or entry["kfold"]
-    return cvres["position"]["rms"]
+def _headline(model: ModelResult) -> float:
+    return model.held_out.position.rms
+
+
+def _with_frames_only_comparison(models) -> list:
+    """``models`` with ``vs_frames_only``: the paired LOO comparison with the frames-only model of
+    the same measurement type."""
+    out = []
+    for m in models:
+        ref = next((r for r in models if r.parameters == "frames" and r.measure == m.measure), None)
+        vs = None
+        if ref is not None and m is not ref and m.loo and ref.loo:
+            vs = PairedDifference(**paired_difference(m.loo.position_errors, ref.loo.position_errors))
+        out.append(dataclasses.replace(m, vs_frames_only=vs))
+    return out
+
+
+def _frames_only(models) -> dict:
+    out = {}
+    for m in models:
+        if m.parameters == "frames" and m.measure not in out:
+            out[m.measure] = {"loo_position_rms": m.loo.position.rms if m.loo else None,
+                              "kfold_position_rms": m.kfold.position.rms if m.kfold else None}
+    return out
+
+
+def _checks(spec, models, best) -> dict:
+    checks = {"best_beats_peer_loo": None, "best_not_worse_than_frames_only": None}
+    if best is not None:
+        if "peer_loo" in spec.reference:
+            checks["best_beats_peer_loo"] = bool(_headline(best) < spec.reference["peer_loo"])
+        fo = [_headline(m) for m in models if m.parameters == "frames"]
+        if fo:
+            checks["best_not_worse_than_frames_only"] = bool(_headline(best) <= min(fo))
+    return checks
 
 
 def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
@@ -376,34 +260,36 @@ def run_real_study(doc, problem_path, outdir, progress: bool = False) -> dict:
     Returns
     -------
     dict
-        The results (schema in the module docstring).
+        The ``results.json`` document (schema in the module docstring).
 
     Raises
     ------
     ProblemError, DataError, ModelError, SolverError
     """
-    return run_parsed_real_study(parse_real_study(doc, problem_path), problem_path, outdir, progress)
+    results, _ = run_parsed_real_study(parse_real_study(doc, problem_path), problem_path, outdir, progress)
+    return results.to_json()
 
 
-def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: bool = False) -> dict:
-    """:func:`run_real_study` of a parsed problem file (:func:`parse_real_study`)."""
-    from .output_set import OutputSet
+def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: bool = False):
+    """:func:`run_real_study` of a parsed problem file (:func:`parse_real_study`).
 
+    Returns
+    -------
+    results : RealDataResults
+    timings : dict
+        What ``timings.json`` holds.
+    """
     start = time.perf_counter()
     outputs = OutputSet(outdir, [problem_path, spec.robot_path, spec.data_path])
     nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)
     robot = nominal
-    starts = {m: problem_start(model_layout(robot, "frames"), data, m, _START[spec.initial_frames])
+    starts = {m: problem_start(model_layout(robot, "frames"), data, m, START[spec.initial_frames])
               for m in spec.measures}
     models, fits = [], {}
     if "pose" in spec.measures and data.rotations is None:
         raise ProblemError(f"{KIND} '{problem_path}', field 'measures': pose fits need orientations in "
                            f"the data ('{spec.data_path}')")
-    import sys
-
-    from tqdm import tqdm
-
     with tqdm(total=len(spec.measures) * len(spec.models), desc=spec.name, unit="model", file=sys.stderr,
               disable=not progress) as bar:
         for measure in spec.measures:
@@ -415,55 +301,52 @@ def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: b
                     raise type(exc)(f"{KIND} '{problem_path}', model '{model.label}' ({measure}): "
                                     f"{str(exc).splitlines()[0]}") from None
                 bar.update()
-    frames_only = {}
-    for entry in models:
-        if entry["parameters"] == "frames" and entry["measure"] not in frames_only:
-            frames_only[entry["measure"]] = {
-                "loo_position_rms": entry["loo"]["position"]["rms"] if entry["loo"] else None,
-                "kfold_position_rms": entry["kfold"]["position"]["rms"] if entry["kfold"] else None}
-    for entry in models:
-        ref = next((m for m in models if m["parameters"] == "frames" and m["measure"] == entry["measure"]), None)
-        entry["vs_frames_only"] = None
-        if ref is not None and entry is not ref and entry["loo"] and ref["loo"]:
-            entry["vs_frames_only"] = paired_difference(entry["loo"]["position_errors"],
-                                                        ref["loo"]["position_errors"])
-    candidates = [m for m in models if m["parameters"] != "frames"]
+    models = _with_frames_only_comparison(models)
+    candidates = [m for m in models if m.parameters != "frames"]
     best = min(candidates, key=_headline) if candidates else None
     chosen = best if best is not None else min(models, key=_headline)
-    chosen_fit = fits[(chosen["label"], chosen["measure"])]
-    checks = {"best_beats_peer_loo": None, "best_not_worse_than_frames_only": None}
-    if best is not None:
-        if "peer_loo" in spec.reference:
-            checks["best_beats_peer_loo"] = bool(_headline(best) < spec.reference["peer_loo"])
-        fo = [_headline(m) for m in models if m["parameters"] == "frames"]
-        if fo:
-            checks["best_not_worse_than_frames_only"] = bool(_headline(best) <= min(fo))
-    results = {
-        "name": spec.name, "kind": "real_data", "description": spec.description, "robot": nominal.name,
-        "data": {"file": str(spec.data_path), "n": data.n_poses},
-        "units": {"length": nominal.length_unit, "angle": "rad"},
-        "initial_frames": {"method": spec.initial_frames,
-                           **{m: st.to_json(nominal) for m, st in starts.items()}},
-        "cross_validation": {"loo": spec.loo, "kfold": spec.kfold, "seed": spec.seed},
-        "identifiability": {m: _identifiability(robot, m, data, starts[m], spec.keep) for m in spec.measures},
-        "models": models,
-        "best": None if best is None else {"label": best["label"], "measure": best["measure"],
-                                           "loo_position_rms": _headline(best)},
-        "frames_only": frames_only, "reference": dict(spec.reference), "checks": checks,
-        "calibrated": {"file": CALIBRATED, "label": chosen["label"], "measure": chosen["measure"],
-                       "position_rms": chosen["in_sample"]["position"]["rms"]},
-    }
-    from ..report.real_data import write_real_data_report
-
-    results = to_jsonable(results)
+    chosen_fit = fits[(chosen.label, chosen.measure)]
+    results = RealDataResults(
+        name=spec.name, description=spec.description, robot=nominal.name, data_file=str(spec.data_path),
+        n_measurements=data.n_poses, length_unit=nominal.length_unit, angle_unit="rad",
+        initial_frames_method=spec.initial_frames,
+        initial_frames=frozen({m: st.to_json(nominal) for m, st in starts.items()}),
+        loo=spec.loo, kfold=spec.kfold, seed=spec.seed,
+        identifiability=frozen_map({m: _identifiability(robot, m, data, starts[m], spec.keep) for m in spec.measures}),
+        models=tuple(models),
+        best=None if best is None else Choice(best.label, best.measure, _headline(best)),
+        frames_only=frozen(_frames_only(models)), reference=frozen_map(spec.reference),
+        checks=frozen_map(_checks(spec, models, best)),
+        calibrated=Choice(chosen.label, chosen.measure, chosen.in_sample_position.rms, CALIBRATED))
+    timings = {"time_s": time.perf_counter() - start}
     with outputs:
         stage = outputs.start()
-        write_json_atomic(stage / "results.json", results)  # no wall time inside: bit-identical reruns
-        write_json_atomic(stage / "timings.json", {"time_s": time.perf_counter() - start})
+        write_json_atomic(stage / "results.json", results.to_json())  # no wall time inside: bit-identical reruns
+        write_json_atomic(stage / "timings.json", timings)
         save_robot(with_file_limits(chosen_fit.result.calibrated_robot(), spec), stage / CALIBRATED,
-                   header=f"calibrated by optcal run {Path(problem_path).name}: model {chosen['label']} "
-                          f"({chosen['measure']}), all {data.n_poses} measurements of {spec.data_path.name}, "
-                          f"status {chosen['status']}")
+                   header=f"calibrated by optcal run {Path(problem_path).name}: model {chosen.label} "
+                          f"({chosen.measure}), all {data.n_poses} measurements of {spec.data_path.name}, "
+                          f"status {chosen.status.value}")
         write_real_data_report(results, stage, CALIBRATED)
         outputs.commit()
-    return results
+    return results, timings
+
+
+# ---- the study kind (optcal.study.kinds) ---------------------------------------------------
+def parse(doc, path, options: RunOptions) -> RealStudySpec:
+    """:func:`parse_real_study` (``options`` has nothing for real-data studies)."""
+    return parse_real_study(doc, path)
+
+
+def run(spec, path, outdir, options: RunOptions) -> StudyResult:
+    """Run a parsed study; every output written."""
+    outdir = Path(outdir)
+    results, timings = run_parsed_real_study(spec, path, outdir, options.progress)
+    figures = sorted((outdir / "figures").glob("*.png")) if (outdir / "figures").is_dir() else []
+    return StudyResult("real_data", results.name, outdir, results, timings, outdir / "report.md", tuple(figures))
+
+
+def report(results, outdir) -> dict:
+    """``report.md`` and figure from the typed results or a ``results.json`` document."""
+    results = typed_results(results, RealDataResults)
+    return write_real_data_report(results, outdir, results.calibrated.file)
