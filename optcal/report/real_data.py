@@ -123,7 +123,8 @@ def identifiability_table(results) -> str:
     """Rank, redundant parameters, condition number and weakest direction per measurement type."""
     rows = []
     for meas, an in results.identifiability.items():
-        weak = ", ".join(f"{v:+.2f} {k}" for k, v in an.weakest_components.items())
+        largest_first = sorted(an.weakest_components.items(), key=lambda kv: -abs(kv[1]))  # JSON sorts keys
+        weak = ", ".join(f"{v:+.2f} {k}" for k, v in largest_first)
         rows.append([meas, f"{an.rank} of {an.n_parameters}", ", ".join(an.dropped) or "none",
                      f"{an.condition_number:.3g}", f"{an.weakest_ratio:.2g}", weak])
     return markdown_table(["measure", "rank", "redundant", "condition number", "s_min / s_max",

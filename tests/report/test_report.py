@@ -3,6 +3,7 @@ pose studies, figure functions on the cases that used to draw badly, the short R
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 
 import pytest
@@ -13,6 +14,7 @@ from optcal.report.compare import judge
 from optcal.report.figures import plot_lambda_path, plot_monte_carlo, plot_solvers, plot_spatial
 from optcal.report.figures_study import bin_count
 from optcal.report.reference import optcal_value
+from optcal.study.simulation_results import SimulationResults
 
 from ..cli.test_run_report import PNG_MAGIC
 from ..study.test_schema import write_problem
@@ -30,7 +32,8 @@ def study(tmp_path_factory):
                                        "paper_mean_error_after_non_redundant_mm": 0.88, "paper_d3_combined_mm": 0.62})
     out = d / "out"
     assert main(["run", str(problem), "-o", str(out), "--workers", "1", "--json"]) == 0
-    return (json.loads((out / "results.json").read_text()), json.loads((out / "timings.json").read_text()), out)
+    return (SimulationResults.from_json(json.loads((out / "results.json").read_text())),
+            json.loads((out / "timings.json").read_text()), out)
 
 
 def test_judge_calls_best_only_beyond_the_spread():
@@ -43,16 +46,16 @@ def test_judge_calls_best_only_beyond_the_spread():
 
 def _with_after(results, means_stds):
     """A copy of ``results`` whose entries' after-calibration means / stds are replaced."""
-    r = copy.deepcopy(results)
+    r = copy.deepcopy(results.to_json())
     for e, (m, s) in zip(r["entries"], means_stds):
         e["after"]["mean"] = m
         e["after"]["stats"]["mean"].update(mean=m, std=s, n=r["trials"])
-    return r
+    return SimulationResults.from_json(r)
 
 
 def test_report_says_tie_within_the_spread_and_best_beyond(study):
     results, timings, _ = study
-    n = len(results["entries"])
+    n = len(results.entries)
     close = _with_after(results, [(0.10, 0.02)] + [(0.11, 0.02)] * (n - 1))
     text = render_report(close, timings)
     assert "Tie: **full/paper**" in text and "Best:" not in text and "2 standard errors" in text
@@ -66,10 +69,10 @@ def test_published_figures_stand_beside_optcal_numbers(study):
     text = (out / "report.md").read_text()
     assert "## Published figures beside optcal's" in text and "why they differ" in text
     kind, value, label = optcal_value(results, "paper_mean_error_after_non_redundant_mm")
-    reduced = next(e for e in results["entries"] if e["formulation"] == "reduced")
-    assert kind == "after" and label == reduced["label"] and value.startswith(f"{reduced['after']['mean']:.4f}"[:5])
+    reduced = next(e for e in results.entries if e.formulation == "reduced")
+    assert kind == "after" and label == reduced.label and value.startswith(f"{reduced.after_mean:.4f}"[:5])
     kind, value, _ = optcal_value(results, "paper_d3_combined_mm")
-    assert kind == "combination" and float(value) == pytest.approx(reduced["combinations"]["trial0"]["d3"], 1e-3)
+    assert kind == "combination" and float(value) == pytest.approx(reduced.combinations.trial0["d3"], 1e-3)
     assert optcal_value(results, "something_else")[0] is None
 
 
@@ -94,8 +97,8 @@ def test_figure_functions_draw_the_hard_cases(study):
     results, timings, _ = study
     assert all(f(results)[:8] == PNG_MAGIC for f in (plot_lambda_path, plot_monte_carlo, plot_spatial))
     assert plot_solvers(results, timings)[:8] == PNG_MAGIC
-    many = copy.deepcopy(results)   # more entries than histogram panels: the box-plot form
-    many["entries"] = [dict(copy.deepcopy(results["entries"][0]), label=f"e{k}") for k in range(12)]
+    many = dataclasses.replace(results, entries=tuple(dataclasses.replace(results.entries[0], label=f"e{k}")
+                                                      for k in range(12)))   # the box-plot form
     assert plot_monte_carlo(many)[:8] == PNG_MAGIC
     assert [bin_count(n) for n in (5, 20, 1000, 10 ** 9)] == [5, 6, 11, 30]
 
@@ -104,7 +107,7 @@ def test_lambda_zero_is_drawn_at_its_tick(study):
     import matplotlib.image
 
     results, _, out = study
-    assert any(e["lambda"] == 0.0 for e in results["entries"])
+    assert any(e.lam == 0.0 for e in results.entries)
     img = matplotlib.image.imread(out / "figures" / "lambda_path.png")
     assert img.shape[0] > 100
 
