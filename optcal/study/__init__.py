@@ -2,19 +2,53 @@
 trials on serial / process / Dask executors (:mod:`.runner`, :mod:`.executors`) and their
 statistics (:mod:`.stats`). Real-data studies (``kind: real_data``) live in :mod:`.realdata`,
 pose-selection studies in :mod:`.pose_selection`; :mod:`.kinds` maps a file's ``kind`` to its
-parser, runner and report.
+parser, runner and report. Every kind's results are typed (:mod:`.simulation_results`,
+:mod:`.real_results`, :mod:`.pose_results`).
+
+Re-exports are imported on first use (as in :mod:`optcal`), so importing a light submodule
+such as :mod:`.kinds` loads neither CasADi nor the runners.
 
 >>> from optcal.study import load_problem, run_study
 >>> spec = load_problem("problems/zhang2022_noise.yaml")
 >>> results, timings = run_study(spec, "out", progress=True)   # results.json document, timings.json
 """
-from .kinds import KINDS, RunOptions, StudyKind, StudyResult, study_kind
-from .executors import DaskExecutor, ProcessExecutor, SerialExecutor, default_workers, make_executor
-from .runner import StudyInterrupted, aggregate, run_chunk, run_study, run_trial
-from .schema import load_problem, parse_problem
-from .spec import StudySpec
-from .simulate import TrialData, simulate_trial
+_EXPORTS = {
+    "KINDS": "optcal.study.kinds",
+    "RunOptions": "optcal.study.kinds",
+    "StudyKind": "optcal.study.kinds",
+    "StudyResult": "optcal.study.kinds",
+    "study_kind": "optcal.study.kinds",
+    "DaskExecutor": "optcal.study.executors",
+    "ProcessExecutor": "optcal.study.executors",
+    "SerialExecutor": "optcal.study.executors",
+    "default_workers": "optcal.study.executors",
+    "make_executor": "optcal.study.executors",
+    "aggregate": "optcal.study.aggregate",
+    "StudyInterrupted": "optcal.study.journal",
+    "run_chunk": "optcal.study.runner",
+    "run_study": "optcal.study.runner",
+    "run_study_results": "optcal.study.runner",
+    "run_trial": "optcal.study.runner",
+    "load_problem": "optcal.study.schema",
+    "parse_problem": "optcal.study.schema",
+    "StudySpec": "optcal.study.spec",
+    "TrialData": "optcal.study.simulate",
+    "simulate_trial": "optcal.study.simulate",
+}
 
-__all__ = ["KINDS", "RunOptions", "StudyKind", "StudyResult", "study_kind", "DaskExecutor", "ProcessExecutor", "SerialExecutor", "StudyInterrupted", "StudySpec", "TrialData",
-           "aggregate", "default_workers", "load_problem", "make_executor", "parse_problem", "run_chunk",
-           "run_study", "run_trial", "simulate_trial"]
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'optcal.study' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

@@ -11,8 +11,7 @@ from dataclasses import dataclass
 from types import MappingProxyType
 
 from ..jsonable import to_jsonable
-from .result_values import Stats, frozen_map, stats_map, stats_map_json, status_counts, status_counts_json
-from .simulation_results import Seeds
+from .result_values import Seeds, Stats, frozen_map, stats_map, stats_map_json, status_counts, status_counts_json
 
 
 @dataclass(frozen=True)
@@ -72,8 +71,6 @@ class PoseRow:
     position_max: Stats
     indices: MappingProxyType | None
     vs_random: MappingProxyType | None
-
-    OWN = ("method", "count", "status", "per_trial", "position_max", "indices", "vs_random")
 
     @classmethod
     def from_json(cls, doc) -> PoseRow:

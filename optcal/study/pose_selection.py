@@ -65,10 +65,9 @@ from .executors import make_executor
 from .journal import Journal
 from .kinds import RunOptions, StudyResult, typed_results
 from .output_set import OutputSet, study_inputs
-from .pose_measures import all_set_indices, combination_errors, paired, set_indices, trial_measures  # noqa: F401
+from .pose_measures import all_set_indices, combination_errors, paired, set_indices, trial_measures
 from .pose_results import Paired, PoseProblem, PoseRow, PoseSelectionResults
-from .pose_selection_file import (INDICES, MEASURES, method_document, method_label,  # noqa: F401 (API)
-                                  parse_pose_selection)
+from .pose_selection_file import INDICES, MEASURES, method_document, method_label, parse_pose_selection
 from .result_values import frozen_map, stats_map
 from .runner import run_study_results
 from .stats import summarize
@@ -90,7 +89,6 @@ def _method_results(study: dict, executor, outdir: Path, resume: bool, progress:
 
 def _row(study, m, ci, results, by_case, base_measures, indices) -> PoseRow:
     """The row of method ``m`` at pose count ``ci`` (statistics, paired comparison)."""
-    spec = study["specs"][m]
     measures = trial_measures(by_case[ci])
     entry = results.case_entries(ci)[0]
     vs = None
@@ -223,5 +221,6 @@ def report(results, outdir) -> dict:
     return write_pose_selection_report(typed_results(results, PoseSelectionResults), outdir)
 
 
-__all__ = ["combine", "parse_pose_selection", "run_parsed_pose_selection", "run_pose_selection_study",
-           "trial_measures"]
+__all__ = ["INDICES", "MEASURES", "RESULTS", "all_set_indices", "combination_errors", "combine", "method_document",
+           "method_label", "paired", "parse", "parse_pose_selection", "report", "run", "run_parsed_pose_selection",
+           "run_pose_selection_study", "set_indices", "trial_measures"]

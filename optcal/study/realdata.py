@@ -126,9 +126,9 @@ from .kinds import RunOptions, StudyResult, typed_results
 from .output_set import OutputSet
 from .real_results import (Choice, ErrorFigures, HeldOut, Identifiability, ModelResult, PairedDifference,
                            RealDataResults)
-from .realdata_file import FRAME_NAMES, KIND, ModelSpec, RealStudySpec, parse_real_study  # noqa: F401 (API)
-from .realdata_fit import (START, CALIBRATED, Fit, auto_rotation_scale, cross_validated_lambda,  # noqa: F401
-                           fit_model, model_layout, noise_variance, read_data, with_file_limits, with_limit_margin)
+from .realdata_file import FRAME_NAMES, KIND, ModelSpec, RealStudySpec, parse_real_study
+from .realdata_fit import (CALIBRATED, START, Fit, auto_rotation_scale, cross_validated_lambda, fit_model,
+                           model_layout, noise_variance, read_data, with_file_limits, with_limit_margin)
 from .result_values import frozen, frozen_map
 
 RESULTS = RealDataResults
@@ -350,3 +350,8 @@ def report(results, outdir) -> dict:
     """``report.md`` and figure from the typed results or a ``results.json`` document."""
     results = typed_results(results, RealDataResults)
     return write_real_data_report(results, outdir, results.calibrated.file)
+
+
+__all__ = ["CALIBRATED", "RESULTS", "Fit", "ModelSpec", "RealStudySpec", "auto_rotation_scale", "cross_validated_lambda",
+           "evaluate_model", "fit_model", "model_layout", "noise_variance", "parse", "parse_real_study", "read_data",
+           "report", "run", "run_parsed_real_study", "run_real_study", "with_file_limits", "with_limit_margin"]

@@ -1,5 +1,7 @@
-"""Value types shared by the typed results of every study kind (:mod:`.simulation_results`,
-:mod:`.real_results`, :mod:`.pose_results`).
+"""Value types shared by the typed results of the study kinds (:mod:`.simulation_results`,
+:mod:`.real_results`, :mod:`.pose_results`): statistics over trials, per-parameter values, and
+what a simulation study ran (:class:`ProblemInfo`, :class:`Seeds`; a pose-selection study
+passes its runners' seeds on).
 
 Each is a frozen dataclass with ``from_json(doc)`` (a part of a ``results.json`` document) and
 ``to_json()`` (that part again, key for key: ``from_json(d).to_json() == d``). Mappings are
@@ -155,3 +157,83 @@ class ParameterValues:
     def values(self, which: str):
         """``trial0`` or ``mean`` values (an empty mapping for none)."""
         return (self.trial0 if which == "trial0" else self.mean) or EMPTY
+
+
+@dataclass(frozen=True)
+class Seeds:
+    """The study seed and the entropy of each random stream (SPEC section 4).
+
+    Attributes
+    ----------
+    seed : int
+    trials : int
+    streams : mapping of str to JSON value
+        Stream name -> entropy.
+    scheme : str
+        How a trial's generator is derived from its stream.
+    """
+
+    seed: int
+    trials: int
+    streams: MappingProxyType
+    scheme: str
+
+    @classmethod
+    def from_json(cls, doc) -> Seeds:
+        return cls(doc["seed"], doc["trials"], frozen(doc["streams"]), doc["scheme"])
+
+    def to_json(self) -> dict:
+        return {"seed": self.seed, "trials": self.trials, "streams": plain(self.streams), "scheme": self.scheme}
+
+
+@dataclass(frozen=True)
+class ProblemInfo:
+    """What the study ran: its problem file and settings (``results.json`` ``problem``).
+
+    Attributes
+    ----------
+    name, description, file, sha256 : str
+    robot, robot_file, measure, backend, sampler, length_unit : str
+    base, tool : JSON value
+        The file's base / tool frame settings.
+    iterations, calibration_poses, validation_poses : int
+    parameters : tuple of str
+        The layout's names, in order.
+    units : mapping of str to str
+        Unit per parameter (robot file units).
+    sweep : str or None
+        The swept case attribute (``noise_scale``, ``calibration_poses``).
+    document : JSON value
+        The problem file as parsed.
+    """
+
+    name: str
+    description: str
+    file: str
+    sha256: str
+    robot: str
+    robot_file: str
+    measure: str
+    base: object
+    tool: object
+    backend: str
+    iterations: int
+    calibration_poses: int
+    validation_poses: int
+    sampler: str
+    parameters: tuple
+    units: MappingProxyType
+    length_unit: str
+    sweep: str | None
+    document: object
+
+    FIELDS = ("name", "description", "file", "sha256", "robot", "robot_file", "measure", "base", "tool",
+              "backend", "iterations", "calibration_poses", "validation_poses", "sampler", "parameters",
+              "units", "length_unit", "sweep", "document")
+
+    @classmethod
+    def from_json(cls, doc) -> ProblemInfo:
+        return cls(**{k: frozen(doc[k]) for k in cls.FIELDS})
+
+    def to_json(self) -> dict:
+        return {k: plain(getattr(self, k)) for k in self.FIELDS}

@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import DataError, OptcalError, ProblemError
 from ..jsonable import to_jsonable
 from ..solvers.base import Status
-from .aggregate import aggregate, save_results  # noqa: F401 (aggregate: API)
+from .aggregate import save_results
 from .journal import Journal, StudyInterrupted
 from .spec import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial

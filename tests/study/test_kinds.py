@@ -46,3 +46,16 @@ def test_the_simulation_runner_returns_a_frozen_result_with_the_plain_runners_re
     assert result.results_path.read_bytes() == (tmp_path / "plain" / "results.json").read_bytes()
     statuses = {s.value for s in Status}
     assert all(set(e["status"]) <= statuses for e in result.results["entries"])
+
+
+def test_the_kind_table_imports_no_runner_casadi_or_matplotlib():
+    """``optcal.study.kinds`` (and the package it lives in) load each kind's module on first use."""
+    import subprocess
+    import sys
+
+    code = ("import sys, optcal.study.kinds as k; assert k.KINDS['simulation'].module; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'casadi', 'matplotlib', 'numpy'}), "
+            "'optcal.study.runner' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["[]", "False"]
+    assert KINDS["real_data"].results_type.__name__ == "RealDataResults"
