@@ -5,6 +5,8 @@ start fast). See README.md for the command line.
 """
 __version__ = "0.1.0"
 
+from .lazy import lazy_exports  # noqa: E402 (after the version, which submodules read)
+
 _EXPORTS = {
     "identifiability": "optcal.analysis.numeric",
     "analyze": "optcal.analysis.redundancy",
@@ -30,18 +32,4 @@ _EXPORTS = {
 }
 
 __all__ = sorted([*_EXPORTS, "__version__"])
-
-
-def __getattr__(name):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'optcal' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

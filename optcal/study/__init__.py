@@ -12,6 +12,8 @@ such as :mod:`.kinds` loads neither CasADi nor the runners.
 >>> spec = load_problem("problems/zhang2022_noise.yaml")
 >>> results, timings = run_study(spec, "out", progress=True)   # results.json document, timings.json
 """
+from ..lazy import lazy_exports
+
 _EXPORTS = {
     "KINDS": "optcal.study.kinds",
     "RunOptions": "optcal.study.kinds",
@@ -37,18 +39,4 @@ _EXPORTS = {
 }
 
 __all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'optcal.study' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
