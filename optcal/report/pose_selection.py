@@ -15,7 +15,6 @@ from .plotting import color, figure, png
 from .tables import fmt, markdown_table, plus_minus
 
 FIGURE = "pose_selection.png"
-DEFAULT_MEASURES = ("position", "length", "angle")
 TITLES = {"position": "held-out mean position error", "length": "length combinations, RMS error",
           "angle": "angle combinations, RMS error", "rotation": "held-out mean orientation error"}
 HEADERS = {"position": "position ({lu})", "length": "length comb. RMS ({lu})", "angle": "angle comb. RMS ({au})",
@@ -23,8 +22,8 @@ HEADERS = {"position": "position ({lu})", "length": "length comb. RMS ({lu})", "
 
 
 def measures(results) -> tuple:
-    """The per-trial measures of the study (``results.measures``, older files: the three)."""
-    return tuple(results.measures or DEFAULT_MEASURES)
+    """The per-trial measures of the study (``results.measures``)."""
+    return results.measures
 
 
 def _scale(key) -> float:

@@ -14,6 +14,10 @@ from ..jsonable import to_jsonable
 from .result_values import Seeds, Stats, frozen_map, stats_map, stats_map_json, status_counts, status_counts_json
 
 
+OLDER_MEASURES = ("position", "length", "angle")
+"""The measures of a ``results.json`` written before ``measures`` was recorded."""
+
+
 @dataclass(frozen=True)
 class Paired:
     """Paired comparison with the random baseline over the same trials.
@@ -186,7 +190,7 @@ class PoseSelectionResults:
                    doc["angle_unit"], doc["solver"], tuple(doc["pose_counts"]), tuple(doc["methods"]),
                    doc["candidates"], doc["validation_poses"], doc["index_trials"], tuple(doc["identifiable"]),
                    doc["combinations_consistent"], Stats.from_json(doc["before"]),
-                   Stats.from_json(doc.get("before_rotation")), tuple(doc["measures"]),
+                   Stats.from_json(doc.get("before_rotation")), tuple(doc.get("measures") or OLDER_MEASURES),
                    tuple(PoseRow.from_json(r) for r in doc["rows"]))
 
     def to_json(self) -> dict:

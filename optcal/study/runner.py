@@ -38,9 +38,9 @@ from ..jsonable import to_jsonable
 from ..solvers.base import Status
 from .aggregate import save_results
 from .journal import Journal, StudyInterrupted
+from .output_set import OutputSet, study_inputs
 from .spec import StudySpec
 from .simulate import position_errors, rotation_errors, simulate_trial
-from .output_set import OutputSet, study_inputs
 from .stats import error_summary
 
 _CONTEXTS: dict = {}
