@@ -1,11 +1,10 @@
 """The study runner: trials -> journal -> ``results.json`` (+ ``timings.json``).
 
-One trial (:func:`run_trial`) simulates its data (:func:`optcal.study.simulate.simulate_trial`),
-runs the redundancy analysis of its calibration poses once, then every grid entry
-(formulation x solver) on the same data, and measures the validation position error before
-calibration (nominal robot) and after (identified robot), in the robot length unit. Its
-*record* is plain JSON data; floats survive a JSON round trip exactly, so a record read back
-from the journal equals the one computed.
+Trials run in chunks (:func:`run_chunk`): the trials of a chunk are batched
+(:mod:`optcal.study.batch`) where the study's set-up allows, else run one by one
+(:func:`optcal.study.trial.run_trial`); either way a trial's *record* is the same, whatever
+chunk it ran in. A record is plain JSON data; floats survive a JSON round trip exactly, so a
+record read back from the journal equals the one computed.
 
 Journal (``OUTDIR/journal/``, :mod:`optcal.study.journal`)
     ``meta.json`` names the study fingerprint (:attr:`StudySpec.fingerprint`); every finished
@@ -31,20 +30,12 @@ import functools
 import math
 from pathlib import Path
 
-from ..io_atomic import write_json_atomic
-from .aggregate import aggregate, timing_summary
+from .aggregate import save_results
 from .batch import batch_context, run_batched
-from .journal import Journal
+from .journal import Journal, StudyInterrupted
+from .output_set import OutputSet, study_inputs
 from .spec import StudySpec
 from .trial import _context, _mark_non_finite, run_trial  # noqa: F401 (re-exported)
-
-
-class StudyInterrupted(KeyboardInterrupt):
-    """Ctrl-C during a study: ``done`` of ``total`` trials are kept in ``journal``."""
-
-    def __init__(self, done: int, total: int, journal: Path):
-        super().__init__(f"{done} of {total} trials kept in {journal}")
-        self.done, self.total, self.journal = done, total, journal
 
 
 def run_chunk(spec: StudySpec, chunk) -> list:
@@ -97,8 +88,8 @@ def chunk_tasks(tasks, n_workers: int, max_chunk: int = MAX_CHUNK) -> list:
     return chunks
 
 
-def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False,
-              outputs=None):
+def run_study_results(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False,
+                      outputs=None):
     """Run (or resume) a study and write ``results.json`` and ``timings.json`` under ``outdir``.
 
     Parameters
@@ -118,8 +109,8 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
 
     Returns
     -------
-    results : dict
-        What ``results.json`` holds.
+    results : SimulationResults
+        What ``results.json`` holds (:mod:`optcal.study.simulation_results`).
     timings : dict
         What ``timings.json`` holds.
 
@@ -131,8 +122,6 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
     import time
 
     from .executors import make_executor
-
-    from .output_set import OutputSet
 
     outdir = Path(outdir)
     own_outputs = outputs is None
@@ -181,21 +170,103 @@ def run_study(spec: StudySpec, outdir, *, executor=None, resume: bool = False, p
             bar.close()
         if own_executor:
             executor.close()
-    elapsed = time.perf_counter() - start
-    records = [done[t] for t in all_tasks]
-    results = aggregate(spec, records)
-    timings = timing_summary(spec, records, elapsed, executor, len(tasks))
-    stage = outputs.start()
-    write_json_atomic(stage / "results.json", results)
-    write_json_atomic(stage / "timings.json", timings)
+    results, timings = save_results(spec, [done[t] for t in all_tasks], time.perf_counter() - start, executor,
+                                    len(tasks), outputs.start())
     if own_outputs:
         outputs.commit()
     return results, timings
 
 
-def study_inputs(spec: StudySpec) -> list:
-    """The files a study reads (problem, robot, measurement file), for the output checks."""
-    files = [spec.path, spec.robot.source]
-    if spec.measured is not None:
-        files.append(spec.measured.source)
-    return [f for f in files if f]
+def run_study_results(spec: StudySpec, outdir, *, executor=None, resume: bool = False, progress: bool = False,
+                      outputs=None):
+    """Run (or resume) a study and write ``results.json`` and ``timings.json`` under ``outdir``.
+
+    Parameters
+    ----------
+    spec : StudySpec
+    outdir : str or Path
+    executor : SerialExecutor, ProcessExecutor or DaskExecutor, optional
+        Default: :func:`optcal.study.executors.make_executor` with its defaults.
+    resume : bool
+        Keep the trials of the journal and run only the missing ones.
+    progress : bool
+        Show a tqdm progress bar on stderr.
+    outputs : OutputSet, optional
+        Stage ``results.json`` and ``timings.json`` in this set and leave the commit to the
+        caller (who adds the report). Default: a set of ``outdir`` committed here; either way the
+        previous results of ``outdir`` are replaced only when the study has finished.
+
+    Returns
+    -------
+    results : SimulationResults
+        What ``results.json`` holds (:mod:`optcal.study.simulation_results`).
+    timings : dict
+        What ``timings.json`` holds.
+
+    Raises
+    ------
+    StudyInterrupted
+        On Ctrl-C; the finished trials stay in the journal.
+    """
+    import time
+
+    from .executors import make_executor
+
+    outdir = Path(outdir)
+    own_outputs = outputs is None
+    if own_outputs:
+        outputs = OutputSet(outdir, study_inputs(spec))
+    journal = Journal(outdir, spec)
+    done = journal.load() if resume else {}
+    own_executor = executor is None
+    if executor is None:
+        executor = make_executor(n_tasks=spec.trials * len(spec.cases))
+    prepare = getattr(executor, "prepare", None)
+    if prepare is not None:
+        prepare()
+    if not resume:
+        journal.clear()
+    journal.start()
+    all_tasks = [(c, t) for c in range(len(spec.cases)) for t in range(spec.trials)]
+    tasks = [t for t in all_tasks if t not in done]
+    chunks = chunk_tasks(tasks, getattr(executor, "workers", 1))
+    bar = None
+    if progress:
+        import sys
+
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(all_tasks), initial=len(all_tasks) - len(tasks), unit="trial",
+                   desc=spec.name, file=sys.stderr, disable=None)
+    start = time.perf_counter()
+    run = functools.partial(run_chunk, spec)
+    warmup = functools.partial(warm_up, spec, chunks[0][:1]) if chunks else None  # built before forking
+    results_iter = executor.map(run, chunks, warmup=warmup)
+    try:
+        for chunk, records in results_iter:
+            journal.write(records)
+            for r in records:
+                done[(r["case"], r["trial"])] = r
+            if bar is not None:
+                bar.update(len(records))
+    except KeyboardInterrupt:
+        wanted = set(all_tasks)
+        kept = sum(1 for k in done if k in wanted)
+        raise StudyInterrupted(kept, len(all_tasks), journal.dir) from None
+    finally:
+        results_iter.close()  # stops the pool / cancels the cluster's pending chunks
+        if bar is not None:
+            bar.close()
+        if own_executor:
+            executor.close()
+    results, timings = save_results(spec, [done[t] for t in all_tasks], time.perf_counter() - start, executor,
+                                    len(tasks), outputs.start())
+    if own_outputs:
+        outputs.commit()
+    return results, timings
+
+
+def run_study(spec: StudySpec, outdir, **options):
+    """:func:`run_study_results` with the results as their ``results.json`` document (a dict)."""
+    results, timings = run_study_results(spec, outdir, **options)
+    return results.to_json(), timings
