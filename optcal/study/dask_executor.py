@@ -112,6 +112,29 @@ def dask_setup(worker):
     importlib.import_module(f"{__package__}.runner")
 
 
+class _WorkerWatch:
+    """:class:`ClusterLost` once the cluster has had no worker for :func:`grace_seconds`."""
+
+    def __init__(self, executor, client):
+        self.executor, self.client = executor, client
+        self.grace = grace_seconds()
+        self.since = None
+
+    def seen(self) -> None:
+        """A chunk finished: the cluster is working."""
+        self.since = None
+
+    def check(self) -> None:
+        """Nothing finished for a while: are there workers? (ClusterLost after the grace)"""
+        if self.executor._has_workers(self.client):
+            self.since = None
+        elif self.since is None:
+            self.since = time.monotonic()
+        elif time.monotonic() - self.since > self.grace:
+            raise ClusterLost(f"--dask: the cluster at '{self.executor.address}' has had no worker for "
+                              f"{self.grace:g} s (all workers lost)")
+
+
 class DaskExecutor:
     """Run chunks on a Dask cluster (see the module docstring).
 
@@ -191,8 +214,7 @@ class DaskExecutor:
         threads = thread_limit()
         futures = {client.submit(_dask_run, fn_future, item, threads, pure=False): item for item in items}
         pending = set(futures)
-        grace = grace_seconds()
-        no_worker_since = None
+        watch = _WorkerWatch(self, client)
         try:
             while pending:
                 try:
@@ -201,35 +223,35 @@ class DaskExecutor:
                     done = ()
                 for fut in done:
                     pending.discard(fut)
-                    yield futures[fut], self._result(fut)
+                    yield futures[fut], self._result(fut, watch)
                 if done:
-                    no_worker_since = None
-                    continue
-                if self._has_workers(client):
-                    no_worker_since = None
-                elif no_worker_since is None:
-                    no_worker_since = time.monotonic()
-                elif time.monotonic() - no_worker_since > grace:
-                    raise ClusterLost(f"--dask: the cluster at '{self.address}' has had no worker for "
-                                      f"{grace:g} s (all workers lost)")
+                    watch.seen()
+                else:
+                    watch.check()
         finally:
             for fut in futures:
                 fut.cancel()
             fn_future.cancel()
 
-    def _result(self, fut):
+    def _result(self, fut, watch):
+        """The result of a finished chunk. It lives on the worker that computed it: when that worker
+        dies before the result is fetched, Dask recomputes the chunk, so the wait is bounded by the
+        same no-worker grace as the run (``watch``)."""
         from distributed.scheduler import KilledWorker
 
-        try:
-            return fut.result()
-        except KilledWorker:
-            raise ClusterLost(f"--dask: a chunk of trials was running on workers that died "
-                              f"repeatedly (cluster at '{self.address}')") from None
-        except Exception as exc:
-            if type(exc).__name__ in ("CancelledError", "FutureCancelledError", "CommClosedError"):
-                raise ClusterLost(f"--dask: lost the scheduler at '{self.address}' "
-                                  f"({type(exc).__name__})") from None
-            raise
+        while True:
+            try:
+                return fut.result(timeout=POLL_S)
+            except TimeoutError:
+                watch.check()
+            except KilledWorker:
+                raise ClusterLost(f"--dask: a chunk of trials was running on workers that died "
+                                  f"repeatedly (cluster at '{self.address}')") from None
+            except Exception as exc:
+                if type(exc).__name__ in ("CancelledError", "FutureCancelledError", "CommClosedError"):
+                    raise ClusterLost(f"--dask: lost the scheduler at '{self.address}' "
+                                      f"({type(exc).__name__})") from None
+                raise
 
     @staticmethod
     def _has_workers(client) -> bool:

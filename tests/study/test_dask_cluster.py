@@ -184,3 +184,29 @@ def test_ctrl_c_of_a_local_dask_run_prints_one_line(tmp_path):
         if run.poll() is None:
             os.killpg(run.pid, signal.SIGKILL)
             run.wait(timeout=10)
+
+
+def test_a_finished_chunk_lost_with_the_last_worker_ends_the_run_after_the_grace(monkeypatch):
+    """A chunk's result lives on its worker: when the last worker dies after the chunk finished
+    but before its result was fetched, the fetch waits for a recomputation that no worker can do.
+    That wait ends like the run's: ClusterLost after $OPTCAL_DASK_GRACE without workers."""
+    from optcal.study.dask_executor import ClusterLost, DaskExecutor, _WorkerWatch
+
+    class NoWorkers:
+        def nthreads(self):
+            return {}
+
+    class Orphan:  # a finished future whose data went with its worker
+        calls = 0
+
+        def result(self, timeout=None):
+            Orphan.calls += 1
+            time.sleep(timeout)
+            raise TimeoutError
+
+    monkeypatch.setenv("OPTCAL_DASK_GRACE", "0.3")
+    ex = DaskExecutor("tcp://127.0.0.1:8786")
+    start = time.monotonic()
+    with pytest.raises(ClusterLost, match="has had no worker for 0.3 s"):
+        ex._result(Orphan(), _WorkerWatch(ex, NoWorkers()))
+    assert Orphan.calls >= 2 and time.monotonic() - start < 10
