@@ -19,6 +19,13 @@ import casadi as ca
 from ..errors import SolverError
 
 
+COMPILE_FLAGS = ("-O3", "-march=native", "-ffp-contract=off")
+"""C compiler flags. Without floating-point contraction (fused multiply-add) an expression gives
+the same bits in every Function it appears in, so a residual computed with or without its
+Jacobian is identical and cost comparisons at one point never see a spurious difference
+(no measurable cost on the paper robot's kernels)."""
+
+
 def cache_dir() -> Path:
     """Folder holding compiled libraries."""
     return Path(os.environ.get("OPTCAL_CACHE", Path.home() / ".cache" / "optcal"))
@@ -32,7 +39,7 @@ def compiler() -> str | None:
     return None
 
 
-def compiled(fun: ca.Function, flags: tuple[str, ...] = ("-O3", "-march=native")) -> ca.Function:
+def compiled(fun: ca.Function, flags: tuple[str, ...] = COMPILE_FLAGS) -> ca.Function:
     """A compiled twin of ``fun`` (same name, inputs and outputs).
 
     Raises

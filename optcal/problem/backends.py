@@ -60,13 +60,16 @@ def resolve_backend(name: str, robot=None) -> str:
 
 @lru_cache(maxsize=64)
 def pose_residual_function(robot, base: bool, tool: bool, measure: str, columns: tuple,
-                           jacobian: bool = True):
+                           jacobian: bool = True, transposed: bool = False):
     """Per-pose CasADi Function ``(x (n_x,), q (N,), y (ydim,)) -> (r (rows,), dr_dx (rows, n_x))``.
 
     The raw residual of ``kinematics_for(robot, base, tool).residual_functions[measure]`` at
     ``p = p0 + E x`` (``E`` selects the kinematic-vector ``columns``) and its AD Jacobian with
     respect to ``x`` (SX, only the wanted columns are differentiated; dense outputs). With
-    ``jacobian=False`` only ``r``. Built once per structure (cached).
+    ``jacobian=False`` only ``r``. With ``transposed`` the Jacobian output is ``dr_dx^T``
+    ``(n_x, rows)``: CasADi stores it column-major, so ``M`` mapped poses are the C-order
+    ``(M * rows, n_x)`` stacked Jacobian itself (no transposing copy). Built once per structure
+    (cached).
     """
     kin = kinematics_for(robot, base=base, tool=tool)
     n_x = len(columns)
@@ -79,9 +82,10 @@ def pose_residual_function(robot, base: bool, tool: bool, measure: str, columns:
     r = kin.residual_functions[measure](q, p, y)[0]
     outs, names = [ca.densify(r)], ["r"]
     if jacobian:
-        outs.append(ca.densify(ca.jacobian(r, x)))
-        names.append("dr_dx")
-    tag = f"residual{'_jac' if jacobian else ''}_{measure}"
+        J = ca.jacobian(r, x)
+        outs.append(ca.densify(J.T if transposed else J))
+        names.append("dr_dx_T" if transposed else "dr_dx")
+    tag = f"residual{('_jact' if transposed else '_jac') if jacobian else ''}_{measure}"
     return ca.Function(tag, [x, q, y], outs, ["x", "q", "y"], names, {"cse": True})
 
 
@@ -103,10 +107,70 @@ def residual_jacobian_map(robot, base: bool, tool: bool, measure: str, columns: 
     return mapped
 
 
-class CasadiBackend:
+class Backend:
+    """The evaluation interface of both back ends, with a memo of the last raw residuals.
+
+    Subclasses set ``name``, ``m`` (poses), ``rows`` and implement :meth:`_blocks`,
+    :meth:`_residual` and :meth:`_residual_and_jacobian`. The raw residuals of the last
+    :data:`MEMO_SIZE` kinematic vectors evaluated (by any method, a block iteration once it has
+    run to its end) are kept, so that the statistics and checks of a solve re-read the residual
+    of its final iterate instead of evaluating it again (the residual is a pure function of
+    ``p``: a memo, not state). Returned residuals are read-only.
+    """
+
+    name = ""
+
+    def __init__(self):
+        self._memo = ()  # ((key, raw (M, rows)), ...), newest first; replaced whole (thread-safe)
+
+    def _remember(self, p, raw):
+        raw.setflags(write=False)
+        self._memo = ((_key(p), raw),) + self._memo[: MEMO_SIZE - 1]
+        return raw
+
+    def remembered(self, p):
+        """The raw residual ``(M, rows)`` (read-only) at ``p`` when it is in the memo, else None."""
+        key = _key(p)
+        for k, raw in self._memo:
+            if k == key:
+                return raw
+        return None
+
+    def blocks(self, p, jacobian: bool = True):
+        """Yield ``(start, stop, r (n, rows), J (n, rows, n_x) or None)`` per pose block (views of
+        the evaluation buffers, valid until the next block)."""
+        raw = np.empty((self.m, self.rows))
+        for a, b, r, J in self._blocks(p, jacobian):
+            raw[a:b] = r
+            yield a, b, r, J
+        self._remember(p, raw)
+
+    def residual(self, p):
+        """Raw residual ``(M, rows)``, read-only (from the memo when ``p`` is in it)."""
+        raw = self.remembered(p)
+        if raw is None:
+            raw = self._remember(p, self._residual(p))
+        return raw
+
+    def residual_and_jacobian(self, p):
+        """Raw residual ``(M, rows)`` (read-only) and Jacobian ``(M, rows, n_x)``."""
+        r, J = self._residual_and_jacobian(p)
+        return self._remember(p, r), J
+
+
+MEMO_SIZE = 2
+"""Raw residuals a back end remembers: the last iterate and a rejected trial point after it."""
+
+
+def _key(p) -> bytes:
+    return np.asarray(p, dtype=float).tobytes()
+
+
+class CasadiBackend(Backend):
     """CasADi AD back end over fixed-size pose blocks (see the module docstring)."""
 
     def __init__(self, layout, measure, Q, Y, columns, compile_c: bool = False):
+        super().__init__()
         kin = kinematics_for(layout)
         self.name = "casadi-c" if compile_c else "casadi"
         self.measure = measure
@@ -119,7 +183,7 @@ class CasadiBackend:
         self._q = np.ascontiguousarray(Q, dtype=float)
         self._y = np.ascontiguousarray(Y, dtype=float)
         engine = "c" if compile_c else "vm"
-        self._calls = {True: block_call(pose_residual_function(*key), shared=(0,), engine=engine),
+        self._calls = {True: block_call(pose_residual_function(*key, transposed=True), shared=(0,), engine=engine),
                        False: block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)}
         self._local = threading.local()  # bound buffers per thread: concurrent solves never share
         for call in self._calls.values():  # maps built here, not inside the first solve; bound on use
@@ -136,30 +200,28 @@ class CasadiBackend:
     def _x(self, p):
         return np.asarray(p, dtype=float)[self._x_columns] - self._p0
 
-    def blocks(self, p, jacobian: bool = True):
-        """Yield ``(start, stop, r (n, rows), J (n, rows, n_x) or None)`` per pose block."""
+    def _blocks(self, p, jacobian):
         for a, b, outs in self._bound(jacobian).blocks({0: self._x(p)}):
             r = outs[0].reshape(b - a, self.rows)
-            J = outs[1].reshape(b - a, self.n_x, self.rows).transpose(0, 2, 1) if jacobian else None
+            J = outs[1].reshape(b - a, self.rows, self.n_x) if jacobian else None
             yield a, b, r, J
 
-    def residual(self, p):
-        """Raw residual ``(M, rows)``."""
+    def _residual(self, p):
         (r,) = self._bound(False)({0: self._x(p)})
         return r.reshape(self.m, self.rows)
 
-    def residual_and_jacobian(self, p):
-        """Raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_x)``."""
+    def _residual_and_jacobian(self, p):
         r, J = self._bound(True)({0: self._x(p)})
-        return r.reshape(self.m, self.rows), J.reshape(self.m, self.n_x, self.rows).transpose(0, 2, 1)
+        return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_x)
 
 
-class NumpyBackend:
+class NumpyBackend(Backend):
     """Closed-form numpy back end, in blocks of :data:`NUMPY_BLOCK` poses (see the module docstring)."""
 
     name = "numpy"
 
     def __init__(self, layout, measure, Q, Y, columns):
+        super().__init__()
         self.robot = layout.robot
         self.measure = measure
         self.rows = 3 if measure == "position" else 6
@@ -185,21 +247,18 @@ class NumpyBackend:
             J[:, 3:, :] = np.einsum("mij,mjk->mik", D, J[:, 3:, :])
         return r, J
 
-    def blocks(self, p, jacobian: bool = True):
-        """Yield ``(start, stop, r (n, rows), J (n, rows, n_x) or None)`` per pose block."""
+    def _blocks(self, p, jacobian):
         for a in range(0, self.m, NUMPY_BLOCK):
             b = min(a + NUMPY_BLOCK, self.m)
             yield (a, b, *self._block(a, b, p, jacobian))
 
-    def residual(self, p):
-        """Raw residual ``(M, rows)``."""
-        return np.concatenate([r for _, _, r, _ in self.blocks(p, jacobian=False)])
+    def _residual(self, p):
+        return np.concatenate([r for _, _, r, _ in self._blocks(p, jacobian=False)])
 
-    def residual_and_jacobian(self, p):
-        """Raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_x)``."""
+    def _residual_and_jacobian(self, p):
         r = np.empty((self.m, self.rows))
         J = np.empty((self.m, self.rows, len(self.columns)))
-        for a, b, rb, Jb in self.blocks(p):
+        for a, b, rb, Jb in self._blocks(p, True):
             r[a:b], J[a:b] = rb, Jb
         return r, J
 

@@ -353,9 +353,9 @@ class CalibrationProblem:
         poses ``poses`` (default all; ``robust_weights`` is always ``(M,)``)."""
         sw = None if robust_weights is None else np.sqrt(np.asarray(robust_weights, dtype=float)[poses])
         if self._W_diag is not None:
-            if sw is None and self._W_unit:  # unit weights (the usual position data): copies only
+            if sw is None and self._W_unit:  # unit weights (the usual position data): r copied, J as is
                 r = np.array(r, dtype=float).reshape(-1)
-                return r if J is None else (r, np.array(J, dtype=float).reshape(-1, self.n_x))
+                return r if J is None else (r, np.asarray(J, dtype=float).reshape(-1, self.n_x))
             w = self._W_diag[poses] if sw is None else self._W_diag[poses] * sw[:, None]
             r = (r * w).reshape(-1)
             return r if J is None else (r, (J * w[:, :, None]).reshape(-1, self.n_x))
@@ -387,12 +387,14 @@ class CalibrationProblem:
         return compressed_residual_and_jacobian(self, x, robust_weights)
 
     def raw_residual(self, x) -> np.ndarray:
-        """Unweighted ``f(q_i, p) - y_i`` per pose, ``(M, rows)`` (length unit; radians for rotation rows)."""
+        """Unweighted ``f(q_i, p) - y_i`` per pose, ``(M, rows)`` (length unit; radians for rotation
+        rows), read-only: the back end remembers the last residuals it evaluated, so the checks and
+        statistics of a solve re-read its final iterate's (:class:`~optcal.problem.backends.Backend`)."""
         return self._backend.residual(self.kinematic(x))
 
     def data_residual(self, x, robust_weights=None) -> np.ndarray:
         """Whitened data residual ``(M * rows,)``."""
-        return self._whiten(self._backend.residual(self.kinematic(x)), None, robust_weights)
+        return self._whiten(self.raw_residual(x), None, robust_weights)
 
     def data_residual_and_jacobian(self, x, robust_weights=None):
         """Whitened data residual ``(M * rows,)`` and its Jacobian ``(M * rows, n_x)``."""

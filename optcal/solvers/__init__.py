@@ -3,8 +3,10 @@
 >>> from optcal.solvers import get_solver
 >>> result = get_solver("gauss-newton").solve(problem, {"max_iter": 50})
 """
-from .base import (HistoryRecorder, IterationRecord, Result, Solution, SolveOptions, Solver, Status,
-                   make_result)
+from .base import Solver
+from .history import HistoryRecorder, IterationRecord
+from .result import Result, Solution, make_result
+from .status import SolveOptions, Status
 from .registry import available_solvers, get_solver, register, solver_class, solver_names
 
 __all__ = ["HistoryRecorder", "IterationRecord", "Result", "Solution", "SolveOptions", "Solver", "Status",

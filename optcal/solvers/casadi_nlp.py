@@ -29,7 +29,7 @@ IRLS would need a full NLP solve per reweighting; use the ``gauss-newton``,
 ``levenberg-marquardt``, ``cvxpy`` or ``clarabel`` back ends.
 
 History: an ``iteration_callback`` (cached with the solver) records every iterate; the
-:class:`~optcal.solvers.base.HistoryRecorder` then gets ``problem.cost`` of each. A run that
+:class:`~optcal.solvers.history.HistoryRecorder` then gets ``problem.cost`` of each. A run that
 ends with a higher cost than it started returns the best recorded iterate with status
 ``DIVERGED``.
 """
@@ -41,7 +41,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..problem.formulation import KINDS
-from .base import Solution, Solver, Status, parse_extra
+from .base import Solver
+from .result import Solution
+from .status import Status, parse_extra
 
 
 class _IterateLog:

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Status
 from .convex_step import CLARABEL_SETTINGS, ConvexStepSolver
+from .status import Status
 
 
 def clarabel_data(qp):

@@ -49,7 +49,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..problem.formulation import KINDS
-from .base import Solution, Solver, Status, parse_extra
+from .base import Solver
+from .result import Solution
+from .status import Status, parse_extra
 
 TRUST_NORMS = ("box", "2")
 #: Clarabel accuracy used by both back ends (the same QP gives the same step).

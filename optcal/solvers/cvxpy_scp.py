@@ -23,8 +23,8 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import SolverError
-from .base import Status
 from .convex_step import CLARABEL_SETTINGS, ConvexStepSolver
+from .status import Status
 
 QP_SOLVERS = ("clarabel", "osqp", "scs")
 _NATIVE = {"clarabel": "CLARABEL", "osqp": "OSQP", "scs": "SCS"}

@@ -1,6 +1,6 @@
 """``gauss-newton``: rank-revealing Gauss-Newton with a backtracking line search.
 
-Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.base.ScaledSpace`,
+Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.space.ScaledSpace`,
 ``x = N z``, so length and angle columns are comparable and constraints are eliminated):
 
 1. ``J_z = U S V^T`` (thin SVD); keep the ``k`` singular values ``s_j > rcond * s_1``
@@ -17,7 +17,9 @@ Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.base.Scale
    weights; up to 40 halvings.
 3. Robust losses: the IRLS weights are refreshed after every step (:mod:`optcal.problem.robust`).
 
-Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)``, when ``||r|| <= tol ||r_0||`` (an
+Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)`` (such a last step is only evaluated
+for its residual; when it does not decrease the cost, which is round-off, the current iterate
+is returned), when ``||r|| <= tol ||r_0||`` (an
 exact fit down to round-off: the next step would be noise), or when the line search finds no
 decrease while the step is already below ``sqrt(tol)`` relative (round-off floor);
 ``DIVERGED`` on a non-finite residual or Jacobian or a failed line search;
@@ -29,8 +31,11 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
-from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
+from .base import Solver
 from .min_norm import minimum_norm_step, rank_cap, step_rcond
+from .result import Solution
+from .space import ScaledSpace, all_finite, iteration_cost, small_step
+from .status import Status, parse_extra
 
 ARMIJO_C = 1e-4
 MAX_HALVINGS = 40
@@ -107,7 +112,7 @@ class GaussNewtonSolver(Solver):
         rank = 0
 
         def done(x, reason, it):
-            Jx = None if rw is not None else space.unscale_jacobian(J)
+            Jx = None if rw is not None or J is None else space.unscale_jacobian(J)
             return Solution(x, Status.CONVERGED, reason, it, {"rank": rank},
                             evaluated=None if Jx is None else (r, Jx))
 
@@ -123,11 +128,21 @@ class GaussNewtonSolver(Solver):
             cost = 0.5 * float(r @ r)
             slope = float((J.T @ r) @ dz)  # directional derivative of the cost, <= 0
             alpha = 1.0
-            r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)  # the full step is the usual case
+            # the full step is the usual case; when it is below the tolerance it is the last one,
+            # and no Jacobian is needed after it
+            last = small_step(dz, z + dz, options.tol)
+            if last:
+                r_new, J_new = space.residual(z + dz, rw), None
+            else:
+                r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)
             for _ in range(MAX_HALVINGS):
                 c_new = 0.5 * float(r_new @ r_new)
                 if np.isfinite(c_new) and c_new <= cost + ARMIJO_C * alpha * slope:
                     break
+                if last:  # a step below the tolerance that does not decrease the cost: round-off
+                    x = space.x(z)
+                    recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), 0.0)
+                    return done(x, "relative step below tolerance", it)
                 alpha *= 0.5
                 r_new, J_new = space.residual(z + alpha * dz, rw), None
             else:
@@ -139,14 +154,16 @@ class GaussNewtonSolver(Solver):
             step = alpha * dz
             z = z + step
             x = space.x(z)
+            step_norm = float(np.linalg.norm(space.N @ step))
+            if small_step(step, z, options.tol):
+                r, J = r_new, J_new
+                recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+                return done(x, "relative step below tolerance", it)
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
             r, J = (r_new, J_new) if J_new is not None else space.reduced_residual_and_jacobian(z, rw)
-            recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x),
-                            float(np.linalg.norm(space.N @ step)))
-            if small_step(step, z, options.tol):
-                return done(x, "relative step below tolerance", it)
+            recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
             if float(np.linalg.norm(r)) <= options.tol * r0_norm:
                 return done(x, "residual below tol * initial residual (round-off level)", it)
         return Solution(space.x(z), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",

@@ -3,8 +3,8 @@ options and history are described in :mod:`optcal.solvers.casadi_nlp`.
 """
 from __future__ import annotations
 
-from .base import Status
 from .casadi_nlp import NlpsolSolver, cached_nlpsol
+from .status import Status
 
 __all__ = ["IpoptSolver", "cached_nlpsol"]
 

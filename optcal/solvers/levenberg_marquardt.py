@@ -1,6 +1,6 @@
 """``levenberg-marquardt``: Levenberg-Marquardt with Nielsen's damping update.
 
-In the scaled coordinates ``z`` of :class:`~optcal.solvers.base.ScaledSpace` (so the damping
+In the scaled coordinates ``z`` of :class:`~optcal.solvers.space.ScaledSpace` (so the damping
 ``mu ||dz||^2`` treats a length error and an angle error times ``L`` alike, and constraints are
 eliminated), each iteration solves the damped problem
 
@@ -26,8 +26,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
+from .base import Solver
 from .min_norm import minimum_norm_step, rank_cap, step_rcond
+from .result import Solution
+from .space import ScaledSpace, all_finite, iteration_cost, small_step
+from .status import Status, parse_extra
 
 MU_MAX = 1e30
 MU0 = 1e-6  # relative initial damping; measured: 1e-3 and 1e-9 need more iterations

@@ -40,7 +40,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
+from .base import Solver
+from .result import Solution
+from .space import all_finite, iteration_cost, small_step
+from .status import Status, parse_extra
 
 GROWTH_LIMIT = 5
 ROUNDOFF_MARGIN = 10.0  # steps this many times the residual's round-off through J^+ are round-off

@@ -25,7 +25,8 @@ from __future__ import annotations
 import importlib
 
 from ..errors import SolverError
-from .base import Solver, unavailable
+from .base import Solver
+from .status import unavailable
 
 _BUILTIN = {
     "paper": "optcal.solvers.paper",

@@ -3,7 +3,7 @@
 ``method='trf'`` when the problem has bounds (or has fewer residual rows than variables, which
 ``'lm'`` (MINPACK) cannot take), ``'lm'`` otherwise; ``extra={'method': ...}`` overrides.
 ``x_scale`` is the problem's column scaling (lengths 1, angles ``1/L``): the scaled coordinates
-of :class:`~optcal.solvers.base.ScaledSpace` are passed to scipy, so constraints ``C x = 0`` are
+of :class:`~optcal.solvers.space.ScaledSpace` are passed to scipy, so constraints ``C x = 0`` are
 eliminated (``x = N z``) and bounds are divided by the scales. ``ftol = xtol = gtol =
 options.tol`` (default 1e-12, floored at machine epsilon), ``max_nfev = max_iter + 1`` (the
 start plus one residual evaluation per iteration).
@@ -19,7 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import ScaledSpace, Solution, Solver, Status, iteration_cost, parse_extra
+from .base import Solver
+from .result import Solution
+from .space import ScaledSpace, iteration_cost
+from .status import Status, parse_extra
 
 STATUS_MAP = {
     -1: Status.SOLVER_FAILURE,   # improper input / lm failed

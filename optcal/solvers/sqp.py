@@ -16,8 +16,8 @@ Robust losses are not supported (see :mod:`optcal.solvers.ipopt`).
 """
 from __future__ import annotations
 
-from .base import Status
 from .casadi_nlp import NlpsolSolver
+from .status import Status
 
 
 class SqpSolver(NlpsolSolver):
