@@ -93,10 +93,10 @@ def far_above_noise(problem, x, errors=None) -> str | None:
     noise = problem.noise
     robot = problem.layout.robot
     pos, rot = per_pose_errors(problem, x) if errors is None else errors
-    if not (np.all(np.isfinite(pos)) and (rot is None or np.all(np.isfinite(rot)))):
-        return None  # a diverged fit has its own status
+    if not (math.isfinite(float(pos.sum())) and (rot is None or math.isfinite(float(rot.sum())))):
+        return None  # a diverged fit has its own status (errors are >= 0: a finite sum, finite entries)
     lu, au, af = robot.length_unit, robot.angle_unit, robot.angle_factor
-    med = float(np.median(pos))
+    med = median(pos)
     if noise.position is not None:
         limit, what = NOISE_FACTOR * CHI3_MEDIAN * noise.position, f"{NOISE_FACTOR:g} x the stated noise"
     else:
@@ -110,7 +110,7 @@ def far_above_noise(problem, x, errors=None) -> str | None:
     if rot[worst] > WRONG_BASIN_ANGLE:
         return (f"rotation error {rot[worst] * af:.4g} {au} at data row {worst + 1} is above 90 deg: "
                 f"a wrong basin (measurement or tool frame far from its start)")
-    med_r = float(np.median(rot))
+    med_r = median(rot)
     if noise.rotation is not None:
         limit, what = NOISE_FACTOR * CHI3_MEDIAN * noise.rotation, f"{NOISE_FACTOR:g} x the stated noise"
     else:
@@ -119,3 +119,14 @@ def far_above_noise(problem, x, errors=None) -> str | None:
         return (f"median rotation error {med_r * af:.4g} {au} is above {limit * af:.4g} {au} ({what}): "
                 f"a local minimum or a wrong set-up")
     return None
+
+
+def median(values) -> float:
+    """``np.median`` of finite ``values`` ``(M,)`` (the same value, from ``np.partition``, without
+    the dispatch of ``np.median``, which costs more than the rest of the test for small ``M``)."""
+    a = np.asarray(values, dtype=float).ravel()
+    k = a.size // 2
+    if a.size % 2:
+        return float(np.partition(a, k)[k])
+    lo, hi = np.partition(a, (k - 1, k))[k - 1:k + 1]
+    return float((lo + hi) / 2.0)

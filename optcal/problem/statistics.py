@@ -4,6 +4,7 @@ All functions take a :class:`~optcal.problem.CalibrationProblem` and variables `
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,8 +42,10 @@ class ResidualStats:
 
 
 def _summary(e):
-    e = np.asarray(e, dtype=float)
-    return float(np.sqrt(np.mean(e * e))), float(np.mean(e)), float(np.max(e))
+    """rms, mean and max of errors ``e`` ``(M,)`` (ndarray methods: no dispatch layer)."""
+    e = np.asarray(e, dtype=float).ravel()
+    n = e.size
+    return math.sqrt(float(e @ e) / n), float(e.sum()) / n, float(e.max())
 
 
 def residual_stats(layout, dp, measurements, rotations: bool = False) -> ResidualStats:

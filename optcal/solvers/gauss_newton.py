@@ -34,7 +34,7 @@ import scipy.linalg.lapack
 from .base import Solver
 from .min_norm import minimum_norm_step, rank_cap, step_rcond
 from .result import Solution
-from .space import ScaledSpace, all_finite, iteration_cost, small_step
+from .space import ScaledSpace, all_finite, iteration_cost, norm, small_step
 from .status import Status, parse_extra
 
 ARMIJO_C = 1e-4
@@ -108,7 +108,7 @@ class GaussNewtonSolver(Solver):
         rw = problem.robust_weights(space.x(z)) if problem.formulation.is_robust else None
         r, J = space.reduced_residual_and_jacobian(z, rw)
         cap = rank_cap(problem, J, rcond) if all_finite(J) else None
-        r0_norm = float(np.linalg.norm(r))
+        r0_norm = norm(r)
         rank = 0
 
         def done(x, reason, it):
@@ -154,7 +154,7 @@ class GaussNewtonSolver(Solver):
             step = alpha * dz
             z = z + step
             x = space.x(z)
-            step_norm = float(np.linalg.norm(space.N @ step))
+            step_norm = space.x_norm(step)
             if small_step(step, z, options.tol):
                 r, J = r_new, J_new
                 recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
@@ -164,7 +164,7 @@ class GaussNewtonSolver(Solver):
                 J_new = None
             r, J = (r_new, J_new) if J_new is not None else space.reduced_residual_and_jacobian(z, rw)
             recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
-            if float(np.linalg.norm(r)) <= options.tol * r0_norm:
+            if norm(r) <= options.tol * r0_norm:
                 return done(x, "residual below tol * initial residual (round-off level)", it)
         return Solution(space.x(z), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
                         int(options.max_iter), {"rank": rank})

@@ -186,7 +186,7 @@ def make_result(problem, solver_name: str, solution: Solution, recorder: History
     if evaluated is not None and all_finite(*evaluated):
         # full rows, or the blockwise-reduced pair (optcal.problem.reduction)
         n_d = problem.n_data if len(evaluated[0]) == problem.n_rows else compressed_rows(problem)
-        data_pair = (np.array(evaluated[0][:n_d]), np.array(evaluated[1][:n_d]))
+        data_pair = (evaluated[0][:n_d], evaluated[1][:n_d])  # views: a back end never reuses them
     else:
         data_pair = None
     # one evaluation for the noise check and the residual statistics (pose data: own statistics)

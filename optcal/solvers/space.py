@@ -58,6 +58,10 @@ class ScaledSpace:
         r, J = self.problem.reduced_residual_and_jacobian(self.x(z), robust_weights)
         return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
 
+    def x_norm(self, dz) -> float:
+        """``||N dz||``: the norm of a step ``dz`` ``(n_z,)`` in internal units."""
+        return norm(self._scales * dz if self._scales is not None else self.N @ dz)
+
     def unscale_jacobian(self, Jz):
         """``J`` with respect to ``x`` from ``J_z = J N`` (no constraints only), else None."""
         return Jz / self._scales[None, :] if self._scales is not None else None
@@ -80,9 +84,15 @@ def all_finite(*arrays) -> bool:
     return True
 
 
+def norm(v) -> float:
+    """Euclidean norm of a vector ``(n,)`` (``np.linalg.norm`` without its dispatch, for the
+    per-iteration tests of small problems)."""
+    return math.sqrt(float(v @ v))
+
+
 def small_step(step, x, tol: float) -> bool:
     """The relative step test ``||step|| <= tol (||x|| + tol)``."""
-    return float(np.linalg.norm(step)) <= tol * (float(np.linalg.norm(x)) + tol)
+    return norm(step) <= tol * (norm(x) + tol)
 
 
 def iteration_cost(problem, x, r) -> float:
