@@ -341,3 +341,24 @@ class BoundBlocks:
             for f, o, k in zip(full, outs, self._nnz):
                 f[start * k: stop * k] = o
         return full
+
+
+class SmallCall:
+    """Evaluate a one-input, one-output Function on numpy arrays through a FunctionBuffer (no DM
+    conversion: a few microseconds). The returned array is reused by the next call. Not
+    thread-safe: use one per thread."""
+
+    def __init__(self, fun):
+        self.fun = fun
+        self._buf, self._run = fun.buffer()
+        self._in = np.zeros(fun.nnz_in(0))
+        self._out = np.zeros(fun.nnz_out(0))
+        self._buf.set_arg(0, memoryview(self._in))
+        self._buf.set_res(0, memoryview(self._out))
+
+    def __call__(self, x) -> np.ndarray:
+        self._in[:] = np.asarray(x, dtype=float).ravel()
+        self._run()
+        if self._buf.ret() != 0:
+            raise FloatingPointError(f"evaluation of {self.fun.name()} failed")
+        return self._out

@@ -32,7 +32,8 @@ import casadi as ca
 import numpy as np
 
 from ..kinematics import kinematics_for
-from ..kinematics.blockmap import block_call, default_engine
+from ..kinematics.blockmap import SmallCall, block_call, default_engine
+from ..kinematics.hoist import hoisted, joint_features
 from ..kinematics.vectorized import fk_and_jacobian
 from ..model.layout import kinematic_vector
 
@@ -87,6 +88,13 @@ def pose_residual_function(robot, base: bool, tool: bool, measure: str, columns:
         names.append("dr_dx_T" if transposed else "dr_dx")
     tag = f"residual{('_jact' if transposed else '_jac') if jacobian else ''}_{measure}"
     return ca.Function(tag, [x, q, y], outs, ["x", "q", "y"], names, {"cse": True})
+
+
+@lru_cache(maxsize=64)
+def hoisted_pose_function(robot, base: bool, tool: bool, measure: str, columns: tuple, jacobian: bool):
+    """:func:`pose_residual_function` (Jacobian transposed) rewritten without pose-independent
+    work (:func:`optcal.kinematics.hoist.hoisted`), or None when it cannot be. Cached."""
+    return hoisted(pose_residual_function(robot, base, tool, measure, columns, jacobian, transposed=jacobian))
 
 
 @lru_cache(maxsize=4)
@@ -180,11 +188,21 @@ class CasadiBackend(Backend):
         key = (layout.robot, kin.base, kin.tool, measure, tuple(columns))
         self._x_columns = np.asarray(columns, dtype=int)
         self._p0 = layout.nominal_kinematic[self._x_columns]
-        self._q = np.ascontiguousarray(Q, dtype=float)
         self._y = np.ascontiguousarray(Y, dtype=float)
         engine = "c" if compile_c else "vm"
-        self._calls = {True: block_call(pose_residual_function(*key, transposed=True), shared=(0,), engine=engine),
-                       False: block_call(pose_residual_function(*key, jacobian=False), shared=(0,), engine=engine)}
+        self._calls, self._pre, self._per_pose = {}, {}, {}
+        for jacobian in (True, False):
+            h = hoisted_pose_function(*key, jacobian)
+            if h is None:  # evaluated as built
+                fun, self._per_pose[jacobian] = pose_residual_function(*key, jacobian, transposed=jacobian), "q"
+            else:  # g(pre(x), [q, cos q, sin q], y)
+                fun, self._pre[jacobian], self._per_pose[jacobian] = h.g, h.pre, "qcs"
+            self._calls[jacobian] = block_call(fun, shared=(0,), engine=engine)
+        self._inputs = {"q": np.ascontiguousarray(Q, dtype=float)}
+        if "qcs" in self._per_pose.values():
+            self._inputs["qcs"] = joint_features(Q)
+            if "q" not in self._per_pose.values():
+                del self._inputs["q"]
         self._local = threading.local()  # bound buffers per thread: concurrent solves never share
         for call in self._calls.values():  # maps built here, not inside the first solve; bound on use
             call.prepare(self.m)
@@ -194,24 +212,33 @@ class CasadiBackend(Backend):
         if bound is None:
             bound = self._local.bound = {}
         if jacobian not in bound:
-            bound[jacobian] = self._calls[jacobian].bind(self.m, {1: self._q, 2: self._y})
+            per_pose = self._inputs[self._per_pose[jacobian]]
+            pre = self._pre.get(jacobian)
+            bound[jacobian] = (self._calls[jacobian].bind(self.m, {1: per_pose, 2: self._y}),
+                               None if pre is None else SmallCall(pre))
         return bound[jacobian]
 
-    def _x(self, p):
-        return np.asarray(p, dtype=float)[self._x_columns] - self._p0
+    def _shared(self, p, jacobian: bool):
+        """The bound evaluation and its shared input for the kinematic vector ``p``."""
+        bound, pre = self._bound(jacobian)
+        x = np.asarray(p, dtype=float)[self._x_columns] - self._p0
+        return bound, {0: x if pre is None else pre(x)}
 
     def _blocks(self, p, jacobian):
-        for a, b, outs in self._bound(jacobian).blocks({0: self._x(p)}):
+        bound, shared = self._shared(p, jacobian)
+        for a, b, outs in bound.blocks(shared):
             r = outs[0].reshape(b - a, self.rows)
             J = outs[1].reshape(b - a, self.rows, self.n_x) if jacobian else None
             yield a, b, r, J
 
     def _residual(self, p):
-        (r,) = self._bound(False)({0: self._x(p)})
+        bound, shared = self._shared(p, False)
+        (r,) = bound(shared)
         return r.reshape(self.m, self.rows)
 
     def _residual_and_jacobian(self, p):
-        r, J = self._bound(True)({0: self._x(p)})
+        bound, shared = self._shared(p, True)
+        r, J = bound(shared)
         return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_x)
 
 

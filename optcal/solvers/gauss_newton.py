@@ -17,11 +17,14 @@ Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.space.Scal
    weights; up to 40 halvings.
 3. Robust losses: the IRLS weights are refreshed after every step (:mod:`optcal.problem.robust`).
 
-Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)`` (such a last step is only evaluated
-for its residual; when it does not decrease the cost, which is round-off, the current iterate
-is returned), when ``||r|| <= tol ||r_0||`` (an
+Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)`` (such a last step, full or halved,
+is only evaluated for its residual; when it does not decrease the cost, which is round-off, the
+current iterate is returned: it differs from the step's end by less than the tolerance), when ``||r|| <= tol ||r_0||`` (an
 exact fit down to round-off: the next step would be noise), or when the line search finds no
-decrease while the step is already below ``sqrt(tol)`` relative (round-off floor);
+decrease while the step is already below ``sqrt(tol)`` relative (round-off floor), or when
+the full step is below ``sqrt(tol)`` relative and the decrease it predicts is below the
+round-off of the cost (:func:`at_roundoff_floor`: a line search would only compare noise; the
+full Gauss-Newton step is taken and is the last);
 ``DIVERGED`` on a non-finite residual or Jacobian or a failed line search;
 ``SOLVER_FAILURE`` on a zero Jacobian (singular step); ``MAX_ITERATIONS`` otherwise.
 """
@@ -94,6 +97,16 @@ def truncated_svd_step(J, r, rcond: float):
     return -(Vt[:k].T @ ((U[:, :k].T @ r) / s[:k])), k
 
 
+def at_roundoff_floor(problem, r, slope: float) -> bool:
+    """Whether the decrease ``-slope`` ``(= -g . dz)`` a step predicts is below the round-off of the
+    cost ``1/2 ||r||^2`` at this residual ``r``, ``||r|| (rho + eps ||r||)`` with ``rho`` the
+    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`): a
+    line search along it can only compare noise."""
+    r_norm = norm(r)
+    rho = problem.roundoff_residual_norm() + np.finfo(float).eps * r_norm
+    return -slope <= r_norm * rho
+
+
 class GaussNewtonSolver(Solver):
     """Truncated-SVD Gauss-Newton with line search (see the module docstring)."""
 
@@ -127,7 +140,7 @@ class GaussNewtonSolver(Solver):
                 return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             cost = 0.5 * float(r @ r)
             slope = float((J.T @ r) @ dz)  # directional derivative of the cost, <= 0
-            alpha = 1.0
+            alpha, floor = 1.0, False
             # the full step is the usual case; when it is below the tolerance it is the last one,
             # and no Jacobian is needed after it
             last = small_step(dz, z + dz, options.tol)
@@ -143,7 +156,12 @@ class GaussNewtonSolver(Solver):
                     x = space.x(z)
                     recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), 0.0)
                     return done(x, "relative step below tolerance", it)
+                if (alpha == 1.0 and np.isfinite(c_new) and small_step(dz, z, np.sqrt(options.tol))
+                        and at_roundoff_floor(problem, r, slope)):
+                    floor = True  # the cost cannot tell: the Gauss-Newton step is the best estimate
+                    break
                 alpha *= 0.5
+                last = small_step(alpha * dz, z + alpha * dz, options.tol)
                 r_new, J_new = space.residual(z + alpha * dz, rw), None
             else:
                 x = space.x(z)
@@ -155,10 +173,11 @@ class GaussNewtonSolver(Solver):
             z = z + step
             x = space.x(z)
             step_norm = space.x_norm(step)
-            if small_step(step, z, options.tol):
+            if floor or small_step(step, z, options.tol):
                 r, J = r_new, J_new
                 recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
-                return done(x, "relative step below tolerance", it)
+                return done(x, "step at the round-off floor of the cost" if floor else
+                            "relative step below tolerance", it)
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
