@@ -17,14 +17,14 @@ Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.space.Scal
    weights; up to 40 halvings.
 3. Robust losses: the IRLS weights are refreshed after every step (:mod:`optcal.problem.robust`).
 
-Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)`` (such a last step, full or halved,
-is only evaluated for its residual; when it does not decrease the cost, which is round-off, the
-current iterate is returned: it differs from the step's end by less than the tolerance), when ``||r|| <= tol ||r_0||`` (an
+Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)``, or when the full step is below
+``sqrt(tol)`` relative and the decrease it predicts is below the round-off of the cost
+(:func:`at_roundoff_floor`: no later step could change the cost measurably, the criterion of a
+cost tolerance at machine precision); such a last step, full or halved, is only evaluated for
+its residual, and when it does not decrease the cost (round-off) the current iterate is
+returned. Also ``CONVERGED`` when ``||r|| <= tol ||r_0||`` (an
 exact fit down to round-off: the next step would be noise), or when the line search finds no
-decrease while the step is already below ``sqrt(tol)`` relative (round-off floor), or when
-the full step is below ``sqrt(tol)`` relative and the decrease it predicts is below the
-round-off of the cost (:func:`at_roundoff_floor`: a line search would only compare noise; the
-full Gauss-Newton step is taken and is the last);
+decrease while the step is already below ``sqrt(tol)`` relative (round-off floor);
 ``DIVERGED`` on a non-finite residual or Jacobian or a failed line search;
 ``SOLVER_FAILURE`` on a zero Jacobian (singular step); ``MAX_ITERATIONS`` otherwise.
 """
@@ -97,14 +97,23 @@ def truncated_svd_step(J, r, rcond: float):
     return -(Vt[:k].T @ ((U[:, :k].T @ r) / s[:k])), k
 
 
-def at_roundoff_floor(problem, r, slope: float) -> bool:
+def at_roundoff_floor(problem, r, slope: float, cache=None) -> bool:
     """Whether the decrease ``-slope`` ``(= -g . dz)`` a step predicts is below the round-off of the
     cost ``1/2 ||r||^2`` at this residual ``r``, ``||r|| (rho + eps ||r||)`` with ``rho`` the
-    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`): a
-    line search along it can only compare noise."""
+    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, kept in
+    the list ``cache`` when one is given): a line search along it can only compare noise, and no
+    later step can change the cost measurably."""
+    if cache is None or not cache:
+        rho = problem.roundoff_residual_norm()
+        if cache is not None:
+            cache.append(rho)
+    rho = cache[0] if cache else rho
     r_norm = norm(r)
-    rho = problem.roundoff_residual_norm() + np.finfo(float).eps * r_norm
-    return -slope <= r_norm * rho
+    return -slope <= r_norm * (rho + np.finfo(float).eps * r_norm)
+
+
+STEP_REASON = "relative step below tolerance"
+FLOOR_REASON = "step at the round-off floor of the cost"
 
 
 class GaussNewtonSolver(Solver):
@@ -123,6 +132,7 @@ class GaussNewtonSolver(Solver):
         cap = rank_cap(problem, J, rcond) if all_finite(J) else None
         r0_norm = norm(r)
         rank = 0
+        noise = []  # the data residual's round-off, computed once when first needed
 
         def done(x, reason, it):
             Jx = None if rw is not None or J is None else space.unscale_jacobian(J)
@@ -140,26 +150,24 @@ class GaussNewtonSolver(Solver):
                 return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             cost = 0.5 * float(r @ r)
             slope = float((J.T @ r) @ dz)  # directional derivative of the cost, <= 0
-            alpha, floor = 1.0, False
-            # the full step is the usual case; when it is below the tolerance it is the last one,
-            # and no Jacobian is needed after it
-            last = small_step(dz, z + dz, options.tol)
+            # The full step is the usual case. It is the last one, and needs no Jacobian after it,
+            # when it is below the tolerance or at the round-off floor of the cost (its predicted
+            # decrease is below the cost's round-off while it is below sqrt(tol) relative).
+            floor = small_step(dz, z, np.sqrt(options.tol)) and at_roundoff_floor(problem, r, slope, noise)
+            last = floor or small_step(dz, z + dz, options.tol)
             if last:
                 r_new, J_new = space.residual(z + dz, rw), None
             else:
                 r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)
+            alpha = 1.0
             for _ in range(MAX_HALVINGS):
                 c_new = 0.5 * float(r_new @ r_new)
                 if np.isfinite(c_new) and c_new <= cost + ARMIJO_C * alpha * slope:
                     break
-                if last:  # a step below the tolerance that does not decrease the cost: round-off
+                if last:  # no decrease along a last step: round-off; the iterate is within it
                     x = space.x(z)
                     recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), 0.0)
-                    return done(x, "relative step below tolerance", it)
-                if (alpha == 1.0 and np.isfinite(c_new) and small_step(dz, z, np.sqrt(options.tol))
-                        and at_roundoff_floor(problem, r, slope)):
-                    floor = True  # the cost cannot tell: the Gauss-Newton step is the best estimate
-                    break
+                    return done(x, FLOOR_REASON if floor else STEP_REASON, it)
                 alpha *= 0.5
                 last = small_step(alpha * dz, z + alpha * dz, options.tol)
                 r_new, J_new = space.residual(z + alpha * dz, rw), None
@@ -173,11 +181,10 @@ class GaussNewtonSolver(Solver):
             z = z + step
             x = space.x(z)
             step_norm = space.x_norm(step)
-            if floor or small_step(step, z, options.tol):
+            if last:
                 r, J = r_new, J_new
                 recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
-                return done(x, "step at the round-off floor of the cost" if floor else
-                            "relative step below tolerance", it)
+                return done(x, FLOOR_REASON if floor and alpha == 1.0 else STEP_REASON, it)
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
