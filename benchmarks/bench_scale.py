@@ -7,7 +7,9 @@
    * ``optcal identify ROBOT DATA.csv -o OUT --json`` as a separate process (whole process:
      start-up, CSV reading, analysis, checks, solve, statistics, output), wall time and peak
      resident memory (``wait4`` rusage of that process);
-   * the solve alone, in this process (``solver.solve(problem)`` after a warm-up);
+   * the solve alone, in this process (``solver.solve(problem)`` after a warm-up), the median of
+     repeated runs (at least ``--repeat``, more until :data:`MIN_TIMING_S` has passed; likewise
+     the baseline);
    * the baseline a competent user would write, in the same run on the same data: a vectorized
      numpy forward kinematics (one ``(M, 4, 4)`` product per joint) fitted with
      ``scipy.optimize.least_squares(method='lm')`` (finite-difference Jacobian) on the same
@@ -22,12 +24,14 @@
    (serial, 2 processes, Dask LocalCluster with 2 workers): the study's own time
    (``timings.json`` ``elapsed_s``) and the whole process.
 
-Each figure is the median of ``--repeat`` runs (fewer for the largest sizes). Wall times depend on
+Each figure is the median of ``--repeat`` runs (fewer for the largest sizes; the solve and the
+baseline repeat for at least :data:`MIN_TIMING_S`). Wall times depend on
 the machine and its load (recorded in the JSON with the thread settings). Targets (issue 14, 2
 cores): >= 20x the baseline up to 60,000 poses, 10^6 poses in <= 15 s whole-process and <= 2 GB,
 growth exponent <= 1.05, the 1000-trial study in <= 2 s.
 
-Usage: ``python benchmarks/bench_scale.py [--quick] [--out PATH] [--repeat 3] [--data-dir DIR]``
+Usage: ``python benchmarks/bench_scale.py [--quick] [--out PATH] [--repeat 3] [--data-dir DIR]
+[--skip poses,dof,study] [--max-poses M]``
 """
 from __future__ import annotations
 
@@ -59,6 +63,22 @@ TABLE3 = {"d": (0.50, 0.15, 0.47, 1.10, 0.24, 0.32), "theta": (0.07, 0.12, 0.11,
 
 def median(xs):
     return float(statistics.median(xs))
+
+
+MIN_TIMING_S = 1.0
+"""Each timed figure repeats its run until this much time has passed (at least ``--repeat`` runs):
+a median over 3 runs of a 0.5 ms solve, or of a 10 ms baseline, is mostly machine noise."""
+
+
+def timed_runs(run, repeat: int, min_seconds: float = MIN_TIMING_S, max_runs: int = 2000):
+    """Wall times (s) of ``run()``: at least ``repeat`` runs, more until ``min_seconds`` have passed;
+    returns (times, last result)."""
+    times, out, start = [], None, time.perf_counter()
+    while len(times) < repeat or (time.perf_counter() - start < min_seconds and len(times) < max_runs):
+        t = time.perf_counter()
+        out = run()
+        times.append(time.perf_counter() - t)
+    return times, out
 
 
 # ---- data ---------------------------------------------------------------------------------
@@ -144,13 +164,9 @@ def solve_alone(layout, data, repeat):
     problem = CalibrationProblem(layout, data, "position", DEFAULT_FORMULATION)
     build = time.perf_counter() - t
     solver = get_solver(choose_solver(None, DEFAULT_FORMULATION, False)[0])  # identify's default
-    res = solver.solve(problem)
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        res = solver.solve(problem)
-        times.append(time.perf_counter() - t)
-    return median(times), build, res, problem
+    solver.solve(problem)
+    times, res = timed_runs(lambda: solver.solve(problem), repeat)
+    return median(times), build, res, problem, len(times)
 
 
 def pose_scaling(sizes, repeat, baseline_max, data_dir):
@@ -172,23 +188,21 @@ def pose_scaling(sizes, repeat, baseline_max, data_dir):
                 walls.append(w)
                 peaks.append(peak)
         data = read_measurements_csv(path, robot)
-        solve_s, build_s, res, problem = solve_alone(layout, data, reps)
+        solve_s, build_s, res, problem, solve_runs = solve_alone(layout, data, reps)
         row = {"poses": m, "solver": res.solver, "identify_process_s": median(walls), "identify_process_runs": walls,
                "peak_rss_mb": max(peaks), "solve_s": solve_s, "problem_build_s": build_s,
                "iterations": res.iterations, "status": res.status.value, "backend": info.get("backend"),
-               "rms_mm": res.residual.rms}
+               "rms_mm": res.residual.rms, "solve_runs": solve_runs}
         if m <= baseline_max:
-            bt = []
-            for _ in range(min(reps, 3)):
-                sec, sol = baseline_fit(robot, layout, problem.analysis.kept, np.asarray(data.q),
-                                        np.asarray(data.positions))
-                bt.append(sec)
-            row.update(baseline_s=median(bt), baseline_nfev=int(sol.nfev),
+            bt, (_, sol) = timed_runs(lambda: baseline_fit(robot, layout, problem.analysis.kept,
+                                                           np.asarray(data.q), np.asarray(data.positions)),
+                                      min(reps, 3))
+            row.update(baseline_s=median(bt), baseline_runs=len(bt), baseline_nfev=int(sol.nfev),
                        ratio_baseline_over_solve=median(bt) / solve_s,
                        baseline_rms_mm=float(np.sqrt(np.mean(np.sum(sol.fun.reshape(-1, 3) ** 2, axis=1)))))
         rows.append(row)
         print(f"{m:>9} poses: identify {row['identify_process_s']:.3f} s ({row['peak_rss_mb']:.0f} MB), "
-              f"solve {solve_s * 1e3:.2f} ms" + (f", baseline {row['baseline_s'] * 1e3:.1f} ms "
+              f"solve {solve_s * 1e3:.2f} ms ({res.iterations} iterations, {res.status.value})" + (f", baseline {row['baseline_s'] * 1e3:.1f} ms "
                                                   f"({row['ratio_baseline_over_solve']:.1f}x)" if "baseline_s" in row else ""),
               flush=True)
     return rows
@@ -285,6 +299,8 @@ def main(argv=None) -> int:
                                                          "temporary folder)")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output path")
     parser.add_argument("--skip", default="", help="comma-separated parts to skip: poses, dof, study")
+    parser.add_argument("--max-poses", type=int, default=None, help="largest pose count of the pose scaling "
+                                                                     "(e.g. 60000: the sizes with a baseline)")
     args = parser.parse_args(argv)
     skip = set(filter(None, args.skip.split(",")))
 
@@ -294,6 +310,8 @@ def main(argv=None) -> int:
 
     limit_threads()
     sizes = QUICK_SIZES if args.quick else SIZES
+    if args.max_poses is not None:
+        sizes = tuple(m for m in sizes if m <= args.max_poses)
     out = {"machine": {"python": platform.python_version(), "platform": platform.platform(),
                        "cpus": os.cpu_count(), "load_before": os.getloadavg(),
                        "threads": {v: os.environ.get(v) for v in ("OPTCAL_THREADS", "OPENBLAS_NUM_THREADS",

@@ -274,18 +274,20 @@ class NumpyBackend(Backend):
             J[:, 3:, :] = np.einsum("mij,mjk->mik", D, J[:, 3:, :])
         return r, J
 
-    def _blocks(self, p, jacobian):
+    def _each_block(self, p, jacobian):
         for a in range(0, self.m, NUMPY_BLOCK):
             b = min(a + NUMPY_BLOCK, self.m)
             yield (a, b, *self._block(a, b, p, jacobian))
 
+    _blocks = _each_block
+
     def _residual(self, p):
-        return np.concatenate([r for _, _, r, _ in self._blocks(p, jacobian=False)])
+        return np.concatenate([r for _, _, r, _ in self._each_block(p, False)])
 
     def _residual_and_jacobian(self, p):
         r = np.empty((self.m, self.rows))
         J = np.empty((self.m, self.rows, len(self.columns)))
-        for a, b, rb, Jb in self._blocks(p, True):
+        for a, b, rb, Jb in self._each_block(p, True):
             r[a:b], J[a:b] = rb, Jb
         return r, J
 

@@ -20,6 +20,7 @@ number) are computed from it. The regularization rows ``sqrt(lam) S_x x`` are ap
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +77,7 @@ def reduce(problem, x, robust_weights=None) -> Reduction:
         ssq += float(r @ r)
     R = _gram_factor(G)
     if R is not None:
-        c = scipy.linalg.solve_triangular(R, g, trans="T", check_finite=False)
+        c = scipy.linalg.lapack.dtrtrs(R, g, lower=0, trans=1)[0]  # R^T c = g
     else:
         acc = BlockQR(n + 1)
         for _, _, r, J in problem.data_blocks(x, robust_weights):
@@ -92,17 +93,17 @@ def reduce(problem, x, robust_weights=None) -> Reduction:
 def _gram_factor(G):
     """Upper Cholesky factor ``R`` (``R^T R = G``) when ``G`` is well conditioned after
     equilibration (:data:`GRAM_RCOND`), else None."""
-    d = np.sqrt(np.diag(G))
-    if not (np.all(np.isfinite(G)) and np.all(d > 0)):
+    d = np.sqrt(G.diagonal())
+    if not (math.isfinite(float(G.sum())) and float(d.min()) > 0):
         return None
-    Gs = G / d[:, None] / d[None, :]
+    Gs = G / np.multiply.outer(d, d)
     c, info = scipy.linalg.lapack.dpotrf(Gs, lower=0)
     if info != 0:
         return None
     rc, info = scipy.linalg.lapack.dpocon(c, float(np.abs(Gs).sum(axis=0).max()))
     if info != 0 or not rc > GRAM_RCOND:
         return None
-    return np.triu(c) * d[None, :]
+    return c * d[None, :]  # dpotrf zeroes the lower triangle (clean=1)
 
 
 def compressed_data(problem, x, robust_weights=None):
@@ -114,7 +115,9 @@ def compressed_data(problem, x, robust_weights=None):
     n = problem.n_x
     J_c = np.zeros((n + 1, n))
     J_c[:n] = red.R
-    return np.append(red.qtr, red.rho), J_c
+    r_c = np.empty(n + 1)
+    r_c[:n], r_c[n] = red.qtr, red.rho
+    return r_c, J_c
 
 
 DIRECT_ROWS = 1024
