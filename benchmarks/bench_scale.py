@@ -71,14 +71,16 @@ a median over 3 runs of a 0.5 ms solve, or of a 10 ms baseline, is mostly machin
 
 
 def timed_runs(run, repeat: int, min_seconds: float = MIN_TIMING_S, max_runs: int = 2000):
-    """Wall times (s) of ``run()``: at least ``repeat`` runs, more until ``min_seconds`` have passed;
-    returns (times, last result)."""
-    times, out, start = [], None, time.perf_counter()
-    while len(times) < repeat or (time.perf_counter() - start < min_seconds and len(times) < max_runs):
-        t = time.perf_counter()
+    """Wall and CPU times (s) of ``run()``: at least ``repeat`` runs, more until ``min_seconds`` have
+    passed; returns (wall times, CPU times, last result). The CPU time of this process (one BLAS
+    thread) is steadier than wall time on a shared machine."""
+    walls, cpus, out, start = [], [], None, time.perf_counter()
+    while len(walls) < repeat or (time.perf_counter() - start < min_seconds and len(walls) < max_runs):
+        t, c = time.perf_counter(), time.process_time()
         out = run()
-        times.append(time.perf_counter() - t)
-    return times, out
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return walls, cpus, out
 
 
 # ---- data ---------------------------------------------------------------------------------
@@ -165,8 +167,8 @@ def solve_alone(layout, data, repeat):
     build = time.perf_counter() - t
     solver = get_solver(choose_solver(None, DEFAULT_FORMULATION, False)[0])  # identify's default
     solver.solve(problem)
-    times, res = timed_runs(lambda: solver.solve(problem), repeat)
-    return median(times), build, res, problem, len(times)
+    times, cpus, res = timed_runs(lambda: solver.solve(problem), repeat)
+    return median(times), median(cpus), build, res, problem, len(times)
 
 
 def pose_scaling(sizes, repeat, baseline_max, data_dir):
@@ -188,22 +190,24 @@ def pose_scaling(sizes, repeat, baseline_max, data_dir):
                 walls.append(w)
                 peaks.append(peak)
         data = read_measurements_csv(path, robot)
-        solve_s, build_s, res, problem, solve_runs = solve_alone(layout, data, reps)
+        solve_s, solve_cpu_s, build_s, res, problem, solve_runs = solve_alone(layout, data, reps)
         row = {"poses": m, "solver": res.solver, "identify_process_s": median(walls), "identify_process_runs": walls,
                "peak_rss_mb": max(peaks), "solve_s": solve_s, "problem_build_s": build_s,
                "iterations": res.iterations, "status": res.status.value, "backend": info.get("backend"),
-               "rms_mm": res.residual.rms, "solve_runs": solve_runs}
+               "rms_mm": res.residual.rms, "solve_runs": solve_runs, "solve_cpu_s": solve_cpu_s}
         if m <= baseline_max:
-            bt, (_, sol) = timed_runs(lambda: baseline_fit(robot, layout, problem.analysis.kept,
+            bt, bc, (_, sol) = timed_runs(lambda: baseline_fit(robot, layout, problem.analysis.kept,
                                                            np.asarray(data.q), np.asarray(data.positions)),
                                       min(reps, 3))
             row.update(baseline_s=median(bt), baseline_runs=len(bt), baseline_nfev=int(sol.nfev),
-                       ratio_baseline_over_solve=median(bt) / solve_s,
+                       ratio_baseline_over_solve=median(bt) / solve_s, baseline_cpu_s=median(bc),
+                       ratio_cpu=median(bc) / solve_cpu_s,
                        baseline_rms_mm=float(np.sqrt(np.mean(np.sum(sol.fun.reshape(-1, 3) ** 2, axis=1)))))
         rows.append(row)
         print(f"{m:>9} poses: identify {row['identify_process_s']:.3f} s ({row['peak_rss_mb']:.0f} MB), "
               f"solve {solve_s * 1e3:.2f} ms ({res.iterations} iterations, {res.status.value})" + (f", baseline {row['baseline_s'] * 1e3:.1f} ms "
-                                                  f"({row['ratio_baseline_over_solve']:.1f}x)" if "baseline_s" in row else ""),
+                                                  f"({row['ratio_baseline_over_solve']:.1f}x; CPU time "
+                                                  f"{row['ratio_cpu']:.1f}x)" if "baseline_s" in row else ""),
               flush=True)
     return rows
 
@@ -335,6 +339,8 @@ def main(argv=None) -> int:
         ratios = [r["ratio_baseline_over_solve"] for r in out["poses"] if "ratio_baseline_over_solve" in r]
         big = next((r for r in out["poses"] if r["poses"] == 1_000_000), None)
         targets["ratio_ge_20x_up_to_60000"] = bool(ratios) and min(ratios) >= 20
+        cpu = [r["ratio_cpu"] for r in out["poses"] if "ratio_cpu" in r]
+        targets["ratio_cpu_time_ge_20x_up_to_60000"] = bool(cpu) and min(cpu) >= 20
         if big is not None:
             targets["million_le_15s"] = big["identify_process_s"] <= 15
             targets["million_le_2GB"] = big["peak_rss_mb"] <= 2048

@@ -27,6 +27,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..errors import SolverError
+from .codegen import compiled, compiler
+
 BLOCK_SIZES = (64, 256, 1024)
 """Block sizes in poses: full blocks of the larger sizes, then the tail in blocks of the smallest."""
 CACHE_SIZE = 64
@@ -72,8 +75,6 @@ def default_engine() -> str:
 def _compiler_works() -> bool:
     import casadi as ca
 
-    from .codegen import compiled, compiler
-
     if compiler() is None:
         return False
     x = ca.SX.sym("x")
@@ -97,9 +98,6 @@ def mapped(fun, block: int, shared: tuple, engine: str):
             return hit
     out = fun.map(f"{fun.name()}_blk{block}", "serial", int(block), list(shared), [])
     if engine == "c":
-        from ..errors import SolverError
-        from .codegen import compiled
-
         try:
             out = compiled(out)
         except SolverError:

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..kinematics import kinematics_for
 from ..kinematics.blockmap import SmallCall, block_call, default_engine
+from ..kinematics.codegen import compiled
 from ..kinematics.hoist import hoisted, joint_features
 from ..kinematics.vectorized import fk_and_jacobian
 from ..model.layout import kinematic_vector
@@ -109,8 +110,6 @@ def residual_jacobian_map(robot, base: bool, tool: bool, measure: str, columns: 
     tag = pose_fun.name()
     mapped = pose_fun.map(f"{tag}_map{n_poses}", "serial", int(n_poses), [0], [])
     if compile_c:
-        from ..kinematics.codegen import compiled
-
         mapped = compiled(mapped)
     return mapped
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.numeric import identifiability
 from ..errors import DataError
 
 UNIT_RATIO = 20.0
@@ -73,8 +74,6 @@ def diagnose(problem) -> list[str]:
     -------
     list of str
     """
-    from ..analysis.numeric import identifiability
-
     robot = problem.layout.robot
     q = problem.measurements.q
     lim = robot.joint_limits()

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kinematics import rotation_angle
+
 NOISE_FACTOR = 10.0
 CHI3_MEDIAN = 1.5382
 LENGTH_CEILING = 0.01
@@ -69,8 +71,6 @@ def per_pose_errors(problem, x):
     pos = np.linalg.norm(raw[:, :3], axis=1)
     if problem.measure != "pose":
         return pos, None
-    from ..kinematics import rotation_angle
-
     T = problem.predict_poses(x, problem.measurements.q)
     return pos, rotation_angle(np.asarray(problem.measurements.rotations), T[:, :3, :3])
 

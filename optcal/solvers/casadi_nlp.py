@@ -40,6 +40,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..problem.casadi_model import build_casadi_model
 from ..problem.formulation import KINDS
 from .base import Solver
 from .result import Solution
@@ -112,8 +113,6 @@ def cached_nlpsol(structure_key, column_scales: tuple, plugin: str, hessian: str
         nlpsol options in the hashable form of :func:`_hashable` (no option value is a tuple).
     """
     import casadi as ca
-
-    from ..problem.casadi_model import build_casadi_model
 
     model = build_casadi_model(structure_key)
     n_x = model.x.shape[0]
