@@ -103,11 +103,12 @@ def at_roundoff_floor(problem, r, slope: float, cache=None) -> bool:
     round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, kept in
     the list ``cache`` when one is given): a line search along it can only compare noise, and no
     later step can change the cost measurably."""
-    if cache is None or not cache:
+    if cache:
+        rho = cache[0]
+    else:
         rho = problem.roundoff_residual_norm()
         if cache is not None:
             cache.append(rho)
-    rho = cache[0] if cache else rho
     r_norm = norm(r)
     return -slope <= r_norm * (rho + np.finfo(float).eps * r_norm)
 
