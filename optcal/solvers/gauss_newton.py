@@ -1,6 +1,6 @@
 """``gauss-newton``: rank-revealing Gauss-Newton with a backtracking line search.
 
-Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.base.ScaledSpace`,
+Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.space.ScaledSpace`,
 ``x = N z``, so length and angle columns are comparable and constraints are eliminated):
 
 1. ``J_z = U S V^T`` (thin SVD); keep the ``k`` singular values ``s_j > rcond * s_1``
@@ -17,7 +17,12 @@ Iteration (in the scaled coordinates ``z`` of :class:`~optcal.solvers.base.Scale
    weights; up to 40 halvings.
 3. Robust losses: the IRLS weights are refreshed after every step (:mod:`optcal.problem.robust`).
 
-Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)``, when ``||r|| <= tol ||r_0||`` (an
+Stops: ``CONVERGED`` when ``||dz|| <= tol (||z|| + tol)``, or when the full step is below
+``sqrt(tol)`` relative and the decrease it predicts is below the round-off of the cost
+(:func:`at_roundoff_floor`: no later step could change the cost measurably, the criterion of a
+cost tolerance at machine precision); such a last step, full or halved, is only evaluated for
+its residual, and when it does not decrease the cost (round-off) the current iterate is
+returned. Also ``CONVERGED`` when ``||r|| <= tol ||r_0||`` (an
 exact fit down to round-off: the next step would be noise), or when the line search finds no
 decrease while the step is already below ``sqrt(tol)`` relative (round-off floor);
 ``DIVERGED`` on a non-finite residual or Jacobian or a failed line search;
@@ -29,8 +34,11 @@ import numpy as np
 import scipy.linalg
 import scipy.linalg.lapack
 
-from .base import ScaledSpace, Solution, Solver, Status, all_finite, iteration_cost, small_step, parse_extra
+from .base import Solver
 from .min_norm import minimum_norm_step, rank_cap, step_rcond
+from .result import Solution
+from .space import ScaledSpace, all_finite, iteration_cost, norm, small_step
+from .status import Status, parse_extra
 
 ARMIJO_C = 1e-4
 MAX_HALVINGS = 40
@@ -89,6 +97,26 @@ def truncated_svd_step(J, r, rcond: float):
     return -(Vt[:k].T @ ((U[:, :k].T @ r) / s[:k])), k
 
 
+def at_roundoff_floor(problem, r, slope: float, cache=None) -> bool:
+    """Whether the decrease ``-slope`` ``(= -g . dz)`` a step predicts is below the round-off of the
+    cost ``1/2 ||r||^2`` at this residual ``r``, ``||r|| (rho + eps ||r||)`` with ``rho`` the
+    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, kept in
+    the list ``cache`` when one is given): a line search along it can only compare noise, and no
+    later step can change the cost measurably."""
+    if cache:
+        rho = cache[0]
+    else:
+        rho = problem.roundoff_residual_norm()
+        if cache is not None:
+            cache.append(rho)
+    r_norm = norm(r)
+    return -slope <= r_norm * (rho + np.finfo(float).eps * r_norm)
+
+
+STEP_REASON = "relative step below tolerance"
+FLOOR_REASON = "step at the round-off floor of the cost"
+
+
 class GaussNewtonSolver(Solver):
     """Truncated-SVD Gauss-Newton with line search (see the module docstring)."""
 
@@ -103,11 +131,12 @@ class GaussNewtonSolver(Solver):
         rw = problem.robust_weights(space.x(z)) if problem.formulation.is_robust else None
         r, J = space.reduced_residual_and_jacobian(z, rw)
         cap = rank_cap(problem, J, rcond) if all_finite(J) else None
-        r0_norm = float(np.linalg.norm(r))
+        r0_norm = norm(r)
         rank = 0
+        noise = []  # the data residual's round-off, computed once when first needed
 
         def done(x, reason, it):
-            Jx = None if rw is not None else space.unscale_jacobian(J)
+            Jx = None if rw is not None or J is None else space.unscale_jacobian(J)
             return Solution(x, Status.CONVERGED, reason, it, {"rank": rank},
                             evaluated=None if Jx is None else (r, Jx))
 
@@ -122,13 +151,26 @@ class GaussNewtonSolver(Solver):
                 return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             cost = 0.5 * float(r @ r)
             slope = float((J.T @ r) @ dz)  # directional derivative of the cost, <= 0
+            # The full step is the usual case. It is the last one, and needs no Jacobian after it,
+            # when it is below the tolerance or at the round-off floor of the cost (its predicted
+            # decrease is below the cost's round-off while it is below sqrt(tol) relative).
+            floor = small_step(dz, z, np.sqrt(options.tol)) and at_roundoff_floor(problem, r, slope, noise)
+            last = floor or small_step(dz, z + dz, options.tol)
+            if last:
+                r_new, J_new = space.residual(z + dz, rw), None
+            else:
+                r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)
             alpha = 1.0
-            r_new, J_new = space.reduced_residual_and_jacobian(z + dz, rw)  # the full step is the usual case
             for _ in range(MAX_HALVINGS):
                 c_new = 0.5 * float(r_new @ r_new)
                 if np.isfinite(c_new) and c_new <= cost + ARMIJO_C * alpha * slope:
                     break
+                if last:  # no decrease along a last step: round-off; the iterate is within it
+                    x = space.x(z)
+                    recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), 0.0)
+                    return done(x, FLOOR_REASON if floor else STEP_REASON, it)
                 alpha *= 0.5
+                last = small_step(alpha * dz, z + alpha * dz, options.tol)
                 r_new, J_new = space.residual(z + alpha * dz, rw), None
             else:
                 x = space.x(z)
@@ -139,15 +181,17 @@ class GaussNewtonSolver(Solver):
             step = alpha * dz
             z = z + step
             x = space.x(z)
+            step_norm = space.x_norm(step)
+            if last:
+                r, J = r_new, J_new
+                recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+                return done(x, FLOOR_REASON if floor and alpha == 1.0 else STEP_REASON, it)
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
             r, J = (r_new, J_new) if J_new is not None else space.reduced_residual_and_jacobian(z, rw)
-            recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x),
-                            float(np.linalg.norm(space.N @ step)))
-            if small_step(step, z, options.tol):
-                return done(x, "relative step below tolerance", it)
-            if float(np.linalg.norm(r)) <= options.tol * r0_norm:
+            recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+            if norm(r) <= options.tol * r0_norm:
                 return done(x, "residual below tol * initial residual (round-off level)", it)
         return Solution(space.x(z), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
                         int(options.max_iter), {"rank": rank})
