@@ -19,7 +19,7 @@ from ..model.layout import ParameterLayout
 from ..model.robot import Robot
 from .completeness import Completeness, completeness
 from .numeric import Identifiability, check_keep, identifiability
-from .rules import AnalyticResult, analytic_redundancy
+from .analytic import AnalyticResult, analytic_redundancy
 
 AGREE_ANGLE = 1e-6
 """Largest principal angle (radians) between analytic and numeric null spaces taken as equal."""

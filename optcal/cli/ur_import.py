@@ -9,8 +9,9 @@ poses of the raw and the written model over random joint vectors.
 from __future__ import annotations
 
 from ..analysis.numeric import identifiability
-from ..data.ur_calibration import (apply_ur_calibration, flange_difference, identifiable_combinations,
-                                   largest_parameters, parallel_links, read_ur_calibration, well_conditioned)
+from ..data.ur_calibration import apply_ur_calibration, parallel_links, well_conditioned
+from ..data.ur_calibration_file import read_ur_calibration
+from ..data.ur_invariants import flange_difference, identifiable_combinations, largest_parameters
 from ..errors import DataError, ModelError
 from ..io_yaml import load_yaml_text
 from ..checks import check_count

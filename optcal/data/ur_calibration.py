@@ -50,183 +50,25 @@ The re-parametrisation (:func:`well_conditioned`): Hayati's beta on the parallel
     two parallel links change form (links 4 and 6 absorb a screw in ``d``, ``theta``), and
     frames 1, 4, 5, 6 remain exactly the controller's frames.
 
-Identifiable combinations (:func:`identifiable_combinations`)
-    The paper's combinations, from optcal's numeric identifiability analysis of the nominal
-    model (pose measurement, joint parameters; run by the caller, ``optcal import-ur``): for UR, ``d4`` absorbs ``d2`` and ``d3``, so
-    the deltas stand for ``dd2 + dd3 + dd4``. These are first-order statements; the raw
-    deltas are far from first order, so each parallel group (joints ``k .. m+1`` about
-    parallel nominal axes) is also reported by its exact invariants, computed from the frames
-    of the model at ``q = 0``: the axial offset of frame ``m+1`` along ``z_{k-1}`` (first
-    order: ``sum d``) and the rotation about ``z_{k-1}`` from frame ``k-1`` to frame ``m+1``
-    (first order: ``sum theta``, modulo ``2 pi``). The written model reproduces them exactly
-    because frames ``k-1`` and ``m+1`` are unchanged by the re-parametrisation.
+The file itself is read by :mod:`optcal.data.ur_calibration_file`; the identifiable combinations
+and exact invariants the deltas stand for are :mod:`optcal.data.ur_invariants`.
 """
 from __future__ import annotations
 
 import math
-import re
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import DataError, OptcalWarning
-from ..io_read import parse_number, read_text
-from ..kinematics import kinematics_for
-from ..kinematics.sampling import uniform_poses
-from ..kinematics.transforms import link_matrix, rotation_angle
-from ..model.layout import is_angle, kinematic_names, kinematic_slices, kinematic_vector
+from ..errors import DataError, OptcalWarning, where
+from ..kinematics.transforms import link_matrix
 from ..model.robot import Joint, Robot
+from .ur_calibration_file import KEYS, KIND, URCalibration
 
-KIND = "UR calibration file"
 UR_ALPHA = np.array([math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0])  # every UR arm, CB and e-series
-SECTION = "mounting"
-KEYS = ("delta_theta", "delta_a", "delta_d", "delta_alpha")
 PARALLEL_TOL = 1e-6
 """Nominal axes ``z_{i-1}``, ``z_i`` count as parallel when ``|sin alpha0_i| < PARALLEL_TOL``."""
 
-_SECTION_RE = re.compile(r"^\s*\[\s*([^\]=]*?)\s*\]\s*$")
-_KEY_RE = re.compile(r"^\s*([A-Za-z_][\w.\-]*)\s*=\s*(.*?)\s*$")
-
-
-@dataclass(frozen=True)
-class URCalibration:
-    """The ``[mounting]`` deltas of one controller calibration file (metres, radians).
-
-    Attributes
-    ----------
-    path : str
-    delta_theta, delta_a, delta_d, delta_alpha : tuple of float, shape ``(n_joints,)``
-    status : int or None
-        ``calibration_status`` when present (2 = linearised).
-    lines : dict
-        1-based line number of each key (for messages).
-    """
-
-    path: str
-    delta_theta: tuple[float, ...]
-    delta_a: tuple[float, ...]
-    delta_d: tuple[float, ...]
-    delta_alpha: tuple[float, ...]
-    status: int | None
-    lines: dict
-
-    @property
-    def n_joints(self) -> int:
-        return len(self.delta_theta)
-
-
-# ---- reading -------------------------------------------------------------------------------
-
-MAX_DELTA = 1e4
-"""Largest magnitude of a delta (m or rad). Real deltas of nearly parallel UR links reach hundreds
-of metres (robot B: ``d2 = +303 m``); 1e4 leaves room and keeps the raw model finite."""
-MAX_BYTES = 2**20
-"""Largest calibration file read (1 MiB; a real one is about 1 KiB)."""
-
-
-def _loc(path, line=None, key=None) -> str:
-    parts = [f"{KIND} '{path}'"]
-    if line is not None:
-        parts.append(f"line {line}")
-    if key is not None:
-        parts.append(f"field '{key}'")
-    return ", ".join(parts)
-
-
-def _parse_list(value: str, path, line: int, key: str) -> tuple[float, ...]:
-    if not value.startswith("["):
-        raise DataError(f"{_loc(path, line, key)}: expected a list '[v1, v2, ...]', got {value!r}")
-    if not value.endswith("]"):
-        raise DataError(f"{_loc(path, line, key)}: list is not closed with ']' (truncated file?)")
-    body = value[1:-1].strip()
-    if not body:
-        raise DataError(f"{_loc(path, line, key)}: empty list")
-    out = []
-    for k, item in enumerate(body.split(","), start=1):
-        text = item.strip()
-        try:
-            v = parse_number(text)
-        except ValueError:
-            v = None
-        if v is None or not math.isfinite(v):
-            raise DataError(f"{_loc(path, line, key)}, value {k}: expected a finite number, got {text!r}")
-        if abs(v) > MAX_DELTA:
-            raise DataError(f"{_loc(path, line, key)}, value {k}: |{v:g}| is larger than {MAX_DELTA:g} "
-                            f"(m or rad); not a controller calibration")
-        out.append(v)
-    return tuple(out)
-
-
-def parse_ur_calibration(text: str, path="<calibration.conf>") -> URCalibration:
-    """Parse the text of a controller ``calibration.conf``.
-
-    Other sections and other keys of ``[mounting]`` are ignored; ``#`` starts a comment.
-
-    Raises
-    ------
-    DataError
-        One line naming the file and the line/field: missing section or key, duplicated key,
-        malformed line, unterminated list (truncated file), non-numeric or non-finite value,
-        lists of different lengths.
-    """
-    section = None
-    seen_mounting = False
-    values: dict[str, tuple[float, ...]] = {}
-    lines: dict[str, int] = {}
-    status = None
-    for n, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].rstrip()
-        if not line.strip() or line.lstrip().startswith(";"):
-            continue
-        m = _SECTION_RE.match(line)
-        if m:
-            section = m.group(1)
-            if section == SECTION:
-                if seen_mounting:
-                    raise DataError(f"{_loc(path, n)}: section [{SECTION}] appears twice")
-                seen_mounting = True
-            continue
-        if section != SECTION:
-            continue
-        m = _KEY_RE.match(line)
-        if not m:
-            raise DataError(f"{_loc(path, n)}: malformed line {raw.strip()!r} (expected 'key = value')")
-        key, value = m.group(1), m.group(2)
-        if key in lines:
-            raise DataError(f"{_loc(path, n, key)}: duplicated key (first on line {lines[key]})")
-        lines[key] = n
-        if key in KEYS:
-            values[key] = _parse_list(value, path, n, key)
-        elif key == "calibration_status":
-            try:
-                status = int(value)
-            except ValueError:
-                raise DataError(f"{_loc(path, n, key)}: expected an integer, got {value!r}") from None
-    if not seen_mounting:
-        raise DataError(f"{_loc(path)}: missing section [{SECTION}]")
-    for key in KEYS:
-        if key not in values:
-            raise DataError(f"{_loc(path, key=key)}: missing in section [{SECTION}]")
-    n_ref = len(values[KEYS[0]])
-    for key in KEYS[1:]:
-        if len(values[key]) != n_ref:
-            raise DataError(f"{_loc(path, lines[key], key)}: {len(values[key])} values, but "
-                            f"{KEYS[0]} has {n_ref} (one per joint)")
-    if status is not None and status != 2:
-        warnings.warn(f"{_loc(path, lines['calibration_status'], 'calibration_status')}: {status} "
-                      f"(2 = linearised); the deltas may not be a finished calibration",
-                      OptcalWarning, stacklevel=2)
-    return URCalibration(str(path), values["delta_theta"], values["delta_a"], values["delta_d"],
-                         values["delta_alpha"], status, dict(lines))
-
-
-def read_ur_calibration(path) -> URCalibration:
-    """Read a controller ``calibration.conf`` (see :func:`parse_ur_calibration`)."""
-    return parse_ur_calibration(read_text(path, KIND, limit=MAX_BYTES), path)
-
-
-# ---- the raw controller model --------------------------------------------------------------
 
 def apply_ur_calibration(nominal: Robot, cal: URCalibration) -> Robot:
     """The controller's model: the nominal standard-DH table plus the deltas.
@@ -250,10 +92,10 @@ def apply_ur_calibration(nominal: Robot, cal: URCalibration) -> Robot:
     """
     src = nominal.source or nominal.name
     if cal.n_joints != nominal.n_joints:
-        raise DataError(f"{_loc(cal.path, cal.lines.get(KEYS[0]), KEYS[0])}: {cal.n_joints} values, but "
+        raise DataError(f"{where(KIND, cal.path, line=cal.lines.get(KEYS[0]), field=KEYS[0])}: {cal.n_joints} values, but "
                         f"nominal robot file '{src}' has {nominal.n_joints} joints")
     if nominal.convention != "dh":
-        raise DataError(f"{_loc(cal.path)}: UR deltas are standard DH corrections, but nominal robot "
+        raise DataError(f"{where(KIND, cal.path)}: UR deltas are standard DH corrections, but nominal robot "
                         f"file '{src}' uses convention {nominal.convention!r} (use a 'dh' robot file)")
     alphas = np.array([j.alpha for j in nominal.joints])
     if nominal.n_joints == len(UR_ALPHA) and (np.max(np.abs(alphas - UR_ALPHA)) > 1e-6
@@ -271,7 +113,7 @@ def apply_ur_calibration(nominal: Robot, cal: URCalibration) -> Robot:
 
 # ---- exact, well-conditioned re-parametrisation --------------------------------------------
 
-def _link(d, theta, a, alpha, beta=None) -> np.ndarray:
+def link_at_zero(d, theta, a, alpha, beta=None) -> np.ndarray:
     """Standard DH link at q = 0, ``Tz(d) Rz(theta) Tx(a) Rx(alpha) [Ry(beta)]``, ``(4, 4)``."""
     return link_matrix("dh", d, theta, a, alpha, beta)
 
@@ -308,7 +150,7 @@ def _hayati(M: np.ndarray, nominal: Joint):
     v = (ct * u[0] + st * u[1], -st * u[0] + ct * u[1], u[2])
     beta = math.atan2(v[0], math.hypot(v[1], v[2]))
     alpha = _near(math.atan2(-v[1], v[2]), nominal.alpha)
-    H = _link(0.0, theta, a, alpha, beta)
+    H = link_at_zero(0.0, theta, a, alpha, beta)
     S_rot = M[:3, :3].T @ H[:3, :3]
     phi = math.atan2(S_rot[1, 0], S_rot[0, 0])
     return theta, a, alpha, beta, t, phi
@@ -344,150 +186,9 @@ def well_conditioned(raw: Robot, nominal: Robot) -> Robot:
     for i, (j, nom) in enumerate(zip(raw.joints, nominal.joints)):
         d, theta = j.d - s_prev, j.theta - phi_prev
         if i in convert:
-            theta, a, alpha, beta, s_prev, phi_prev = _hayati(_link(d, theta, j.a, j.alpha, j.beta), nom)
+            theta, a, alpha, beta, s_prev, phi_prev = _hayati(link_at_zero(d, theta, j.a, j.alpha, j.beta), nom)
             joints.append(Joint(j.type, 0.0, theta, a, alpha, beta, j.limits))
         else:
             s_prev, phi_prev = 0.0, 0.0
             joints.append(Joint(j.type, d, _near(theta, nom.theta), j.a, j.alpha, j.beta, j.limits))
     return raw.replace(name=f"{nominal.name}-calibrated", joints=tuple(joints))
-
-
-# ---- checks and reports --------------------------------------------------------------------
-
-def flange_difference(robot_a: Robot, robot_b: Robot, count: int = 1000, seed=0) -> tuple[float, float]:
-    """Largest flange-pose difference of two robots over random joint vectors.
-
-    Parameters
-    ----------
-    robot_a, robot_b : Robot
-        Same joint count; poses are drawn within ``robot_a``'s limits.
-    count : int
-    seed : int
-
-    Returns
-    -------
-    max_position_diff : float
-        Robot length unit.
-    max_rotation_diff : float
-        Radians (angle of ``R_a^T R_b``).
-    """
-    Q = uniform_poses(robot_a, count, seed)
-    Ta = kinematics_for(robot_a).fk(Q, kinematic_vector(robot_a))
-    Tb = kinematics_for(robot_b).fk(Q, kinematic_vector(robot_b))
-    dpos = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
-    drot = rotation_angle(Ta[:, :3, :3], Tb[:, :3, :3])
-    return float(dpos.max()), float(np.abs(drot).max())
-
-
-def parallel_groups(nominal: Robot) -> list[list[int]]:
-    """Runs of parallel links, as 0-based link lists ``[k, ..., m]`` (joints ``k .. m+1`` rotate
-    about parallel nominal axes ``z_{k-1} .. z_m``)."""
-    groups: list[list[int]] = []
-    for i in parallel_links(nominal):
-        if groups and groups[-1][-1] == i - 1:
-            groups[-1].append(i)
-        else:
-            groups.append([i])
-    return groups
-
-
-def group_invariants(robot: Robot, group: list[int]) -> tuple[float, float]:
-    """Exact invariants of a parallel group at ``q = 0``.
-
-    With ``E = F_{m+1} Rx(alpha_{m+1})^-1`` (frame ``m+1`` before its alpha rotation: z along
-    the group's last parallel axis ``z_m``, x along the common normal ``x_{m+1}``) and
-    ``T = F_{k-1}^-1 E``:
-
-    Returns
-    -------
-    axial : float
-        ``T[2, 3]``, the z coordinate of the origin of frame ``m+1`` in frame ``k-1`` (first
-        order: ``sum d`` over joints ``k .. m+1``), length unit.
-    twist : float
-        ``atan2(T10 - T01, T00 + T11)``, the rotation about ``z_{k-1}`` from frame ``k-1`` to
-        ``E`` (first order: ``sum theta``; error second order in the tilts), radians.
-    """
-    F = np.eye(4)
-    for j in robot.joints[:group[0]]:
-        F = F @ _link(j.d, j.theta, j.a, j.alpha, j.beta)
-    T = np.eye(4)
-    for j in robot.joints[group[0]:group[-1] + 1]:
-        T = T @ _link(j.d, j.theta, j.a, j.alpha, j.beta)
-    last = robot.joints[group[-1] + 1]
-    T = T @ _link(last.d, last.theta, last.a, 0.0)
-    twist = math.atan2(T[1, 0] - T[0, 1], T[0, 0] + T[1, 1])
-    return float(T[2, 3]), twist
-
-
-def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot, combinations: dict) -> dict:
-    """The identifiable combinations the deltas stand for, raw and written (file units).
-
-    Parameters
-    ----------
-    nominal, raw, written : Robot
-    combinations : dict
-        ``{kept: {name: coef}}``, the identifiable combinations of the nominal model in file
-        units: ``identifiability(ParameterLayout.for_robot(nominal), "pose")
-        .combinations_file_units()`` (:func:`optcal.analysis.numeric.identifiability`, pose
-        measurement, joint parameters); the caller runs that analysis.
-
-    Returns
-    -------
-    dict
-        ``linear``: ``{kept: {"terms": {name: coef}, "raw": value, "written": value}}``, each
-        combination of ``combinations`` with two or more terms evaluated on the deltas
-        ``model - nominal`` of the same names;
-        ``groups``: per parallel group, the first-order sums of the raw deltas (``sum_d``,
-        ``sum_theta`` modulo 2 pi) and the exact invariants (:func:`group_invariants`) of the
-        raw and the written model, as deltas from the nominal.
-    """
-    f = nominal.angle_factor
-    nominal_values = _by_name(nominal)
-
-    def delta(robot, name):
-        diff = _by_name(robot)[name] - nominal_values[name]
-        return float(diff * (f if is_angle(name) else 1.0))
-
-    linear = {}
-    for kept, terms in combinations.items():
-        if len(terms) < 2:
-            continue
-        linear[kept] = {"terms": terms,
-                        "raw": sum(c * delta(raw, n) for n, c in terms.items()),
-                        "written": sum(c * delta(written, n) for n, c in terms.items())}
-    groups = []
-    for g in parallel_groups(nominal):
-        joints = list(range(g[0] + 1, g[-1] + 3))          # 1-based joints k .. m+1
-        ax0, tw0 = group_invariants(nominal, g)
-        ax_r, tw_r = group_invariants(raw, g)
-        ax_w, tw_w = group_invariants(written, g)
-        sum_d = sum(raw.joints[i - 1].d - nominal.joints[i - 1].d for i in joints)
-        sum_t = sum(raw.joints[i - 1].theta - nominal.joints[i - 1].theta for i in joints)
-        groups.append({
-            "joints": joints,
-            "sum_d": {"name": " + ".join(f"dd{i}" for i in joints), "raw": sum_d},
-            "sum_theta": {"name": " + ".join(f"dtheta{i}" for i in joints) + " (mod 2 pi)",
-                          "raw": math.remainder(sum_t, 2 * math.pi) * f},
-            "axial_offset": {"raw": ax_r - ax0, "written": ax_w - ax0},
-            "twist": {"raw": math.remainder(tw_r - tw0, 2 * math.pi) * f,
-                      "written": math.remainder(tw_w - tw0, 2 * math.pi) * f},
-        })
-    return {"linear": linear, "groups": groups}
-
-
-def _by_name(robot: Robot) -> dict[str, float]:
-    """Kinematic vector of ``robot`` by name (internal units)."""
-    return dict(zip(kinematic_names(robot), kinematic_vector(robot)))
-
-
-def largest_parameters(robot: Robot) -> dict:
-    """Largest ``|length|`` and ``|angle|`` among the joint parameters (file units), with names."""
-    names = kinematic_names(robot)[kinematic_slices(robot).chain]
-    vals = kinematic_vector(robot)[:len(names)]
-    out = {}
-    for kind, angle in (("length", False), ("angle", True)):
-        idx = [k for k, n in enumerate(names) if is_angle(n) == angle]
-        k = max(idx, key=lambda m: abs(vals[m]))
-        factor = robot.angle_factor if angle else 1.0
-        out[kind] = {"name": names[k], "value": float(vals[k] * factor)}
-    return out

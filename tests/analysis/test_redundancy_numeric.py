@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from optcal.analysis.numeric import DEFAULT_RTOL, identifiability, preference_order
+from optcal.analysis.basis import preference_order
+from optcal.analysis.numeric import DEFAULT_RTOL, identifiability
 from optcal.errors import ProblemError
 from optcal.kinematics import kinematics_for, scaled_jacobian
 from optcal.kinematics.sampling import uniform_poses

@@ -14,7 +14,8 @@ import pytest
 
 from optcal.analysis.numeric import identifiability
 from optcal.analysis.redundancy import analyze, compare
-from optcal.analysis.rules import RULES, analytic_redundancy, coverage, relations, rule_instances
+from optcal.analysis.analytic import analytic_redundancy
+from optcal.analysis.rules import RULES, coverage, relations, rule_instances
 from optcal.kinematics import kinematics_for
 from optcal.kinematics.sampling import uniform_poses
 from optcal.model import Joint, ParameterLayout, Robot, load_robot

@@ -8,7 +8,8 @@ import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from optcal.data.ur_calibration import MAX_DELTA, apply_ur_calibration, read_ur_calibration
+from optcal.data.ur_calibration import apply_ur_calibration
+from optcal.data.ur_calibration_file import MAX_DELTA, read_ur_calibration
 from optcal.model import load_robot
 
 from ..conftest import FUZZ_SETTINGS, REPO, load_or_one_line_error

@@ -17,7 +17,8 @@ import yaml
 
 from optcal.cli import main
 from optcal.data.csv_io import ColumnMapping, read_measurements_csv
-from optcal.data.ur_calibration import apply_ur_calibration, read_ur_calibration, well_conditioned
+from optcal.data.ur_calibration import apply_ur_calibration, well_conditioned
+from optcal.data.ur_calibration_file import read_ur_calibration
 from optcal.data.ur_description import SEGMENTS, read_ur_kinematics, segments_fk, segments_from_dh
 from optcal.data.urdf import read_urdf_chain
 from optcal.data.urdf_patch import export_into, origin_tags
