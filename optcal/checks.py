@@ -1,21 +1,28 @@
-"""The one set of input checkers: numbers, integers, counts, choices, strings, lists and mappings.
+"""The one set of input checkers: numbers, integers, choices, strings, lists, intervals and mappings.
 
 Every checker returns the checked value or raises the given error class (an
 :class:`~optcal.errors.OptcalError`, exit status 2) with ONE line: the location (``loc``,
 shaped by :func:`optcal.errors.where`), a colon and what was expected, e.g.
-``problem file 'p.yaml', field 'noise.joint.sigma': expected a number >= 0, got -1``.
+``problem file 'p.yaml', field 'noise.joint.sigma': expected a number >= 0, got -1`` or
+``measurement file 'd.csv', row 3, column 'q2': expected a finite number, got 'nan'``.
 
-* module functions take a location string: :func:`finite_number`, :func:`check_count` (bounded
-  integers of command options and file fields, :mod:`optcal.limits`);
-* :class:`Checks` binds the file kind, path and error class of one file (robot files, problem
-  files, mappings, solver options) and takes field names.
+* module functions take a location string and the error class: :func:`number`, :func:`integer`,
+  :func:`choice`, :func:`boolean`, :func:`string`, :func:`items`, :func:`numbers`,
+  :func:`interval`, :func:`mapping`, :func:`names`; :func:`number_text` and
+  :func:`integer_text` read a value typed as text (a CSV cell, a value in a text file);
+* :func:`option_number`, :func:`option_integer` and :func:`check_count` check command options, named
+  ``option --name`` (:func:`option`);
+* :class:`Checks` binds the file kind, path, error class and fixed location parts (a joint, a
+  row, a line) of one input and takes field names.
 """
 from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
-from .errors import OptcalError, where
+from .errors import OptcalError, ProblemError, where
+from .io_read import parse_number
 from .limits import MAX_VALUE
 
 MAX_ABS = MAX_VALUE
@@ -26,59 +33,194 @@ _EXPONENT_LITERAL = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")  # YAML 1.
 
 def show(value) -> str:
     """``repr(value)`` for a one-line message, cut at 60 characters."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+    text_ = repr(value)
+    return text_ if len(text_) <= 60 else text_[:57] + "..."
 
 
-def finite_number(value, loc: str, err=OptcalError, *, max_abs: float = MAX_ABS) -> float:
-    """A finite real number of magnitude <= ``max_abs``, or ``err`` naming ``loc``.
+def text(key) -> str:
+    """A key or name for a one-line message: itself when printable, else its repr."""
+    return key if isinstance(key, str) and key.isprintable() else repr(key)
+
+
+def join(prefix, key) -> str:
+    """Dotted field name ``prefix.key`` (``key`` alone without a prefix)."""
+    return f"{prefix}.{key}" if prefix else key
+
+
+def option(name: str) -> str:
+    """The location of a command option: ``option --name`` (``name`` with or without dashes)."""
+    return f"option --{name.lstrip('-')}"
+
+
+def _bounds_text(kind: str, lo, hi, lo_open: bool = False) -> str:
+    """``'a number >= 0'``, ``'an integer from 1 to 9'``, ``'a number in (0, 0.9]'``."""
+    g = (lambda v: f"{v:g}") if kind == "number" else str
+    article = "an" if kind == "integer" else "a"
+    if lo is not None and hi is not None:
+        if kind == "integer":
+            return f"an integer from {lo} to {hi}"
+        return f"a number in {'(' if lo_open else '['}{g(lo)}, {g(hi)}]"
+    if lo is not None:
+        if lo == 0 and lo_open:
+            return f"a positive {kind}"
+        return f"{article} {kind} {'>' if lo_open else '>='} {g(lo)}"
+    if hi is not None:
+        return f"{article} {kind} <= {g(hi)}"
+    return "an integer" if kind == "integer" else "a finite number"
+
+
+def number(value, loc: str, err=OptcalError, *, lo=None, lo_open: bool = False, hi=None,
+           max_abs: float = MAX_ABS, shown=None) -> float:
+    """A finite real number of magnitude <= ``max_abs`` within ``[lo, hi]`` (``(lo, hi]`` with
+    ``lo_open``), or ``err`` naming ``loc``.
 
     Exponent literals without a dot (``1e-3``), which YAML 1.1 reads as strings, are accepted.
+    ``shown`` is how the value appears in the message (default ``repr(value)``).
     """
+    shown = show(value) if shown is None else shown
     if isinstance(value, str) and _EXPONENT_LITERAL.fullmatch(value.strip()):
         value = float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise err(f"{loc}: expected a finite number, got {show(value)}")
+        raise err(f"{loc}: expected a finite number, got {shown}")
     try:
         v = float(value)
     except OverflowError:
         v = math.inf
     if not math.isfinite(v):
-        raise err(f"{loc}: expected a finite number, got {show(value)}")
+        raise err(f"{loc}: expected a finite number, got {shown}")
     if abs(v) > max_abs:
         raise err(f"{loc}: |{v:g}| is larger than {max_abs:g}; check the units")
+    if (lo is not None and (v <= lo if lo_open else v < lo)) or (hi is not None and v > hi):
+        raise err(f"{loc}: expected {_bounds_text('number', lo, hi, lo_open)}, got {shown}")
     return v
+
+
+def number_text(cell: str, loc: str, err=OptcalError, **bounds) -> float:
+    """A number typed as text (a CSV cell, a value of a text file or of a command option):
+    plain ASCII decimal (:func:`optcal.io_read.parse_number`), then as :func:`number`."""
+    cell = cell.strip() if isinstance(cell, str) else cell
+    try:
+        value = parse_number(cell)
+    except (TypeError, ValueError):
+        raise err(f"{loc}: expected a finite number, got {show(cell)}") from None
+    return number(value, loc, err, shown=show(cell), **bounds)
+
+
+def integer(value, loc: str, err=OptcalError, *, lo=None, hi=None, shown=None) -> int:
+    """An integer (not a bool) within ``[lo, hi]``."""
+    shown = show(value) if shown is None else shown
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise err(f"{loc}: expected an integer, got {shown}")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise err(f"{loc}: expected {_bounds_text('integer', lo, hi)}, got {shown}")
+    return int(value)
+
+
+def integer_text(cell: str, loc: str, err=OptcalError, **bounds) -> int:
+    """An integer typed as text (ASCII digits with an optional sign), then as :func:`integer`."""
+    stripped = cell.strip() if isinstance(cell, str) else cell
+    if not isinstance(stripped, str) or not re.fullmatch(r"[-+]?[0-9]+", stripped) or len(stripped) > 40:
+        raise err(f"{loc}: expected an integer, got {show(stripped)}")
+    return integer(int(stripped), loc, err, shown=show(stripped), **bounds)
+
+
+def choice(value, loc: str, err=OptcalError, allowed=()):
+    """One of the strings ``allowed``."""
+    if not isinstance(value, str) or value not in allowed:
+        raise err(f"{loc}: expected one of {', '.join(allowed)}, got {show(value)}")
+    return value
+
+
+def boolean(value, loc: str, err=OptcalError) -> bool:
+    """``true`` or ``false``."""
+    if not isinstance(value, bool):
+        raise err(f"{loc}: expected true or false, got {show(value)}")
+    return value
+
+
+def string(value, loc: str, err=OptcalError, *, what: str = "a non-empty single-line string") -> str:
+    """A non-empty single-line string (stripped)."""
+    if not isinstance(value, str) or not value.strip() or not value.strip().isprintable():
+        raise err(f"{loc}: expected {what}, got {show(value)}")
+    return value.strip()
+
+
+def items(value, loc: str, err=OptcalError, *, maximum: int | None = None, length: int | None = None,
+          what: str = "values", nonempty: bool = True) -> list:
+    """A list (or tuple) of exactly ``length`` or at most ``maximum`` entries (at least one with
+    ``nonempty``)."""
+    if length is not None:
+        if not isinstance(value, (list, tuple)) or len(value) != length:
+            raise err(f"{loc}: expected a list of {length} {what}, got {show(value)}")
+        return list(value)
+    if not isinstance(value, (list, tuple)) or (nonempty and not value):
+        raise err(f"{loc}: expected a {'non-empty ' if nonempty else ''}list of {what}, got {show(value)}")
+    if maximum is not None and len(value) > maximum:
+        raise err(f"{loc}: {len(value)} entries, at most {maximum}")
+    return list(value)
+
+
+def numbers(value, loc: str, err=OptcalError, length: int = 3, *, max_abs: float = MAX_ABS) -> tuple:
+    """A list of exactly ``length`` finite numbers."""
+    return tuple(number(v, loc, err, max_abs=max_abs) for v in items(value, loc, err, length=length, what="numbers"))
+
+
+def interval(value, loc: str, err=OptcalError) -> tuple[float, float]:
+    """``[lo, hi]`` with ``lo <= hi``."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise err(f"{loc}: expected [lo, hi], got {show(value)}")
+    lo, hi = (number(v, loc, err) for v in value)
+    if lo > hi:
+        raise err(f"{loc}: lower limit {lo:g} is above upper limit {hi:g}")
+    return lo, hi
+
+
+def mapping(value, loc_of, err=OptcalError, allowed=(), required=(), *, what: str = "a mapping") -> dict:
+    """A mapping whose keys are among ``allowed`` and include ``required``.
+
+    ``loc_of(key)`` is the location of one key (``loc_of(None)``: of the mapping itself).
+    """
+    if not isinstance(value, dict):
+        raise err(f"{loc_of(None)}: expected {what}, got {show(value)}")
+    for key in value:
+        if key not in allowed:
+            raise err(f"{loc_of(text(key))}: unknown key (allowed: {', '.join(allowed)})")
+    for key in required:
+        if key not in value:
+            raise err(f"{loc_of(key)}: missing")
+    return value
+
+
+def names(values, loc: str, err=OptcalError, known=(), *, what: str = "parameter") -> tuple[str, ...]:
+    """Every entry of ``values`` is one of ``known`` (the first that is not is named)."""
+    out = tuple(values)
+    for name in out:
+        if name not in known:
+            raise err(f"{loc}: unknown {what} {show(name) if not isinstance(name, str) else repr(name)} "
+                      f"(known: {', '.join(known)})")
+    return out
+
+
+def option_number(value, name: str, err=ProblemError, **bounds) -> float:
+    """The number given to command option ``name`` (as typed, or a float from argparse), checked
+    as :func:`number` (``lo``, ``lo_open``, ``hi``, ``max_abs``); ``err`` names ``option --name``."""
+    if isinstance(value, float):
+        return number(value, option(name), err, **bounds)
+    return number_text(value, option(name), err, **bounds)
+
+
+def option_integer(value, name: str, err=ProblemError, **bounds) -> int:
+    """The integer given to command option ``name`` (as typed, or an int from argparse), checked
+    as :func:`integer` (``lo``, ``hi``); ``err`` names ``option --name``."""
+    if isinstance(value, int):
+        return integer(value, option(name), err, **bounds)
+    return integer_text(value, option(name), err, **bounds)
 
 
 def check_count(value: int, name: str, maximum: int, err, minimum: int = 1) -> int:
     """``value`` when ``minimum <= value <= maximum``, else ``err`` naming option ``name`` and
     the bounds (counts of command options, :mod:`optcal.limits`)."""
-    if not minimum <= value <= maximum:
-        raise err(f"option {name}: expected an integer from {minimum} to {maximum}, got {value}")
-    return value
-
-
-def option_number(text, option: str, *, integer: bool = False, positive: bool = False, minimum=None,
-                  maximum=None, max_abs: float | None = None, err=None):
-    """The value of a command option (``text`` as typed), or ``err`` (default ProblemError) naming
-    ``option --name``: an integer or a finite number, optionally > 0, within
-    ``[minimum, maximum]`` and of magnitude <= ``max_abs``."""
-    if err is None:
-        from .errors import ProblemError as err
-    loc = f"option {option}"
-    try:
-        v = int(text) if integer else float(text)
-    except (TypeError, ValueError):
-        raise err(f"{loc}: expected {'an integer' if integer else 'a number'}, got {text!r}") from None
-    if not math.isfinite(v) or (positive and v <= 0):
-        raise err(f"{loc}: expected a {'positive ' if positive else ''}finite number, got {text!r}")
-    if max_abs is not None and abs(v) > max_abs:
-        raise err(f"{loc}: |{v:g}| is larger than {max_abs:g}")
-    if minimum is not None and v < minimum:
-        raise err(f"{loc}: expected at least {minimum}, got {text!r}")
-    if maximum is not None and v > maximum:
-        raise err(f"{loc}: expected at most {maximum}, got {text!r}")
-    return v
+    return option_integer(value, name, err, lo=minimum, hi=maximum)
 
 
 class Checks:
@@ -92,94 +234,81 @@ class Checks:
         Its path as the user gave it.
     err : type
         The OptcalError subclass raised.
+    **context
+        Fixed location parts of :func:`optcal.errors.where` (``joint``, ``row``, ``line``).
     """
 
-    def __init__(self, kind: str, path=None, err=OptcalError):
+    def __init__(self, kind: str, path=None, err=OptcalError, **context):
         self.kind = kind
         self.path = path
         self.err = err
+        self.context = context
+
+    def at(self, **context) -> "Checks":
+        """The same checks with more location parts, e.g. ``checks.at(joint=3)``."""
+        return Checks(self.kind, self.path, self.err, **{**self.context, **context})
 
     def loc(self, fieldname=None) -> str:
         """The location prefix of ``fieldname`` (:func:`optcal.errors.where`)."""
-        return where(self.kind, self.path, field=fieldname)
+        return where(self.kind, self.path, field=fieldname, **self.context)
 
     def fail(self, fieldname, msg):
         """Raise the error: ``<location of fieldname>: msg``."""
         raise self.err(f"{self.loc(fieldname)}: {msg}")
 
-    def mapping(self, value, fieldname, allowed, required=()) -> dict:
+    def mapping(self, value, fieldname, allowed, required=(), *, what: str = "a mapping") -> dict:
         """A mapping whose keys are among ``allowed`` and include ``required``."""
-        if not isinstance(value, dict):
-            self.fail(fieldname, f"expected a mapping, got {show(value)}")
-        for key in value:
-            if key not in allowed:
-                self.fail(join(fieldname, text(key)), f"unknown key (allowed: {', '.join(allowed)})")
-        for key in required:
-            if key not in value:
-                self.fail(join(fieldname, key), "missing")
-        return value
+        return mapping(value, lambda key: self.loc(fieldname if key is None else join(fieldname, key)),
+                       self.err, allowed, required, what=what)
 
-    def number(self, value, fieldname, *, lo=None, lo_open=False, hi=None, max_abs: float = MAX_ABS) -> float:
-        """A finite number of magnitude <= ``max_abs`` within ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``)."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-            self.fail(fieldname, f"expected a finite number, got {show(value)}")
-        v = float(value)
-        if abs(v) > max_abs:
-            self.fail(fieldname, f"|{v:g}| is larger than {max_abs:g}; check the units")
-        if lo is not None and (v <= lo if lo_open else v < lo):
-            self.fail(fieldname, f"expected a number {'>' if lo_open else '>='} {lo:g}, got {show(value)}")
-        if hi is not None and v > hi:
-            self.fail(fieldname, f"expected a number <= {hi:g}, got {show(value)}")
-        return v
+    def number(self, value, fieldname, **bounds) -> float:
+        """As :func:`number`."""
+        return number(value, self.loc(fieldname), self.err, **bounds)
 
     def positive(self, value, fieldname) -> float:
         """A finite number > 0."""
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-            self.fail(fieldname, f"expected a positive number, got {value!r}")
-        return float(value)
+        return number(value, self.loc(fieldname), self.err, lo=0.0, lo_open=True)
 
-    def integer(self, value, fieldname, *, lo=None, hi=None) -> int:
-        """An integer (not a bool) within ``[lo, hi]``."""
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(fieldname, f"expected an integer, got {show(value)}")
-        if lo is not None and value < lo:
-            self.fail(fieldname, f"expected an integer >= {lo}, got {value}")
-        if hi is not None and value > hi:
-            self.fail(fieldname, f"expected an integer <= {hi}, got {value}")
-        return int(value)
+    def integer(self, value, fieldname, **bounds) -> int:
+        """As :func:`integer`."""
+        return integer(value, self.loc(fieldname), self.err, **bounds)
 
     def boolean(self, value, fieldname) -> bool:
         """``true`` or ``false``."""
-        if not isinstance(value, bool):
-            self.fail(fieldname, f"expected true or false, got {show(value)}")
-        return value
+        return boolean(value, self.loc(fieldname), self.err)
 
-    def choice(self, value, fieldname, allowed):
-        """One of the strings ``allowed``."""
-        if not isinstance(value, str) or value not in allowed:
-            self.fail(fieldname, f"expected one of {', '.join(allowed)}, got {show(value)}")
-        return value
+    def choice(self, value, fieldname, allowed, **kw):
+        """As :func:`choice`."""
+        return choice(value, self.loc(fieldname), self.err, allowed, **kw)
 
-    def string(self, value, fieldname) -> str:
-        """A non-empty single-line string (stripped)."""
-        if not isinstance(value, str) or not value.strip() or not value.strip().isprintable():
-            self.fail(fieldname, f"expected a non-empty single-line string, got {show(value)}")
-        return value.strip()
+    def string(self, value, fieldname, **kw) -> str:
+        """As :func:`string`."""
+        return string(value, self.loc(fieldname), self.err, **kw)
 
-    def items(self, value, fieldname, *, maximum: int, what: str = "values", nonempty: bool = True) -> list:
-        """A list (or tuple) of at most ``maximum`` entries (at least one with ``nonempty``)."""
-        if not isinstance(value, (list, tuple)) or (nonempty and not value):
-            self.fail(fieldname, f"expected a {'non-empty ' if nonempty else ''}list of {what}, got {show(value)}")
-        if len(value) > maximum:
-            self.fail(fieldname, f"{len(value)} entries, at most {maximum}")
-        return list(value)
+    def items(self, value, fieldname, **kw) -> list:
+        """As :func:`items`."""
+        return items(value, self.loc(fieldname), self.err, **kw)
 
+    def numbers(self, value, fieldname, length: int = 3) -> tuple:
+        """As :func:`numbers`."""
+        return numbers(value, self.loc(fieldname), self.err, length)
 
-def text(key) -> str:
-    """A key or name for a one-line message: itself when printable, else its repr."""
-    return key if isinstance(key, str) and key.isprintable() else repr(key)
+    def interval(self, value, fieldname) -> tuple[float, float]:
+        """As :func:`interval`."""
+        return interval(value, self.loc(fieldname), self.err)
 
+    def names(self, values, fieldname, known, **kw) -> tuple[str, ...]:
+        """As :func:`names`."""
+        return names(values, self.loc(fieldname), self.err, known, **kw)
 
-def join(prefix, key) -> str:
-    """Dotted field name ``prefix.key`` (``key`` alone without a prefix)."""
-    return f"{prefix}.{key}" if prefix else key
+    def file(self, value, fieldname) -> Path:
+        """An existing regular file named by this input, relative to the input's own folder."""
+        name = self.string(value, fieldname)
+        p = Path(name)
+        if not p.is_absolute() and self.path is not None:
+            p = Path(self.path).parent / p
+        if p.exists() and not p.is_file():
+            self.fail(fieldname, f"{text(name)!r} is not a regular file (a folder, FIFO or device)")
+        if not p.is_file():
+            self.fail(fieldname, f"file not found: {text(name)!r} (paths are relative to the {self.kind})")
+        return p

@@ -1,8 +1,11 @@
 """optcal's exception and warning tree.
 
 Every error a user can cause is an :class:`OptcalError`; its message is one line naming the
-file and the field or row (``robot file 'x.yaml', joint 3, field 'alpha': expected a finite
-number, got 'abc'``). The command line prints that line and exits with status 2.
+file and the field, or the row and column (``robot file 'x.yaml', joint 3, field 'alpha':
+expected a finite number, got 'abc'``; ``measurement file 'd.csv', row 3, column 'q2': expected
+a finite number, got 'nan'``), shaped by :func:`where` and checked by :mod:`optcal.checks`;
+command options are named ``option --name``. The command line prints that line and exits with
+status 2.
 """
 from __future__ import annotations
 
@@ -53,8 +56,8 @@ class OptcalWarning(UserWarning):
     """Suspicious but usable input (e.g. |alpha| > 2*pi in a 'rad' file)."""
 
 
-def where(kind: str, path: object | None = None, *, joint: int | None = None,
-          field: str | None = None, row: int | None = None) -> str:
+def where(kind: str, path: object | None = None, *, line: int | None = None, row: int | None = None,
+          joint: int | None = None, field: str | None = None, column: str | None = None) -> str:
     """Format the location prefix shared by all messages.
 
     Parameters
@@ -63,23 +66,29 @@ def where(kind: str, path: object | None = None, *, joint: int | None = None,
         What the file is, e.g. ``"robot file"``, ``"measurement file"``.
     path : str or Path, optional
         The file's path as the user gave it.
+    line : int, optional
+        1-based line of a text file (``calibration.conf``).
+    row : int, optional
+        1-based data row number of a CSV file (the header is row 0).
     joint : int, optional
         1-based joint index.
     field : str, optional
-        Field name (YAML key or CSV column).
-    row : int, optional
-        1-based data row number (the header is row 0).
+        Field name: a dotted YAML key (``noise.joint.sigma``, ``grid[1].solver``) or a key of a
+        text file.
+    column : str, optional
+        CSV column name.
 
     Returns
     -------
     str
-        e.g. ``"robot file 'a.yaml', joint 3, field 'alpha'"``.
+        e.g. ``"robot file 'a.yaml', joint 3, field 'alpha'"``,
+        ``"measurement file 'd.csv', row 7, column 'q3'"``.
     """
     parts = [f"{kind} '{path}'" if path is not None else kind]
-    if row is not None:
-        parts.append(f"row {row}")
-    if joint is not None:
-        parts.append(f"joint {joint}")
-    if field is not None:
-        parts.append(f"field '{field}'")
+    for name, value in (("line", line), ("row", row), ("joint", joint)):
+        if value is not None:
+            parts.append(f"{name} {value}")
+    for name, value in (("field", field), ("column", column)):
+        if value is not None:
+            parts.append(f"{name} '{value}'")
     return ", ".join(parts)

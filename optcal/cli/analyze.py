@@ -2,9 +2,13 @@
 redundant parameters, identifiable combinations, the paper's rules and model completeness."""
 from __future__ import annotations
 
+import sys
+
+from tqdm import tqdm
+
 from ..analysis.redundancy import analyze
+from ..checks import check_count, option_number
 from ..errors import ProblemError
-from ..checks import check_count
 from ..limits import MAX_POSES, MAX_SEED
 from ..model import ParameterLayout
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
@@ -106,14 +110,10 @@ def _print_report(out: dict) -> None:
 def run(args) -> int:
     check_count(args.poses, "--poses", MAX_POSES, ProblemError)
     check_count(args.seed, "--seed", MAX_SEED, ProblemError, minimum=0)
-    if args.rtol is not None and not (0.0 < args.rtol < 1.0):
-        raise ProblemError(f"option --rtol: expected a number between 0 and 1, got {args.rtol:g}")
+    if args.rtol is not None:
+        option_number(args.rtol, "--rtol", lo=0.0, lo_open=True, hi=1.0)
     robot = load_robot_arg(args)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
-    import sys
-
-    from tqdm import tqdm
-
     with tqdm(total=3, desc="analyze", unit="stage", file=sys.stderr, leave=False,
               disable=True if args.json else None) as bar:   # None: shown only on a terminal
         report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,

@@ -5,6 +5,7 @@ import json
 import sys
 
 from ..jsonable import to_jsonable
+from ..model import load_robot
 
 
 def print_json(obj) -> None:
@@ -45,6 +46,4 @@ def add_robot_argument(parser) -> None:
 
 def load_robot_arg(args):
     """The robot of :func:`add_robot_argument`'s options."""
-    from ..model import load_robot
-
     return load_robot(args.robot, getattr(args, "chain", None))

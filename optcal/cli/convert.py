@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
+from ..checks import option_number
 from ..errors import ModelError
 from ..io_atomic import write_text_atomic
 from ..kinematics import kinematics_for, rotation_angle
@@ -35,12 +36,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    try:
-        rtol = float(args.tol)
-    except ValueError:
-        rtol = -1.0
-    if not 0.0 < rtol < 1e-3:
-        raise ModelError(f"option --tol: expected a number in (0, 1e-3), got {args.tol!r}")
+    rtol = option_number(args.tol, "--tol", ModelError, lo=0.0, lo_open=True, hi=1e-3)
     robot = load_robot_arg(args)
     tol = rtol * robot.characteristic_length()
     converted = to_joint_origin(robot) if args.to == "urdf" else to_dh(robot, args.to, tol)

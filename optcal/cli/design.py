@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from ..checks import option_number
+from ..checks import choice, option, option_integer, option_number
 from ..analysis.design import design_poses, median_indices, random_baseline
 from ..analysis.observability import INDEX_NAMES, check_index_name
 from ..data.poses_csv import read_poses_csv, write_poses_csv
@@ -53,31 +53,27 @@ def add_arguments(parser) -> None:
 def _options(args) -> dict:
     """Validated options (every error is one line naming the option)."""
     if args.count is None:
-        raise ProblemError("option --count: required (number of poses to select)")
-    if args.measure not in ("position", "pose"):
-        raise ProblemError(f"option --measure: expected 'position' or 'pose', got {args.measure!r}")
+        raise ProblemError(f"{option('--count')}: required (number of poses to select)")
+    choice(args.measure, option("--measure"), ProblemError, ("position", "pose"))
     try:
         check_index_name(args.index, allow_condition=False)
     except ProblemError:
-        raise ProblemError(f"option --index: unknown index {args.index!r} (expected one of "
-                           f"{', '.join(INDEX_NAMES)})") from None
+        choice(args.index, option("--index"), ProblemError, INDEX_NAMES)
     if args.poses is not None and args.candidates is not None:
-        raise ProblemError("option --candidates: give either --candidates or --poses, not both")
+        raise ProblemError(f"{option('--candidates')}: give either --candidates or --poses, not both")
     box = None
     if args.box is not None:
         v = [option_number(t, "--box") for t in args.box]
         box = (v[:3], v[3:])
     return {
-        "count": option_number(args.count, "--count", integer=True, minimum=1, maximum=MAX_CANDIDATES),
-        "candidates": option_number(args.candidates, "--candidates", integer=True, minimum=1,
-                                    maximum=MAX_CANDIDATES)
+        "count": option_integer(args.count, "--count", lo=1, hi=MAX_CANDIDATES),
+        "candidates": option_integer(args.candidates, "--candidates", lo=1, hi=MAX_CANDIDATES)
         if args.candidates is not None else DEFAULT_CANDIDATES,
-        "seed": option_number(args.seed, "--seed", integer=True, minimum=0, maximum=MAX_SEED),
+        "seed": option_integer(args.seed, "--seed", lo=0, hi=MAX_SEED),
         "margin": option_number(args.margin, "--margin"),
         "reach": tuple(option_number(t, "--reach") for t in args.reach) if args.reach is not None else None,
         "box": box,
-        "random_sets": option_number(args.random_sets, "--random-sets", integer=True, minimum=1,
-                                     maximum=MAX_RANDOM_SETS),
+        "random_sets": option_integer(args.random_sets, "--random-sets", lo=1, hi=MAX_RANDOM_SETS),
     }
 
 

@@ -20,8 +20,8 @@ from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
 from ..io_atomic import check_output
-from ..checks import check_count, option_number
-from ..limits import MAX_ITERATIONS, MAX_VALUE
+from ..checks import option, option_integer, option_number
+from ..limits import MAX_ITERATIONS
 from ..model import ParameterLayout
 from ..problem import KINDS, LOSSES, CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units, diagnose, solution_warning
@@ -71,19 +71,19 @@ def add_arguments(parser) -> None:
 def formulation_from_args(args) -> Formulation:
     """The :class:`Formulation` the options describe (ProblemError for bad combinations)."""
     if args.formulation == "bounded" and args.bound is None:
-        raise ProblemError("option --bound: required with --formulation bounded (one bound on every "
+        raise ProblemError(f"{option('--bound')}: required with --formulation bounded (one bound on every "
                            "joint error, robot file units)")
     if args.formulation == "regularized" and args.lam is None:
-        raise ProblemError("option --lambda: required with --formulation regularized (a number >= 0, "
+        raise ProblemError(f"{option('--lambda')}: required with --formulation regularized (a number >= 0, "
                            "gcv or lcurve)")
     lam = None
     if args.lam is not None:
-        lam = args.lam if args.lam in ("gcv", "lcurve") else option_number(args.lam, "--lambda", max_abs=MAX_VALUE)
-    bound = None if args.bound is None else option_number(args.bound, "--bound", positive=True, max_abs=MAX_VALUE)
+        lam = args.lam if args.lam in ("gcv", "lcurve") else option_number(args.lam, "--lambda", lo=0.0)
+    bound = None if args.bound is None else option_number(args.bound, "--bound", lo=0.0, lo_open=True)
     if args.loss_scale is not None and args.loss == "linear":
-        raise ProblemError("--loss-scale: only meaningful with --loss huber or --loss cauchy")
+        raise ProblemError(f"{option('--loss-scale')}: only meaningful with --loss huber or --loss cauchy")
     scale = (1.0 if args.loss_scale is None
-             else option_number(args.loss_scale, "--loss-scale", positive=True, max_abs=MAX_VALUE))
+             else option_number(args.loss_scale, "--loss-scale", lo=0.0, lo_open=True))
     return Formulation(args.formulation, lam=lam, bounds=bound, loss=args.loss, loss_scale=scale,
                        keep=keep_from_args(args))
 
@@ -94,7 +94,7 @@ def keep_from_args(args):
         return None
     names = tuple(n.strip() for n in args.keep.split(","))
     if not all(names):
-        raise ProblemError(f"option '--keep': expected NAME,... (comma-separated parameter names), got {args.keep!r}")
+        raise ProblemError(f"{option('--keep')}: expected NAME,... (comma-separated parameter names), got {args.keep!r}")
     return names
 
 
@@ -111,9 +111,7 @@ def identify(args):
     formulation = formulation_from_args(args)
     if formulation.keep is not None:
         check_keep(layout, formulation.keep)
-    max_iter = check_count(option_number(args.max_iter, "--max-iter", positive=True, integer=True, max_abs=MAX_VALUE),
-                           "--max-iter",
-                           MAX_ITERATIONS, ProblemError)
+    max_iter = option_integer(args.max_iter, "--max-iter", lo=1, hi=MAX_ITERATIONS)
     check_pose_count(ms, layout, args.measure)
     noise = checks.noise_from_args(args, robot)
     extras = {"plausible": checks.plausible_size(args, robot)}

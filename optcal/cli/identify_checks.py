@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..checks import option_number
-from ..errors import DataError, ProblemError
+from ..checks import option, option_number
+from ..data import read_measurements_csv
+from ..errors import DataError, ProblemError, where
 from ..io_atomic import check_output, same_file, write_text_atomic
 from ..problem.noise import NoiseModel, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
+from ..solvers.registry import solver_class
 
 SOLVER_PREFERENCE = ("gauss-newton", "clarabel", "cvxpy", "ipopt", "scipy")
 """Default solver: the first of these that supports the formulation (and the loss) and is installed."""
@@ -54,10 +56,10 @@ def add_arguments(parser) -> None:
                         help="write the per-pose residuals of the calibration data")
 
 
-def positive_option(text, option) -> float | None:
-    """``None`` or the positive finite number ``text`` of ``option`` (ProblemError otherwise,
-    :func:`optcal.checks.option_number`; these options are named in quotes)."""
-    return None if text is None else option_number(text, f"'{option}'", positive=True)
+def positive_option(text, name) -> float | None:
+    """``None`` or the positive finite number ``text`` of option ``name`` (ProblemError otherwise,
+    :func:`optcal.checks.option_number`)."""
+    return None if text is None else option_number(text, name, lo=0.0, lo_open=True)
 
 
 def selected_layout(layout, args):
@@ -70,11 +72,11 @@ def check_outputs(args) -> None:
     if args.residuals is None:
         return
     check_output(args.residuals)
-    for option, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
+    for name, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
                          ("--validate", args.validate), ("-o", args.output)):
         # same_file: one resolved path, or hard links of one file
         if path is not None and (str(path) == str(args.residuals) or same_file(path, args.residuals)):
-            raise ProblemError(f"option '--residuals': '{args.residuals}' is also the {option} file; "
+            raise ProblemError(f"{option('--residuals')}: '{args.residuals}' is also the {name} file; "
                                f"give the residuals a file of their own")
 
 
@@ -83,7 +85,7 @@ def noise_from_args(args, robot) -> NoiseModel:
     sp = positive_option(args.sigma_position, "--sigma-position")
     sr = positive_option(args.sigma_rotation, "--sigma-rotation")
     if sr is not None and args.measure != "pose":
-        raise ProblemError("option '--sigma-rotation': only meaningful with --measure pose")
+        raise ProblemError(f"{option('--sigma-rotation')}: only meaningful with --measure pose")
     return NoiseModel(sp, None if sr is None else sr / robot.angle_factor)
 
 
@@ -98,26 +100,22 @@ def choose_solver(requested, kind: str, robust: bool):
     The default is the first of :data:`SOLVER_PREFERENCE` whose ``supports`` declaration holds
     ``kind`` (and robust losses, when asked) and whose modules are installed; ``note`` says so.
     """
-    from ..solvers.registry import solver_class
-
     if requested is not None:
         return requested, None
     for name in SOLVER_PREFERENCE:
         cls = solver_class(name)
         if kind in cls.supports and (cls.robust or not robust) and cls.available():
             return name, f"default solver for the {kind} formulation"
-    raise ProblemError(f"option '--solver': no installed solver supports the {kind} formulation")
+    raise ProblemError(f"{option('--solver')}: no installed solver supports the {kind} formulation")
 
 
 def read_validation(args, robot, mapping):
     """The ``--validate`` measurement set (orientation needed for pose data), or None."""
     if args.validate is None:
         return None
-    from ..data import read_measurements_csv
-
     val = read_measurements_csv(args.validate, robot, mapping)
     if args.measure == "pose" and val.rotations is None:
-        raise DataError(f"measurement file '{args.validate}', field 'rx': missing orientation columns "
+        raise DataError(f"{where('measurement file', args.validate, column='rx')}: missing orientation columns "
                         f"(--validate with --measure pose needs rx, ry, rz or qw, qx, qy, qz)")
     return val
 

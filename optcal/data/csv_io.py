@@ -33,9 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import Checks, number_text
 from ..errors import DataError, OptcalError, where
 from ..io_atomic import write_text_atomic
-from ..io_read import parse_number, read_csv_rows
+from ..io_read import read_csv_rows
 from ..limits import MAX_MEASUREMENTS
 from ..kinematics.transforms import rpy_to_matrix
 from .csv_fast import read_numeric_table
@@ -49,6 +50,8 @@ ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 MAPPING_KEYS = ("joints", "position", "orientation", "orientation_kind", "orientation_unit",
                 "length_unit", "joint_unit")
 QUATERNION_TOL = 1e-6
+MAX_COLUMNS = 1000
+"""Most columns a mapping names for one quantity (joints)."""
 
 
 @dataclass(frozen=True)
@@ -92,50 +95,36 @@ class ColumnMapping:
         DataError
             Unknown or missing keys, wrong types, unknown units or orientation kinds.
         """
-        loc = where(MAPPING_KIND, source)
-        if not isinstance(data, dict):
-            raise DataError(f"{loc}: expected a mapping of {', '.join(MAPPING_KEYS)}")
-        for key in data:
-            if key not in MAPPING_KEYS:
-                raise DataError(f"{where(MAPPING_KIND, source, field=str(key))}: unknown key "
-                                f"(known: {', '.join(MAPPING_KEYS)})")
+        c = Checks(MAPPING_KIND, source, DataError)
+        if not isinstance(data, dict):  # the type only: a file that is not a mapping is not echoed
+            c.fail(None, f"expected a mapping of {', '.join(MAPPING_KEYS)}, got {type(data).__name__}")
+        c.mapping(data, None, MAPPING_KEYS)
         for key in ("joints", "position", "length_unit", "joint_unit"):
             if key not in data:
-                raise DataError(f"{where(MAPPING_KIND, source, field=key)}: required (units are "
-                                f"declared, never guessed)")
+                c.fail(key, "required (units are declared, never guessed)")
 
         def names(key, count=None):
-            v = data[key]
-            if not isinstance(v, (list, tuple)) or not v or not all(isinstance(s, str) and s for s in v):
-                raise DataError(f"{where(MAPPING_KIND, source, field=key)}: expected a list of column names")
-            if count is not None and len(v) != count:
-                raise DataError(f"{where(MAPPING_KIND, source, field=key)}: expected {count} column "
-                                f"names, got {len(v)}")
-            return tuple(v)
-
-        def choice(key, allowed, default=None):
-            v = data.get(key, default)
-            if v not in allowed:
-                raise DataError(f"{where(MAPPING_KIND, source, field=key)}: expected one of "
-                                f"{', '.join(allowed)}, got {v!r}")
-            return v
+            if count is not None:
+                cols = c.items(data[key], key, length=count, what="column names")
+            else:
+                cols = c.items(data[key], key, maximum=MAX_COLUMNS, what="column names")
+            return tuple(c.string(col, f"{key}[{k}]") for k, col in enumerate(cols, start=1))
 
         orientation = kind = None
         if data.get("orientation") is not None:
             if "orientation_kind" not in data:
-                raise DataError(f"{where(MAPPING_KIND, source, field='orientation_kind')}: required "
-                                f"with 'orientation' (rpy, rotvec or quaternion)")
-            kind = choice("orientation_kind", tuple(ORIENTATION_KINDS))
+                c.fail("orientation_kind", "required with 'orientation' (rpy, rotvec or quaternion)")
+            kind = c.choice(data["orientation_kind"], "orientation_kind", tuple(ORIENTATION_KINDS))
             orientation = names("orientation", ORIENTATION_KINDS[kind])
         elif "orientation_kind" in data:
-            raise DataError(f"{where(MAPPING_KIND, source, field='orientation')}: required with "
-                            f"'orientation_kind'")
+            c.fail("orientation", "required with 'orientation_kind'")
         joints, position = names("joints"), names("position", 3)
         _check_distinct(source, (("joints", joints), ("position", position), ("orientation", orientation or ())))
         return cls(joints=joints, position=position,
-                   length_unit=choice("length_unit", tuple(LENGTH_UNITS)),
-                   joint_unit=choice("joint_unit", tuple(ANGLE_UNITS)), orientation=orientation,
-                   orientation_kind=kind, orientation_unit=choice("orientation_unit", tuple(ANGLE_UNITS), "rad"),
+                   length_unit=c.choice(data["length_unit"], "length_unit", tuple(LENGTH_UNITS)),
+                   joint_unit=c.choice(data["joint_unit"], "joint_unit", tuple(ANGLE_UNITS)), orientation=orientation,
+                   orientation_kind=kind,
+                   orientation_unit=c.choice(data.get("orientation_unit", "rad"), "orientation_unit", tuple(ANGLE_UNITS)),
                    source=str(source))
 
     def columns(self) -> tuple:
@@ -181,7 +170,7 @@ def spec_mapping(robot, header, source: str = "<csv>") -> ColumnMapping:
     required = [f"q{i}" for i in range(1, n + 1)] + ["x", "y", "z"]
     for c in required:
         if c not in cols:
-            raise DataError(f"{where(KIND, source, field=c)}: missing column (SPEC section 3 needs "
+            raise DataError(f"{where(KIND, source, column=c)}: missing column (SPEC section 3 needs "
                             f"{', '.join(required)}; the header has {len(header)} columns)")
     sets = {"rotvec": ("rx", "ry", "rz"), "quaternion": ("qw", "qx", "qy", "qz")}
     present = {k: [c for c in v if c in cols] for k, v in sets.items()}
@@ -189,7 +178,7 @@ def spec_mapping(robot, header, source: str = "<csv>") -> ColumnMapping:
     for k, v in sets.items():
         if present[k] and len(present[k]) < len(v):
             missing = next(c for c in v if c not in cols)
-            raise DataError(f"{where(KIND, source, field=missing)}: missing column (the orientation "
+            raise DataError(f"{where(KIND, source, column=missing)}: missing column (the orientation "
                             f"columns {', '.join(v)} come together)")
     if len(full) == 2:
         raise DataError(f"{where(KIND, source)}: both rx,ry,rz and qw,qx,qy,qz columns; keep one orientation")
@@ -207,7 +196,7 @@ def _read_rows(path):
     header = [c.strip() for c in rows[0]]
     dup = next((c for c in header if header.count(c) > 1 and c), None)
     if dup is not None:
-        raise DataError(f"{where(KIND, path, field=dup)}: duplicate column in the header")
+        raise DataError(f"{where(KIND, path, column=dup)}: duplicate column in the header")
     if len(rows) == 1:
         raise DataError(f"{where(KIND, path)}: no data rows")
     if len(rows) - 1 > MAX_MEASUREMENTS:
@@ -223,14 +212,7 @@ def _parse(rows, header, path, names):
         if len(row) != len(header):
             raise DataError(f"{where(KIND, path, row=r)}: {len(row)} fields, the header has {len(header)}")
         for k, (i, c) in enumerate(zip(idx, names)):
-            cell = row[i].strip()
-            try:
-                v = parse_number(cell)
-            except ValueError:
-                v = math.nan
-            if not math.isfinite(v):
-                raise DataError(f"{where(KIND, path, row=r, field=c)}: expected a finite number, got {cell!r}")
-            out[r - 1, k] = v
+            out[r - 1, k] = number_text(row[i], where(KIND, path, row=r, column=c), DataError, max_abs=math.inf)
     return out
 
 
@@ -261,7 +243,7 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
                         f"columns, robot '{robot.name}' has {robot.n_joints} joints")
     for c in mapping.columns():
         if c not in header:
-            raise DataError(f"{where(KIND, path, field=c)}: missing column named by the "
+            raise DataError(f"{where(KIND, path, column=c)}: missing column named by the "
                             f"{MAPPING_KIND} '{mapping.source}' (the header has {len(header)} columns)")
     names = list(mapping.columns())
     vals = rows[:, [header.index(c) for c in names]] if table is not None else _parse(rows, header, path, names)
@@ -287,7 +269,7 @@ def _check_limits(q, robot, path, mapping):
         r, i = map(int, np.argwhere(bad)[0])
         f = robot.joint_factor(i)
         unit = robot.angle_unit if robot.joints[i].is_revolute else robot.length_unit
-        raise DataError(f"{where(KIND, path, row=r + 1, field=mapping.joints[i])}: joint {i + 1} value "
+        raise DataError(f"{where(KIND, path, row=r + 1, column=mapping.joints[i])}: joint {i + 1} value "
                         f"{q[r, i] * f:.6g} {unit} is outside the limits [{lim[i, 0] * f:g}, {lim[i, 1] * f:g}] {unit}")
 
 
@@ -300,7 +282,7 @@ def _rotations(v, mapping, path):
         bad = np.flatnonzero(np.abs(norm - 1.0) > QUATERNION_TOL)
         if bad.size:
             r = int(bad[0])
-            raise DataError(f"{where(KIND, path, row=r + 1, field=mapping.orientation[0])}: quaternion "
+            raise DataError(f"{where(KIND, path, row=r + 1, column=mapping.orientation[0])}: quaternion "
                             f"norm {norm[r]:.9g} is not 1 (tolerance {QUATERNION_TOL:g})")
         w = v / norm[:, None]
         return Rotation.from_quat(np.hstack([w[:, 1:], w[:, :1]])).as_matrix()  # scipy: (x, y, z, w)

@@ -18,8 +18,9 @@ import math
 
 import numpy as np
 
+from ..checks import number_text
 from ..errors import DataError, where
-from ..io_read import parse_number, read_csv_rows
+from ..io_read import read_csv_rows
 from ..io_atomic import write_text_atomic
 from ..limits import MAX_CANDIDATES
 from ..model.robot import Robot
@@ -102,11 +103,11 @@ def parse_joint_rows(rows: list[list[str]], robot: Robot, path=None, *, kind: st
     header = [cell.strip() for cell in rows[0]]
     dup = next((c for c in header if c and header.count(c) > 1), None)
     if dup is not None:
-        raise DataError(f"{where(kind, path, field=dup)}: duplicate column in the header")
+        raise DataError(f"{where(kind, path, column=dup)}: duplicate column in the header")
     cols = []
     for name in joint_columns(robot):
         if name not in header:
-            raise DataError(f"{where(kind, path, field=name)}: missing column (the robot has "
+            raise DataError(f"{where(kind, path, column=name)}: missing column (the robot has "
                             f"{robot.n_joints} joints; the header has {len(header)} columns)")
         cols.append(header.index(name))
     data = [(r, row) for r, row in enumerate(rows[1:], start=1) if row]
@@ -127,16 +128,11 @@ def parse_joint_rows(rows: list[list[str]], robot: Robot, path=None, *, kind: st
 def _joint_value(cell: str, i: int, robot: Robot, lim, factors, path, kind: str, row: int) -> float:
     """One validated joint value (internal units)."""
     name = f"q{i + 1}"
-    loc = where(kind, path, row=row, field=name)
+    loc = where(kind, path, row=row, column=name)
     text = cell.strip()
     if not text:
         raise DataError(f"{loc}: missing value")
-    try:
-        v = parse_number(text)
-    except ValueError:
-        raise DataError(f"{loc}: expected a finite number, got {text!r}") from None
-    if not math.isfinite(v):
-        raise DataError(f"{loc}: expected a finite number, got {text!r}")
+    v = number_text(text, loc, DataError, max_abs=math.inf)
     lo, hi = lim[i] * factors[i]
     slack = LIMIT_RTOL * max(hi - lo, 1.0)
     if v < lo - slack or v > hi + slack:

@@ -11,7 +11,8 @@ import warnings
 import numpy as np
 import yaml
 
-from ..checks import MAX_ABS as CHECK_MAX_ABS, finite_number
+from .. import checks
+from ..checks import MAX_ABS as CHECK_MAX_ABS, Checks, join
 from ..errors import ModelError, OptcalWarning, where
 from ..io_yaml import safe_load_yaml
 from . import urdf_robot_file as urdf_file
@@ -34,68 +35,39 @@ MAX_ABS = CHECK_MAX_ABS  # no robot dimension, angle or limit in a file is large
 
 def number(value, loc: str, *, err=ModelError, max_abs: float = MAX_ABS) -> float:
     """A finite real number of magnitude <= ``max_abs``, or a one-line error naming ``loc``
-    (:func:`optcal.checks.finite_number`; exponent literals such as ``1e-3`` accepted)."""
-    return finite_number(value, loc, err, max_abs=max_abs)
+    (:func:`optcal.checks.number`; exponent literals such as ``1e-3`` accepted)."""
+    return checks.number(value, loc, err, max_abs=max_abs)
 
 
-def _check_keys(mapping, allowed, loc):
-    for key in mapping:
-        if key not in allowed:
-            raise ModelError(f"{loc}: unknown key '{key}' (allowed: {', '.join(allowed)})")
-
-
-def _vector3(value, loc):
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ModelError(f"{loc}: expected a list of 3 numbers, got {value!r}")
-    return tuple(number(v, loc) for v in value)
-
-
-def parse_limits(lim, loc: str) -> tuple[float, float]:
-    """``[lo, hi]`` with ``lo <= hi`` (file units), or a one-line error naming ``loc``."""
-    if not isinstance(lim, (list, tuple)) or len(lim) != 2:
-        raise ModelError(f"{loc}: expected [lo, hi], got {lim!r}")
-    lo, hi = (number(v, loc) for v in lim)
-    if lo > hi:
-        raise ModelError(f"{loc}: lower limit {lo:g} is above upper limit {hi:g}")
-    return lo, hi
-
-
-def _frame(data, path, name, angle):
-    loc = where(KIND, path, field=name)
-    if not isinstance(data, dict):
-        raise ModelError(f"{loc}: expected a mapping with xyz and rpy, got {data!r}")
-    _check_keys(data, FRAME_KEYS, loc)
-    xyz = _vector3(data.get("xyz", [0, 0, 0]), where(KIND, path, field=f"{name}.xyz"))
-    rpy = _vector3(data.get("rpy", [0, 0, 0]), where(KIND, path, field=f"{name}.rpy"))
+def _frame(data, c: Checks, name, angle):
+    c.mapping(data, name, FRAME_KEYS, what="a mapping with xyz and rpy")
+    xyz = c.numbers(data.get("xyz", [0, 0, 0]), f"{name}.xyz")
+    rpy = c.numbers(data.get("rpy", [0, 0, 0]), f"{name}.rpy")
     return Frame(xyz, tuple(v * angle for v in rpy))
 
 
-def _joint(data, path, i, angle, angle_unit):
-    loc = where(KIND, path, joint=i)
-    if not isinstance(data, dict):
-        raise ModelError(f"{loc}: expected a mapping of joint fields, got {data!r}")
-    _check_keys(data, JOINT_KEYS, loc)
-    jtype = data.get("type")
-    if jtype is None:
-        raise ModelError(f"{where(KIND, path, joint=i, field='type')}: missing (revolute or prismatic)")
-    if jtype not in JOINT_TYPES:
-        raise ModelError(f"{where(KIND, path, joint=i, field='type')}: expected revolute or prismatic, got {jtype!r}")
-    vals = {}
-    for key in ("d", "theta", "a", "alpha"):
+def required(c: Checks, data: dict, keys, hints=None, prefix=None) -> None:
+    """ModelError naming the first of ``keys`` missing from ``data`` (field ``prefix.key``, with
+    its hint from ``hints``, if any)."""
+    for key in keys:
         if key not in data:
-            raise ModelError(f"{where(KIND, path, joint=i, field=key)}: missing")
-        vals[key] = number(data[key], where(KIND, path, joint=i, field=key))
-    beta = None
-    if "beta" in data:
-        beta = number(data["beta"], where(KIND, path, joint=i, field="beta")) * angle
-    if "limits" not in data:
-        raise ModelError(f"{where(KIND, path, joint=i, field='limits')}: missing ([lo, hi])")
-    lo, hi = parse_limits(data["limits"], where(KIND, path, joint=i, field="limits"))
+            hint = (hints or {}).get(key)
+            c.fail(join(prefix, key), f"missing ({hint})" if hint else "missing")
+
+
+def _joint(data, c: Checks, angle, angle_unit):
+    c.mapping(data, None, JOINT_KEYS, what="a mapping of joint fields")
+    required(c, data, ("type", "d", "theta", "a", "alpha", "limits"),
+             {"type": "revolute or prismatic", "limits": "[lo, hi]"})
+    jtype = c.choice(data["type"], "type", JOINT_TYPES)
+    vals = {key: c.number(data[key], key) for key in ("d", "theta", "a", "alpha")}
+    beta = c.number(data["beta"], "beta") * angle if "beta" in data else None
+    lo, hi = c.interval(data["limits"], "limits")
     factor = angle if jtype == "revolute" else 1.0
     for key in ("theta", "alpha"):
         if angle_unit == "rad" and abs(vals[key]) > 2 * math.pi:
-            warnings.warn(f"{where(KIND, path, joint=i, field=key)}: |{vals[key]:g}| > 2*pi in a 'rad' "
-                          f"file; is the unit really rad?", OptcalWarning, stacklevel=3)
+            warnings.warn(f"{c.loc(key)}: |{vals[key]:g}| > 2*pi in a 'rad' file; is the unit really rad?",
+                          OptcalWarning, stacklevel=3)
     return Joint(jtype, vals["d"], vals["theta"] * angle, vals["a"], vals["alpha"] * angle, beta,
                  (lo * factor, hi * factor))
 
@@ -108,44 +80,30 @@ def parse_robot(data, path="<robot>") -> Robot:
     ModelError
         With a one-line message naming the file, joint and field.
     """
+    c = Checks(KIND, path, ModelError)
     if not isinstance(data, dict):
-        raise ModelError(f"{where(KIND, path)}: expected a mapping at the top level, got {type(data).__name__}")
+        c.fail(None, f"expected a mapping at the top level, got {type(data).__name__}")
     conv = data.get("convention")
-    _check_keys(data, urdf_file.TOP_KEYS if conv == URDF else TOP_KEYS, where(KIND, path))
-    for key in ("name", "convention", "units", "joints"):
-        if key not in data:
-            raise ModelError(f"{where(KIND, path, field=key)}: missing")
-    name = data["name"]
-    if not isinstance(name, str) or not name.strip():
-        raise ModelError(f"{where(KIND, path, field='name')}: expected a non-empty string, got {name!r}")
-    conv = data["convention"]
-    if conv not in CONVENTIONS + (URDF,):
-        raise ModelError(f"{where(KIND, path, field='convention')}: expected dh, mdh or urdf, got {conv!r}")
-    units = data["units"]
-    if not isinstance(units, dict):
-        raise ModelError(f"{where(KIND, path, field='units')}: expected {{length: mm|m, angle: deg|rad}}, got {units!r}")
-    _check_keys(units, ("length", "angle"), where(KIND, path, field="units"))
-    for key, allowed in (("length", LENGTH_UNITS), ("angle", ANGLE_UNITS)):
-        if key not in units:
-            raise ModelError(f"{where(KIND, path, field='units.' + key)}: missing ({' or '.join(allowed)})")
-        if units[key] not in allowed:
-            raise ModelError(f"{where(KIND, path, field='units.' + key)}: expected {' or '.join(allowed)}, "
-                             f"got {units[key]!r}")
+    c.mapping(data, None, urdf_file.TOP_KEYS if conv == URDF else TOP_KEYS)
+    required(c, data, ("name", "convention", "units", "joints"))
+    name = c.string(data["name"], "name")
+    conv = c.choice(data["convention"], "convention", CONVENTIONS + (URDF,))
+    units = c.mapping(data["units"], "units", ("length", "angle"), what="{length: mm|m, angle: deg|rad}")
+    allowed_units = {"length": tuple(LENGTH_UNITS), "angle": tuple(ANGLE_UNITS)}
+    required(c, units, allowed_units, {k: " or ".join(v) for k, v in allowed_units.items()}, prefix="units")
+    for key, allowed in allowed_units.items():
+        c.choice(units[key], f"units.{key}", allowed)
     angle = _DEG if units["angle"] == "deg" else 1.0
-    joints = data["joints"]
-    if not isinstance(joints, list):
-        raise ModelError(f"{where(KIND, path, field='joints')}: expected a list of joints, got {type(joints).__name__}")
-    if not 1 <= len(joints) <= MAX_JOINTS:
-        raise ModelError(f"{where(KIND, path, field='joints')}: expected 1 to {MAX_JOINTS} joints, got {len(joints)}")
+    joints = c.items(data["joints"], "joints", maximum=MAX_JOINTS, what="joints")
     if conv == URDF:
         parsed = urdf_file.parse_origin_joints(joints, path, angle)
     else:
-        parsed = tuple(_joint(j, path, i, angle, units["angle"]) for i, j in enumerate(joints, start=1))
-    base = _frame(data["base"], path, "base", angle) if data.get("base") is not None else None
-    tool = _frame(data["tool"], path, "tool", angle) if data.get("tool") is not None else None
+        parsed = tuple(_joint(j, c.at(joint=i), angle, units["angle"]) for i, j in enumerate(joints, start=1))
+    base = _frame(data["base"], c, "base", angle) if data.get("base") is not None else None
+    tool = _frame(data["tool"], c, "tool", angle) if data.get("tool") is not None else None
     _check_reach(parsed, base, tool, units["length"], path)
     chain = urdf_file.parse_chain(data.get("chain"), path) if conv == URDF else None
-    return Robot(name.strip(), conv, units["length"], units["angle"], parsed, base, tool, str(path), chain)
+    return Robot(name, conv, units["length"], units["angle"], parsed, base, tool, str(path), chain)
 
 
 def _check_reach(joints, base, tool, length_unit, path) -> None:
@@ -189,7 +147,7 @@ def load_robot(path, chain=None) -> Robot:
 
         return robot_from_urdf(path, chain)
     if chain is not None:
-        raise ModelError(f"option --chain: only for URDF robots, and '{path}' is a robot YAML file")
+        raise ModelError(f"{checks.option('--chain')}: only for URDF robots, and '{path}' is a robot YAML file")
     return parse_robot(safe_load_yaml(path, KIND), path)
 
 

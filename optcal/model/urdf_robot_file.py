@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import math
 
-from ..errors import ModelError, where
+from ..checks import Checks, show
+from ..errors import ModelError
 from .robot import URDF, Robot
 from .urdf_robot import OriginJoint
 
@@ -36,41 +37,28 @@ JOINT_KEYS = ("name", "type", "xyz", "rpy", "axis", "offset", "limits", "continu
 
 def parse_origin_joints(joints, path, angle: float) -> tuple[OriginJoint, ...]:
     """The ``joints`` list of a ``convention: urdf`` file (``angle``: radians per file angle unit)."""
-    from .robot_file import _check_keys as check_keys, _vector3 as vector3, number, parse_limits
-
     out, seen = [], set()
     for i, data in enumerate(joints, start=1):
-        loc = where(KIND, path, joint=i)
-        if not isinstance(data, dict):
-            raise ModelError(f"{loc}: expected a mapping of joint fields, got {data!r}")
-        check_keys(data, JOINT_KEYS, loc)
-        for key in ("name", "type", "xyz", "rpy", "axis", "limits"):
-            if key not in data:
-                raise ModelError(f"{where(KIND, path, joint=i, field=key)}: missing")
-        name = data["name"]
-        if not isinstance(name, str) or not name.strip() or any(c.isspace() for c in name):
-            raise ModelError(f"{where(KIND, path, joint=i, field='name')}: expected a joint name without "
-                             f"spaces, got {name!r}")
+        c = Checks(KIND, path, ModelError, joint=i)
+        c.mapping(data, None, JOINT_KEYS, required=("name", "type", "xyz", "rpy", "axis", "limits"),
+                  what="a mapping of joint fields")
+        name = c.string(data["name"], "name", what="a joint name without spaces")
+        if any(ch.isspace() for ch in name):
+            c.fail("name", f"expected a joint name without spaces, got {name!r}")
         if name in seen:
-            raise ModelError(f"{where(KIND, path, joint=i, field='name')}: joint name {name!r} is used twice")
+            c.fail("name", f"joint name {name!r} is used twice")
         seen.add(name)
-        jtype = data["type"]
-        if jtype not in ("revolute", "prismatic"):
-            raise ModelError(f"{where(KIND, path, joint=i, field='type')}: expected revolute or prismatic, "
-                             f"got {jtype!r}")
-        xyz = vector3(data["xyz"], where(KIND, path, joint=i, field="xyz"))
-        rpy = tuple(v * angle for v in vector3(data["rpy"], where(KIND, path, joint=i, field="rpy")))
-        axis = vector3(data["axis"], where(KIND, path, joint=i, field="axis"))
+        jtype = c.choice(data["type"], "type", ("revolute", "prismatic"))
+        xyz = c.numbers(data["xyz"], "xyz")
+        rpy = tuple(v * angle for v in c.numbers(data["rpy"], "rpy"))
+        axis = c.numbers(data["axis"], "axis")
         norm = math.sqrt(sum(a * a for a in axis))
         if norm == 0.0:
-            raise ModelError(f"{where(KIND, path, joint=i, field='axis')}: zero axis")
+            c.fail("axis", "zero axis")
         factor = angle if jtype == "revolute" else 1.0
-        offset = number(data.get("offset", 0), where(KIND, path, joint=i, field="offset")) * factor
-        lo, hi = parse_limits(data["limits"], where(KIND, path, joint=i, field="limits"))
-        continuous = data.get("continuous", False)
-        if not isinstance(continuous, bool):
-            raise ModelError(f"{where(KIND, path, joint=i, field='continuous')}: expected true or false, "
-                             f"got {continuous!r}")
+        offset = c.number(data.get("offset", 0), "offset") * factor
+        lo, hi = c.interval(data["limits"], "limits")
+        continuous = c.boolean(data.get("continuous", False), "continuous")
         unit_axis = tuple(a / norm for a in axis) if norm != 1.0 else tuple(axis)
         out.append(OriginJoint(name, jtype, xyz, rpy, unit_axis, offset, (lo * factor, hi * factor), continuous))
     return tuple(out)
@@ -80,9 +68,10 @@ def parse_chain(value, path) -> tuple[str, str] | None:
     """The optional ``chain: [base_link, tip_link]``."""
     if value is None:
         return None
+    c = Checks(KIND, path, ModelError)
     if (not isinstance(value, (list, tuple)) or len(value) != 2
             or not all(isinstance(v, str) and v.strip() for v in value)):
-        raise ModelError(f"{where(KIND, path, field='chain')}: expected [base_link, tip_link], got {value!r}")
+        c.fail("chain", f"expected [base_link, tip_link], got {show(value)}")
     return (value[0].strip(), value[1].strip())
 
 

@@ -55,7 +55,7 @@ class PlausibleSize:
         """
         for value, option in ((length, "--plausible-length"), (angle, "--plausible-angle")):
             if value is not None and not (math.isfinite(value) and value > 0):
-                raise ProblemError(f"option '{option}': expected a positive finite number, got {value!r}")
+                raise ProblemError(f"option {option}: expected a positive number, got {value!r}")
         return cls(LENGTH_FRACTION * robot.characteristic_length() if length is None else float(length),
                    math.radians(ANGLE_DEG) if angle is None else float(angle) / robot.angle_factor)
 

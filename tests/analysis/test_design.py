@@ -248,16 +248,16 @@ def test_pose_csv_values_are_in_robot_units(paper_robot):
 @pytest.mark.parametrize("body, message", [
     ("", "pose file '{p}', row 0: missing header row (expected columns q1, q2, q3, q4, q5, q6)"),
     ("q1,q2,q3,q4,q5\n0,0,0,0,0\n",
-     "pose file '{p}', field 'q6': missing column (the robot has 6 joints; the header has 5 columns)"),
+     "pose file '{p}', column 'q6': missing column (the robot has 6 joints; the header has 5 columns)"),
     ("q1,q2,q3,q4,q5,q6\n", "pose file '{p}': no data rows"),
-    ("q1,q2,q3,q3,q4,q5,q6\n0,0,0,0,0,0,0\n", "pose file '{p}', field 'q3': duplicate column in the header"),
+    ("q1,q2,q3,q3,q4,q5,q6\n0,0,0,0,0,0,0\n", "pose file '{p}', column 'q3': duplicate column in the header"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,0,0,0\n",
      "pose file '{p}', row 2: 5 fields, expected 6 (as in the header)"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,,0,0,0\n", "pose file '{p}', row 1, field 'q3': missing value"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,0,inf,0,0\n", "pose file '{p}', row 1, field 'q4': expected a finite number, got 'inf'"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,0,0,abc,0\n", "pose file '{p}', row 1, field 'q5': expected a finite number, got 'abc'"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,,0,0,0\n", "pose file '{p}', row 1, column 'q3': missing value"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,0,inf,0,0\n", "pose file '{p}', row 1, column 'q4': expected a finite number, got 'inf'"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,0,0,abc,0\n", "pose file '{p}', row 1, column 'q5': expected a finite number, got 'abc'"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,61,0,0,0\n",
-     "pose file '{p}', row 2, field 'q3': 61 deg is outside the joint limits [-60, 60] deg"),
+     "pose file '{p}', row 2, column 'q3': 61 deg is outside the joint limits [-60, 60] deg"),
 ])
 def test_pose_csv_errors(tmp_path, paper_robot, body, message):
     path = tmp_path / "bad.csv"
@@ -301,10 +301,10 @@ def test_cli_writes_a_pose_file(tmp_path, capsys, paper_robot):
     (["--count", "5", "--candidates", "100"],
      "pose design, field 'count': too small for the rank: 5 poses x 3 position rows = 15 equations "
      "< 19 identifiable parameters (use at least 7 poses)"),
-    (["--count", "8", "--index", "O6"], "option --index: unknown index 'O6' (expected one of O1, O2, O3, O4, O5)"),
+    (["--count", "8", "--index", "O6"], "option --index: expected one of O1, O2, O3, O4, O5, got 'O6'"),
     (["--count", "eight"], "option --count: expected an integer, got 'eight'"),
     ([], "option --count: required (number of poses to select)"),
-    (["--count", "8", "--measure", "orientation"], "option --measure: expected 'position' or 'pose', got 'orientation'"),
+    (["--count", "8", "--measure", "orientation"], "option --measure: expected one of position, pose, got 'orientation'"),
 ])
 def test_cli_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     rc = main(["design", PAPER, *argv, "-o", str(tmp_path / "never.csv")])
@@ -320,4 +320,4 @@ def test_cli_bad_pose_file(tmp_path, capsys):
     rc = main(["design", PAPER, "--count", "1", "--poses", str(bad)])
     assert rc == 2
     assert capsys.readouterr().err.splitlines() == [
-        f"optcal: error: pose file '{bad}', row 2, field 'q2': 200 deg is outside the joint limits [-100, 110] deg"]
+        f"optcal: error: pose file '{bad}', row 2, column 'q2': 200 deg is outside the joint limits [-100, 110] deg"]

@@ -121,16 +121,16 @@ def test_params_and_fix_select_the_layout(capsys, tmp_path, position_csv):
 
 
 @pytest.mark.parametrize("extra,fragment", [
-    (["--params", "d9"], "option '--params': unknown parameter 'd9'"),
-    (["--params", "d1,,a2"], "option '--params': empty name in 'd1,,a2'"),
-    (["--fix", "tool_x"], "option '--fix': parameter 'tool_x' belongs to the tool frame, which is not calibrated (add --tool"),
-    (["--params", "frames"], "option '--params': 'frames' selects nothing"),
-    (["--params", "theta2", "--fix", "theta2"], "option '--params': the selection leaves no parameter"),
-    (["--sigma-position", "-1"], "option '--sigma-position': expected a positive finite number, got '-1'"),
-    (["--sigma-position", "abc"], "option '--sigma-position': expected a number, got 'abc'"),
-    (["--sigma-rotation", "0.01"], "option '--sigma-rotation': only meaningful with --measure pose"),
-    (["--plausible-angle", "inf"], "option '--plausible-angle': expected a positive finite number, got 'inf'"),
-    (["--plausible-length", "0"], "option '--plausible-length': expected a positive finite number"),
+    (["--params", "d9"], "option --params: unknown parameter 'd9'"),
+    (["--params", "d1,,a2"], "option --params: empty name in 'd1,,a2'"),
+    (["--fix", "tool_x"], "option --fix: parameter 'tool_x' belongs to the tool frame, which is not calibrated (add --tool"),
+    (["--params", "frames"], "option --params: 'frames' selects nothing"),
+    (["--params", "theta2", "--fix", "theta2"], "option --params: the selection leaves no parameter"),
+    (["--sigma-position", "-1"], "option --sigma-position: expected a positive number, got '-1'"),
+    (["--sigma-position", "abc"], "option --sigma-position: expected a finite number, got 'abc'"),
+    (["--sigma-rotation", "0.01"], "option --sigma-rotation: only meaningful with --measure pose"),
+    (["--plausible-angle", "inf"], "option --plausible-angle: expected a finite number, got 'inf'"),
+    (["--plausible-length", "0"], "option --plausible-length: expected a positive number, got '0'"),
     (["--validate", "nowhere.csv"], "nowhere.csv"),
 ])
 def test_bad_options_exit_2_with_one_line(capsys, tmp_path, position_csv, extra, fragment):
@@ -145,7 +145,7 @@ def test_residuals_never_overwrite_an_input(capsys, tmp_path, position_csv):
     data = tmp_path / "data.csv"
     data.write_bytes(position_csv.read_bytes())
     code, _, err = run(capsys, "identify", FANUC, data, "-o", tmp_path / "cal.yaml", "--residuals", data)
-    assert code == 2 and "option '--residuals'" in err and "is also the data file" in err
+    assert code == 2 and "option --residuals" in err and "is also the data file" in err
     assert data.read_bytes() == position_csv.read_bytes()
 
 
@@ -168,7 +168,7 @@ def test_residuals_never_overwrite_an_input_through_a_hard_link(capsys, tmp_path
     os.link(source, link)
     code, _, err = run(capsys, "identify", robot, data, "--mapping", mapping, "-o", tmp_path / "cal.yaml",
                        "--residuals", link)
-    assert code == 2 and "option '--residuals'" in err and len(err.strip().splitlines()) == 1, err
+    assert code == 2 and "option --residuals" in err and len(err.strip().splitlines()) == 1, err
     assert source.read_bytes() == before and not (tmp_path / "cal.yaml").exists()
 
 

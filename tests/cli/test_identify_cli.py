@@ -90,7 +90,7 @@ def test_iteration_limit_still_writes_a_finite_file(capsys, tmp_path, data_csv):
 @pytest.mark.parametrize("extra,match", [
     (["--lambda", "1"], "formulation reduced, field 'lambda': only regularized and bounded"),
     (["--solver", "newton"], "unknown solver 'newton' (available: paper"),
-    (["--formulation", "bounded", "--bound", "-1"], "option --bound: expected a positive finite number"),
+    (["--formulation", "bounded", "--bound", "-1"], "option --bound: expected a positive number, got '-1'"),
     # the command line names its own option (it named the problem-file field 'bounds')
     (["--formulation", "bounded"], "option --bound: required with --formulation bounded"),
     (["--formulation", "regularized"], "option --lambda: required with --formulation regularized"),
@@ -111,12 +111,12 @@ def test_bad_data_exit_2(capsys, tmp_path):
     bad.write_text("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,2,3\n0,0,0,0,0,0,1,x,3\n")
     out_yaml = tmp_path / "cal.yaml"
     code, out, err = run(capsys, "identify", PAPER_ROBOT, bad, "-o", out_yaml)
-    assert code == 2 and f"measurement file '{bad}', row 2, field 'y': expected a finite number, got 'x'" in err
+    assert code == 2 and f"measurement file '{bad}', row 2, column 'y': expected a finite number, got 'x'" in err
     assert not out_yaml.exists()
     mapping = tmp_path / "map.yaml"
     mapping.write_text("joints: [a, b, c, d, e, f]\nposition: [x, y, z]\nlength_unit: mm\njoint_unit: deg\n")
     code, out, err = run(capsys, "identify", PAPER_ROBOT, bad, "-o", out_yaml, "--mapping", mapping)
-    assert code == 2 and "field 'a': missing column named by the column mapping" in err
+    assert code == 2 and "column 'a': missing column named by the column mapping" in err
 
 
 def test_real_ur10_camera_data(capsys, tmp_path):

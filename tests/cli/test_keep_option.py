@@ -62,9 +62,9 @@ def test_identify_keep_changes_the_variables(capsys, tmp_path):
 
 @pytest.mark.parametrize("command", ["identify", "analyze"])
 @pytest.mark.parametrize("value, fragment", [
-    ("d1,d99", "option '--keep': unknown parameter 'd99' (known: d1, theta1"),
-    ("base_x", "option '--keep': unknown parameter 'base_x'"),          # no --base: not a parameter
-    ("d1,,d2", "option '--keep': expected NAME,... (comma-separated parameter names), got 'd1,,d2'"),
+    ("d1,d99", "option --keep: unknown parameter 'd99' (known: d1, theta1"),
+    ("base_x", "option --keep: unknown parameter 'base_x'"),          # no --base: not a parameter
+    ("d1,,d2", "option --keep: expected NAME,... (comma-separated parameter names), got 'd1,,d2'"),
 ])
 def test_bad_keep_exits_2_one_line(capsys, tmp_path, command, value, fragment):
     out_yaml = tmp_path / "cal.yaml"

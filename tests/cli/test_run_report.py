@@ -91,7 +91,7 @@ def test_bad_problem_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys):
     out = tmp_path / "never"
     assert main(["run", str(problem), "-o", str(out)]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == f"optcal: error: problem file '{problem}', field 'trials': expected an integer >= 1, got -1"
+    assert err == f"optcal: error: problem file '{problem}', field 'trials': expected an integer from 1 to 100000, got -1"
     assert not out.exists()
     assert main(["run", str(tmp_path / "absent.yaml"), "-o", str(out)]) == 2
     assert "file not found" in capsys.readouterr().err

@@ -97,16 +97,16 @@ def test_mapping_from_yaml_file(tmp_path):
 
 
 @pytest.mark.parametrize("text,match", [
-    ("q1,q2,q3,q4,q5,q6,x,y\n0,0,0,0,0,0,1,2\n", "field 'z': missing column"),
+    ("q1,q2,q3,q4,q5,q6,x,y\n0,0,0,0,0,0,1,2\n", "column 'z': missing column"),
     ("q1,q2,q3,q4,q5,q6,x,y,z\n", "no data rows"),
     ("", "empty file"),
-    ("q1,q2,q3,q4,q5,q6,x,y,z,rx,ry\n0,0,0,0,0,0,1,2,3,0,0\n", "field 'rz': missing column"),
+    ("q1,q2,q3,q4,q5,q6,x,y,z,rx,ry\n0,0,0,0,0,0,1,2,3,0,0\n", "column 'rz': missing column"),
     ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,2,3\n0,0,0,0,0,0,1,2\n", "row 2: 8 fields, the header has 9"),
-    ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,nan,3\n", "row 1, field 'y': expected a finite number, got 'nan'"),
-    ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,2,3\n0,0,,0,0,0,1,2,3\n", "row 2, field 'q3': expected a finite number, got ''"),
-    ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,61,0,0,0,1,2,3\n", r"row 1, field 'q3': joint 3 value 61 deg is outside the limits \[-60, 60\] deg"),
-    ("q1,q2,q3,q4,q5,q6,x,y,z,qw,qx,qy,qz\n0,0,0,0,0,0,1,2,3,1,0.1,0,0\n", "row 1, field 'qw': quaternion norm"),
-    ("q1,q1,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,2,3\n", "field 'q1': duplicate column"),
+    ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,nan,3\n", "row 1, column 'y': expected a finite number, got 'nan'"),
+    ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,2,3\n0,0,,0,0,0,1,2,3\n", "row 2, column 'q3': expected a finite number, got ''"),
+    ("q1,q2,q3,q4,q5,q6,x,y,z\n0,0,61,0,0,0,1,2,3\n", r"row 1, column 'q3': joint 3 value 61 deg is outside the limits \[-60, 60\] deg"),
+    ("q1,q2,q3,q4,q5,q6,x,y,z,qw,qx,qy,qz\n0,0,0,0,0,0,1,2,3,1,0.1,0,0\n", "row 1, column 'qw': quaternion norm"),
+    ("q1,q1,q3,q4,q5,q6,x,y,z\n0,0,0,0,0,0,1,2,3\n", "column 'q1': duplicate column"),
 ])
 def test_bad_files_name_the_row_and_field(tmp_path, robot, text, match):
     path = _write(tmp_path, text)
@@ -125,9 +125,12 @@ def test_missing_file(tmp_path, robot):
     ({**UR10_MAPPING, "units": "m"}, "field 'units': unknown key"),
     ({k: v for k, v in UR10_MAPPING.items() if k != "length_unit"}, "field 'length_unit': required"),
     ({**UR10_MAPPING, "joint_unit": "grad"}, "field 'joint_unit': expected one of rad, deg"),
-    ({**UR10_MAPPING, "position": ["a", "b"]}, "field 'position': expected 3 column names"),
+    ({**UR10_MAPPING, "position": ["a", "b"]}, "field 'position': expected a list of 3 column names, got \\['a', 'b'\\]"),
     ({k: v for k, v in UR10_MAPPING.items() if k != "orientation_kind"}, "field 'orientation_kind': required"),
     ({**UR10_MAPPING, "orientation_kind": "euler"}, "field 'orientation_kind': expected one of rpy"),
+    ({**UR10_MAPPING, "joints": ["q1", 2]}, r"field 'joints\[2\]': expected a non-empty single-line string, got 2$"),
+    ({**UR10_MAPPING, "joints": []}, r"field 'joints': expected a non-empty list of column names, got \[\]$"),
+    (["joints"], r"^column mapping 'map.yaml': expected a mapping of joints, position, .*, got list$"),
 ])
 def test_bad_mappings(data, match):
     with pytest.raises(DataError, match=match):
@@ -138,7 +141,7 @@ def test_mapping_naming_a_missing_column(tmp_path, robot, simulated):
     path = _write(tmp_path, _spec_text(robot, simulated))
     mapping = ColumnMapping.from_dict({"joints": [f"q{i}" for i in range(1, 7)], "position": ["x", "y", "zz"],
                                        "length_unit": "mm", "joint_unit": "deg"})
-    with pytest.raises(DataError, match="field 'zz': missing column named by the column mapping"):
+    with pytest.raises(DataError, match="column 'zz': missing column named by the column mapping"):
         read_measurements_csv(path, robot, mapping)
 
 

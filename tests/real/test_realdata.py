@@ -163,7 +163,7 @@ def test_schema_errors_one_line(doc, tmp_path, change, message):
 def test_mapping_naming_a_missing_column(study, doc, tmp_path):
     bad = copy.deepcopy(doc)
     bad["mapping"]["position"] = ["x1", "y1", "zz"]
-    with pytest.raises(DataError, match=r"field 'zz': missing column named by the column mapping"):
+    with pytest.raises(DataError, match=r"column 'zz': missing column named by the column mapping"):
         run_real_study(bad, PROBLEM, tmp_path / "out")
     assert not (tmp_path / "out").exists()
 

@@ -18,9 +18,9 @@ import yaml
 
 from optcal.cli import main
 from optcal.cli.ur_import import nominal_combinations
-from optcal.data.ur_calibration import (apply_ur_calibration, flange_difference, group_invariants,
-                                        identifiable_combinations, parallel_groups, parse_ur_calibration,
-                                        read_ur_calibration, well_conditioned)
+from optcal.data.ur_calibration import apply_ur_calibration, well_conditioned
+from optcal.data.ur_calibration_file import parse_ur_calibration, read_ur_calibration
+from optcal.data.ur_invariants import flange_difference, group_invariants, identifiable_combinations, parallel_groups
 from optcal.errors import DataError
 from optcal.model import Joint, dump_robot, load_robot, parse_robot
 
@@ -61,9 +61,9 @@ BAD = [
     ("[mounting]\ndelta_theta = [0, 0, 0, 0, 0, 0]\ndelta_a = [0, 0, 0,",
      "UR calibration file '{p}', line 3, field 'delta_a': list is not closed with ']' (truncated file?)"),
     ("[mounting]\ndelta_theta = [0, 0, x, 0, 0, 0]\n",
-     "UR calibration file '{p}', line 2, field 'delta_theta', value 3: expected a finite number, got 'x'"),
+     "UR calibration file '{p}', line 2, field 'delta_theta[3]': expected a finite number, got 'x'"),
     ("[mounting]\ndelta_theta = [0, 0, nan, 0, 0, 0]\n",
-     "UR calibration file '{p}', line 2, field 'delta_theta', value 3: expected a finite number, got 'nan'"),
+     "UR calibration file '{p}', line 2, field 'delta_theta[3]': expected a finite number, got 'nan'"),
     ("[other]\nx = 1\n", "UR calibration file '{p}': missing section [mounting]"),
     ("", "UR calibration file '{p}': missing section [mounting]"),
     ("[mounting]\ndelta_theta = [0, 0, 0, 0, 0, 0]\ndelta_a = [0, 0, 0, 0, 0, 0]\ndelta_d = [0, 0, 0, 0, 0, 0]\n",
@@ -77,6 +77,10 @@ BAD = [
      "UR calibration file '{p}', line 2: malformed line 'delta_theta 0 0 0' (expected 'key = value')"),
     ("[mounting]\ndelta_theta = 0.1\n",
      "UR calibration file '{p}', line 2, field 'delta_theta': expected a list '[v1, v2, ...]', got '0.1'"),
+    ("[mounting]\ndelta_theta = [0, 0, 2e4, 0, 0, 0]\n",
+     "UR calibration file '{p}', line 2, field 'delta_theta[3]': |20000| is larger than 10000; check the units"),
+    ("[mounting]\ncalibration_status = 2.0\n",
+     "UR calibration file '{p}', line 2, field 'calibration_status': expected an integer, got '2.0'"),
 ]
 
 

@@ -58,7 +58,7 @@ BAD = [
     (small_doc(pose_counts=[10, 10]), "field 'pose_counts': duplicate"),
     (small_doc(pose_counts=[5, 10]), "field 'pose_counts': 5 poses x 3 rows < 19 identifiable"),
     (small_doc(pose_counts=[10, "x"]), "field 'pose_counts[1]': expected an integer"),
-    (small_doc(candidates=12), "field 'candidates': expected an integer >= 15"),
+    (small_doc(candidates=12), "field 'candidates': expected an integer from 15 to 200000"),
     (small_doc(sweep={"noise_scale": [1]}), "field 'sweep': set by the pose-selection study"),
     (small_doc(calibration={"count": 10}), "field 'calibration': set by the pose-selection study"),
     (small_doc(extra=1), "field 'extra': unknown key"),

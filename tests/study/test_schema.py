@@ -94,7 +94,7 @@ def test_random_true_errors_per_kind(tmp_path):
 
 
 BAD = [
-    ({"trials": 0}, "field 'trials': expected an integer >= 1, got 0"),
+    ({"trials": 0}, "field 'trials': expected an integer from 1 to 100000, got 0"),
     ({"trials": "many"}, "field 'trials': expected an integer, got 'many'"),
     ({"measure": "orientation"}, "field 'measure': expected one of position, pose, got 'orientation'"),
     ({"colour": "red"}, "field 'colour': unknown key"),
@@ -129,7 +129,7 @@ BAD = [
      "field 'calibration.sampler': expected one of uniform, csv, design, got 'sobol'"),
     ({"calibration": {"sampler": "csv"}}, "field 'calibration.file': missing"),
     ({"calibration": {"sampler": "design"}}, "field 'calibration.index': missing"),
-    ({"validation": {"count": -3}}, "field 'validation.count': expected an integer >= 1, got -3"),
+    ({"validation": {"count": -3}}, "field 'validation.count': expected an integer from 1 to 20000, got -3"),
     ({"sweep": {"noise_scale": []}}, "field 'sweep.noise_scale': expected a non-empty list"),
     ({"sweep": {"temperature": [1, 2]}}, "field 'sweep.temperature': unknown key"),
     ({"kind": "real"}, "field 'kind': expected simulation here"),
@@ -171,7 +171,7 @@ def test_pose_file_errors_name_row_and_column(tmp_path):
     csv = tmp_path / "poses.csv"
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,99,0,0,0\n", encoding="utf-8")
     path = write_problem(tmp_path, calibration={"sampler": "csv", "file": "poses.csv"})
-    with pytest.raises(ProblemError, match=r"pose file '.*poses.csv', row 2, field 'q3': 99 deg is outside"):
+    with pytest.raises(ProblemError, match=r"pose file '.*poses.csv', row 2, column 'q3': 99 deg is outside"):
         load_problem(path)
     rows = "".join(f"{k},{10 * k},{5 * k},0,0,0\n" for k in range(2, 8))  # 8 poses: enough equations
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,10,20,0,0,0\n" + rows, encoding="utf-8")
