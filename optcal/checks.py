@@ -18,8 +18,11 @@ shaped by :func:`optcal.errors.where`), a colon and what was expected, e.g.
 from __future__ import annotations
 
 import math
+from numbers import Integral
 import re
 from pathlib import Path
+
+import numpy as np
 
 from .errors import OptcalError, ProblemError, where
 from .io_read import parse_number
@@ -107,9 +110,9 @@ def number_text(cell: str, loc: str, err=OptcalError, **bounds) -> float:
 
 
 def integer(value, loc: str, err=OptcalError, *, lo=None, hi=None, shown=None) -> int:
-    """An integer (not a bool) within ``[lo, hi]``."""
+    """An integer (a Python or numpy integer, not a bool) within ``[lo, hi]``."""
     shown = show(value) if shown is None else shown
-    if isinstance(value, bool) or not isinstance(value, int):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, Integral):
         raise err(f"{loc}: expected an integer, got {shown}")
     if (lo is not None and value < lo) or (hi is not None and value > hi):
         raise err(f"{loc}: expected {_bounds_text('integer', lo, hi)}, got {shown}")

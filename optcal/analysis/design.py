@@ -49,7 +49,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ProblemError
+from ..checks import integer
+from ..errors import ProblemError, where
 from ..kinematics import rows_per_pose
 from ..kinematics.sampling import uniform_poses
 from ..kinematics.vectorized import fk
@@ -210,9 +211,7 @@ def _checked_candidates(robot: Robot, candidates) -> np.ndarray:
 
 def check_count(count, n_candidates: int, n_params: int, measure: str) -> int:
     """The pose count as an int; :class:`ProblemError` if it cannot give a full-rank design."""
-    if isinstance(count, bool) or int(count) != count or count < 1:
-        raise ProblemError(f"{WHAT}, field 'count': expected a positive integer, got {count!r}")
-    count = int(count)
+    count = integer(count, where(WHAT, field="count"), ProblemError, lo=1)
     if count > n_candidates:
         raise ProblemError(f"{WHAT}, field 'count': {count} poses asked for but only {n_candidates} "
                            f"candidates (raise the number of candidates)")
@@ -255,9 +254,7 @@ def design_poses(layout: ParameterLayout, count: int, *, index: str = "O1", meas
     robot = layout.robot
     cand_rng, select_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     if np.ndim(candidates) == 0:
-        n_cand = int(candidates)
-        if n_cand < 1:
-            raise ProblemError(f"{WHAT}, field 'candidates': expected a positive number, got {candidates!r}")
+        n_cand = integer(candidates, where(WHAT, field="candidates"), ProblemError, lo=1)
         Q = candidate_poses(robot, n_cand, cand_rng, margin=margin, reach=reach, box=box)
     else:
         Q = _checked_candidates(robot, candidates)

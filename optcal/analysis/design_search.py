@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ProblemError
+from ..checks import choice, integer
+from ..errors import ProblemError, where
 from .observability import check_index_name, index_from_eigenvalues, observability_indices
 
 WHAT = "pose design"
@@ -365,17 +366,12 @@ def select_from_blocks(blocks: np.ndarray, count: int, index: str = "O1", *, met
     check_index_name(index, allow_condition=False)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     K, r, n = blocks.shape
-    if isinstance(count, bool) or int(count) != count or not 1 <= count <= K:
-        raise ProblemError(f"{WHAT}, field 'count': expected an integer in [1, {K}] (the candidates), "
-                           f"got {count!r}")
-    count = int(count)
+    count = integer(count, where(WHAT, field="count"), ProblemError, lo=1, hi=K)  # at most the candidates
     if method == "random":
         design = np.sort(rng.choice(K, size=count, replace=False))
         return design, np.array([_set_index(blocks, design, index)]), "random"
-    if method not in ("auto", "greedy"):
-        raise ProblemError(f"{WHAT}, field 'method': {method!r} is unknown (expected auto, greedy, random)")
-    if start not in ("greedy", "random"):
-        raise ProblemError(f"{WHAT}, field 'start': {start!r} is unknown (expected greedy, random)")
+    choice(method, where(WHAT, field="method"), ProblemError, ("auto", "greedy", "random"))
+    choice(start, where(WHAT, field="start"), ProblemError, ("greedy", "random"))
     design = None
     if start == "random" and method == "auto":
         design = rng.choice(K, size=count, replace=False)

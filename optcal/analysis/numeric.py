@@ -55,7 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from ..checks import names, option
+from ..checks import integer, names, option
 from ..errors import ProblemError, where
 from ..kinematics import kinematics_for, rows_per_pose, scaled_jacobian
 from ..kinematics.sampling import uniform_poses
@@ -204,10 +204,7 @@ def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, 
     rtol = DEFAULT_RTOL if rtol is None else float(rtol)
     notes: list[str] = []
     if Q is None:
-        if int(n_poses) < 1:
-            raise ProblemError(f"poses for {_where(robot)}: expected a positive number of poses, "
-                               f"got {n_poses}")
-        Q = uniform_poses(robot, int(n_poses), seed)
+        Q = uniform_poses(robot, integer(n_poses, f"poses for {_where(robot)}", ProblemError, lo=1), seed)
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     if Q.shape[1] != robot.n_joints:
         raise ProblemError(f"poses for {_where(robot)}: expected {robot.n_joints} joint values "

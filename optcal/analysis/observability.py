@@ -32,6 +32,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..checks import choice
 from ..errors import ProblemError
 from ..kinematics import rows_per_pose, scaled_jacobian
 from ..kinematics.vectorized import fk_and_jacobian
@@ -94,10 +95,7 @@ class ObservabilityIndices:
 def check_index_name(name: str, allow_condition: bool = True) -> str:
     """Return ``name`` if it is a known index, else raise :class:`ProblemError` (one line)."""
     known = INDEX_NAMES + (("condition_number",) if allow_condition else ())
-    if name not in known:
-        raise ProblemError(f"observability index {name!r}: unknown (expected one of "
-                           f"{', '.join(known)})")
-    return name
+    return choice(name, "observability index", ProblemError, known)
 
 
 def indices_from_singular_values(s, m: int) -> ObservabilityIndices:

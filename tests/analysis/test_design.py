@@ -160,11 +160,18 @@ def test_methods_greedy_and_random(paper_blocks):
     assert (m_g, m_r, m_x) == ("greedy", "random", "detmax")
     assert len(t_g) == len(t_r) == 1
     assert t_x[0] == pytest.approx(t_g[0]) and t_x[-1] >= t_g[0] > t_r[0]
-    with pytest.raises(ProblemError, match="field 'method'"):
+    with pytest.raises(ProblemError, match=r"^pose design, field 'method': expected one of auto, greedy, random, "
+                                           r"got 'annealing'$"):
         select_from_blocks(paper_blocks, 8, "O1", method="annealing")
+    with pytest.raises(ProblemError, match=r"^pose design, field 'count': expected an integer from 1 to \d+, got 0$"):
+        select_from_blocks(paper_blocks, 0, "O1")
 
 
 def test_count_checks(layout):
+    with pytest.raises(ProblemError, match=r"^pose design, field 'count': expected an integer, got 2.5$"):
+        design_poses(layout, 2.5, candidates=30)
+    with pytest.raises(ProblemError, match=r"^pose design, field 'candidates': expected an integer >= 1, got 0$"):
+        design_poses(layout, 8, candidates=0)
     with pytest.raises(ProblemError) as exc:
         design_poses(layout, 40, candidates=30)
     assert str(exc.value) == ("pose design, field 'count': 40 poses asked for but only 30 candidates "
@@ -173,9 +180,9 @@ def test_count_checks(layout):
         design_poses(layout, 6, candidates=100)
     assert str(exc.value) == ("pose design, field 'count': too small for the rank: 6 poses x 3 position "
                               "rows = 18 equations < 19 identifiable parameters (use at least 7 poses)")
-    with pytest.raises(ProblemError, match="unknown"):
+    with pytest.raises(ProblemError, match=r"^observability index: expected one of O1, O2, O3, O4, O5, got "):
         design_poses(layout, 8, index="O9", candidates=100)
-    with pytest.raises(ProblemError, match="positive integer"):
+    with pytest.raises(ProblemError, match=r"^pose design, field .count.: expected an integer, got 7.5$"):
         design_poses(layout, 7.5, candidates=100)
 
 

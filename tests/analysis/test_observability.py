@@ -96,8 +96,8 @@ def test_eigenvalue_route_matches_svd():
 def test_unknown_index_is_one_line():
     with pytest.raises(ProblemError) as exc:
         check_index_name("O7")
-    assert str(exc.value) == ("observability index 'O7': unknown (expected one of O1, O2, O3, O4, O5, "
-                              "condition_number)")
+    assert str(exc.value) == ("observability index: expected one of O1, O2, O3, O4, O5, "
+                              "condition_number, got 'O7'")
 
 
 @pytest.mark.parametrize("measure", ["position", "pose"])
