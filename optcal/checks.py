@@ -141,9 +141,11 @@ def boolean(value, loc: str, err=OptcalError) -> bool:
     return value
 
 
-def string(value, loc: str, err=OptcalError, *, what: str = "a non-empty single-line string") -> str:
-    """A non-empty single-line string (stripped)."""
-    if not isinstance(value, str) or not value.strip() or not value.strip().isprintable():
+def string(value, loc: str, err=OptcalError, *, what: str | None = None, single_line: bool = True) -> str:
+    """A non-empty string (stripped), of one printable line unless ``single_line=False``."""
+    what = what or f"a non-empty {'single-line ' if single_line else ''}string"
+    if (not isinstance(value, str) or not value.strip()
+            or (single_line and not value.strip().isprintable())):
         raise err(f"{loc}: expected {what}, got {show(value)}")
     return value.strip()
 
@@ -179,13 +181,13 @@ def interval(value, loc: str, err=OptcalError) -> tuple[float, float]:
 
 
 def mapping(value, loc_of, err=OptcalError, allowed=(), required=(), *, what: str = "a mapping") -> dict:
-    """A mapping whose keys are among ``allowed`` and include ``required``.
+    """A mapping whose keys are among ``allowed`` (any key when None) and include ``required``.
 
     ``loc_of(key)`` is the location of one key (``loc_of(None)``: of the mapping itself).
     """
     if not isinstance(value, dict):
         raise err(f"{loc_of(None)}: expected {what}, got {show(value)}")
-    for key in value:
+    for key in value if allowed is not None else ():
         if key not in allowed:
             raise err(f"{loc_of(text(key))}: unknown key (allowed: {', '.join(allowed)})")
     for key in required:

@@ -95,6 +95,17 @@ def test_random_true_errors_per_kind(tmp_path):
 
 BAD = [
     ({"trials": 0}, "field 'trials': expected an integer from 1 to 100000, got 0"),
+    # the checkers of optcal.checks, one case each (issue 13)
+    ({"description": 5}, "field 'description': expected a non-empty string, got 5"),
+    ({"reference": [1, 2]}, "field 'reference': expected a mapping of name: number, got [1, 2]"),
+    ({"reference": {"paper": "x"}}, "field 'reference.paper': expected a finite number, got 'x'"),
+    ({"keep": "d1"}, "field 'keep': expected a non-empty list of parameter names, got 'd1'"),
+    ({"keep": ["d1", "q9"]}, "field 'keep[1]': unknown parameter 'q9' (known: d1,"),
+    ({"grid": []}, "field 'grid': expected a non-empty list of {formulation, solver} entries, got []"),
+    ({"grid": [{"formulation": "full", "solver": []}]}, "field 'grid[1].solver': expected a non-empty list of solver names, got []"),
+    ({"sweep": {"noise_scale": []}}, "field 'sweep.noise_scale': expected a non-empty list of values, got []"),
+    ({"params": 3}, "field 'params': expected a name list (all, offsets, frames or NAME,...), got 3"),
+    ({"calibration": {"count": 20, "margin": 0.6}}, "field 'calibration.margin': expected a number in [0, 0.49], got 0.6"),
     ({"trials": "many"}, "field 'trials': expected an integer, got 'many'"),
     ({"measure": "orientation"}, "field 'measure': expected one of position, pose, got 'orientation'"),
     ({"colour": "red"}, "field 'colour': unknown key"),
@@ -111,7 +122,7 @@ BAD = [
     ({"noise": {"measurement": {"distribution": "cauchy", "sigma": 0.3, "unit": "mm"}}},
      "field 'noise.measurement.distribution': expected one of uniform, normal, gaussian, got 'cauchy'"),
     ({"noise": {"measurement": {"distribution": "uniform", "half_width": [0.3, 0.3], "unit": "mm"}}},
-     "field 'noise.measurement.half_width': expected one number or a list of 3, got 2 values"),
+     "field 'noise.measurement.half_width': expected a list of 3 numbers (or one number for all), got [0.3, 0.3]"),
     ({"noise": {"rotation": {"distribution": "normal", "sigma": 0.01, "unit": "deg"}}},
      "field 'noise.rotation': rotation noise needs 'measure: pose'"),
     ({"grid": []}, "field 'grid': expected a non-empty list"),
