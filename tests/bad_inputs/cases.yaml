@@ -68,6 +68,7 @@ cases:
     robots/metres_holding_mm.yaml: "field 'units.length': the link lengths add up to 2295 m, more than 100 m"
     robots/not_utf8.yaml: "cannot read (not UTF-8 text"
     robots/joint_origin_zero_axis.yaml: "joint 1, field 'axis': zero axis"
+    robots/joint_origin_continuous_text_j1.yaml: "joint 1, field 'continuous': expected true or false, got 'yes'"
     robots/joint_origin_duplicate_name.yaml: "joint 2, field 'name': joint name 'joint_1' is used twice"
     urdf/malformed.urdf: "line 20: malformed XML (mismatched tag)"
     urdf/missing_origin.urdf: "joint 'j2', field 'origin': missing"
@@ -112,6 +113,7 @@ cases:
     mappings/joint_as_position.yaml: "field 'position': column 'x' is named twice (also in 'joints')"
     mappings/duplicated_key.yaml: "malformed YAML (duplicated key 'length_unit')"
     mappings/octal_unit.yaml: "field 'joint_unit': '010' is a YAML 1.1 octal number (8)"
+    mappings/joint_column_not_a_name.yaml: "field 'joints[3]': expected a non-empty single-line string, got 3"
     mappings/billion_laughs.yaml: "aliases expand to more than 100000 values"
   validate:
     csv/missing_column_z.csv: "column 'z': missing column"
@@ -127,6 +129,7 @@ cases:
     ur/underscore_delta_a.conf: "line 4, field 'delta_a[1]': expected a finite number, got '2_0e-05'"
     ur/malformed.conf: "missing section [mounting]"
     ur/huge_delta_d.conf: "line 5, field 'delta_d[1]': |4e+12| is larger than 10000"
+    ur/status_not_integer.conf: "line 7, field 'calibration_status': expected an integer, got 'linearised'"
     ur/not_utf8.conf: "cannot read (not UTF-8 text"
     ur/delta_d_km_arm.conf: "+ deltas is not a valid robot (field 'units.length': the link lengths add up to 4001.78 m"
   problem:
@@ -160,4 +163,6 @@ cases:
     problems/huge_trials.yaml: "field 'trials': expected an integer from 1 to 100000, got 1000000000"
     problems/huge_candidates.yaml: "field 'calibration.candidates': expected an integer from 30 to 200000"
     problems/repeated_mapping_columns.yaml: "field 'position': column 'x' is named twice"
+    problems/empty_grid.yaml: "field 'grid': expected a non-empty list of {formulation, solver} entries, got []"
+    problems/keep_not_a_list.yaml: "field 'keep': expected a non-empty list of parameter names, got 'd1'"
     problems/options_not_a_mapping.yaml: "field 'grid[1].options': expected a mapping, got 5"
