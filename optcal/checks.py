@@ -104,7 +104,7 @@ def number_text(cell: str, loc: str, err=OptcalError, **bounds) -> float:
     cell = cell.strip() if isinstance(cell, str) else cell
     try:
         value = parse_number(cell)
-    except (TypeError, ValueError):
+    except (AttributeError, TypeError, ValueError):  # not text, or not a plain number
         raise err(f"{loc}: expected a finite number, got {show(cell)}") from None
     return number(value, loc, err, shown=show(cell), **bounds)
 
@@ -201,23 +201,22 @@ def names(values, loc: str, err=OptcalError, known=(), *, what: str = "parameter
     out = tuple(values)
     for name in out:
         if name not in known:
-            raise err(f"{loc}: unknown {what} {show(name) if not isinstance(name, str) else repr(name)} "
-                      f"(known: {', '.join(known)})")
+            raise err(f"{loc}: unknown {what} {show(name)} (known: {', '.join(known)})")
     return out
 
 
 def option_number(value, name: str, err=ProblemError, **bounds) -> float:
-    """The number given to command option ``name`` (as typed, or a float from argparse), checked
+    """The number given to command option ``name`` (as typed, or a number from argparse), checked
     as :func:`number` (``lo``, ``lo_open``, ``hi``, ``max_abs``); ``err`` names ``option --name``."""
-    if isinstance(value, float):
+    if not isinstance(value, str):
         return number(value, option(name), err, **bounds)
     return number_text(value, option(name), err, **bounds)
 
 
 def option_integer(value, name: str, err=ProblemError, **bounds) -> int:
-    """The integer given to command option ``name`` (as typed, or an int from argparse), checked
+    """The integer given to command option ``name`` (as typed, or a number from argparse), checked
     as :func:`integer` (``lo``, ``hi``); ``err`` names ``option --name``."""
-    if isinstance(value, int):
+    if not isinstance(value, str):
         return integer(value, option(name), err, **bounds)
     return integer_text(value, option(name), err, **bounds)
 

@@ -114,7 +114,9 @@ def test_options_are_named_option_dash_dash(call, message):
 
 def test_option_values_come_back_typed():
     assert option_integer("3", "--count", lo=1) == 3 and option_integer(3, "--count") == 3
-    assert option_number("0.25", "--margin") == 0.25
+    assert option_number("0.25", "--margin") == 0.25 and option_number(3, "--margin") == 3.0
+    with pytest.raises(ProblemError, match=r"^option --count: expected an integer, got 2.0$"):
+        option_integer(2.0, "--count")
     assert checks.option("--keep") == checks.option("keep") == "option --keep"
 
 

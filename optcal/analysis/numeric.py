@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from ..blockqr import BlockQR
 from ..checks import integer, names, option
 from ..errors import ProblemError, where
 from ..kinematics import kinematics_for, rows_per_pose, scaled_jacobian
@@ -279,8 +280,6 @@ def scaled_jacobian_factor(layout: ParameterLayout, measure: str, Q, dp=None) ->
     ProblemError
         A non-finite Jacobian.
     """
-    from ..blockqr import BlockQR
-
     kin = kinematics_for(layout)
     rows = rows_per_pose(measure)
 

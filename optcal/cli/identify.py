@@ -14,6 +14,7 @@ What to calibrate (``--params``, ``--fix``), the default solver, noise weighting
 """
 from __future__ import annotations
 
+import warnings
 
 from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
@@ -128,8 +129,6 @@ def identify(args):
 
 
 def run(args) -> int:
-    import warnings
-
     check_calibrated_output(args.output, args.robot)
     if args.ur_kinematics is not None:
         check_output(args.ur_kinematics)

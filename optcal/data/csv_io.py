@@ -36,6 +36,7 @@ import numpy as np
 from ..checks import Checks, number_text
 from ..errors import DataError, OptcalError, where
 from ..io_atomic import write_text_atomic
+from ..io_yaml import safe_load_yaml
 from ..io_read import read_csv_rows
 from ..limits import MAX_MEASUREMENTS
 from ..kinematics.transforms import rpy_to_matrix
@@ -146,8 +147,6 @@ def _check_distinct(source, groups) -> None:
 
 def load_mapping(path) -> ColumnMapping:
     """Read a :class:`ColumnMapping` from a YAML file (keys at top level or under ``mapping:``)."""
-    from ..io_yaml import safe_load_yaml
-
     try:
         data = safe_load_yaml(path, "column mapping file")
     except OptcalError as exc:

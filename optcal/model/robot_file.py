@@ -14,9 +14,11 @@ import yaml
 from .. import checks
 from ..checks import MAX_ABS as CHECK_MAX_ABS, Checks, join
 from ..errors import ModelError, OptcalWarning, where
+from ..io_atomic import write_text_atomic
 from ..io_yaml import safe_load_yaml
 from . import urdf_robot_file as urdf_file
 from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, URDF, Frame, Joint, Robot
+from .urdf_robot import robot_from_urdf
 
 KIND = "robot file"
 TOP_KEYS = ("name", "convention", "units", "joints", "base", "tool")
@@ -143,8 +145,6 @@ def load_robot(path, chain=None) -> Robot:
     if str(path).lower().endswith(".xacro"):
         raise ModelError(f"{where(KIND, path)}: a xacro file; expand it first (xacro {path} > robot.urdf)")
     if is_urdf_path(path):
-        from .urdf_robot import robot_from_urdf
-
         return robot_from_urdf(path, chain)
     if chain is not None:
         raise ModelError(f"{checks.option('--chain')}: only for URDF robots, and '{path}' is a robot YAML file")
@@ -219,6 +219,4 @@ def dump_robot(robot: Robot, header: str | None = None) -> str:
 
 def save_robot(robot: Robot, path, header: str | None = None) -> None:
     """Write ``robot`` atomically (temporary file, then rename)."""
-    from ..io_atomic import write_text_atomic
-
     write_text_atomic(path, dump_robot(robot, header))

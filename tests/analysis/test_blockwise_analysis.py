@@ -49,7 +49,7 @@ def test_large_pose_sets_use_the_factor(monkeypatch):
             seen.append(block.shape)
             super().add(block)
 
-    monkeypatch.setattr(blockqr, "BlockQR", Spy)
+    monkeypatch.setattr(numeric, "BlockQR", Spy)
     blockwise = numeric.identifiability(layout, "position", Q=Q)
     assert seen == [(21000, layout.n)]
     monkeypatch.setattr(numeric, "FACTOR_ROWS", 10 ** 9)
