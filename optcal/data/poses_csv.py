@@ -7,7 +7,7 @@ calibration set and reads back exactly (values are written with 17 significant d
 
 Reading validates like SPEC section 3, reporting the 1-based data row (the header is row 0)
 and the column: a missing or duplicated ``qi`` column, a row with a different number of fields than the
-header, an empty or non-numeric or non-finite value, a joint value outside the joint's limits.
+header, an empty, non-numeric or non-finite value, a joint value outside the joint's limits.
 Extra columns are ignored; nothing is dropped silently.
 """
 from __future__ import annotations
@@ -118,8 +118,7 @@ def parse_joint_rows(rows: list[list[str]], robot: Robot, path=None, *, kind: st
     out = np.empty((len(data), robot.n_joints))
     for k, (r, row) in enumerate(data):
         if len(row) != len(header):
-            raise DataError(f"{where(kind, path, row=r)}: {len(row)} fields, expected {len(header)} "
-                            f"(as in the header)")
+            raise DataError(f"{where(kind, path, row=r)}: {len(row)} fields, the header has {len(header)}")
         for i, c in enumerate(cols):
             out[k, i] = _joint_value(row[c], i, robot, lim, factors, path, kind, r)
     return out
@@ -130,12 +129,10 @@ def _joint_value(cell: str, i: int, robot: Robot, lim, factors, path, kind: str,
     name = f"q{i + 1}"
     loc = where(kind, path, row=row, column=name)
     text = cell.strip()
-    if not text:
-        raise DataError(f"{loc}: missing value")
     v = number_text(text, loc, DataError, max_abs=math.inf)
     lo, hi = lim[i] * factors[i]
     slack = LIMIT_RTOL * max(hi - lo, 1.0)
     if v < lo - slack or v > hi + slack:
         unit = robot.angle_unit if robot.joints[i].is_revolute else robot.length_unit
-        raise DataError(f"{loc}: {text} {unit} is outside the joint limits [{lo:g}, {hi:g}] {unit}")
+        raise DataError(f"{loc}: joint {i + 1} value {v:.6g} {unit} is outside the limits [{lo:g}, {hi:g}] {unit}")
     return float(np.clip(v / factors[i], lim[i, 0], lim[i, 1]))

@@ -259,12 +259,12 @@ def test_pose_csv_values_are_in_robot_units(paper_robot):
     ("q1,q2,q3,q4,q5,q6\n", "pose file '{p}': no data rows"),
     ("q1,q2,q3,q3,q4,q5,q6\n0,0,0,0,0,0,0\n", "pose file '{p}', column 'q3': duplicate column in the header"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,0,0,0\n",
-     "pose file '{p}', row 2: 5 fields, expected 6 (as in the header)"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,,0,0,0\n", "pose file '{p}', row 1, column 'q3': missing value"),
+     "pose file '{p}', row 2: 5 fields, the header has 6"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,,0,0,0\n", "pose file '{p}', row 1, column 'q3': expected a finite number, got ''"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,inf,0,0\n", "pose file '{p}', row 1, column 'q4': expected a finite number, got 'inf'"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,abc,0\n", "pose file '{p}', row 1, column 'q5': expected a finite number, got 'abc'"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,61,0,0,0\n",
-     "pose file '{p}', row 2, column 'q3': 61 deg is outside the joint limits [-60, 60] deg"),
+     "pose file '{p}', row 2, column 'q3': joint 3 value 61 deg is outside the limits [-60, 60] deg"),
 ])
 def test_pose_csv_errors(tmp_path, paper_robot, body, message):
     path = tmp_path / "bad.csv"
@@ -327,4 +327,4 @@ def test_cli_bad_pose_file(tmp_path, capsys):
     rc = main(["design", PAPER, "--count", "1", "--poses", str(bad)])
     assert rc == 2
     assert capsys.readouterr().err.splitlines() == [
-        f"optcal: error: pose file '{bad}', row 2, column 'q2': 200 deg is outside the joint limits [-100, 110] deg"]
+        f"optcal: error: pose file '{bad}', row 2, column 'q2': joint 2 value 200 deg is outside the limits [-100, 110] deg"]

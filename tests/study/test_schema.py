@@ -182,7 +182,7 @@ def test_pose_file_errors_name_row_and_column(tmp_path):
     csv = tmp_path / "poses.csv"
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,99,0,0,0\n", encoding="utf-8")
     path = write_problem(tmp_path, calibration={"sampler": "csv", "file": "poses.csv"})
-    with pytest.raises(ProblemError, match=r"pose file '.*poses.csv', row 2, column 'q3': 99 deg is outside"):
+    with pytest.raises(ProblemError, match=r"pose file '.*poses.csv', row 2, column 'q3': joint 3 value 99 deg is outside"):
         load_problem(path)
     rows = "".join(f"{k},{10 * k},{5 * k},0,0,0\n" for k in range(2, 8))  # 8 poses: enough equations
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,10,20,0,0,0\n" + rows, encoding="utf-8")
