@@ -7,8 +7,7 @@ import sys
 from tqdm import tqdm
 
 from ..analysis.redundancy import analyze
-from ..checks import check_count, option_number
-from ..errors import ProblemError
+from ..checks import option_integer, option_number
 from ..limits import MAX_POSES, MAX_SEED
 from ..model import ParameterLayout
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
@@ -24,10 +23,10 @@ def add_arguments(parser) -> None:
                         help="what is measured (default: position)")
     parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
     parser.add_argument("--tool", action="store_true", help="calibrate the tool frame too")
-    parser.add_argument("--poses", type=int, default=200, metavar="K",
+    parser.add_argument("--poses", default="200", metavar="K",
                         help="random poses within the joint limits for the numeric rank (default 200)")
-    parser.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0)")
-    parser.add_argument("--rtol", type=float, default=None,
+    parser.add_argument("--seed", default="0", metavar="S", help="random seed (default 0)")
+    parser.add_argument("--rtol", default=None,
                         help="relative rank tolerance (default 1e-9 of the largest singular value)")
     parser.add_argument("--keep", default=None, metavar="NAME,...",
                         help="parameters kept first when redundant ones are chosen (default: the "
@@ -108,15 +107,14 @@ def _print_report(out: dict) -> None:
 
 
 def run(args) -> int:
-    check_count(args.poses, "--poses", MAX_POSES, ProblemError)
-    check_count(args.seed, "--seed", MAX_SEED, ProblemError, minimum=0)
-    if args.rtol is not None:
-        option_number(args.rtol, "--rtol", lo=0.0, lo_open=True, hi=1.0)
+    n_poses = option_integer(args.poses, "--poses", lo=1, hi=MAX_POSES)
+    seed = option_integer(args.seed, "--seed", lo=0, hi=MAX_SEED)
+    rtol = None if args.rtol is None else option_number(args.rtol, "--rtol", lo=0.0, lo_open=True, hi=1.0)
     robot = load_robot_arg(args)
     layout = ParameterLayout.for_robot(robot, base=args.base, tool=args.tool).select(args.params, args.fix)
     with tqdm(total=3, desc="analyze", unit="stage", file=sys.stderr, leave=False,
               disable=True if args.json else None) as bar:   # None: shown only on a terminal
-        report = analyze(layout, args.measure, n_poses=args.poses, seed=args.seed, rtol=args.rtol,
+        report = analyze(layout, args.measure, n_poses=n_poses, seed=seed, rtol=rtol,
                          prefer=keep_from_args(args),
                          progress=lambda stage: (bar.set_postfix_str(stage), bar.update()))
     out = report.to_dict()

@@ -85,3 +85,10 @@ def test_locked_joint_and_too_few_poses_exit_2(tmp_path, capsys):
     assert "too few poses" in capsys.readouterr().err
     assert main(["analyze", PAPER, "--poses", "0"]) == 2
     assert "option --poses" in capsys.readouterr().err
+    for argv, message in ((["--poses", "abc"], "option --poses: expected an integer, got 'abc'"),
+                          (["--seed", "-1"], "option --seed: expected an integer from 0 to "),
+                          (["--rtol", "2"], "option --rtol: expected a number in (0, 1], got '2'"),
+                          (["--rtol", "nan"], "option --rtol: expected a finite number, got 'nan'")):
+        assert main(["analyze", PAPER, *argv]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"optcal: error: {message}") and "\n" not in err, err
