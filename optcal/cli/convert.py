@@ -12,7 +12,7 @@ import numpy as np
 import yaml
 
 from ..checks import option_number
-from ..errors import ModelError
+from ..errors import ModelError, where
 from ..io_atomic import write_text_atomic
 from ..kinematics import kinematics_for, rotation_angle
 from ..kinematics.sampling import uniform_poses
@@ -50,7 +50,7 @@ def run(args) -> int:
     dpos = float(np.linalg.norm(T[:, :3, 3] - U[:, :3, 3], axis=1).max())
     drot = float(np.abs(rotation_angle(T[:, :3, :3], U[:, :3, :3])).max())
     if dpos > tol or drot > rtol:
-        raise ModelError(f"robot file '{args.robot}': the {args.to} form differs by {dpos:.3g} {robot.length_unit} / "
+        raise ModelError(f"{where('robot file', args.robot)}: the {args.to} form differs by {dpos:.3g} {robot.length_unit} / "
                          f"{drot:.3g} rad (not written)")
     write_text_atomic(args.output, text)
     report = {"robot": robot.name, "from": robot.convention, "to": args.to, "output": str(args.output),

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..checks import choice, option, option_integer, option_number
 from ..analysis.design import design_poses, median_indices, random_baseline
-from ..analysis.observability import INDEX_NAMES, check_index_name
+from ..analysis.observability import INDEX_NAMES
 from ..data.poses_csv import read_poses_csv, write_poses_csv
 from ..errors import ProblemError
 from ..limits import MAX_CANDIDATES, MAX_RANDOM_SETS, MAX_SEED
@@ -55,10 +55,7 @@ def _options(args) -> dict:
     if args.count is None:
         raise ProblemError(f"{option('--count')}: required (number of poses to select)")
     choice(args.measure, option("--measure"), ProblemError, ("position", "pose"))
-    try:
-        check_index_name(args.index, allow_condition=False)
-    except ProblemError:
-        choice(args.index, option("--index"), ProblemError, INDEX_NAMES)
+    choice(args.index, option("--index"), ProblemError, INDEX_NAMES)
     if args.poses is not None and args.candidates is not None:
         raise ProblemError(f"{option('--candidates')}: give either --candidates or --poses, not both")
     box = None
