@@ -94,7 +94,18 @@ def test_random_true_errors_per_kind(tmp_path):
 
 
 BAD = [
-    ({"trials": 0}, "field 'trials': expected an integer >= 1, got 0"),
+    ({"trials": 0}, "field 'trials': expected an integer from 1 to 100000, got 0"),
+    # the checkers of optcal.checks, one case each (issue 13)
+    ({"description": 5}, "field 'description': expected a non-empty string, got 5"),
+    ({"reference": [1, 2]}, "field 'reference': expected a mapping of name: number, got [1, 2]"),
+    ({"reference": {"paper": "x"}}, "field 'reference.paper': expected a finite number, got 'x'"),
+    ({"keep": "d1"}, "field 'keep': expected a non-empty list of parameter names, got 'd1'"),
+    ({"keep": ["d1", "q9"]}, "field 'keep[1]': unknown parameter 'q9' (known: d1,"),
+    ({"grid": []}, "field 'grid': expected a non-empty list of {formulation, solver} entries, got []"),
+    ({"grid": [{"formulation": "full", "solver": []}]}, "field 'grid[1].solver': expected a non-empty list of solver names, got []"),
+    ({"sweep": {"noise_scale": []}}, "field 'sweep.noise_scale': expected a non-empty list of values, got []"),
+    ({"params": 3}, "field 'params': expected a name list (all, offsets, frames or NAME,...), got 3"),
+    ({"calibration": {"count": 20, "margin": 0.6}}, "field 'calibration.margin': expected a number in [0, 0.49], got 0.6"),
     ({"trials": "many"}, "field 'trials': expected an integer, got 'many'"),
     ({"measure": "orientation"}, "field 'measure': expected one of position, pose, got 'orientation'"),
     ({"colour": "red"}, "field 'colour': unknown key"),
@@ -111,7 +122,7 @@ BAD = [
     ({"noise": {"measurement": {"distribution": "cauchy", "sigma": 0.3, "unit": "mm"}}},
      "field 'noise.measurement.distribution': expected one of uniform, normal, gaussian, got 'cauchy'"),
     ({"noise": {"measurement": {"distribution": "uniform", "half_width": [0.3, 0.3], "unit": "mm"}}},
-     "field 'noise.measurement.half_width': expected one number or a list of 3, got 2 values"),
+     "field 'noise.measurement.half_width': expected a list of 3 numbers (or one number for all), got [0.3, 0.3]"),
     ({"noise": {"rotation": {"distribution": "normal", "sigma": 0.01, "unit": "deg"}}},
      "field 'noise.rotation': rotation noise needs 'measure: pose'"),
     ({"grid": []}, "field 'grid': expected a non-empty list"),
@@ -129,7 +140,7 @@ BAD = [
      "field 'calibration.sampler': expected one of uniform, csv, design, got 'sobol'"),
     ({"calibration": {"sampler": "csv"}}, "field 'calibration.file': missing"),
     ({"calibration": {"sampler": "design"}}, "field 'calibration.index': missing"),
-    ({"validation": {"count": -3}}, "field 'validation.count': expected an integer >= 1, got -3"),
+    ({"validation": {"count": -3}}, "field 'validation.count': expected an integer from 1 to 20000, got -3"),
     ({"sweep": {"noise_scale": []}}, "field 'sweep.noise_scale': expected a non-empty list"),
     ({"sweep": {"temperature": [1, 2]}}, "field 'sweep.temperature': unknown key"),
     ({"kind": "real"}, "field 'kind': expected simulation here"),
@@ -171,7 +182,7 @@ def test_pose_file_errors_name_row_and_column(tmp_path):
     csv = tmp_path / "poses.csv"
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,99,0,0,0\n", encoding="utf-8")
     path = write_problem(tmp_path, calibration={"sampler": "csv", "file": "poses.csv"})
-    with pytest.raises(ProblemError, match=r"pose file '.*poses.csv', row 2, field 'q3': 99 deg is outside"):
+    with pytest.raises(ProblemError, match=r"pose file '.*poses.csv', row 2, column 'q3': joint 3 value 99 deg is outside"):
         load_problem(path)
     rows = "".join(f"{k},{10 * k},{5 * k},0,0,0\n" for k in range(2, 8))  # 8 poses: enough equations
     csv.write_text("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,10,20,0,0,0\n" + rows, encoding="utf-8")
