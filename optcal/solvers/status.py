@@ -7,13 +7,12 @@ the options every back end takes, and :func:`parse_extra` validates the back-end
 from __future__ import annotations
 
 import enum
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
-import numpy as np
 
+from .. import checks
 from ..errors import SolverError
 
 
@@ -75,10 +74,10 @@ class SolveOptions:
     extra: Mapping = field(default_factory=dict)
 
     def __post_init__(self):
-        if int(self.max_iter) < 1:
-            raise SolverError(f"solver option 'max_iter': expected a positive integer, got {self.max_iter!r}")
-        if not (self.tol > 0 and math.isfinite(self.tol)):
-            raise SolverError(f"solver option 'tol': expected a positive number, got {self.tol!r}")
+        object.__setattr__(self, "max_iter", checks.integer(self.max_iter, "solver option 'max_iter'",
+                                                            SolverError, lo=1))
+        object.__setattr__(self, "tol", checks.number(self.tol, "solver option 'tol'", SolverError,
+                                                      lo=0, lo_open=True))
         object.__setattr__(self, "extra", MappingProxyType(dict(self.extra)))
 
     @classmethod
@@ -117,20 +116,14 @@ def parse_extra(solver_name: str, extra, allowed: dict) -> dict:
     out = {}
     for key, (default, kind) in allowed.items():
         value = extra.get(key, default)
+        loc = f"solver '{solver_name}', option '{key}'"
         if value is None and default is None:  # "computed by the back end"
             pass
         elif isinstance(kind, tuple):
-            if value not in kind:
-                raise SolverError(f"solver '{solver_name}', option '{key}': expected one of "
-                                  f"{', '.join(map(str, kind))}, got {value!r}")
+            value = checks.choice(value, loc, SolverError, kind)
+        elif kind is int:
+            value = checks.integer(value, loc, SolverError, lo=1)
         else:
-            try:
-                value = kind(value)
-            except (TypeError, ValueError):
-                raise SolverError(f"solver '{solver_name}', option '{key}': expected a "
-                                  f"{kind.__name__}, got {value!r}") from None
-            if kind is float and not (np.isfinite(value) and value > 0):
-                raise SolverError(f"solver '{solver_name}', option '{key}': expected a positive "
-                                  f"number, got {value!r}")
+            value = checks.number(value, loc, SolverError, lo=0, lo_open=True)
         out[key] = value
     return out

@@ -3,7 +3,6 @@ into a :class:`RealStudySpec` (:func:`parse_real_study`); run by :mod:`optcal.st
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 from pathlib import Path
 
@@ -66,14 +65,11 @@ def _model(path, k, m):
     f = f"models[{k}]"
     c = Checks(KIND, path, ProblemError)
     c.mapping(m, f, MODEL_KEYS)
-    label = m.get("label")
-    if not isinstance(label, str) or not label.strip():
-        c.fail(f"{f}.label", f"expected a non-empty string, got {label!r}")
+    label = c.string(m.get("label"), f"{f}.label")
     params = c.choice(m.get("parameters", "all"), f"{f}.parameters", PARAMETER_SETS)
     form = c.choice(m.get("formulation", "reduced"), f"{f}.formulation", FORMULATIONS)
-    solver = m.get("solver", "ipopt" if form == "bounded" else "gauss-newton")
-    if not isinstance(solver, str):
-        c.fail(f"{f}.solver", f"expected a solver name, got {solver!r}")
+    solver = c.string(m.get("solver", "ipopt" if form == "bounded" else "gauss-newton"), f"{f}.solver",
+                      what="a solver name")
     lam = m.get("lambda")
     if lam is not None:
         if form not in ("regularized", "bounded"):
@@ -84,36 +80,33 @@ def _model(path, k, m):
             grid = tuple(c.positive(v, f"{f}.lambda.grid") for v in grid)
             lam = {"grid": grid, "folds": c.integer(lam.get("folds", 5), f"{f}.lambda.folds", lo=2)}
         else:
-            if isinstance(lam, bool) or not isinstance(lam, (int, float)) or not math.isfinite(lam) or lam < 0:
-                c.fail(f"{f}.lambda", f"expected a number >= 0 or {{grid, folds}}, got {lam!r}")
-            lam = float(lam)
+            lam = c.number(lam, f"{f}.lambda", lo=0.0)
     prior = m.get("prior")
     if prior is not None:
         if form != "regularized":
             c.fail(f"{f}.prior", "only the regularized formulation takes a prior")
         if lam is not None:
             c.fail(f"{f}.prior", "give lambda or prior, not both")
-        if not isinstance(prior, dict) or set(prior) != {"length", "angle"}:
-            c.fail(f"{f}.prior", f"expected {{length: sigma, angle: sigma}}, got {prior!r}")
+        c.mapping(prior, f"{f}.prior", ("length", "angle"), required=("length", "angle"),
+                  what="{length: sigma, angle: sigma}")
         prior = {k: c.positive(v, f"{f}.prior.{k}") for k, v in prior.items()}
     elif form == "regularized" and lam is None:
         c.fail(f"{f}.lambda", "required for the regularized formulation (or give a prior)")
     bounds = m.get("bounds")
     if form == "bounded":
-        if not isinstance(bounds, dict) or set(bounds) - {"length", "angle"} or not bounds:
-            c.fail(f"{f}.bounds", f"expected {{length: b, angle: b}}, got {bounds!r}")
+        c.mapping(bounds, f"{f}.bounds", ("length", "angle"), what="{length: b, angle: b}")
+        if not bounds:
+            c.fail(f"{f}.bounds", "expected {length: b, angle: b}, got {}")
         bounds = {k: c.positive(v, f"{f}.bounds.{k}") for k, v in bounds.items()}
     elif bounds is not None:
         c.fail(f"{f}.bounds", "only the bounded formulation takes bounds")
-    loss = m.get("loss", "linear")
-    if loss not in ("linear", "huber", "cauchy"):
-        c.fail(f"{f}.loss", f"expected linear, huber or cauchy, got {loss!r}")
+    loss = c.choice(m.get("loss", "linear"), f"{f}.loss", ("linear", "huber", "cauchy"))
     scale = c.positive(m["loss_scale"], f"{f}.loss_scale") if "loss_scale" in m else 1.0
     if loss != "linear" and "loss_scale" not in m:
         c.fail(f"{f}.loss_scale", "required with a robust loss (robot length unit)")
     if params == "frames" and form not in ("full", "reduced"):
         c.fail(f"{f}.formulation", "frames-only models use full or reduced")
-    return ModelSpec(label.strip(), params, form, solver, lam, bounds, prior, loss, scale)
+    return ModelSpec(label, params, form, solver, lam, bounds, prior, loss, scale)
 
 
 def parse_real_study(doc, path) -> RealStudySpec:
@@ -126,37 +119,21 @@ def parse_real_study(doc, path) -> RealStudySpec:
     """
     path = Path(path)
     c = Checks(KIND, path, ProblemError)
-    if not isinstance(doc, dict):
-        c.fail(None, f"expected a mapping at the top level, got {type(doc).__name__}")
-    c.mapping(doc, None, TOP_KEYS, required=("robot", "data", "models"))
-    if doc.get("kind") != "real_data":
-        c.fail("kind", f"expected real_data, got {doc.get('kind')!r}")
+    c.mapping(doc, None, TOP_KEYS, required=("robot", "data", "models"), what="a mapping at the top level")
+    c.choice(doc.get("kind"), "kind", ("real_data",))
 
     def file(key):
-        v = doc[key]
-        if not isinstance(v, str) or not v:
-            c.fail(key, f"expected a file path, got {v!r}")
-        p = Path(os.path.normpath(path.parent / v)) if not Path(v).is_absolute() else Path(v)
-        if not p.is_file():
-            c.fail(key, f"file not found: {p}")
-        return p
+        return Path(os.path.normpath(c.file(doc[key], key)))
 
-    measures = doc.get("measures", ["position"])
-    if not isinstance(measures, list) or not measures or any(m not in ("position", "pose") for m in measures):
-        c.fail("measures", f"expected a list of position/pose, got {measures!r}")
-    init = doc.get("initial_frames", "hand_eye")
-    if init not in ("hand_eye", "nominal"):
-        c.fail("initial_frames", f"expected hand_eye or nominal, got {init!r}")
+    measures = c.items(doc.get("measures", ["position"]), "measures", maximum=2, what="measures (position, pose)")
+    measures = [c.choice(m, f"measures[{k}]", ("position", "pose")) for k, m in enumerate(measures)]
+    init = c.choice(doc.get("initial_frames", "hand_eye"), "initial_frames", ("hand_eye", "nominal"))
     rs = doc.get("rotation_scale", "auto")
     if rs != "auto":
         rs = c.positive(rs, "rotation_scale")
-    iters = doc.get("iterations", 50)
-    if isinstance(iters, bool) or not isinstance(iters, int) or not 1 <= iters <= 10000:
-        c.fail("iterations", f"expected an integer in 1..10000, got {iters!r}")
-    cv = doc.get("cross_validation", {"loo": True})
-    if not isinstance(cv, dict):
-        c.fail("cross_validation", f"expected {{loo, kfold, seed}}, got {cv!r}")
-    c.mapping(cv, "cross_validation", ("loo", "kfold", "seed"))
+    iters = c.integer(doc.get("iterations", 50), "iterations", lo=1, hi=10000)
+    cv = c.mapping(doc.get("cross_validation", {"loo": True}), "cross_validation", ("loo", "kfold", "seed"),
+                   what="{loo, kfold, seed}")
     loo = c.boolean(cv.get("loo", True), "cross_validation.loo")
     kfold = cv.get("kfold")
     if kfold is not None:
@@ -164,13 +141,10 @@ def parse_real_study(doc, path) -> RealStudySpec:
     if not loo and kfold is None:
         c.fail("cross_validation", "enable loo or give kfold")
     seed = c.integer(cv.get("seed", 0), "cross_validation.seed", lo=0, hi=MAX_SEED)
-    models = doc["models"]
-    if not isinstance(models, list) or not models:
-        c.fail("models", "expected a non-empty list of models")
+    models = c.items(doc["models"], "models", maximum=MAX_LIST, what="models")
     keep = doc.get("keep")
     if keep is not None:
-        if not isinstance(keep, list) or not keep:
-            c.fail("keep", f"expected a non-empty list of parameter names, got {keep!r}")
+        keep = c.items(keep, "keep", maximum=MAX_LIST, what="parameter names")
         known = ParameterLayout.for_robot(load_robot(file("robot")), base=True, tool=True).names
         for k, name in enumerate(keep):
             if name not in known:
@@ -181,26 +155,20 @@ def parse_real_study(doc, path) -> RealStudySpec:
     for k, lab in enumerate(labels):
         if lab in labels[:k]:
             c.fail(f"models[{k}].label", f"duplicated label {lab!r}")
-    ref = doc.get("reference", {}) or {}
-    if not isinstance(ref, dict):
-        c.fail("reference", f"expected a mapping of name: number, got {ref!r}")
+    ref = c.mapping(doc.get("reference", {}) or {}, "reference", None, what="a mapping of name: number")
     for k, v in ref.items():
         c.positive(v, f"reference.{k}")
-    name = doc.get("name", path.stem)
-    if not isinstance(name, str) or not name.strip():
-        c.fail("name", f"expected a non-empty string, got {name!r}")
+    name = c.string(doc.get("name", path.stem), "name")
     desc = doc.get("description", "")
-    if not isinstance(desc, str):
-        c.fail("description", f"expected a string, got {desc!r}")
+    if desc != "":
+        desc = c.string(desc, "description", single_line=False)
     mapping = doc.get("mapping")
     if mapping is not None and not isinstance(mapping, (dict, str)):
         c.fail("mapping", f"expected a column mapping block or a mapping file path, got {mapping!r}")
     chain = doc.get("chain")
     if chain is not None and (not isinstance(chain, str) or chain.count(":") != 1):
         c.fail("chain", f"expected BASE_LINK:TIP_LINK (URDF robots), got {chain!r}")
-    margin = doc.get("limit_margin", 0.0)
-    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0.0 <= margin < 1e9:
-        c.fail("limit_margin", f"expected a number >= 0 (robot units), got {margin!r}")
-    return RealStudySpec(name.strip(), desc, file("robot"), file("data"), mapping, tuple(measures),
+    margin = c.number(doc.get("limit_margin", 0.0), "limit_margin", lo=0.0)
+    return RealStudySpec(name, desc, file("robot"), file("data"), mapping, tuple(measures),
                          init, rs, iters, loo, kfold, seed, specs, {k: float(v) for k, v in ref.items()}, path,
                          keep, chain, float(margin))

@@ -129,13 +129,13 @@ def _bad(doc, path, change):
 
 
 BAD = [
-    (lambda d: d.update(kind="simulation"), "field 'kind': expected real_data, got 'simulation'"),
+    (lambda d: d.update(kind="simulation"), "field 'kind': expected one of real_data, got 'simulation'"),
     (lambda d: d.pop("models"), "field 'models': missing"),
     (lambda d: d.update(extra=1), "field 'extra': unknown key"),
-    (lambda d: d.update(measures=["force"]), "field 'measures': expected a list of position/pose"),
+    (lambda d: d.update(measures=["force"]), "field 'measures[0]': expected one of position, pose, got 'force'"),
     (lambda d: d["models"][0].update(parameters="some"), "field 'models[0].parameters': expected one of frames, offsets, all"),
     (lambda d: d["models"][3].update(**{"lambda": 0.1}), "field 'models[3].prior': give lambda or prior, not both"),
-    (lambda d: d["models"][3].update(prior={"length": 0.001}), "field 'models[3].prior': expected {length: sigma, angle: sigma}"),
+    (lambda d: d["models"][3].update(prior={"length": 0.001}), "field 'models[3].prior.angle': missing"),
     (lambda d: d["models"][2].update(**{"lambda": 0.1}), "field 'models[2].lambda': only regularized and bounded take a lambda"),
     (lambda d: d["models"][4].update(**{"lambda": {"grid": []}}), "field 'models[4].lambda.grid': expected a non-empty list"),
     (lambda d: d["models"][4].update(bounds={"length": -1}), "field 'models[4].bounds.length': expected a positive number, got -1"),

@@ -195,7 +195,7 @@ def test_robust_losses_reject_outliers(name):
                                        "max_radius, proximal, radius, trust_region)"),
     ("clarabel", {"trust_region": "1"}, "solver 'clarabel', option 'trust_region': expected one of box, 2, "
                                         "got '1'"),
-    ("clarabel", {"radius": 0}, "solver 'clarabel', option 'radius': expected a positive number, got 0.0"),
+    ("clarabel", {"radius": 0}, "solver 'clarabel', option 'radius': expected a positive number, got 0"),
 ])
 def test_bad_options_raise(name, extra, message):
     with pytest.raises(SolverError) as err:

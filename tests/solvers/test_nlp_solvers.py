@@ -131,7 +131,7 @@ def test_robust_loss_is_an_unsupported_pair(name):
     ("ipopt", {"hessian": "bfgs"}, "solver 'ipopt', option 'hessian': expected one of gauss-newton, exact, got 'bfgs'"),
     ("ipopt", {"qp_solver": "qrqp"}, "solver 'ipopt', option 'qp_solver': unknown (known: acceptable_tol, hessian, proximal)"),
     ("sqp", {"qp_solver": "gurobi"}, "solver 'sqp', option 'qp_solver': expected one of qrqp, osqp, got 'gurobi'"),
-    ("sqp", {"proximal": -1}, "solver 'sqp', option 'proximal': expected a positive number, got -1.0"),
+    ("sqp", {"proximal": -1}, "solver 'sqp', option 'proximal': expected a positive number, got -1"),
 ])
 def test_bad_options_raise(name, extra, message):
     with pytest.raises(SolverError) as err:

@@ -21,8 +21,8 @@ def test_a_typo_in_the_options_is_refused_naming_the_known_ones(name):
 
 
 @pytest.mark.parametrize("name, extra, message", [
-    ("gauss-newton", {"rcond": -1}, "solver 'gauss-newton', option 'rcond': expected a positive number, got -1.0"),
-    ("levenberg-marquardt", {"mu0": "big"}, "solver 'levenberg-marquardt', option 'mu0': expected a float, got 'big'"),
+    ("gauss-newton", {"rcond": -1}, "solver 'gauss-newton', option 'rcond': expected a positive number, got -1"),
+    ("levenberg-marquardt", {"mu0": "big"}, "solver 'levenberg-marquardt', option 'mu0': expected a finite number, got 'big'"),
     ("paper", {"jacobian": "x"}, "solver 'paper', option 'jacobian': expected one of nominal, current, got 'x'"),
     ("scipy", {"method": "newton"}, "solver 'scipy', option 'method': expected one of trf, dogbox, lm, got 'newton'"),
 ])
