@@ -1,10 +1,15 @@
-"""``optcal info ROBOT.yaml [--json]``: joints, error parameters and forward kinematics."""
+"""``optcal info ROBOT.yaml [--json]``: joints, error parameters and forward kinematics.
+
+The forward kinematics is the numpy closed form (:func:`optcal.kinematics.vectorized.fk`), so
+``info`` starts without CasADi.
+"""
 from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics import kinematics_for, matrix_to_rpy
 from ..kinematics.sampling import midpoint_pose
+from ..kinematics.transforms import matrix_to_rpy
+from ..kinematics.vectorized import fk
 from ..model import ParameterLayout
 from ..model.robot import URDF
 from .common import add_robot_argument, format_table, load_robot_arg, print_json
@@ -51,11 +56,10 @@ def dh_joint_rows(robot) -> list[dict]:
 def robot_info(robot, base=False, tool=False) -> dict:
     """The data ``optcal info`` shows, in the robot's units."""
     layout = ParameterLayout.for_robot(robot, base=base, tool=tool)
-    kin = kinematics_for(robot)
     p0 = layout.nominal_kinematic
     poses = {}
     for label, q in (("zero", np.zeros(robot.n_joints)), ("midpoint", midpoint_pose(robot))):
-        T = kin.fk(q[None, :], p0)[0]
+        T = fk(robot, q[None, :], p0)[0]
         poses[label] = {"q": [float(v * robot.joint_factor(i)) for i, v in enumerate(q)],
                         "xyz": T[:3, 3].tolist(),
                         "rpy": (matrix_to_rpy(T[:3, :3]) * robot.angle_factor).tolist(),

@@ -1,4 +1,4 @@
-"""Forward kinematics of joint-origin (URDF) robots, once symbolic (CasADi) and once numpy.
+"""Symbolic (CasADi) forward kinematics of joint-origin (URDF) robots.
 
 Joint ``i`` (:class:`~optcal.model.urdf_robot.OriginJoint`) with kinematic values
 ``x, y, z, roll, pitch, yaw, offset`` contributes
@@ -7,15 +7,15 @@ Joint ``i`` (:class:`~optcal.model.urdf_robot.OriginJoint`) with kinematic value
 
 with ``M`` the rotation about (revolute) or translation along (prismatic) the unit axis ``u``
 (Rodrigues: ``R = I + sin(t) K + (1 - cos(t)) K^2``, ``K = [u]x``). The base and tool frames
-wrap the chain as for DH robots (:func:`optcal.kinematics.symbolic.symbolic_fk`).
+wrap the chain as for DH robots (:func:`optcal.kinematics.symbolic.symbolic_fk`). The numpy
+twin is :func:`optcal.kinematics.vectorized.chain_joints`.
 """
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
 
 from ..model.layout import kinematic_slices
-from .transforms import sx_frame, sx_rot
+from .sx_transforms import sx_frame, sx_rot
 
 N_FIELDS = 7
 
@@ -52,29 +52,3 @@ def sx_chain(robot, q, p):
         A = sx_frame(x, y, z, roll, pitch, yaw) @ _sx_axis_motion(j.axis, j.is_revolute, q[i] + offset)
         T = A if T is None else T @ A
     return T
-
-
-def chain_joints(ch, robot, rows, Q) -> None:
-    """Advance a :class:`optcal.kinematics.vectorized._Chain` through the joints (numpy twin of :func:`sx_chain`).
-
-    Origin x, y, z translate along the current frame's axes, yaw, pitch, roll rotate about
-    them (that order, as ``Rz Ry Rx``), then the joint (and its offset) moves about / along
-    the joint axis.
-
-    Parameters
-    ----------
-    rows : list of (int, ndarray)
-        Kinematic-vector column of each joint's first field and its 7 values.
-    Q : ndarray, shape ``(M, n_joints)``
-    """
-    for i, (j, (k, vals)) in enumerate(zip(robot.joints, rows)):
-        for m in range(3):
-            ch.translate(k + m, m, vals[m])
-        ch.rotate(k + 5, 2, vals[5])
-        ch.rotate(k + 4, 1, vals[4])
-        ch.rotate(k + 3, 0, vals[3])
-        amount = Q[:, i] + vals[6]
-        if j.is_revolute:
-            ch.rotate_axis(k + 6, np.asarray(j.axis, dtype=float), amount)
-        else:
-            ch.translate_axis(k + 6, np.asarray(j.axis, dtype=float), amount)

@@ -1,53 +1,15 @@
-"""Elementary homogeneous transforms, once for CasADi symbols and once for numpy batches.
+"""Elementary homogeneous transforms for numpy batches, shapes ``(..., 3, 3)`` / ``(..., 4, 4)``.
 
-All angles are radians. ``rpy`` follows URDF: ``R = Rz(yaw) Ry(pitch) Rx(roll)``.
+All angles are radians. ``rpy`` follows URDF: ``R = Rz(yaw) Ry(pitch) Rx(roll)``. numpy only:
+the CasADi twins (``sx_trans``, ``sx_rot``, ``sx_frame``, ``sx_link``) are in
+:mod:`.sx_transforms`.
 """
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
+_SX_NAMES = ("sx_trans", "sx_rot", "sx_frame", "sx_link")
 
-# ---- CasADi (symbolic, 4x4 SX) -----------------------------------------------------------
-
-def sx_trans(x, y, z):
-    """Homogeneous translation, SX 4x4."""
-    T = ca.SX.eye(4)
-    T[0, 3], T[1, 3], T[2, 3] = x, y, z
-    return T
-
-
-def sx_rot(axis: str, angle):
-    """Homogeneous rotation about ``axis`` ('x', 'y' or 'z'), SX 4x4."""
-    c, s = ca.cos(angle), ca.sin(angle)
-    T = ca.SX.eye(4)
-    i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
-    T[i, i], T[i, j], T[j, i], T[j, j] = c, -s, s, c
-    return T
-
-
-def sx_frame(x, y, z, roll, pitch, yaw):
-    """``Trans(x, y, z) Rz(yaw) Ry(pitch) Rx(roll)``, SX 4x4."""
-    return sx_trans(x, y, z) @ sx_rot("z", yaw) @ sx_rot("y", pitch) @ sx_rot("x", roll)
-
-
-def sx_link(convention: str, d, theta, a, alpha, beta=None):
-    """One link transform.
-
-    Standard DH (paper eq. 4): ``Trans_z(d) Rot_z(theta) Trans_x(a) Rot_x(alpha) [Rot_y(beta)]``.
-    Modified DH (Craig): ``Rot_x(alpha) Trans_x(a) [Rot_y(beta)] Rot_z(theta) Trans_z(d)``
-    (the MDH beta placement is optcal's choice; SPEC defines beta for standard DH only).
-    """
-    if convention == "dh":
-        T = sx_trans(0, 0, d) @ sx_rot("z", theta) @ sx_trans(a, 0, 0) @ sx_rot("x", alpha)
-        return T @ sx_rot("y", beta) if beta is not None else T
-    T = sx_rot("x", alpha) @ sx_trans(a, 0, 0)
-    if beta is not None:
-        T = T @ sx_rot("y", beta)
-    return T @ sx_rot("z", theta) @ sx_trans(0, 0, d)
-
-
-# ---- numpy (batched, (..., 4, 4)) ----------------------------------------------------------
 
 def np_rot(axis: str, angle) -> np.ndarray:
     """Rotation matrices about ``axis`` for an array of angles, shape ``angle.shape + (3, 3)``."""
@@ -93,7 +55,7 @@ def homogeneous(R, p) -> np.ndarray:
 
 
 def link_matrix(convention: str, d, theta, a, alpha, beta=None) -> np.ndarray:
-    """Numeric link transform, ``(4, 4)``: the numpy twin of :func:`sx_link`.
+    """Numeric link transform, ``(4, 4)``: the numpy twin of :func:`.sx_transforms.sx_link`.
 
     Standard DH (paper eq. 4): ``Tz(d) Rz(theta) Tx(a) Rx(alpha) [Ry(beta)]``;
     MDH (Craig): ``Rx(alpha) Tx(a) [Ry(beta)] Rz(theta) Tz(d)``. ``theta`` (``d`` for a
@@ -134,3 +96,13 @@ def rotation_angle(R_a, R_b) -> np.ndarray:
                                        M[..., 1, 0] - M[..., 0, 1]], axis=-1), axis=-1)
     c = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(s, c)
+
+
+def __getattr__(name):
+    """``from .transforms import sx_link`` (older callers) still works: the CasADi twins are
+    loaded from :mod:`.sx_transforms` on that first use (PEP 562), not when this module loads."""
+    if name in _SX_NAMES:
+        from . import sx_transforms
+
+        return getattr(sx_transforms, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

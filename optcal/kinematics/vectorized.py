@@ -16,7 +16,8 @@ Base rpy act about ``Rz(yaw)Ry(pitch) e_x``, ``Rz(yaw) e_y``, ``e_z`` through th
 origin; tool parameters likewise in the flange frame. Rotation rows are returned in the end
 (tool) frame, ``delta = R_E^T d omega``, matching :class:`~optcal.kinematics.RobotKinematics`.
 Joint-origin (URDF) robots: origin x, y, z, yaw, pitch, roll act along/about the parent frame's
-axes, the joint and its offset about/along the joint axis (:mod:`optcal.kinematics.joint_origin`).
+axes, the joint and its offset about/along the joint axis (:func:`chain_joints`; the CasADi twin is
+:mod:`optcal.kinematics.joint_origin`).
 """
 from __future__ import annotations
 
@@ -24,9 +25,6 @@ import numpy as np
 
 from ..model.layout import kinematic_slices
 from ..model.robot import URDF, Robot
-from .joint_origin import chain_joints
-
-_EX, _EY, _EZ = np.eye(3)
 
 
 def _split(robot: Robot, p):
@@ -106,6 +104,33 @@ def _dh_joints(ch, robot: Robot, rows, Q) -> None:
                 ch.rotate(k + 4, 1, vals[4])
             ch.rotate(k + 1, 2, theta)
             ch.translate(k, 2, d)
+
+
+def chain_joints(ch, robot, rows, Q) -> None:
+    """Advance a :class:`_Chain` through the joints of a joint-origin robot (numpy twin of
+    :func:`optcal.kinematics.joint_origin.sx_chain`).
+
+    Origin x, y, z translate along the current frame's axes, yaw, pitch, roll rotate about
+    them (that order, as ``Rz Ry Rx``), then the joint (and its offset) moves about / along
+    the joint axis.
+
+    Parameters
+    ----------
+    rows : list of (int, ndarray)
+        Kinematic-vector column of each joint's first field and its 7 values.
+    Q : ndarray, shape ``(M, n_joints)``
+    """
+    for i, (j, (k, vals)) in enumerate(zip(robot.joints, rows)):
+        for m in range(3):
+            ch.translate(k + m, m, vals[m])
+        ch.rotate(k + 5, 2, vals[5])
+        ch.rotate(k + 4, 1, vals[4])
+        ch.rotate(k + 3, 0, vals[3])
+        amount = Q[:, i] + vals[6]
+        if j.is_revolute:
+            ch.rotate_axis(k + 6, np.asarray(j.axis, dtype=float), amount)
+        else:
+            ch.translate_axis(k + 6, np.asarray(j.axis, dtype=float), amount)
 
 
 def fk_and_jacobian(robot: Robot, Q, p, *, want_jacobian: bool = True, columns=None,
