@@ -1,11 +1,13 @@
 """optcal: robot kinematic calibration as an optimization model.
 
-Public API (re-exports, imported on first use so that ``import optcal`` and the command line
-start fast). See README.md for the command line.
+Public API (re-exports, imported on first use, :mod:`optcal.lazy`, so that ``import optcal`` and
+the command line start fast). See README.md for the command line.
 """
+from .lazy import lazy_exports
+
 __version__ = "0.1.0"
 
-_EXPORTS = {
+__getattr__, __dir__, _names = lazy_exports(__name__, {
     "identifiability": "optcal.analysis.numeric",
     "analyze": "optcal.analysis.redundancy",
     "MeasurementSet": "optcal.data",
@@ -27,21 +29,6 @@ _EXPORTS = {
     "CalibrationProblem": "optcal.problem",
     "Formulation": "optcal.problem",
     "get_solver": "optcal.solvers",
-}
+})
+__all__ = sorted([*_names, "__version__"])
 
-__all__ = sorted([*_EXPORTS, "__version__"])
-
-
-def __getattr__(name):
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'optcal' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__

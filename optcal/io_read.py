@@ -8,11 +8,12 @@ size limit (:data:`MAX_BYTES` by default; the YAML reader uses a smaller one).
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import os
 import stat
 
-from .errors import DataError, where
+from .errors import DataError, OptcalError, where
 
 MAX_BYTES = 256 * 2**20
 """Largest input file read (bytes, 256 MiB): about 2 million measurement rows."""
@@ -72,10 +73,6 @@ def read_bytes(path, kind: str, err=DataError, limit: int = MAX_BYTES) -> bytes:
 def file_sha256(path) -> str | None:
     """SHA-256 (hex) of the regular file ``path`` for provenance records, or None when it cannot be
     read (it is never a reason to fail a finished study)."""
-    import hashlib
-
-    from .errors import OptcalError
-
     try:
         return hashlib.sha256(read_bytes(path, "file")).hexdigest()
     except OptcalError:

@@ -18,8 +18,10 @@ import os
 import sys
 import warnings
 
+from .. import __version__
 from ..errors import EnvError, OptcalError, OptcalWarning
 from ..io_atomic import check_command_output
+from ..threads import limit_threads, parse_threads
 
 COMMANDS = {
     "info": "optcal.cli.info",
@@ -70,8 +72,6 @@ class _OneLineParser(argparse.ArgumentParser):
 def build_parser(mods=None) -> argparse.ArgumentParser:
     """The argument parser. ``mods`` maps command names to their imported modules (default: all);
     the other commands are listed with their help text only."""
-    from .. import __version__
-
     mods = _load_commands() if mods is None else mods
     parser = _OneLineParser(prog="optcal", description="Robot kinematic calibration as an optimization model.")
     parser.add_argument("--version", action="version", version=f"optcal {__version__}")
@@ -101,8 +101,6 @@ def main(argv=None) -> int:
     parser = build_parser({name: importlib.import_module(COMMANDS[name])} if name else {})
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
-    from ..threads import limit_threads, parse_threads
-
     try:
         limit_threads(None if args.threads is None else parse_threads(args.threads, "--threads"))
     except ValueError as exc:

@@ -12,6 +12,7 @@ import os
 import warnings
 
 from ..data.urdf import parse_urdf_chain, robot_to_urdf, urdf_difference
+from ..data.urdf_patch import export_into
 from ..errors import DataError, OptcalWarning
 from ..io_atomic import write_bytes_atomic, write_text_atomic
 from ..model.robot import URDF
@@ -35,8 +36,6 @@ def add_arguments(parser) -> None:
 
 def write_into(robot, original, output) -> dict:
     """Write the joint-origin robot ``robot`` into ``original`` as ``output``."""
-    from ..data.urdf_patch import export_into
-
     if os.path.realpath(original) == os.path.realpath(output):
         raise DataError(f"option -o: '{output}' is the original URDF; write the calibration to a new file")
     if robot.convention != URDF:

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import warnings
 
+from ..data.ur_description import dump_ur_kinematics, segments_from_dh, segments_from_urdf
 from ..errors import DataError, OptcalWarning
+from ..io_atomic import write_text_atomic
 from ..model import save_robot
 from ..model.robot_file import is_urdf_path
+from .export_urdf import write_into
 
 
 def check_calibrated_output(output, original) -> None:
@@ -35,8 +38,6 @@ def write_calibrated(calibrated, output, original, header: str) -> dict | None:
         save_robot(calibrated, output, header=header)
         return None
     check_calibrated_output(output, original)
-    from .export_urdf import write_into
-
     report = write_into(calibrated, original, output)
     for note in report["notes"]:
         warnings.warn(note, OptcalWarning, stacklevel=2)
@@ -58,9 +59,6 @@ def write_ur_kinematics(robot, original, path, hash_value=None, header: str | No
     ``robot`` is a 6R standard-DH robot, or a joint-origin robot read from ``original`` (a UR URDF).
     The base and tool frames are not part of that file (a note says so when they are set).
     """
-    from ..data.ur_description import dump_ur_kinematics, segments_from_dh, segments_from_urdf
-    from ..io_atomic import write_text_atomic
-
     if robot.convention == "urdf":
         segments = segments_from_urdf(robot, original)
     else:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from ..analysis.numeric import identifiability
 from ..data.ur_calibration import (apply_ur_calibration, flange_difference, identifiable_combinations,
                                    largest_parameters, parallel_links, read_ur_calibration, well_conditioned)
+from ..data.ur_description import segments_from_dh
 from ..errors import DataError, ModelError
 from ..io_yaml import load_yaml_text
 from ..checks import check_count
@@ -109,8 +110,6 @@ def run(args) -> int:
     text, report = ur_import(args.calibration, args.nominal, args.output, args.samples, args.seed)
     written = None
     if args.ur_kinematics is not None:  # checked before anything is written
-        from ..data.ur_description import segments_from_dh
-
         check_output(args.ur_kinematics)
         written = parse_robot(load_yaml_text(text, "robot file", args.output), args.output)
         segments_from_dh(written)

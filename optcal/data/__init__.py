@@ -1,7 +1,9 @@
-"""Measurement data: :class:`MeasurementSet`, the SPEC CSV and explicit column mappings."""
-from .csv_io import (ColumnMapping, load_mapping, read_measurements_csv, spec_mapping,
-                     write_measurements_csv)
-from .measurements import MeasurementSet, simulate_measurements
+"""Measurement data: :class:`MeasurementSet`, the SPEC CSV and explicit column mappings; URDF
+chains (:mod:`.urdf`). Names load on first use (:mod:`optcal.lazy`)."""
+from ..lazy import lazy_exports
 
-__all__ = ["ColumnMapping", "MeasurementSet", "load_mapping", "read_measurements_csv", "simulate_measurements",
-           "spec_mapping", "write_measurements_csv"]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    **dict.fromkeys(("ColumnMapping", "load_mapping", "read_measurements_csv", "spec_mapping",
+                     "write_measurements_csv"), ".csv_io"),
+    **dict.fromkeys(("MeasurementSet", "simulate_measurements"), ".measurements"),
+})

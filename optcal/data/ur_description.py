@@ -35,8 +35,12 @@ import hashlib
 import numpy as np
 
 from ..errors import DataError
-from ..kinematics.transforms import homogeneous, link_matrix, np_rot
+from ..io_yaml import safe_load_yaml
+from ..kinematics.transforms import frame_matrix, homogeneous, link_matrix, np_rot
+from ..model.robot_file import number
 from ..model.urdf_robot import xyz_rpy_of
+from .urdf import read_urdf_chain
+from .urdf_patch import calibrated_origins
 
 SEGMENTS = (("shoulder", "shoulder_pan_joint"), ("upper_arm", "shoulder_lift_joint"),
             ("forearm", "elbow_joint"), ("wrist_1", "wrist_1_joint"), ("wrist_2", "wrist_2_joint"),
@@ -75,9 +79,6 @@ def segments_from_dh(robot) -> dict:
 
 def segments_from_urdf(robot, original_path) -> dict:
     """The six UR joint origins of a calibrated joint-origin robot, unfolded against ``original_path``."""
-    from .urdf import read_urdf_chain
-    from .urdf_patch import calibrated_origins
-
     base, tip = robot.chain if robot.chain is not None else (None, None)
     chain = read_urdf_chain(original_path, base, tip, strict=True)
     by_name = {j.name: j for j in chain.joints}
@@ -111,8 +112,6 @@ def dump_ur_kinematics(segments: dict, hash_value: str | None = None, header: st
 
 def read_ur_kinematics(path) -> dict:
     """``{segment: {x..yaw}}`` of a UR kinematics YAML (DataError naming the segment and field)."""
-    from ..model.robot_file import number, safe_load_yaml
-
     doc = safe_load_yaml(path, "UR kinematics file")
     kin = doc.get("kinematics") if isinstance(doc, dict) else None
     if not isinstance(kin, dict):
@@ -129,8 +128,6 @@ def read_ur_kinematics(path) -> dict:
 
 def segments_fk(segments: dict, Q) -> np.ndarray:
     """``prod_i origin_i Rz(q_i)`` (metres) for joint vectors ``Q`` ``(M, 6)`` -> ``(M, 4, 4)``."""
-    from ..kinematics.transforms import frame_matrix
-
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     T = np.broadcast_to(np.eye(4), (len(Q), 4, 4)).copy()
     for k, (segment, _) in enumerate(SEGMENTS):

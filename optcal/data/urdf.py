@@ -38,7 +38,11 @@ import numpy as np
 
 from ..errors import DataError
 from ..io_read import parse_number, read_text
-from ..kinematics.transforms import frame_matrix, homogeneous, link_matrix, matrix_to_rpy, rpy_to_matrix
+from ..kinematics.sampling import uniform_poses
+from ..kinematics.transforms import (frame_matrix, homogeneous, link_matrix, matrix_to_rpy, rotation_angle,
+                                     rpy_to_matrix)
+from ..kinematics.vectorized import fk
+from ..model.layout import kinematic_vector
 from ..model.robot import Robot
 
 KIND = "URDF file"
@@ -350,13 +354,11 @@ def urdf_difference(robot: Robot, chain: UrdfChain, count: int = 200, seed=0) ->
     """Largest pose difference between ``robot`` and a URDF chain of it (robot length unit, rad).
 
     The chain's joints are the robot's, in order; prismatic joint values are converted to metres.
+    The robot's side is the numpy closed form (:func:`optcal.kinematics.vectorized.fk`), the
+    chain's its own product of URDF transforms: two independent implementations.
     """
-    from ..kinematics import kinematics_for, rotation_angle
-    from ..kinematics.sampling import uniform_poses
-    from ..model.layout import kinematic_vector
-
     Q = uniform_poses(robot, count, seed)
-    T = kinematics_for(robot).fk(Q, kinematic_vector(robot))
+    T = fk(robot, Q, kinematic_vector(robot))
     scale = robot.meters_per_length_unit
     Qm = Q * np.array([1.0 if j.is_revolute else scale for j in robot.joints])
     U = chain.fk(Qm)

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
+from ..io_read import read_text
 from ..kinematics.transforms import frame_matrix, homogeneous
 from ..model.urdf_robot import robot_from_chain, xyz_rpy_of
 from .urdf import KIND, UrdfChain, _axis_rotation, _fmt, check_xml, parse_urdf_chain, urdf_difference
@@ -190,7 +191,6 @@ def export_into(robot, original_path, check_count: int = 200) -> tuple[bytes, di
         Unreadable original, a chain that does not match, or a re-read that differs by more
         than 1e-9 m / 1e-9 rad (nothing is returned then).
     """
-    from ..io_read import read_text
 
     text = read_text(original_path, KIND)
     check_xml(text, original_path)

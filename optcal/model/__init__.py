@@ -1,12 +1,11 @@
 """Robot description: frozen :class:`Robot` (DH/MDH or joint-origin URDF), robot files, and the
-:class:`ParameterLayout`."""
-from .layout import (BASE_NAMES, TOOL_NAMES, ParameterLayout, is_angle, kinematic_names,
-                     kinematic_vector, offset_names, robot_from_kinematic, split_name)
-from .robot import Frame, Joint, Robot
-from .robot_file import dump_robot, load_robot, parse_robot, robot_to_dict, save_robot
-from .urdf_robot import OriginJoint, robot_from_urdf, to_dh, to_joint_origin
+:class:`ParameterLayout`. Names load on first use (:mod:`optcal.lazy`)."""
+from ..lazy import lazy_exports
 
-__all__ = ["BASE_NAMES", "TOOL_NAMES", "Frame", "Joint", "ParameterLayout", "Robot", "dump_robot",
-           "is_angle", "kinematic_names", "kinematic_vector", "load_robot", "parse_robot",
-           "robot_from_kinematic", "robot_to_dict", "save_robot", "split_name",
-           "OriginJoint", "offset_names", "robot_from_urdf", "to_dh", "to_joint_origin"]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    **dict.fromkeys(("BASE_NAMES", "TOOL_NAMES", "ParameterLayout", "is_angle", "kinematic_names",
+                     "kinematic_vector", "offset_names", "robot_from_kinematic", "split_name"), ".layout"),
+    **dict.fromkeys(("Frame", "Joint", "Robot"), ".robot"),
+    **dict.fromkeys(("dump_robot", "load_robot", "parse_robot", "robot_to_dict", "save_robot"), ".robot_file"),
+    **dict.fromkeys(("OriginJoint", "robot_from_urdf", "to_dh", "to_joint_origin"), ".urdf_robot"),
+})

@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 LENGTH_UNITS = ("mm", "m")
 ANGLE_UNITS = ("deg", "rad")
 CONVENTIONS = ("dh", "mdh")
@@ -143,8 +145,6 @@ class Robot:
 
     def joint_limits(self):
         """Joint limits in internal units, shape ``(n_joints, 2)``."""
-        import numpy as np
-
         return np.array([j.limits for j in self.joints], dtype=float)
 
     def joint_factor(self, i: int) -> float:

@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..data.urdf import read_urdf_chain
 from ..errors import ModelError
+from ..kinematics.transforms import frame_matrix, link_matrix, matrix_to_rpy
 from .robot import URDF, Frame, Joint, Robot
 
 ORIGIN_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw", "offset")
@@ -100,8 +102,6 @@ class OriginJoint:
 
     def origin_matrix(self) -> np.ndarray:
         """``Trans(xyz) R(rpy)``, ``(4, 4)``."""
-        from ..kinematics.transforms import frame_matrix
-
         return frame_matrix(self.xyz, self.rpy)
 
 
@@ -114,8 +114,6 @@ def is_joint_origin(robot: Robot) -> bool:
 
 def xyz_rpy_of(T: np.ndarray) -> tuple[tuple, tuple]:
     """``(xyz, rpy)`` tuples of a homogeneous transform ``(4, 4)`` (URDF rpy)."""
-    from ..kinematics.transforms import matrix_to_rpy
-
     return tuple(float(v) + 0.0 for v in T[:3, 3]), tuple(float(v) + 0.0 for v in matrix_to_rpy(T[:3, :3]))
 
 
@@ -187,8 +185,6 @@ def robot_from_urdf(path, chain: str | tuple | None = None) -> Robot:
     DataError, ModelError
         One line naming the file and the joint / field.
     """
-    from ..data.urdf import read_urdf_chain
-
     base, tip = parse_chain_option(chain) if isinstance(chain, str) or chain is None else chain
     ch = read_urdf_chain(path, base, tip, strict=True)
     return robot_from_chain(ch, ch.robot_name or "urdf")
@@ -201,8 +197,6 @@ def to_joint_origin(robot: Robot) -> Robot:
 
     Joints are named ``joint_1 .. joint_N``; offsets are 0; every axis is ``z``.
     """
-    from ..kinematics.transforms import frame_matrix, link_matrix
-
     if is_joint_origin(robot):
         return robot
     links = [link_matrix(robot.convention, j.d, j.theta, j.a, j.alpha, j.beta) for j in robot.joints]
@@ -225,8 +219,6 @@ def to_joint_origin(robot: Robot) -> Robot:
 
 def _dh_values(T: np.ndarray, convention: str, tol: float, where: str):
     """``(d, theta, a, alpha)`` with ``link_matrix(convention, ...) == T``, else ModelError."""
-    from ..kinematics.transforms import link_matrix
-
     R, p = T[:3, :3], T[:3, 3]
     if convention == "dh":  # R = Rz(theta) Rx(alpha), p = (a cos theta, a sin theta, d)
         theta, alpha = math.atan2(R[1, 0], R[0, 0]), math.atan2(R[2, 1], R[2, 2])
@@ -258,8 +250,6 @@ def to_dh(robot: Robot, convention: str = "dh", tol: float = 1e-12) -> Robot:
     ModelError
         A joint axis other than ``+z``, or an origin without the DH / MDH form.
     """
-    from ..kinematics.transforms import frame_matrix
-
     if not is_joint_origin(robot):
         return robot
     if convention not in ("dh", "mdh"):

@@ -31,7 +31,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ProblemError
-from ..kinematics.symbolic import symbolic_fk, vee_skew
+from ..kinematics.symbolic import kinematics_for, symbolic_fk, vee_skew
+from ..kinematics.transforms import rotation_angle
 from ..model.layout import kinematic_names, kinematic_slices, kinematic_vector, offset_names
 from ..model.robot import Robot
 
@@ -170,8 +171,6 @@ def _column_scale(robot: Robot, L: float) -> np.ndarray:
 
 
 def _errors(robot: Robot, Q, P, rotations):
-    from ..kinematics import kinematics_for, rotation_angle
-
     T = kinematics_for(robot).fk(Q, kinematic_vector(robot))
     pos = np.linalg.norm(T[:, :3, 3] - P, axis=1)
     rot = None if rotations is None else np.abs(rotation_angle(np.asarray(rotations), T[:, :3, :3]))

@@ -29,6 +29,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
+
+from ..blockqr import BlockQR
+from .calibration import CalibrationProblem
 
 RTOL = 1e-3
 MAX_ROUNDS = 12
@@ -91,10 +95,6 @@ def group_variances(problem, x):
     hat matrix of full-column-rank ``A``); pose data get ``H_ii = ||A_i R^-1||^2`` with ``R`` the
     blockwise triangular factor of ``A`` (:class:`optcal.blockqr.BlockQR`).
     """
-    import scipy.linalg
-
-    from ..blockqr import BlockQR
-
     kept = problem.kept_variable_indices
     if problem.measure != "pose":
         r = problem.data_residual(x)
@@ -128,8 +128,6 @@ def _sigmas(noise, s_p2, s_r2, ell):
 
 def with_rotation_scale(problem, rotation_scale: float):
     """The same problem with rotation rows weighted ``rotation_scale`` (shares the analysis)."""
-    from .calibration import CalibrationProblem
-
     return CalibrationProblem(problem.layout, problem.measurements, problem.measure, problem.formulation,
                               backend=problem.backend_name, rotation_scale=rotation_scale,
                               analysis=problem.analysis, noise=problem.noise, start=problem.frame_start)
