@@ -1,11 +1,16 @@
 """Command line: ``optcal <command> ...``. The only place that prints or exits.
 
-Each command lives in its own module with ``HELP``, ``add_arguments(parser)`` and
-``run(args) -> int``. Bad input (:class:`~optcal.errors.OptcalError`) exits with status 2
-and one line on stderr; internal faults exit 1 (set ``OPTCAL_DEBUG=1`` for the traceback).
+Each command is a :class:`Command` of :data:`COMMANDS`: an *options* module with ``HELP`` and
+``add_arguments(parser)`` and a *work* module with ``run(args) -> int`` (the same module unless
+the work loads numerics the options do not need). Bad input (:class:`~optcal.errors.OptcalError`)
+exits with status 2 and one line on stderr; internal faults exit 1 (set ``OPTCAL_DEBUG=1`` for
+the traceback).
 
-Only the module of the command being run is imported (``optcal --help`` reads the commands' help
-texts from their sources), so start-up costs what the command needs. ``--threads N`` (default
+Start-up (one mechanism with the lazy package attributes of :mod:`optcal.lazy`): ``optcal
+--help`` reads the commands' help texts from their sources (no command is imported),
+``optcal CMD --help`` imports CMD's options module only, and the work module is imported when
+CMD runs. A command whose work needs CasADi or scipy keeps its options in ``<cmd>_args.py``
+(``run``, ``ur-import``) so its ``--help`` loads neither. ``--threads N`` (default
 ``$OPTCAL_THREADS``, else 1) limits BLAS/OpenMP threads per process (:mod:`optcal.threads`).
 """
 from __future__ import annotations
@@ -17,27 +22,50 @@ import importlib.util
 import os
 import sys
 import warnings
+from dataclasses import dataclass
 
 from .. import __version__
 from ..errors import EnvError, OptcalError, OptcalWarning
 from ..io_atomic import check_command_output
 from ..threads import limit_threads, parse_threads
 
+
+
+@dataclass(frozen=True)
+class Command:
+    """One command's modules (dotted paths, imported when needed).
+
+    Attributes
+    ----------
+    options : str
+        Module with ``HELP`` (a string literal) and ``add_arguments(parser)``.
+    work : str or None
+        Module with ``run(args) -> int``; None: the options module.
+    """
+
+    options: str
+    work: str | None = None
+
+    def run_function(self):
+        """The command's ``run`` (imports the work module)."""
+        return importlib.import_module(self.work or self.options).run
+
+
 COMMANDS = {
-    "info": "optcal.cli.info",
-    "analyze": "optcal.cli.analyze",
-    "identify": "optcal.cli.identify",
-    "run": "optcal.cli.run",
-    "design": "optcal.cli.design",
-    "ur-import": "optcal.cli.ur_import",
-    "export-urdf": "optcal.cli.export_urdf",
-    "compensate": "optcal.cli.compensate",
-    "convert": "optcal.cli.convert",
+    "info": Command("optcal.cli.info"),
+    "analyze": Command("optcal.cli.analyze"),
+    "identify": Command("optcal.cli.identify"),
+    "run": Command("optcal.cli.run_args", "optcal.cli.run"),
+    "design": Command("optcal.cli.design"),
+    "ur-import": Command("optcal.cli.ur_import_args", "optcal.cli.ur_import"),
+    "export-urdf": Command("optcal.cli.export_urdf"),
+    "compensate": Command("optcal.cli.compensate"),
+    "convert": Command("optcal.cli.convert"),
 }
 
 
-def _load_commands():
-    return {name: importlib.import_module(modname) for name, modname in COMMANDS.items()}
+def _load_options():
+    return {name: importlib.import_module(cmd.options) for name, cmd in COMMANDS.items()}
 
 
 def _help_text(modname: str) -> str:
@@ -70,22 +98,22 @@ class _OneLineParser(argparse.ArgumentParser):
 
 
 def build_parser(mods=None) -> argparse.ArgumentParser:
-    """The argument parser. ``mods`` maps command names to their imported modules (default: all);
-    the other commands are listed with their help text only."""
-    mods = _load_commands() if mods is None else mods
+    """The argument parser. ``mods`` maps command names to their imported options modules
+    (default: all); the other commands are listed with their help text only. The parsed
+    ``args.command`` names the command; :meth:`Command.run_function` gives its ``run``."""
+    mods = _load_options() if mods is None else mods
     parser = _OneLineParser(prog="optcal", description="Robot kinematic calibration as an optimization model.")
     parser.add_argument("--version", action="version", version=f"optcal {__version__}")
     parser.add_argument("--threads", default=None, metavar="N",
                         help="BLAS/OpenMP threads per process (default: $OPTCAL_THREADS, else 1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
     sub.required = True
-    for name, modname in COMMANDS.items():
+    for name, cmd in COMMANDS.items():
         mod = mods.get(name)
-        text = mod.HELP if mod is not None else _help_text(modname)
+        text = mod.HELP if mod is not None else _help_text(cmd.options)
         p = sub.add_parser(name, help=text, description=text)
         if mod is not None:
             mod.add_arguments(p)
-            p.set_defaults(_run=mod.run)
     return parser
 
 
@@ -98,7 +126,7 @@ def main(argv=None) -> int:
     """Entry point of the ``optcal`` console script."""
     argv = sys.argv[1:] if argv is None else list(argv)
     name = _command_in(argv)
-    parser = build_parser({name: importlib.import_module(COMMANDS[name])} if name else {})
+    parser = build_parser({name: importlib.import_module(COMMANDS[name].options)} if name else {})
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
     try:
@@ -107,7 +135,7 @@ def main(argv=None) -> int:
         parser.error(str(exc))
     try:
         check_command_output(args, folder=args.command == "run")  # before any work; run's -o is a folder
-        return int(args._run(args) or 0)
+        return int(COMMANDS[args.command].run_function()(args) or 0)
     except OptcalError as exc:
         print(f"optcal: error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}", file=sys.stderr)
         return 2

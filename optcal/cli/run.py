@@ -6,7 +6,8 @@ Writes ``OUTDIR/results.json`` (bit-identical across runs and worker counts),
 journaled under ``OUTDIR/journal/`` so Ctrl-C keeps them and ``--resume`` continues. Exit status:
 0 done, 2 bad input or options (``--workers 0``, ``--dask garbage``), 130 interrupted,
 1 when a Dask cluster lost every worker or its scheduler (finished trials kept; ``--resume``). The
-file's ``kind`` picks its parser and runner (:mod:`optcal.study.kinds`).
+file's ``kind`` picks its parser and runner (:mod:`optcal.study.kinds`). The options are in
+:mod:`optcal.cli.run_args`.
 """
 from __future__ import annotations
 
@@ -14,55 +15,15 @@ import sys
 from pathlib import Path
 
 from ..errors import ProblemError
+from ..io_yaml import safe_load_yaml
+from ..report.pose_selection import main_table
+from ..study.dask_executor import ClusterLost
+from ..study.kinds import RunOptions, study_kind
+from ..study.runner import StudyInterrupted
 from .common import format_table, print_json
 
 CLUSTER_LOST = 1
 """Exit status when the Dask cluster lost every worker (or its scheduler) mid-run."""
-HELP = "run a study file from problems/: simulate, identify, report (results.json, report.md, figures)"
-
-
-def add_arguments(parser) -> None:
-    parser.set_defaults(_inputs=("problem",))  # the files the output must not be (io_atomic)
-    parser.add_argument("problem", help="problem (study) file (YAML)")
-    parser.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
-    parser.add_argument("--workers", type=_workers, default=None, metavar="N",
-                        help="local worker processes (default: os.cpu_count(), capped by the number "
-                             "of trials; 1 runs in this process)")
-    parser.add_argument("--dask", type=_dask_address, default=None, metavar="ADDR",
-                        help="run on a Dask cluster: scheduler address (tcp://HOST:PORT), or 'local' for "
-                             "a LocalCluster (with --workers workers); a run that loses every worker "
-                             "ends with exit status 1, its finished trials journaled (--resume continues)")
-    parser.add_argument("--trials", type=int, default=None, metavar="K", help="override the file's trials")
-    parser.add_argument("--resume", action="store_true",
-                        help="keep the finished trials journaled in OUTDIR and run the missing ones")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def _workers(text) -> int:
-    """argparse type of ``--workers`` (a usage error, exit 2, for anything but 1..MAX_WORKERS)."""
-    import argparse
-
-    from ..study.executors import check_workers
-
-    try:
-        return check_workers(int(text))
-    except (ValueError, ProblemError):
-        from ..study.executors import MAX_WORKERS
-
-        raise argparse.ArgumentTypeError(f"expected an integer between 1 and {MAX_WORKERS}, got {text!r}") from None
-
-
-def _dask_address(text) -> str:
-    """argparse type of ``--dask`` (usage error for anything but 'local' or HOST:PORT)."""
-    import argparse
-
-    from ..study.dask_executor import check_address
-
-    try:
-        return check_address(text)
-    except ProblemError as exc:
-        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
 def _outdir(path) -> Path:
@@ -103,8 +64,6 @@ def _progress(args) -> bool:
 
 
 def _print_pose_selection(result, args) -> None:
-    from ..report.pose_selection import main_table
-
     results = result.results
     print(f"{result.name}: {results['trials']} trial(s), methods {', '.join(results['methods'])}")
     print(main_table(results))
@@ -144,11 +103,6 @@ _OUTPUT = {"simulation": (_simulation_json, _print_simulation),
 
 
 def run(args) -> int:
-    from ..io_yaml import safe_load_yaml
-    from ..study import StudyInterrupted
-    from ..study.dask_executor import ClusterLost
-    from ..study.kinds import RunOptions, study_kind
-
     outdir = _outdir(args.output)
     doc = safe_load_yaml(args.problem, "problem file")
     kind = study_kind(doc, args.problem)

@@ -4,7 +4,8 @@ Reads a Universal Robots controller calibration (``[mounting]`` deltas), builds 
 controller's raw model (nominal + deltas, standard DH) and writes an exactly equivalent,
 well-conditioned robot file (Hayati ``beta`` on the parallel links, see
 :mod:`optcal.data.ur_calibration`). The check is done on the file as it loads back: flange
-poses of the raw and the written model over random joint vectors.
+poses of the raw and the written model over random joint vectors. The options are in
+:mod:`optcal.cli.ur_import_args`.
 """
 from __future__ import annotations
 
@@ -19,9 +20,7 @@ from ..limits import MAX_SAMPLES, MAX_SEED
 from ..io_atomic import check_output, write_text_atomic
 from ..model import ParameterLayout, dump_robot, load_robot, parse_robot
 from .common import format_table, print_json
-from .robot_output import add_ur_kinematics_argument, write_ur_kinematics
-
-HELP = "import a Universal Robots calibration.conf as an equivalent, well-conditioned robot file"
+from .robot_output import write_ur_kinematics
 
 CALIBRATED = "calibrated model"
 """Name of the built model in messages (it is not a file yet)."""
@@ -29,17 +28,6 @@ POSITION_TOL_M = 1e-12
 """Required flange agreement, metres (1e-9 mm), unless the raw model's own round-off is larger."""
 ROTATION_TOL = 1e-12
 """Required flange agreement, radians."""
-
-
-def add_arguments(parser) -> None:
-    parser.set_defaults(_inputs=("calibration", "nominal"))  # the files the output must not be (io_atomic)
-    parser.add_argument("calibration", help="controller calibration.conf ([mounting] section)")
-    parser.add_argument("--nominal", required=True, help="nominal robot file (standard DH, e.g. yaml_robots/ur10e.yaml)")
-    parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")
-    parser.add_argument("--samples", type=int, default=1000, help="random joint vectors for the check (default 1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random joint vectors (default 0)")
-    add_ur_kinematics_argument(parser)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def nominal_combinations(nominal) -> dict:

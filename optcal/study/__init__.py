@@ -7,14 +7,18 @@ parser, runner and report.
 >>> from optcal.study import load_problem, run_study
 >>> spec = load_problem("problems/zhang2022_noise.yaml")
 >>> results, timings = run_study(spec, "out", progress=True)
-"""
-from .kinds import KINDS, RunOptions, StudyKind, StudyResult, run_simulation, study_kind
-from .executors import DaskExecutor, ProcessExecutor, SerialExecutor, default_workers, make_executor
-from .runner import StudyInterrupted, aggregate, run_chunk, run_study, run_trial
-from .schema import load_problem, parse_problem
-from .spec import StudySpec
-from .simulate import TrialData, simulate_trial
 
-__all__ = ["KINDS", "RunOptions", "StudyKind", "StudyResult", "run_simulation", "study_kind", "DaskExecutor", "ProcessExecutor", "SerialExecutor", "StudyInterrupted", "StudySpec", "TrialData",
-           "aggregate", "default_workers", "load_problem", "make_executor", "parse_problem", "run_chunk",
-           "run_study", "run_trial", "simulate_trial"]
+Names load on first use (:mod:`optcal.lazy`), so ``optcal.study.executors`` can be imported
+without the runner and its numerics.
+"""
+from ..lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    **dict.fromkeys(("KINDS", "RunOptions", "StudyKind", "StudyResult", "run_simulation", "study_kind"), ".kinds"),
+    **dict.fromkeys(("DaskExecutor", "ProcessExecutor", "SerialExecutor", "default_workers", "make_executor"),
+                    ".executors"),
+    **dict.fromkeys(("StudyInterrupted", "aggregate", "run_chunk", "run_study", "run_trial"), ".runner"),
+    **dict.fromkeys(("load_problem", "parse_problem"), ".schema"),
+    "StudySpec": ".spec",
+    **dict.fromkeys(("TrialData", "simulate_trial"), ".simulate"),
+})
