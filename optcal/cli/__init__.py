@@ -22,7 +22,6 @@ import importlib.util
 import os
 import sys
 import warnings
-from dataclasses import dataclass
 
 from .. import __version__
 from ..errors import EnvError, OptcalError, OptcalWarning
@@ -30,8 +29,6 @@ from ..io_atomic import check_command_output
 from ..threads import limit_threads, parse_threads
 
 
-
-@dataclass(frozen=True)
 class Command:
     """One command's modules (dotted paths, imported when needed).
 
@@ -39,16 +36,19 @@ class Command:
     ----------
     options : str
         Module with ``HELP`` (a string literal) and ``add_arguments(parser)``.
-    work : str or None
-        Module with ``run(args) -> int``; None: the options module.
+    work : str
+        Module with ``run(args) -> int`` (default: the options module).
     """
 
-    options: str
-    work: str | None = None
+    __slots__ = ("options", "work")
+
+    def __init__(self, options: str, work: str | None = None):
+        self.options = options
+        self.work = work or options
 
     def run_function(self):
         """The command's ``run`` (imports the work module)."""
-        return importlib.import_module(self.work or self.options).run
+        return importlib.import_module(self.work).run
 
 
 COMMANDS = {

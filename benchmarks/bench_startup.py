@@ -1,0 +1,178 @@
+"""Benchmark: whole-process start-up of optcal's simple commands (target < 0.3 s each).
+
+Simple commands: ``optcal --help``, ``--version``, ``optcal CMD --help`` for every command,
+``optcal info`` on every catalog robot (``yaml_robots/*.yaml``) and on URDF chains,
+``convert`` and ``export-urdf`` of a catalog robot. Each command is run ``--repeat`` times (default
+10) as a fresh ``python -P -c "from optcal.cli import run_main; run_main()" ...`` process (the
+source tree on ``PYTHONPATH``, ``-P``: not the working folder) with one BLAS thread; the median wall time and the median CPU time of the child (user + system, steadier
+than wall time on a loaded machine) are reported. Once per command, a probe process runs the same
+``main(argv)`` and records ``sys.modules`` (count; whether numpy, yaml, scipy, casadi,
+matplotlib, dask are loaded), and a ``python -X importtime`` run gives the total import time
+and the heaviest top-level imports.
+
+``--baseline SRC`` measures a second source tree (e.g. an older checkout of optcal) in the same
+run, interleaved run by run with this one, and reports the ratio baseline / current.
+
+Prints a table and writes JSON (``benchmarks/results/startup.json``, ``--out`` to change).
+Pass/fail: median wall time < 0.3 s per command.
+
+Usage: ``python benchmarks/bench_startup.py [--repeat 10] [--out PATH] [--baseline SRC]``
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_OUT = REPO / "benchmarks" / "results" / "startup.json"
+TARGET_S = 0.3
+WATCHED = ("numpy", "yaml", "scipy", "casadi", "matplotlib", "dask")
+RUN = "from optcal.cli import run_main; run_main()"
+PROBE = """import json, sys
+from optcal.cli import main
+try:
+    main(sys.argv[2:])
+except SystemExit:
+    pass
+json.dump(sorted(sys.modules), open(sys.argv[1], "w"))
+"""
+URDF_CHAINS = (("problems/data/real/ur10_camera/ur10_robot.urdf", "base_link:wrist_3_link"),
+               ("problems/data/real/tiago_mocap/tiago_48_schunk.urdf", "base_footprint:wrist_ft_tool_link"),
+               ("tests/bad_inputs/good/two_joint.urdf", None))
+
+
+def simple_commands(tmp: Path) -> list[list[str]]:
+    """The argument vectors measured (paths relative to the repository)."""
+    from optcal.cli import COMMANDS
+
+    cmds = [["--help"], ["--version"]] + [[name, "--help"] for name in COMMANDS]
+    cmds += [["info", str(p.relative_to(REPO))] for p in sorted((REPO / "yaml_robots").glob("*.yaml"))]
+    cmds += [["info", urdf] + (["--chain", chain] if chain else []) for urdf, chain in URDF_CHAINS]
+    cmds += [["info", "yaml_robots/ur10e.yaml", "--base", "--tool", "--json"],
+             ["convert", "yaml_robots/ur10e.yaml", "--to", "urdf", "-o", str(tmp / "ur10e_urdf.yaml")],
+             ["export-urdf", "yaml_robots/ur10e.yaml", "-o", str(tmp / "ur10e.urdf")]]
+    return cmds
+
+
+def _env(src: Path) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(src), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               MKL_NUM_THREADS="1")
+    env.pop("OPTCAL_DEBUG", None)
+    return env
+
+
+def time_once(argv, src: Path) -> tuple[float, float, int]:
+    """Wall time, child CPU time (s) and exit status of one whole-process run."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-P", "-c", RUN, *argv], cwd=REPO, env=_env(src), capture_output=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, done.returncode
+
+
+def loaded_modules(argv, src: Path) -> list[str]:
+    """``sys.modules`` after ``main(argv)`` in a fresh process."""
+    with tempfile.NamedTemporaryFile("r", suffix=".json") as f:
+        subprocess.run([sys.executable, "-P", "-c", PROBE, f.name, *argv], cwd=REPO, env=_env(src),
+                       capture_output=True, check=False)
+        return json.load(f)
+
+
+def import_times(argv, src: Path, top: int = 5) -> dict:
+    """Total import time and the ``top`` heaviest top-level imports (cumulative, s) of one run."""
+    done = subprocess.run([sys.executable, "-P", "-X", "importtime", "-c", RUN, *argv], cwd=REPO, env=_env(src),
+                          capture_output=True, text=True)
+    roots = []
+    for line in done.stderr.splitlines():
+        if not line.startswith("import time:") or "|" not in line:
+            continue
+        _, cumulative, name = line.split("|")
+        if name.strip() and not name.startswith("  ") and cumulative.strip().isdigit():
+            roots.append((int(cumulative) * 1e-6, name.strip()))
+    roots.sort(reverse=True)
+    return {"total_s": round(sum(t for t, _ in roots), 4),
+            "heaviest": [{"module": n, "s": round(t, 4)} for t, n in roots[:top]]}
+
+
+def measure(cmds, trees: dict, repeat: int) -> dict:
+    """``{tree: [{argv, wall_s, cpu_s, ...}]}``, the trees' runs interleaved."""
+    out = {name: [] for name in trees}
+    for argv in cmds:
+        samples = {name: ([], [], set()) for name in trees}
+        for _ in range(repeat):
+            for name, src in trees.items():
+                wall, cpu, code = time_once(argv, src)
+                samples[name][0].append(wall)
+                samples[name][1].append(cpu)
+                samples[name][2].add(code)
+        for name, src in trees.items():
+            walls, cpus, codes = samples[name]
+            mods = loaded_modules(argv, src)
+            out[name].append({
+                "command": "optcal " + " ".join(argv), "exit_status": sorted(codes),
+                "wall_s": round(statistics.median(walls), 4), "cpu_s": round(statistics.median(cpus), 4),
+                "wall_min_s": round(min(walls), 4), "n_modules": len(mods),
+                "loaded": {m: m in mods for m in WATCHED},
+                "imports": import_times(argv, src),
+                "pass": statistics.median(walls) < TARGET_S})
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=10, help="runs per command (default 10)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output path")
+    parser.add_argument("--baseline", default=None, metavar="SRC",
+                        help="another optcal source tree to measure in the same run")
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(REPO))
+    trees = {"current": REPO}
+    if args.baseline:
+        trees["baseline"] = Path(args.baseline).resolve()
+    with tempfile.TemporaryDirectory() as tmp:
+        # byte-compile once so no run pays for writing .pyc files
+        for src in trees.values():
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(src / "optcal")], check=False)
+        results = measure(simple_commands(Path(tmp)), trees, args.repeat)
+    cur = results["current"]
+    print(f"{'command':<78} {'wall s':>7} {'cpu s':>6} {'mods':>5} casadi scipy mpl  pass"
+          + ("  baseline  ratio" if "baseline" in results else ""))
+    for k, row in enumerate(cur):
+        line = (f"{row['command'][:78]:<78} {row['wall_s']:7.3f} {row['cpu_s']:6.3f} {row['n_modules']:5d} "
+                f"{'yes' if row['loaded']['casadi'] else 'no':>6} {'yes' if row['loaded']['scipy'] else 'no':>5} "
+                f"{'yes' if row['loaded']['matplotlib'] else 'no':>4} {'ok' if row['pass'] else 'FAIL':>5}")
+        if "baseline" in results:
+            base = results["baseline"][k]
+            line += f"  {base['wall_s']:8.3f} {base['wall_s'] / row['wall_s']:6.2f}x"
+        print(line)
+    failed = [r["command"] for r in cur if not r["pass"]]
+    bad_exit = [r["command"] for r in cur if r["exit_status"] != [0]]
+    print(f"\n{len(cur) - len(failed)} of {len(cur)} commands below {TARGET_S} s (median wall, "
+          f"{args.repeat} runs); over: {', '.join(failed) or 'none'}")
+    if bad_exit:
+        print(f"non-zero exit status: {', '.join(bad_exit)}")
+    doc = {"benchmark": "startup", "target_s": TARGET_S, "repeat": args.repeat,
+           "machine": {"python": platform.python_version(), "platform": platform.platform(),
+                       "cpus": os.cpu_count(), "load_avg": os.getloadavg()},
+           "trees": {k: str(v) for k, v in trees.items()}, "results": results,
+           "all_pass": not failed, "failed": failed}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(doc, indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
