@@ -1,0 +1,174 @@
+"""Simple commands load only what they need (no CasADi, scipy or matplotlib), the lazy package
+attributes resolve to the real objects, and the numpy paths the simple commands now use agree
+with CasADi. Not timed: benchmarks/bench_startup.py measures the times."""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import importlib
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tests.conftest import REPO, ROBOTS, SHARED_REAL, GOOD, robot_files
+
+NUMERICS = ("casadi", "scipy", "matplotlib")
+URDF_CHAINS = [(SHARED_REAL / "ur10_camera" / "ur10_robot.urdf", "base_link:wrist_3_link"),
+               (SHARED_REAL / "tiago_mocap" / "tiago_48_schunk.urdf", "base_footprint:wrist_ft_tool_link"),
+               (GOOD / "two_joint.urdf", None)]
+INFO_ARGVS = ([["info", str(p)] for p in robot_files()]
+              + [["info", str(p)] + (["--chain", c] if c else []) for p, c in URDF_CHAINS])
+PROBE = """import json, sys
+from optcal.cli import main
+codes = []
+for argv in json.loads(sys.argv[1]):
+    try:
+        codes.append(main(argv))
+    except SystemExit as exc:
+        codes.append(exc.code)
+print(json.dumps({"codes": codes, "modules": sorted(sys.modules)}))
+"""
+
+
+def _run_cli(argvs) -> tuple[list, set]:
+    """Exit codes of ``main(argv)`` for every argv, run one after another in one fresh process, and
+    the modules loaded at the end."""
+    done = subprocess.run([sys.executable, "-P", "-c", PROBE, json.dumps(argvs)], cwd=REPO, capture_output=True,
+                          text=True, timeout=120, env={"PYTHONPATH": str(REPO), "OPENBLAS_NUM_THREADS": "1"})
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout.splitlines()[-1])
+    return out["codes"], set(out["modules"])
+
+
+def test_info_on_every_catalog_robot_and_urdf_loads_no_numerics():
+    codes, modules = _run_cli(INFO_ARGVS)
+    assert codes == [0] * len(INFO_ARGVS)
+    assert not modules & set(NUMERICS), sorted(modules & set(NUMERICS))
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["info", "--help"], ["run", "--help"], ["ur-import", "--help"],
+                                  ["export-urdf", "--help"]])
+def test_help_loads_no_numerics(argv):
+    codes, modules = _run_cli([argv])
+    assert codes == [0]
+    assert not modules & set(NUMERICS), sorted(modules & set(NUMERICS))
+
+
+def test_run_help_does_not_load_the_study_runner():
+    _, modules = _run_cli([["run", "--help"]])
+    assert "optcal.cli.run_args" in modules
+    assert not {"optcal.cli.run", "optcal.study.runner", "numpy"} & modules
+
+
+def test_export_urdf_loads_no_numerics(tmp_path):
+    out = tmp_path / "ur10e.urdf"
+    codes, modules = _run_cli([["export-urdf", str(ROBOTS / "ur10e.yaml"), "-o", str(out)]])
+    assert codes == [0] and out.read_text().startswith("<?xml")
+    assert not modules & set(NUMERICS)
+
+
+def test_numpy_only_kinematics_does_not_load_casadi():
+    code = ("import sys\nfrom optcal.kinematics import matrix_to_rpy, vectorized, finite_diff, paper_model\n"
+            "import optcal.model, optcal.data.urdf, optcal.data.ur_description, optcal.study.executors\n"
+            "assert 'casadi' not in sys.modules, 'casadi loaded'\n"
+            "from optcal.kinematics.transforms import sx_link\n"
+            "from optcal.kinematics import sx_transforms\n"
+            "assert sx_link is sx_transforms.sx_link and 'casadi' in sys.modules")
+    done = subprocess.run([sys.executable, "-P", "-c", code], cwd=REPO, capture_output=True, text=True,
+                          timeout=60, env={"PYTHONPATH": str(REPO)})
+    assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study"])
+def test_lazy_names_resolve_to_their_submodule_objects(package):
+    pkg = importlib.import_module(package)
+    assert pkg.__all__ and set(pkg.__all__) <= set(dir(pkg))
+    for name in pkg.__all__:
+        value = getattr(pkg, name)
+        if name == "__version__":
+            continue
+        home = importlib.import_module(value.__module__) if hasattr(value, "__module__") else None
+        if home is not None and hasattr(home, name):
+            assert getattr(home, name) is value, (package, name)
+    with pytest.raises(AttributeError):
+        pkg.no_such_name  # noqa: B018
+
+
+def test_commands_have_options_and_work():
+    from optcal.cli import COMMANDS, _help_text, build_parser
+
+    for name, cmd in COMMANDS.items():
+        options = importlib.import_module(cmd.options)
+        assert options.HELP == _help_text(cmd.options) and callable(options.add_arguments), name
+        assert callable(cmd.run_function()), name
+    help_text = build_parser().format_help()
+    assert all(name in help_text for name in COMMANDS)
+
+
+@pytest.mark.parametrize("robot_path,chain", [(p, None) for p in robot_files()] + URDF_CHAINS,
+                         ids=lambda v: getattr(v, "name", str(v)))
+def test_info_fk_equals_the_casadi_fk(robot_path, chain):
+    """``optcal info``'s numpy forward kinematics against CasADi's, base and tool included."""
+    from optcal.cli.info import robot_info
+    from optcal.kinematics import kinematics_for, rpy_to_matrix
+    from optcal.model import load_robot
+
+    robot = load_robot(robot_path, chain)
+    info = robot_info(robot, base=True, tool=True)
+    kin = kinematics_for(robot)
+    from optcal.model import kinematic_vector
+
+    for pose in info["fk"].values():
+        q = np.array([v / robot.joint_factor(i) for i, v in enumerate(pose["q"])])
+        T = kin.fk(q[None, :], kinematic_vector(robot))[0]
+        L = robot.characteristic_length()
+        assert np.allclose(pose["T_base_tool"], T, rtol=0.0, atol=1e-12 * max(L, 1.0))
+        R = rpy_to_matrix(np.array(pose["rpy"]) / robot.angle_factor)
+        assert np.allclose(R, T[:3, :3], atol=1e-12)
+
+
+def test_urdf_difference_sees_a_changed_robot():
+    """The numpy-FK ``urdf_difference`` is 0 for a robot's own URDF and the size of a change."""
+    from optcal.data.urdf import parse_urdf_chain, robot_to_urdf, urdf_difference
+    from optcal.model import load_robot
+
+    robot = load_robot(ROBOTS / "ur10e.yaml")
+    chain = parse_urdf_chain(robot_to_urdf(robot), "x.urdf", "base_link", "flange")
+    dpos, drot = urdf_difference(robot, chain)
+    assert dpos < 1e-12 and drot < 1e-12
+    joints = list(robot.joints)
+    joints[0] = dataclasses.replace(joints[0], d=joints[0].d + 0.001)
+    moved = dataclasses.replace(robot, joints=tuple(joints))
+    dpos, drot = urdf_difference(moved, chain)
+    assert dpos == pytest.approx(0.001, rel=1e-9) and drot < 1e-12
+
+
+MY_MODULES = ["optcal/__init__.py", "optcal/lazy.py", "optcal/io_read.py", "optcal/io_yaml.py",
+              "optcal/io_atomic.py", "optcal/problem/variance_components.py", "optcal/problem/compensation.py",
+              *[f"optcal/cli/{m}.py" for m in ("__init__", "info", "run", "run_args", "robot_output", "export_urdf",
+                                                "ur_import", "ur_import_args")],
+              *[f"optcal/kinematics/{m}.py" for m in ("__init__", "transforms", "sx_transforms", "joint_origin",
+                                                       "paper_model", "vectorized", "sampling", "finite_diff")],
+              *[f"optcal/model/{m}.py" for m in ("__init__", "robot", "urdf_robot")],
+              *[f"optcal/data/{m}.py" for m in ("__init__", "urdf", "urdf_patch", "ur_description")]]
+
+
+@pytest.mark.parametrize("path", MY_MODULES)
+def test_no_function_local_imports_of_optcal(path):
+    """optcal's own modules are imported at the top; a module ``__getattr__`` (PEP 562) is the one
+    place that imports on demand (issue 13)."""
+    tree = ast.parse((REPO / path).read_text(encoding="utf-8"))
+    local = []
+    for fn in ast.walk(tree):
+        if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) or fn.name == "__getattr__":
+            continue
+        for node in ast.walk(fn):
+            if isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith("optcal")):
+                local.append(f"line {node.lineno}: from {'.' * node.level}{node.module or ''}")
+            elif isinstance(node, ast.Import) and any(a.name.split(".")[0] in ("optcal", *NUMERICS, "numpy")
+                                                      for a in node.names):
+                local.append(f"line {node.lineno}: import {', '.join(a.name for a in node.names)}")
+    assert not local, local
