@@ -16,7 +16,7 @@ run, interleaved run by run with this one, and reports the ratio baseline / curr
 Prints a table and writes JSON (``benchmarks/results/startup.json``, ``--out`` to change).
 Pass/fail: median wall time < 0.3 s per command.
 
-Usage: ``python benchmarks/bench_startup.py [--repeat 10] [--out PATH] [--baseline SRC]``
+Usage: ``python benchmarks/bench_startup.py [--repeat 10] [--out PATH] [--baseline SRC] [--match TEXT]``
 """
 from __future__ import annotations
 
@@ -135,6 +135,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output path")
     parser.add_argument("--baseline", default=None, metavar="SRC",
                         help="another optcal source tree to measure in the same run")
+    parser.add_argument("--match", default=None, metavar="TEXT", help="only the commands containing TEXT")
     args = parser.parse_args(argv)
     sys.path.insert(0, str(REPO))
     trees = {"current": REPO}
@@ -144,7 +145,8 @@ def main(argv=None) -> int:
         # byte-compile once so no run pays for writing .pyc files
         for src in trees.values():
             subprocess.run([sys.executable, "-m", "compileall", "-q", str(src / "optcal")], check=False)
-        results = measure(simple_commands(Path(tmp)), trees, args.repeat)
+        cmds = [c for c in simple_commands(Path(tmp)) if args.match is None or args.match in " ".join(c)]
+        results = measure(cmds, trees, args.repeat)
     cur = results["current"]
     print(f"{'command':<78} {'wall s':>7} {'cpu s':>6} {'mods':>5} casadi scipy mpl  pass"
           + ("  baseline  ratio" if "baseline" in results else ""))
