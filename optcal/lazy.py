@@ -9,6 +9,9 @@ command table (:data:`optcal.cli.COMMANDS`: only the command being run is import
 Usage in a package ``__init__``::
 
     __getattr__, __dir__, __all__ = lazy_exports(__name__, {"Robot": ".robot", ...})
+
+A module can forward names the same way (absolute module paths), as
+:mod:`optcal.kinematics.transforms` does for its CasADi twins.
 """
 from __future__ import annotations
 
@@ -16,9 +19,9 @@ import importlib
 
 
 def lazy_exports(package: str, exports: dict[str, str]):
-    """``(__getattr__, __dir__, __all__)`` of a package whose ``exports`` (name -> submodule,
-    relative like ``'.robot'`` or absolute) load on first use; a loaded name is cached in the
-    package's namespace."""
+    """``(__getattr__, __dir__, __all__)`` of a package (or module) ``package`` whose ``exports``
+    (name -> module, relative to ``package`` like ``'.robot'``, or absolute) load on first use; a
+    loaded name is cached in ``package``'s namespace."""
     names = sorted(exports)
 
     def __getattr__(name):

@@ -8,7 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-_SX_NAMES = ("sx_trans", "sx_rot", "sx_frame", "sx_link")
+from ..lazy import lazy_exports
+
+# ``from .transforms import sx_link`` (callers not yet importing .sx_transforms) still works: the
+# CasADi twins load on that first use (PEP 562), never when this module loads.
+__getattr__ = lazy_exports(__name__, dict.fromkeys(("sx_trans", "sx_rot", "sx_frame", "sx_link"),
+                                                   "optcal.kinematics.sx_transforms"))[0]
 
 
 def np_rot(axis: str, angle) -> np.ndarray:
@@ -96,13 +101,3 @@ def rotation_angle(R_a, R_b) -> np.ndarray:
                                        M[..., 1, 0] - M[..., 0, 1]], axis=-1), axis=-1)
     c = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(s, c)
-
-
-def __getattr__(name):
-    """``from .transforms import sx_link`` (older callers) still works: the CasADi twins are
-    loaded from :mod:`.sx_transforms` on that first use (PEP 562), not when this module loads."""
-    if name in _SX_NAMES:
-        from . import sx_transforms
-
-        return getattr(sx_transforms, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
