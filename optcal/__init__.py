@@ -1,13 +1,13 @@
 """optcal: robot kinematic calibration as an optimization model.
 
-Public API (re-exports, imported on first use, :mod:`optcal.lazy`, so that ``import optcal`` and
-the command line start fast). See README.md for the command line.
+Public API (re-exports, imported on first use so that ``import optcal`` and the command line
+start fast). See README.md for the command line.
 """
-from .lazy import lazy_exports
-
 __version__ = "0.1.0"
 
-__getattr__, __dir__, _names = lazy_exports(__name__, {
+from .lazy import lazy_exports  # noqa: E402 (after the version, which submodules read)
+
+_EXPORTS = {
     "identifiability": "optcal.analysis.numeric",
     "analyze": "optcal.analysis.redundancy",
     "MeasurementSet": "optcal.data",
@@ -29,6 +29,7 @@ __getattr__, __dir__, _names = lazy_exports(__name__, {
     "CalibrationProblem": "optcal.problem",
     "Formulation": "optcal.problem",
     "get_solver": "optcal.solvers",
-})
-__all__ = sorted([*_names, "__version__"])
+}
 
+__all__ = sorted([*_EXPORTS, "__version__"])
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

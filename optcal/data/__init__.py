@@ -2,8 +2,15 @@
 chains (:mod:`.urdf`). Names load on first use (:mod:`optcal.lazy`)."""
 from ..lazy import lazy_exports
 
-__getattr__, __dir__, __all__ = lazy_exports(__name__, {
-    **dict.fromkeys(("ColumnMapping", "load_mapping", "read_measurements_csv", "spec_mapping",
-                     "write_measurements_csv"), ".csv_io"),
-    **dict.fromkeys(("MeasurementSet", "simulate_measurements"), ".measurements"),
-})
+_EXPORTS = {
+    "ColumnMapping": "optcal.data.csv_io",
+    "load_mapping": "optcal.data.csv_io",
+    "read_measurements_csv": "optcal.data.csv_io",
+    "spec_mapping": "optcal.data.csv_io",
+    "write_measurements_csv": "optcal.data.csv_io",
+    "MeasurementSet": "optcal.data.measurements",
+    "simulate_measurements": "optcal.data.measurements",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -13,7 +13,7 @@ from ..lazy import lazy_exports
 # ``from .transforms import sx_link`` (callers not yet importing .sx_transforms) still works: the
 # CasADi twins load on that first use (PEP 562), never when this module loads.
 __getattr__ = lazy_exports(__name__, dict.fromkeys(("sx_trans", "sx_rot", "sx_frame", "sx_link"),
-                                                   "optcal.kinematics.sx_transforms"))[0]
+                                                   "optcal.kinematics.sx_transforms"), globals())[0]
 
 
 def np_rot(axis: str, angle) -> np.ndarray:
