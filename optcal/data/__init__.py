@@ -3,13 +3,9 @@ chains (:mod:`.urdf`). Names load on first use (:mod:`optcal.lazy`)."""
 from ..lazy import lazy_exports
 
 _EXPORTS = {
-    "ColumnMapping": "optcal.data.csv_io",
-    "load_mapping": "optcal.data.csv_io",
-    "read_measurements_csv": "optcal.data.csv_io",
-    "spec_mapping": "optcal.data.csv_io",
-    "write_measurements_csv": "optcal.data.csv_io",
-    "MeasurementSet": "optcal.data.measurements",
-    "simulate_measurements": "optcal.data.measurements",
+    **dict.fromkeys(("ColumnMapping", "load_mapping", "read_measurements_csv", "spec_mapping",
+                     "write_measurements_csv"), "optcal.data.csv_io"),
+    **dict.fromkeys(("MeasurementSet", "simulate_measurements"), "optcal.data.measurements"),
 }
 
 __all__ = sorted(_EXPORTS)

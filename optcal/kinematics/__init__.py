@@ -8,16 +8,10 @@ Names load on first use (:mod:`optcal.lazy`): ``matrix_to_rpy`` needs numpy only
 from ..lazy import lazy_exports
 
 _EXPORTS = {
-    "MEASURES": "optcal.kinematics.symbolic",
-    "RobotKinematics": "optcal.kinematics.symbolic",
-    "kinematics_for": "optcal.kinematics.symbolic",
-    "rows_per_pose": "optcal.kinematics.symbolic",
-    "scaled_jacobian": "optcal.kinematics.symbolic",
-    "frame_matrix": "optcal.kinematics.transforms",
-    "matrix_to_rpy": "optcal.kinematics.transforms",
-    "rotation_angle": "optcal.kinematics.transforms",
-    "rotation_error": "optcal.kinematics.transforms",
-    "rpy_to_matrix": "optcal.kinematics.transforms",
+    **dict.fromkeys(("MEASURES", "RobotKinematics", "kinematics_for", "rows_per_pose", "scaled_jacobian"),
+                     "optcal.kinematics.symbolic"),
+    **dict.fromkeys(("frame_matrix", "matrix_to_rpy", "rotation_angle", "rotation_error", "rpy_to_matrix"),
+                     "optcal.kinematics.transforms"),
 }
 
 __all__ = sorted(_EXPORTS)

@@ -14,27 +14,15 @@ without the runner and its numerics.
 from ..lazy import lazy_exports
 
 _EXPORTS = {
-    "KINDS": "optcal.study.kinds",
-    "RunOptions": "optcal.study.kinds",
-    "StudyKind": "optcal.study.kinds",
-    "StudyResult": "optcal.study.kinds",
-    "run_simulation": "optcal.study.kinds",
-    "study_kind": "optcal.study.kinds",
-    "DaskExecutor": "optcal.study.executors",
-    "ProcessExecutor": "optcal.study.executors",
-    "SerialExecutor": "optcal.study.executors",
-    "default_workers": "optcal.study.executors",
-    "make_executor": "optcal.study.executors",
-    "StudyInterrupted": "optcal.study.runner",
-    "aggregate": "optcal.study.runner",
-    "run_chunk": "optcal.study.runner",
-    "run_study": "optcal.study.runner",
-    "run_trial": "optcal.study.runner",
-    "load_problem": "optcal.study.schema",
-    "parse_problem": "optcal.study.schema",
-    "StudySpec": "optcal.study.spec",
-    "TrialData": "optcal.study.simulate",
-    "simulate_trial": "optcal.study.simulate",
+    **dict.fromkeys(("KINDS", "RunOptions", "StudyKind", "StudyResult", "run_simulation", "study_kind"),
+                     "optcal.study.kinds"),
+    **dict.fromkeys(("DaskExecutor", "ProcessExecutor", "SerialExecutor", "default_workers",
+                     "make_executor"), "optcal.study.executors"),
+    **dict.fromkeys(("StudyInterrupted", "aggregate", "run_chunk", "run_study", "run_trial"),
+                     "optcal.study.runner"),
+    **dict.fromkeys(("load_problem", "parse_problem"), "optcal.study.schema"),
+    **dict.fromkeys(("StudySpec",), "optcal.study.spec"),
+    **dict.fromkeys(("TrialData", "simulate_trial"), "optcal.study.simulate"),
 }
 
 __all__ = sorted(_EXPORTS)
