@@ -20,7 +20,7 @@ import numpy as np
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
 from ..kinematics.transforms import rotation_angle
-from ..model.kinematic_vector import is_angle, kinematic_names, kinematic_slices, kinematic_vector
+from ..model.kinematic_params import is_angle, kinematic_names, kinematic_slices, kinematic_vector
 from ..model.robot import Robot
 from .ur_calibration import link_at_zero, parallel_links
 

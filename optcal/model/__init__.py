@@ -1,12 +1,12 @@
 """Robot description: frozen :class:`Robot` (DH/MDH or joint-origin URDF), robot files, its
-kinematic vector (:mod:`.kinematic_vector`) and the :class:`ParameterLayout`. Names load on first
+kinematic vector (:mod:`.kinematic_params`) and the :class:`ParameterLayout`. Names load on first
 use (:mod:`optcal.lazy`)."""
 from ..lazy import lazy_exports
 
 _EXPORTS = {
     **dict.fromkeys(("BASE_NAMES", "TOOL_NAMES", "is_angle", "kinematic_names", "kinematic_slices",
                      "kinematic_vector", "offset_names", "robot_from_kinematic", "split_name"),
-                    "optcal.model.kinematic_vector"),
+                    "optcal.model.kinematic_params"),
     "ParameterLayout": "optcal.model.layout",
     **dict.fromkeys(("Frame", "Joint", "Robot"), "optcal.model.robot"),
     **dict.fromkeys(("dump_robot", "load_robot", "parse_robot", "robot_to_dict", "save_robot"),

@@ -2,7 +2,7 @@
 
 Two vectors exist:
 
-* the **kinematic vector** ``p`` of a robot, shape ``(n_kin,)`` (:mod:`optcal.model.kinematic_vector`,
+* the **kinematic vector** ``p`` of a robot, shape ``(n_kin,)`` (:mod:`optcal.model.kinematic_params`,
   whose names are importable from here too);
 * the **error vector** ``dp`` of a :class:`ParameterLayout`, shape ``(n,)``: the errors of the
   parameters under study, in SPEC order, ``p = p_nominal + E dp`` with ``E`` the selection
@@ -20,9 +20,9 @@ import numpy as np
 
 from ..checks import option
 from ..errors import ModelError
-from .kinematic_vector import (BASE_NAMES, TOOL_NAMES, is_angle, kinematic_names, kinematic_vector, offset_names,
+from .kinematic_params import (BASE_NAMES, TOOL_NAMES, is_angle, kinematic_names, kinematic_vector, offset_names,
                                parameter_table, robot_from_kinematic, split_name)
-from .kinematic_vector import KinematicSlices, kinematic_slices  # noqa: F401 (importers of optcal.model.layout)
+from .kinematic_params import KinematicSlices, kinematic_slices  # noqa: F401 (importers of optcal.model.layout)
 from .robot import Robot
 
 @dataclass(frozen=True)

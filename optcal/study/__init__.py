@@ -25,7 +25,6 @@ _EXPORTS = {
     "SerialExecutor": "optcal.study.executors",
     "default_workers": "optcal.study.executors",
     "make_executor": "optcal.study.executors",
-    "aggregate": "optcal.study.aggregate",
     "StudyInterrupted": "optcal.study.journal",
     "run_chunk": "optcal.study.runner",
     "run_study": "optcal.study.runner",

@@ -6,6 +6,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import importlib
+import pkgutil
 import json
 import subprocess
 import sys
@@ -95,6 +96,15 @@ def test_lazy_names_resolve_to_their_submodule_objects(package):
             assert getattr(home, name) is value, (package, name)
     with pytest.raises(AttributeError):
         pkg.no_such_name  # noqa: B018
+
+
+@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study"])
+def test_no_lazy_name_is_also_a_submodule(package):
+    """Importing submodule ``pkg.x`` sets the package attribute ``x`` to the module, so a lazy name
+    ``x`` of another module would silently turn into that module."""
+    pkg = importlib.import_module(package)
+    submodules = {m.name for m in pkgutil.iter_modules(pkg.__path__)}
+    assert not submodules & set(pkg.__all__), (package, sorted(submodules & set(pkg.__all__)))
 
 
 def test_commands_have_options_and_work():
