@@ -10,7 +10,8 @@ Start-up (one mechanism with the lazy package attributes of :mod:`optcal.lazy`):
 --help`` reads the commands' help texts from their sources (no command is imported),
 ``optcal CMD --help`` imports CMD's options module only, and the work module is imported when
 CMD runs. A command whose work needs CasADi or scipy keeps its options in ``<cmd>_args.py``
-(``run``, ``ur-import``) so its ``--help`` loads neither. ``--threads N`` (default
+(``run``, ``ur-import``, ``identify``, ``analyze``, ``design``, ``compensate``; shared
+argument groups in :mod:`optcal.cli.arguments`) so its ``--help`` loads neither. ``--threads N`` (default
 ``$OPTCAL_THREADS``, else 1) limits BLAS/OpenMP threads per process (:mod:`optcal.threads`).
 """
 from __future__ import annotations
@@ -53,13 +54,13 @@ class Command:
 
 COMMANDS = {
     "info": Command("optcal.cli.info"),
-    "analyze": Command("optcal.cli.analyze"),
-    "identify": Command("optcal.cli.identify"),
+    "analyze": Command("optcal.cli.analyze_args", "optcal.cli.analyze"),
+    "identify": Command("optcal.cli.identify_args", "optcal.cli.identify"),
     "run": Command("optcal.cli.run_args", "optcal.cli.run"),
-    "design": Command("optcal.cli.design"),
+    "design": Command("optcal.cli.design_args", "optcal.cli.design"),
     "ur-import": Command("optcal.cli.ur_import_args", "optcal.cli.ur_import"),
     "export-urdf": Command("optcal.cli.export_urdf"),
-    "compensate": Command("optcal.cli.compensate"),
+    "compensate": Command("optcal.cli.compensate_args", "optcal.cli.compensate"),
     "convert": Command("optcal.cli.convert"),
 }
 

@@ -10,30 +10,8 @@ from ..analysis.redundancy import analyze
 from ..checks import option_integer, option_number
 from ..limits import MAX_POSES, MAX_SEED
 from ..model import ParameterLayout
-from .common import add_robot_argument, format_table, load_robot_arg, print_json
+from .common import format_table, load_robot_arg, print_json
 from .identify import keep_from_args
-from .identify_checks import add_selection_arguments
-
-HELP = "redundancy analysis: rank, redundant parameters and why, identifiable combinations"
-
-
-def add_arguments(parser) -> None:
-    add_robot_argument(parser)
-    parser.add_argument("--measure", choices=("position", "pose"), default="position",
-                        help="what is measured (default: position)")
-    parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
-    parser.add_argument("--tool", action="store_true", help="calibrate the tool frame too")
-    parser.add_argument("--poses", default="200", metavar="K",
-                        help="random poses within the joint limits for the numeric rank (default 200)")
-    parser.add_argument("--seed", default="0", metavar="S", help="random seed (default 0)")
-    parser.add_argument("--rtol", default=None,
-                        help="relative rank tolerance (default 1e-9 of the largest singular value)")
-    parser.add_argument("--keep", default=None, metavar="NAME,...",
-                        help="parameters kept first when redundant ones are chosen (default: the "
-                             "base/tool frames, then joints from the last to the first)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    add_selection_arguments(parser)
-
 
 def _combination_text(name: str, terms: dict) -> str:
     parts = [name]

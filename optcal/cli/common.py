@@ -37,13 +37,6 @@ def _numeric(text: str) -> bool:
         return False
 
 
-def add_robot_argument(parser) -> None:
-    """The ``ROBOT`` positional (robot YAML or URDF) and ``--chain BASE_LINK:TIP_LINK``."""
-    parser.add_argument("robot", help="robot file (YAML) or URDF (.urdf)")
-    parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK",
-                        help="URDF only: the serial chain (default: the root link to the single leaf)")
-
-
 def load_robot_arg(args):
     """The robot of :func:`add_robot_argument`'s options."""
     return load_robot(args.robot, getattr(args, "chain", None))

@@ -25,22 +25,7 @@ from ..model.robot_file import is_urdf_path
 from ..problem.compensation import compensate, frames_differ, offset_table
 from .common import format_table, print_json
 
-HELP = "joint commands that bring the calibrated robot to target poses (nominal controller)"
 KIND = "targets file"
-
-
-def add_arguments(parser) -> None:
-    parser.add_argument("calibrated", help="calibrated robot file (YAML or URDF)")
-    parser.add_argument("nominal", help="nominal robot file the controller uses (YAML or URDF)")
-    parser.add_argument("targets", help="targets (CSV: q1..qN nominal commands, x, y, z [, orientation])")
-    parser.add_argument("-o", "--output", required=True, help="commands file to write (CSV)")
-    parser.add_argument("--chain", default=None, metavar="BASE_LINK:TIP_LINK",
-                        help="URDF robots: the chain (for whichever of the two is a URDF)")
-    parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts of the targets")
-    parser.add_argument("--keep-going", action="store_true",
-                        help="write every row, flagging the ones that fail in the 'status' column")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-
 
 def _csv_text(robot, Q0, comp, pose: bool) -> str:
     n = robot.n_joints

@@ -14,11 +14,13 @@ import yaml
 from ..checks import option_number
 from ..errors import ModelError, where
 from ..io_atomic import write_text_atomic
-from ..kinematics import kinematics_for, rotation_angle
+from ..kinematics.transforms import rotation_angle
+from ..kinematics.vectorized import fk
 from ..kinematics.sampling import uniform_poses
 from ..model import dump_robot, kinematic_vector, parse_robot
 from ..model.urdf_robot import to_dh, to_joint_origin
-from .common import add_robot_argument, load_robot_arg, print_json
+from .arguments import add_robot_argument
+from .common import load_robot_arg, print_json
 
 HELP = "convert a robot between the DH/MDH and the joint-origin (URDF) description"
 REL_TOL = 1e-12
@@ -45,8 +47,8 @@ def run(args) -> int:
     text = dump_robot(converted, f"converted by optcal convert from {args.robot} ({robot.convention} -> {args.to})")
     written = parse_robot(yaml.safe_load(text), args.output)
     Q = uniform_poses(robot, 200, 0)
-    T = kinematics_for(robot).fk(Q, kinematic_vector(robot))
-    U = kinematics_for(written).fk(Q, kinematic_vector(written))
+    T = fk(robot, Q, kinematic_vector(robot))
+    U = fk(written, Q, kinematic_vector(written))
     dpos = float(np.linalg.norm(T[:, :3, 3] - U[:, :3, 3], axis=1).max())
     drot = float(np.abs(rotation_angle(T[:, :3, :3], U[:, :3, :3])).max())
     if dpos > tol or drot > rtol:

@@ -16,7 +16,8 @@ from ..data.urdf_patch import export_into
 from ..errors import DataError, OptcalWarning
 from ..io_atomic import write_bytes_atomic, write_text_atomic
 from ..model.robot import URDF
-from .common import add_robot_argument, load_robot_arg, print_json
+from .arguments import add_robot_argument
+from .common import load_robot_arg, print_json
 
 HELP = "export a robot file (e.g. a calibrated one) as a URDF chain of joint origins and axes"
 

@@ -29,45 +29,9 @@ from ..problem.diagnostics import check_units, diagnose, solution_warning
 from ..solvers import get_solver, solver_names
 from ..problem.variance_components import solve_weighted
 from . import identify_checks as checks
-from .common import add_robot_argument, format_table, load_robot_arg, print_json
-from .robot_output import (add_ur_kinematics_argument, check_calibrated_output, write_calibrated,
-                           write_ur_kinematics)
-
-HELP = "identify kinematic errors from measurements and write the calibrated robot file"
-DEFAULT_SOLVER = None  # by formulation: identify_checks.choose_solver
-DEFAULT_FORMULATION = "reduced"
-
-
-def add_arguments(parser) -> None:
-    parser.set_defaults(_inputs=("robot", "data", "mapping", "validate"))  # the files -o must not be (io_atomic)
-    add_robot_argument(parser)
-    parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
-    parser.add_argument("-o", "--output", required=True,
-                        help="calibrated robot file to write (YAML, or .urdf: the input URDF with the calibrated "
-                             "joint origins)")
-    parser.add_argument("--measure", choices=("position", "pose"), default="position")
-    parser.add_argument("--formulation", choices=KINDS, default=DEFAULT_FORMULATION)
-    parser.add_argument("--solver", default=DEFAULT_SOLVER,
-                        help=f"one of {', '.join(solver_names())} (default: gauss-newton, or the first "
-                             f"of clarabel, cvxpy, ipopt, scipy that supports the formulation)")
-    parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
-    parser.add_argument("--tool", action="store_true", help="calibrate the tool frame too")
-    parser.add_argument("--lambda", dest="lam", default=None,
-                        help="Tikhonov weight (regularized, bounded): a number, gcv or lcurve")
-    parser.add_argument("--bound", type=str, default=None,
-                        help="bounded: one bound on every error, in the robot file's units")
-    parser.add_argument("--loss", choices=LOSSES, default="linear", help="robust loss (IRLS)")
-    parser.add_argument("--loss-scale", type=str, default=None,
-                        help="robust-loss scale, robot length unit (default 1)")
-    parser.add_argument("--max-iter", type=str, default="100", help="iteration limit (default 100)")
-    parser.add_argument("--mapping", default=None, help="column mapping (YAML) for other CSV layouts")
-    parser.add_argument("--keep", default=None, metavar="NAME,...",
-                        help="parameters kept first when redundant ones are chosen (default: the "
-                             "base/tool frames, then joints from the last to the first)")
-    add_ur_kinematics_argument(parser)
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    checks.add_arguments(parser)
-
+from .common import format_table, load_robot_arg, print_json
+from .identify_args import DEFAULT_FORMULATION, DEFAULT_SOLVER
+from .robot_output import check_calibrated_output, write_calibrated, write_ur_kinematics
 
 def formulation_from_args(args) -> Formulation:
     """The :class:`Formulation` the options describe (ProblemError for bad combinations)."""

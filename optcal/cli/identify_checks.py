@@ -26,36 +26,6 @@ SOLVER_PREFERENCE = ("gauss-newton", "clarabel", "cvxpy", "ipopt", "scipy")
 """Default solver: the first of these that supports the formulation (and the loss) and is installed."""
 
 
-def add_selection_arguments(parser) -> None:
-    """``--params`` and ``--fix`` (identify, analyze)."""
-    parser.add_argument("--params", default="all", metavar="SET",
-                        help="what to calibrate: all, offsets (joint offsets + calibrated frames), frames, "
-                             "or NAME,... (names and groups, comma-separated; default all)")
-    parser.add_argument("--fix", default=None, metavar="NAME,...",
-                        help="parameters (or groups) held at their nominal values")
-
-
-def add_arguments(parser) -> None:
-    """The identify options of this module (after :func:`add_selection_arguments`)."""
-    add_selection_arguments(parser)
-    parser.add_argument("--sigma-position", default=None, metavar="S",
-                        help="position noise, robot length unit per component (weights the rows, "
-                             "scales the std); default: estimated from the residuals")
-    parser.add_argument("--sigma-rotation", default=None, metavar="S",
-                        help="rotation noise, robot angle unit per component (pose data); default: "
-                             "estimated (variance-component estimation)")
-    parser.add_argument("--plausible-length", default=None, metavar="S",
-                        help="flag joint length errors above S (robot length unit; default 2%% of the "
-                             "characteristic length)")
-    parser.add_argument("--plausible-angle", default=None, metavar="S",
-                        help="flag joint angle errors above S (robot angle unit; default 2 deg)")
-    parser.add_argument("--validate", default=None, metavar="OTHER.csv",
-                        help="held-out measurements (read like DATA.csv, same --mapping): report the "
-                             "calibrated model's error on them")
-    parser.add_argument("--residuals", default=None, metavar="OUT.csv",
-                        help="write the per-pose residuals of the calibration data")
-
-
 def positive_option(text, name) -> float | None:
     """``None`` or the positive finite number ``text`` of option ``name`` (ProblemError otherwise,
     :func:`optcal.checks.option_number`)."""

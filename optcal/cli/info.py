@@ -12,7 +12,8 @@ from ..kinematics.transforms import matrix_to_rpy
 from ..kinematics.vectorized import fk
 from ..model import ParameterLayout
 from ..model.robot import URDF
-from .common import add_robot_argument, format_table, load_robot_arg, print_json
+from .arguments import add_robot_argument
+from .common import format_table, load_robot_arg, print_json
 
 HELP = "show a robot file: joints, free error parameters, forward kinematics"
 

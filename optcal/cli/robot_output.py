@@ -44,15 +44,6 @@ def write_calibrated(calibrated, output, original, header: str) -> dict | None:
     return report
 
 
-def add_ur_kinematics_argument(parser) -> None:
-    """``--ur-kinematics OUT.yaml`` and ``--ur-hash``: the UR ROS description's calibration file."""
-    parser.add_argument("--ur-kinematics", default=None, metavar="OUT.yaml",
-                        help="Universal Robots: also write the calibration YAML the UR ROS description loads "
-                             "(kinematics: shoulder ... wrist_3 {x, y, z, roll, pitch, yaw}, hash)")
-    parser.add_argument("--ur-hash", default=None, metavar="HASH",
-                        help="the 'hash' to write (the controller's calibration checksum; default: a digest)")
-
-
 def write_ur_kinematics(robot, original, path, hash_value=None, header: str | None = None) -> dict:
     """Write the UR description's calibration YAML of ``robot``; returns ``{segment: {x..yaw}}``.
 

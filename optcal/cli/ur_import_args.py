@@ -2,7 +2,7 @@
 without CasADi so ``optcal ur-import --help`` starts fast."""
 from __future__ import annotations
 
-from .robot_output import add_ur_kinematics_argument
+from .arguments import add_ur_kinematics_argument
 
 HELP = "import a Universal Robots calibration.conf as an equivalent, well-conditioned robot file"
 

@@ -151,7 +151,7 @@ def measure_robot(robot, p_true, Q, *, rotations: bool, joint_noise=None, positi
     ----------
     robot : Robot
     p_true : array_like, shape ``(n_kin,)``
-        Kinematic vector of the true robot (:func:`optcal.model.kinematic_params` layout).
+        Kinematic vector of the true robot (:func:`optcal.model.kinematic_vector` layout).
     Q : array_like, shape ``(M, N)``
         Commanded joint values, internal units (what the set records).
     rotations : bool

@@ -142,7 +142,7 @@ def fk_and_jacobian(robot: Robot, Q, p, *, want_jacobian: bool = True, columns=N
     robot : Robot
     Q : array_like, shape ``(M, n_joints)``
     p : array_like, shape ``(n_kin,)``
-        Kinematic vector (:func:`optcal.model.kinematic_params`).
+        Kinematic vector (:func:`optcal.model.kinematic_vector`).
     columns : sequence of int, optional
         Kinematic-vector columns wanted (default all), in that order.
     position_only : bool

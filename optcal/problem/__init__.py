@@ -14,15 +14,21 @@
 * :mod:`.noise` (stated noise, the ``local_minimum`` test), :mod:`.variance_components`
   (position / rotation weighting from the residuals), :mod:`.plausibility` (implausible joint
   errors, parameters at bounds), :mod:`.diagnostics` (what the data cannot determine).
-"""
-from .calibration import CalibrationProblem
-from .formulation import KINDS, LOSSES, Formulation
-from .frame_start import FrameStart
-from .noise import NoiseModel
-from .robust import irls_weights, robust_cost
-from .statistics import ResidualStats, residual_stats
-from .variance_components import VarianceComponents, solve_weighted
 
-__all__ = ["KINDS", "LOSSES", "CalibrationProblem", "Formulation", "FrameStart", "NoiseModel",
-           "ResidualStats", "VarianceComponents", "irls_weights", "residual_stats", "robust_cost",
-           "solve_weighted"]
+Names load on first use (:mod:`optcal.lazy`): ``from optcal.problem.formulation import KINDS``
+loads no CasADi.
+"""
+from ..lazy import lazy_exports
+
+_EXPORTS = {
+    "CalibrationProblem": "optcal.problem.calibration",
+    **dict.fromkeys(("KINDS", "LOSSES", "Formulation"), "optcal.problem.formulation"),
+    "FrameStart": "optcal.problem.frame_start",
+    "NoiseModel": "optcal.problem.noise",
+    **dict.fromkeys(("irls_weights", "robust_cost"), "optcal.problem.robust"),
+    **dict.fromkeys(("ResidualStats", "residual_stats"), "optcal.problem.statistics"),
+    **dict.fromkeys(("VarianceComponents", "solve_weighted"), "optcal.problem.variance_components"),
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -2,12 +2,20 @@
 
 >>> from optcal.solvers import get_solver
 >>> result = get_solver("gauss-newton").solve(problem, {"max_iter": 50})
-"""
-from .base import Solver
-from .history import HistoryRecorder, IterationRecord
-from .result import Result, Solution, make_result
-from .status import SolveOptions, Status
-from .registry import available_solvers, get_solver, register, solver_class, solver_names
 
-__all__ = ["HistoryRecorder", "IterationRecord", "Result", "Solution", "SolveOptions", "Solver", "Status",
-           "available_solvers", "get_solver", "make_result", "register", "solver_class", "solver_names"]
+Names load on first use (:mod:`optcal.lazy`); :mod:`.builtin` lists the built-in back ends
+without importing any.
+"""
+from ..lazy import lazy_exports
+
+_EXPORTS = {
+    "Solver": "optcal.solvers.base",
+    **dict.fromkeys(("HistoryRecorder", "IterationRecord"), "optcal.solvers.history"),
+    **dict.fromkeys(("Result", "Solution", "make_result"), "optcal.solvers.result"),
+    **dict.fromkeys(("SolveOptions", "Status"), "optcal.solvers.status"),
+    **dict.fromkeys(("available_solvers", "get_solver", "register", "solver_class", "solver_names"),
+                    "optcal.solvers.registry"),
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

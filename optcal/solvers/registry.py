@@ -26,18 +26,9 @@ import importlib
 
 from ..errors import SolverError
 from .base import Solver
+from .builtin import BUILTIN as _BUILTIN
 from .status import unavailable
 
-_BUILTIN = {
-    "paper": "optcal.solvers.paper",
-    "gauss-newton": "optcal.solvers.gauss_newton",
-    "levenberg-marquardt": "optcal.solvers.levenberg_marquardt",
-    "scipy": "optcal.solvers.scipy_ls",
-    "ipopt": "optcal.solvers.ipopt",
-    "sqp": "optcal.solvers.sqp",
-    "cvxpy": "optcal.solvers.cvxpy_scp",
-    "clarabel": "optcal.solvers.clarabel_qp",
-}
 
 _registry: dict[str, object] = dict(_BUILTIN)  # name -> Solver subclass or module path
 

@@ -33,8 +33,9 @@ def test_import_optcal_is_light_and_the_api_resolves():
 
 
 def test_a_command_loads_only_its_module():
+    own = ("optcal.cli.info", "optcal.cli.common", "optcal.cli.arguments")
     code = ("from optcal.cli import main\ntry:\n    main(['info', '--help'])\nexcept SystemExit:\n    pass\n"
-            "print(' '.join(m for m in sys.modules if m.startswith('optcal.cli.') and m != 'optcal.cli.info'"
-            " and m != 'optcal.cli.common'), file=sys.stderr)")
+            f"print(' '.join(m for m in sys.modules if m.startswith('optcal.cli.') and m not in {own!r}),"
+            " file=sys.stderr)")
     done = subprocess.run([sys.executable, "-c", "import sys\n" + code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0 and done.stderr.strip() == ""

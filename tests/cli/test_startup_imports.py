@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+from optcal.cli import COMMANDS
 from tests.conftest import REPO, ROBOTS, SHARED_REAL, GOOD, robot_files
 
 NUMERICS = ("casadi", "scipy", "matplotlib")
@@ -50,8 +51,7 @@ def test_info_on_every_catalog_robot_and_urdf_loads_no_numerics():
     assert not modules & set(NUMERICS), sorted(modules & set(NUMERICS))
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["info", "--help"], ["run", "--help"], ["ur-import", "--help"],
-                                  ["export-urdf", "--help"]])
+@pytest.mark.parametrize("argv", [["--help"]] + [[name, "--help"] for name in COMMANDS])
 def test_help_loads_no_numerics(argv):
     codes, modules = _run_cli([argv])
     assert codes == [0]
@@ -62,6 +62,13 @@ def test_run_help_does_not_load_the_study_runner():
     _, modules = _run_cli([["run", "--help"]])
     assert "optcal.cli.run_args" in modules
     assert not {"optcal.cli.run", "optcal.study.runner", "numpy"} & modules
+
+
+def test_convert_loads_no_numerics(tmp_path):
+    out = tmp_path / "ur10e_urdf.yaml"
+    codes, modules = _run_cli([["convert", str(ROBOTS / "ur10e.yaml"), "--to", "urdf", "-o", str(out)]])
+    assert codes == [0] and "joints" in out.read_text()
+    assert not modules & set(NUMERICS), sorted(modules & set(NUMERICS))
 
 
 def test_export_urdf_loads_no_numerics(tmp_path):
@@ -83,7 +90,7 @@ def test_numpy_only_kinematics_does_not_load_casadi():
     assert done.returncode == 0, done.stderr
 
 
-@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study"])
+@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study", "optcal.problem", "optcal.solvers"])
 def test_lazy_names_resolve_to_their_submodule_objects(package):
     pkg = importlib.import_module(package)
     assert pkg.__all__ and set(pkg.__all__) <= set(dir(pkg))
@@ -98,7 +105,7 @@ def test_lazy_names_resolve_to_their_submodule_objects(package):
         pkg.no_such_name  # noqa: B018
 
 
-@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study"])
+@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study", "optcal.problem", "optcal.solvers"])
 def test_no_lazy_name_is_also_a_submodule(package):
     """Importing submodule ``pkg.x`` sets the package attribute ``x`` to the module, so a lazy name
     ``x`` of another module would silently turn into that module."""
