@@ -19,7 +19,8 @@ from ..io_yaml import safe_load_yaml
 from ..report.pose_selection import main_table
 from ..study.dask_executor import ClusterLost
 from ..study.kinds import RunOptions, study_kind
-from ..study.runner import StudyInterrupted
+from ..study.journal import StudyInterrupted
+from ..study.result_values import status_counts_json
 from .common import format_table, print_json
 
 CLUSTER_LOST = 1
@@ -33,29 +34,31 @@ def _outdir(path) -> Path:
     return out
 
 
+def _errors(spread) -> dict:
+    """Means over trials of an :class:`~optcal.study.result_values.ErrorSpread`."""
+    return {"mean": spread.mean.mean, "max": spread.max.mean, "rms": spread.rms.mean}
+
+
 def summary(results, outdir, written, timings) -> dict:
-    """The ``--json`` object."""
+    """The ``--json`` object of a simulation study (:class:`~optcal.study.simulation_results.SimulationResults`)."""
     return {
-        "problem": results["problem"]["name"], "output": str(outdir),
+        "problem": results.problem.name, "output": str(outdir),
         "results": str(Path(outdir) / "results.json"), "report": written["report"],
-        "figures": written["figures"], "trials": results["trials"],
-        "entries": [{"case": e["case"], "label": e["label"], "formulation": e["formulation"],
-                     "solver": e["solver"], "before": {k: e["before"][k] for k in ("mean", "max", "rms")},
-                     "after": {k: e["after"][k] for k in ("mean", "max", "rms")},
-                     "after_std": e["after"]["stats"]["mean"]["std"], "status": e["status"]}
-                    for e in results["entries"]],
+        "figures": written["figures"], "trials": results.trials,
+        "entries": [{"case": e.case, "label": e.label, "formulation": e.formulation, "solver": e.solver,
+                     "before": _errors(e.before), "after": _errors(e.after), "after_std": e.after.mean.std,
+                     "status": status_counts_json(e.status)}
+                    for e in results.entries],
         "elapsed_s": timings["elapsed_s"],
     }
 
 
 def _print_real(result, args) -> None:
-    out = result.results
-    best = out.get("best") or {}
-    print(f"{result.name}: real data, {out.get('data', {}).get('n')} measurements, "
-          f"{len(out.get('models', []))} model(s)")
-    if best:
-        print(f"best: {best.get('label')} ({best.get('measure')}), held-out position RMS "
-              f"{best.get('loo_position_rms')} {out.get('units', {}).get('length', '')}")
+    out = result.summary
+    print(f"{result.name}: real data, {out.n_measurements} measurements, {len(out.models)} model(s)")
+    if out.best is not None:
+        print(f"best: {out.best.label} ({out.best.measure}), held-out position RMS "
+              f"{out.best.value:.4g} {out.length_unit}")
     print(f"report: {result.report}  results: {result.results_path}")
 
 
@@ -64,27 +67,27 @@ def _progress(args) -> bool:
 
 
 def _print_pose_selection(result, args) -> None:
-    results = result.results
-    print(f"{result.name}: {results['trials']} trial(s), methods {', '.join(results['methods'])}")
-    print(main_table(result.summary))
+    results = result.summary
+    print(f"{result.name}: {results.trials} trial(s), methods {', '.join(results.methods)}")
+    print(main_table(results))
     print(f"\nreport: {result.report}  results: {result.results_path}")
 
 
 def _pose_selection_json(result) -> dict:
     return {"problem": result.name, "output": str(result.outdir), "results": str(result.results_path),
-            "report": str(result.report), "trials": result.results["trials"]}
+            "report": str(result.report), "trials": result.summary.trials}
 
 
 def _print_simulation(result, args) -> None:
-    results, timings = result.results, result.timings
-    unit = results["length_unit"]
-    rows = [[e["case"], e["label"], e["before"]["mean"], e["after"]["mean"], e["after"]["max"],
-             e["after"]["rms"], ", ".join(f"{k} {v}" for k, v in e["status"].items())]
-            for e in results["entries"]]
-    many = len(results["cases"]) > 1
+    results, timings = result.summary, result.timings
+    unit = results.length_unit
+    rows = [[e.case, e.label, e.before.mean.mean, e.after.mean.mean, e.after.max.mean, e.after.rms.mean,
+             ", ".join(f"{k} {v}" for k, v in status_counts_json(e.status).items())]
+            for e in results.entries]
+    many = len(results.cases) > 1
     headers = ["case"] * many + ["formulation/solver", f"before mean ({unit})", f"after mean ({unit})",
                                  f"after max ({unit})", f"after RMS ({unit})", "status"]
-    print(f"{result.name}: {results['trials']} trial(s), "
+    print(f"{result.name}: {results.trials} trial(s), "
           f"{timings['elapsed_s']:.2f} s ({timings['executor']}, {timings['workers']} worker(s))")
     print(format_table(headers, [r[0:] if many else r[1:] for r in rows], floatfmt="{:.4g}"))
     print(f"\nreport: {result.report}  results: {result.results_path}  "
@@ -93,7 +96,7 @@ def _print_simulation(result, args) -> None:
 
 def _simulation_json(result) -> dict:
     written = {"report": str(result.report), "figures": [str(f) for f in result.figures]}
-    return summary(result.results, result.outdir, written, result.timings)
+    return summary(result.summary, result.outdir, written, result.timings)
 
 
 # kind -> (--json object, console summary) of its StudyResult
