@@ -7,7 +7,9 @@
    * ``optcal identify ROBOT DATA.csv -o OUT --json`` as a separate process (whole process:
      start-up, CSV reading, analysis, checks, solve, statistics, output), wall time and peak
      resident memory (``wait4`` rusage of that process);
-   * the solve alone, in this process (``solver.solve(problem)`` after a warm-up);
+   * the solve alone, in this process (``solver.solve(problem)`` after a warm-up), the median of
+     repeated runs (at least ``--repeat``, more until :data:`MIN_TIMING_S` has passed; likewise
+     the baseline);
    * the baseline a competent user would write, in the same run on the same data: a vectorized
      numpy forward kinematics (one ``(M, 4, 4)`` product per joint) fitted with
      ``scipy.optimize.least_squares(method='lm')`` (finite-difference Jacobian) on the same
@@ -23,12 +25,14 @@
    (``timings.json`` ``elapsed_s``), the whole process, and the CPU time of the process and its
    workers per trial (start-up, imports and report included).
 
-Each figure is the median of ``--repeat`` runs (fewer for the largest sizes). Wall times depend on
+Each figure is the median of ``--repeat`` runs (fewer for the largest sizes; the solve and the
+baseline repeat for at least :data:`MIN_TIMING_S`). Wall times depend on
 the machine and its load (recorded in the JSON with the thread settings). Targets (issue 14, 2
 cores): >= 20x the baseline up to 60,000 poses, 10^6 poses in <= 15 s whole-process and <= 2 GB,
 growth exponent <= 1.05, the 1000-trial study in <= 2 s.
 
-Usage: ``python benchmarks/bench_scale.py [--quick] [--out PATH] [--repeat 3] [--data-dir DIR]``
+Usage: ``python benchmarks/bench_scale.py [--quick] [--out PATH] [--repeat 3] [--data-dir DIR]
+[--skip poses,dof,study] [--max-poses M]``
 """
 from __future__ import annotations
 
@@ -60,6 +64,24 @@ TABLE3 = {"d": (0.50, 0.15, 0.47, 1.10, 0.24, 0.32), "theta": (0.07, 0.12, 0.11,
 
 def median(xs):
     return float(statistics.median(xs))
+
+
+MIN_TIMING_S = 1.0
+"""Each timed figure repeats its run until this much time has passed (at least ``--repeat`` runs):
+a median over 3 runs of a 0.5 ms solve, or of a 10 ms baseline, is mostly machine noise."""
+
+
+def timed_runs(run, repeat: int, min_seconds: float = MIN_TIMING_S, max_runs: int = 2000):
+    """Wall and CPU times (s) of ``run()``: at least ``repeat`` runs, more until ``min_seconds`` have
+    passed; returns (wall times, CPU times, last result). The CPU time of this process (one BLAS
+    thread) is steadier than wall time on a shared machine."""
+    walls, cpus, out, start = [], [], None, time.perf_counter()
+    while len(walls) < repeat or (time.perf_counter() - start < min_seconds and len(walls) < max_runs):
+        t, c = time.perf_counter(), time.process_time()
+        out = run()
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return walls, cpus, out
 
 
 # ---- data ---------------------------------------------------------------------------------
@@ -145,13 +167,9 @@ def solve_alone(layout, data, repeat):
     problem = CalibrationProblem(layout, data, "position", DEFAULT_FORMULATION)
     build = time.perf_counter() - t
     solver = get_solver(choose_solver(None, DEFAULT_FORMULATION, False)[0])  # identify's default
-    res = solver.solve(problem)
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        res = solver.solve(problem)
-        times.append(time.perf_counter() - t)
-    return median(times), build, res, problem
+    solver.solve(problem)
+    times, cpus, res = timed_runs(lambda: solver.solve(problem), repeat)
+    return median(times), median(cpus), build, res, problem, len(times)
 
 
 def pose_scaling(sizes, repeat, baseline_max, data_dir):
@@ -173,24 +191,24 @@ def pose_scaling(sizes, repeat, baseline_max, data_dir):
                 walls.append(w)
                 peaks.append(peak)
         data = read_measurements_csv(path, robot)
-        solve_s, build_s, res, problem = solve_alone(layout, data, reps)
+        solve_s, solve_cpu_s, build_s, res, problem, solve_runs = solve_alone(layout, data, reps)
         row = {"poses": m, "solver": res.solver, "identify_process_s": median(walls), "identify_process_runs": walls,
                "peak_rss_mb": max(peaks), "solve_s": solve_s, "problem_build_s": build_s,
                "iterations": res.iterations, "status": res.status.value, "backend": info.get("backend"),
-               "rms_mm": res.residual.rms}
+               "rms_mm": res.residual.rms, "solve_runs": solve_runs, "solve_cpu_s": solve_cpu_s}
         if m <= baseline_max:
-            bt = []
-            for _ in range(min(reps, 3)):
-                sec, sol = baseline_fit(robot, layout, problem.analysis.kept, np.asarray(data.q),
-                                        np.asarray(data.positions))
-                bt.append(sec)
-            row.update(baseline_s=median(bt), baseline_nfev=int(sol.nfev),
-                       ratio_baseline_over_solve=median(bt) / solve_s,
+            bt, bc, (_, sol) = timed_runs(lambda: baseline_fit(robot, layout, problem.analysis.kept,
+                                                           np.asarray(data.q), np.asarray(data.positions)),
+                                      min(reps, 3))
+            row.update(baseline_s=median(bt), baseline_runs=len(bt), baseline_nfev=int(sol.nfev),
+                       ratio_baseline_over_solve=median(bt) / solve_s, baseline_cpu_s=median(bc),
+                       ratio_cpu=median(bc) / solve_cpu_s,
                        baseline_rms_mm=float(np.sqrt(np.mean(np.sum(sol.fun.reshape(-1, 3) ** 2, axis=1)))))
         rows.append(row)
         print(f"{m:>9} poses: identify {row['identify_process_s']:.3f} s ({row['peak_rss_mb']:.0f} MB), "
-              f"solve {solve_s * 1e3:.2f} ms" + (f", baseline {row['baseline_s'] * 1e3:.1f} ms "
-                                                  f"({row['ratio_baseline_over_solve']:.1f}x)" if "baseline_s" in row else ""),
+              f"solve {solve_s * 1e3:.2f} ms ({res.iterations} iterations, {res.status.value})" + (f", baseline {row['baseline_s'] * 1e3:.1f} ms "
+                                                  f"({row['ratio_baseline_over_solve']:.1f}x; CPU time "
+                                                  f"{row['ratio_cpu']:.1f}x)" if "baseline_s" in row else ""),
               flush=True)
     return rows
 
@@ -297,6 +315,8 @@ def main(argv=None) -> int:
                                                          "temporary folder)")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="JSON output path")
     parser.add_argument("--skip", default="", help="comma-separated parts to skip: poses, dof, study")
+    parser.add_argument("--max-poses", type=int, default=None, help="largest pose count of the pose scaling "
+                                                                     "(e.g. 60000: the sizes with a baseline)")
     args = parser.parse_args(argv)
     skip = set(filter(None, args.skip.split(",")))
 
@@ -306,6 +326,8 @@ def main(argv=None) -> int:
 
     limit_threads()
     sizes = QUICK_SIZES if args.quick else SIZES
+    if args.max_poses is not None:
+        sizes = tuple(m for m in sizes if m <= args.max_poses)
     out = {"machine": {"python": platform.python_version(), "platform": platform.platform(),
                        "cpus": os.cpu_count(), "load_before": os.getloadavg(),
                        "threads": {v: os.environ.get(v) for v in ("OPTCAL_THREADS", "OPENBLAS_NUM_THREADS",
@@ -329,6 +351,8 @@ def main(argv=None) -> int:
         ratios = [r["ratio_baseline_over_solve"] for r in out["poses"] if "ratio_baseline_over_solve" in r]
         big = next((r for r in out["poses"] if r["poses"] == 1_000_000), None)
         targets["ratio_ge_20x_up_to_60000"] = bool(ratios) and min(ratios) >= 20
+        cpu = [r["ratio_cpu"] for r in out["poses"] if "ratio_cpu" in r]
+        targets["ratio_cpu_time_ge_20x_up_to_60000"] = bool(cpu) and min(cpu) >= 20
         if big is not None:
             targets["million_le_15s"] = big["identify_process_s"] <= 15
             targets["million_le_2GB"] = big["peak_rss_mb"] <= 2048

@@ -11,13 +11,16 @@ from __future__ import annotations
 import numpy as np
 import yaml
 
-from ..errors import ModelError
+from ..checks import option_number
+from ..errors import ModelError, where
 from ..io_atomic import write_text_atomic
-from ..kinematics import kinematics_for, rotation_angle
+from ..kinematics.transforms import rotation_angle
+from ..kinematics.vectorized import fk
 from ..kinematics.sampling import uniform_poses
 from ..model import dump_robot, kinematic_vector, parse_robot
 from ..model.urdf_robot import to_dh, to_joint_origin
-from .common import add_robot_argument, load_robot_arg, print_json
+from .arguments import add_robot_argument
+from .common import load_robot_arg, print_json
 
 HELP = "convert a robot between the DH/MDH and the joint-origin (URDF) description"
 REL_TOL = 1e-12
@@ -35,12 +38,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    try:
-        rtol = float(args.tol)
-    except ValueError:
-        rtol = -1.0
-    if not 0.0 < rtol < 1e-3:
-        raise ModelError(f"option --tol: expected a number in (0, 1e-3), got {args.tol!r}")
+    rtol = option_number(args.tol, "--tol", ModelError, lo=0.0, lo_open=True, hi=1e-3)
     robot = load_robot_arg(args)
     tol = rtol * robot.characteristic_length()
     converted = to_joint_origin(robot) if args.to == "urdf" else to_dh(robot, args.to, tol)
@@ -49,12 +47,12 @@ def run(args) -> int:
     text = dump_robot(converted, f"converted by optcal convert from {args.robot} ({robot.convention} -> {args.to})")
     written = parse_robot(yaml.safe_load(text), args.output)
     Q = uniform_poses(robot, 200, 0)
-    T = kinematics_for(robot).fk(Q, kinematic_vector(robot))
-    U = kinematics_for(written).fk(Q, kinematic_vector(written))
+    T = fk(robot, Q, kinematic_vector(robot))
+    U = fk(written, Q, kinematic_vector(written))
     dpos = float(np.linalg.norm(T[:, :3, 3] - U[:, :3, 3], axis=1).max())
     drot = float(np.abs(rotation_angle(T[:, :3, :3], U[:, :3, :3])).max())
     if dpos > tol or drot > rtol:
-        raise ModelError(f"robot file '{args.robot}': the {args.to} form differs by {dpos:.3g} {robot.length_unit} / "
+        raise ModelError(f"{where('robot file', args.robot)}: the {args.to} form differs by {dpos:.3g} {robot.length_unit} / "
                          f"{drot:.3g} rad (not written)")
     write_text_atomic(args.output, text)
     report = {"robot": robot.name, "from": robot.convention, "to": args.to, "output": str(args.output),

@@ -12,10 +12,12 @@ import os
 import warnings
 
 from ..data.urdf import parse_urdf_chain, robot_to_urdf, urdf_difference
+from ..data.urdf_patch import export_into
 from ..errors import DataError, OptcalWarning
 from ..io_atomic import write_bytes_atomic, write_text_atomic
 from ..model.robot import URDF
-from .common import add_robot_argument, load_robot_arg, print_json
+from .arguments import add_robot_argument
+from .common import load_robot_arg, print_json
 
 HELP = "export a robot file (e.g. a calibrated one) as a URDF chain of joint origins and axes"
 
@@ -35,8 +37,6 @@ def add_arguments(parser) -> None:
 
 def write_into(robot, original, output) -> dict:
     """Write the joint-origin robot ``robot`` into ``original`` as ``output``."""
-    from ..data.urdf_patch import export_into
-
     if os.path.realpath(original) == os.path.realpath(output):
         raise DataError(f"option -o: '{output}' is the original URDF; write the calibration to a new file")
     if robot.convention != URDF:

@@ -6,7 +6,8 @@ Writes ``OUTDIR/results.json`` (bit-identical across runs and worker counts),
 journaled under ``OUTDIR/journal/`` so Ctrl-C keeps them and ``--resume`` continues. Exit status:
 0 done, 2 bad input or options (``--workers 0``, ``--dask garbage``), 130 interrupted,
 1 when a Dask cluster lost every worker or its scheduler (finished trials kept; ``--resume``). The
-file's ``kind`` picks its parser and runner (:mod:`optcal.study.kinds`).
+file's ``kind`` picks its parser and runner (:mod:`optcal.study.kinds`). The options are in
+:mod:`optcal.cli.run_args`.
 """
 from __future__ import annotations
 
@@ -14,55 +15,16 @@ import sys
 from pathlib import Path
 
 from ..errors import ProblemError
+from ..io_yaml import safe_load_yaml
+from ..report.pose_selection import main_table
+from ..study.dask_executor import ClusterLost
+from ..study.kinds import RunOptions, study_kind
+from ..study.journal import StudyInterrupted
+from ..study.result_values import status_counts_json
 from .common import format_table, print_json
 
 CLUSTER_LOST = 1
 """Exit status when the Dask cluster lost every worker (or its scheduler) mid-run."""
-HELP = "run a study file from problems/: simulate, identify, report (results.json, report.md, figures)"
-
-
-def add_arguments(parser) -> None:
-    parser.set_defaults(_inputs=("problem",))  # the files the output must not be (io_atomic)
-    parser.add_argument("problem", help="problem (study) file (YAML)")
-    parser.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
-    parser.add_argument("--workers", type=_workers, default=None, metavar="N",
-                        help="local worker processes (default: os.cpu_count(), capped by the number "
-                             "of trials; 1 runs in this process)")
-    parser.add_argument("--dask", type=_dask_address, default=None, metavar="ADDR",
-                        help="run on a Dask cluster: scheduler address (tcp://HOST:PORT), or 'local' for "
-                             "a LocalCluster (with --workers workers); a run that loses every worker "
-                             "ends with exit status 1, its finished trials journaled (--resume continues)")
-    parser.add_argument("--trials", type=int, default=None, metavar="K", help="override the file's trials")
-    parser.add_argument("--resume", action="store_true",
-                        help="keep the finished trials journaled in OUTDIR and run the missing ones")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def _workers(text) -> int:
-    """argparse type of ``--workers`` (a usage error, exit 2, for anything but 1..MAX_WORKERS)."""
-    import argparse
-
-    from ..study.executors import check_workers
-
-    try:
-        return check_workers(int(text))
-    except (ValueError, ProblemError):
-        from ..study.executors import MAX_WORKERS
-
-        raise argparse.ArgumentTypeError(f"expected an integer between 1 and {MAX_WORKERS}, got {text!r}") from None
-
-
-def _dask_address(text) -> str:
-    """argparse type of ``--dask`` (usage error for anything but 'local' or HOST:PORT)."""
-    import argparse
-
-    from ..study.dask_executor import check_address
-
-    try:
-        return check_address(text)
-    except ProblemError as exc:
-        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
 
 
 def _outdir(path) -> Path:
@@ -72,29 +34,31 @@ def _outdir(path) -> Path:
     return out
 
 
+def _errors(spread) -> dict:
+    """Means over trials of an :class:`~optcal.study.result_values.ErrorSpread`."""
+    return {"mean": spread.mean.mean, "max": spread.max.mean, "rms": spread.rms.mean}
+
+
 def summary(results, outdir, written, timings) -> dict:
-    """The ``--json`` object."""
+    """The ``--json`` object of a simulation study (:class:`~optcal.study.simulation_results.SimulationResults`)."""
     return {
-        "problem": results["problem"]["name"], "output": str(outdir),
+        "problem": results.problem.name, "output": str(outdir),
         "results": str(Path(outdir) / "results.json"), "report": written["report"],
-        "figures": written["figures"], "trials": results["trials"],
-        "entries": [{"case": e["case"], "label": e["label"], "formulation": e["formulation"],
-                     "solver": e["solver"], "before": {k: e["before"][k] for k in ("mean", "max", "rms")},
-                     "after": {k: e["after"][k] for k in ("mean", "max", "rms")},
-                     "after_std": e["after"]["stats"]["mean"]["std"], "status": e["status"]}
-                    for e in results["entries"]],
+        "figures": written["figures"], "trials": results.trials,
+        "entries": [{"case": e.case, "label": e.label, "formulation": e.formulation, "solver": e.solver,
+                     "before": _errors(e.before), "after": _errors(e.after), "after_std": e.after.mean.std,
+                     "status": status_counts_json(e.status)}
+                    for e in results.entries],
         "elapsed_s": timings["elapsed_s"],
     }
 
 
 def _print_real(result, args) -> None:
-    out = result.results
-    best = out.get("best") or {}
-    print(f"{result.name}: real data, {out.get('data', {}).get('n')} measurements, "
-          f"{len(out.get('models', []))} model(s)")
-    if best:
-        print(f"best: {best.get('label')} ({best.get('measure')}), held-out position RMS "
-              f"{best.get('loo_position_rms')} {out.get('units', {}).get('length', '')}")
+    out = result.summary
+    print(f"{result.name}: real data, {out.n_measurements} measurements, {len(out.models)} model(s)")
+    if out.best is not None:
+        print(f"best: {out.best.label} ({out.best.measure}), held-out position RMS "
+              f"{out.best.value:.4g} {out.length_unit}")
     print(f"report: {result.report}  results: {result.results_path}")
 
 
@@ -103,29 +67,27 @@ def _progress(args) -> bool:
 
 
 def _print_pose_selection(result, args) -> None:
-    from ..report.pose_selection import main_table
-
-    results = result.results
-    print(f"{result.name}: {results['trials']} trial(s), methods {', '.join(results['methods'])}")
-    print(main_table(result.summary))
+    results = result.summary
+    print(f"{result.name}: {results.trials} trial(s), methods {', '.join(results.methods)}")
+    print(main_table(results))
     print(f"\nreport: {result.report}  results: {result.results_path}")
 
 
 def _pose_selection_json(result) -> dict:
     return {"problem": result.name, "output": str(result.outdir), "results": str(result.results_path),
-            "report": str(result.report), "trials": result.results["trials"]}
+            "report": str(result.report), "trials": result.summary.trials}
 
 
 def _print_simulation(result, args) -> None:
-    results, timings = result.results, result.timings
-    unit = results["length_unit"]
-    rows = [[e["case"], e["label"], e["before"]["mean"], e["after"]["mean"], e["after"]["max"],
-             e["after"]["rms"], ", ".join(f"{k} {v}" for k, v in e["status"].items())]
-            for e in results["entries"]]
-    many = len(results["cases"]) > 1
+    results, timings = result.summary, result.timings
+    unit = results.length_unit
+    rows = [[e.case, e.label, e.before.mean.mean, e.after.mean.mean, e.after.max.mean, e.after.rms.mean,
+             ", ".join(f"{k} {v}" for k, v in status_counts_json(e.status).items())]
+            for e in results.entries]
+    many = len(results.cases) > 1
     headers = ["case"] * many + ["formulation/solver", f"before mean ({unit})", f"after mean ({unit})",
                                  f"after max ({unit})", f"after RMS ({unit})", "status"]
-    print(f"{result.name}: {results['trials']} trial(s), "
+    print(f"{result.name}: {results.trials} trial(s), "
           f"{timings['elapsed_s']:.2f} s ({timings['executor']}, {timings['workers']} worker(s))")
     print(format_table(headers, [r[0:] if many else r[1:] for r in rows], floatfmt="{:.4g}"))
     print(f"\nreport: {result.report}  results: {result.results_path}  "
@@ -134,7 +96,7 @@ def _print_simulation(result, args) -> None:
 
 def _simulation_json(result) -> dict:
     written = {"report": str(result.report), "figures": [str(f) for f in result.figures]}
-    return summary(result.results, result.outdir, written, result.timings)
+    return summary(result.summary, result.outdir, written, result.timings)
 
 
 # kind -> (--json object, console summary) of its StudyResult
@@ -144,11 +106,6 @@ _OUTPUT = {"simulation": (_simulation_json, _print_simulation),
 
 
 def run(args) -> int:
-    from ..io_yaml import safe_load_yaml
-    from ..study import StudyInterrupted
-    from ..study.dask_executor import ClusterLost
-    from ..study.kinds import RunOptions, study_kind
-
     outdir = _outdir(args.output)
     doc = safe_load_yaml(args.problem, "problem file")
     kind = study_kind(doc, args.problem)

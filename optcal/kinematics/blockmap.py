@@ -27,6 +27,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..errors import SolverError
+from .codegen import compiled, compiler
+
 BLOCK_SIZES = (64, 256, 1024)
 """Block sizes in poses: full blocks of the larger sizes, then the tail in blocks of the smallest."""
 CACHE_SIZE = 64
@@ -72,8 +75,6 @@ def default_engine() -> str:
 def _compiler_works() -> bool:
     import casadi as ca
 
-    from .codegen import compiled, compiler
-
     if compiler() is None:
         return False
     x = ca.SX.sym("x")
@@ -97,9 +98,6 @@ def mapped(fun, block: int, shared: tuple, engine: str):
             return hit
     out = fun.map(f"{fun.name()}_blk{block}", "serial", int(block), list(shared), [])
     if engine == "c":
-        from ..errors import SolverError
-        from .codegen import compiled
-
         try:
             out = compiled(out)
         except SolverError:
@@ -341,3 +339,24 @@ class BoundBlocks:
             for f, o, k in zip(full, outs, self._nnz):
                 f[start * k: stop * k] = o
         return full
+
+
+class SmallCall:
+    """Evaluate a one-input, one-output Function on numpy arrays through a FunctionBuffer (no DM
+    conversion: a few microseconds). The returned array is reused by the next call. Not
+    thread-safe: use one per thread."""
+
+    def __init__(self, fun):
+        self.fun = fun
+        self._buf, self._run = fun.buffer()
+        self._in = np.zeros(fun.nnz_in(0))
+        self._out = np.zeros(fun.nnz_out(0))
+        self._buf.set_arg(0, memoryview(self._in))
+        self._buf.set_res(0, memoryview(self._out))
+
+    def __call__(self, x) -> np.ndarray:
+        self._in[:] = np.asarray(x, dtype=float).ravel()
+        self._run()
+        if self._buf.ret() != 0:
+            raise FloatingPointError(f"evaluation of {self.fun.name()} failed")
+        return self._out

@@ -160,11 +160,18 @@ def test_methods_greedy_and_random(paper_blocks):
     assert (m_g, m_r, m_x) == ("greedy", "random", "detmax")
     assert len(t_g) == len(t_r) == 1
     assert t_x[0] == pytest.approx(t_g[0]) and t_x[-1] >= t_g[0] > t_r[0]
-    with pytest.raises(ProblemError, match="field 'method'"):
+    with pytest.raises(ProblemError, match=r"^pose design, field 'method': expected one of auto, greedy, random, "
+                                           r"got 'annealing'$"):
         select_from_blocks(paper_blocks, 8, "O1", method="annealing")
+    with pytest.raises(ProblemError, match=r"^pose design, field 'count': expected an integer from 1 to \d+, got 0$"):
+        select_from_blocks(paper_blocks, 0, "O1")
 
 
 def test_count_checks(layout):
+    with pytest.raises(ProblemError, match=r"^pose design, field 'count': expected an integer, got 2.5$"):
+        design_poses(layout, 2.5, candidates=30)
+    with pytest.raises(ProblemError, match=r"^pose design, field 'candidates': expected an integer >= 1, got 0$"):
+        design_poses(layout, 8, candidates=0)
     with pytest.raises(ProblemError) as exc:
         design_poses(layout, 40, candidates=30)
     assert str(exc.value) == ("pose design, field 'count': 40 poses asked for but only 30 candidates "
@@ -173,9 +180,9 @@ def test_count_checks(layout):
         design_poses(layout, 6, candidates=100)
     assert str(exc.value) == ("pose design, field 'count': too small for the rank: 6 poses x 3 position "
                               "rows = 18 equations < 19 identifiable parameters (use at least 7 poses)")
-    with pytest.raises(ProblemError, match="unknown"):
+    with pytest.raises(ProblemError, match=r"^observability index: expected one of O1, O2, O3, O4, O5, got "):
         design_poses(layout, 8, index="O9", candidates=100)
-    with pytest.raises(ProblemError, match="positive integer"):
+    with pytest.raises(ProblemError, match=r"^pose design, field .count.: expected an integer, got 7.5$"):
         design_poses(layout, 7.5, candidates=100)
 
 
@@ -248,16 +255,16 @@ def test_pose_csv_values_are_in_robot_units(paper_robot):
 @pytest.mark.parametrize("body, message", [
     ("", "pose file '{p}', row 0: missing header row (expected columns q1, q2, q3, q4, q5, q6)"),
     ("q1,q2,q3,q4,q5\n0,0,0,0,0\n",
-     "pose file '{p}', field 'q6': missing column (the robot has 6 joints; the header has 5 columns)"),
+     "pose file '{p}', column 'q6': missing column (the robot has 6 joints; the header has 5 columns)"),
     ("q1,q2,q3,q4,q5,q6\n", "pose file '{p}': no data rows"),
-    ("q1,q2,q3,q3,q4,q5,q6\n0,0,0,0,0,0,0\n", "pose file '{p}', field 'q3': duplicate column in the header"),
+    ("q1,q2,q3,q3,q4,q5,q6\n0,0,0,0,0,0,0\n", "pose file '{p}', column 'q3': duplicate column in the header"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,0,0,0\n",
-     "pose file '{p}', row 2: 5 fields, expected 6 (as in the header)"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,,0,0,0\n", "pose file '{p}', row 1, field 'q3': missing value"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,0,inf,0,0\n", "pose file '{p}', row 1, field 'q4': expected a finite number, got 'inf'"),
-    ("q1,q2,q3,q4,q5,q6\n0,0,0,0,abc,0\n", "pose file '{p}', row 1, field 'q5': expected a finite number, got 'abc'"),
+     "pose file '{p}', row 2: 5 fields, the header has 6"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,,0,0,0\n", "pose file '{p}', row 1, column 'q3': expected a finite number, got ''"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,0,inf,0,0\n", "pose file '{p}', row 1, column 'q4': expected a finite number, got 'inf'"),
+    ("q1,q2,q3,q4,q5,q6\n0,0,0,0,abc,0\n", "pose file '{p}', row 1, column 'q5': expected a finite number, got 'abc'"),
     ("q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0\n0,0,61,0,0,0\n",
-     "pose file '{p}', row 2, field 'q3': 61 deg is outside the joint limits [-60, 60] deg"),
+     "pose file '{p}', row 2, column 'q3': joint 3 value 61 deg is outside the limits [-60, 60] deg"),
 ])
 def test_pose_csv_errors(tmp_path, paper_robot, body, message):
     path = tmp_path / "bad.csv"
@@ -301,10 +308,10 @@ def test_cli_writes_a_pose_file(tmp_path, capsys, paper_robot):
     (["--count", "5", "--candidates", "100"],
      "pose design, field 'count': too small for the rank: 5 poses x 3 position rows = 15 equations "
      "< 19 identifiable parameters (use at least 7 poses)"),
-    (["--count", "8", "--index", "O6"], "option --index: unknown index 'O6' (expected one of O1, O2, O3, O4, O5)"),
+    (["--count", "8", "--index", "O6"], "option --index: expected one of O1, O2, O3, O4, O5, got 'O6'"),
     (["--count", "eight"], "option --count: expected an integer, got 'eight'"),
     ([], "option --count: required (number of poses to select)"),
-    (["--count", "8", "--measure", "orientation"], "option --measure: expected 'position' or 'pose', got 'orientation'"),
+    (["--count", "8", "--measure", "orientation"], "option --measure: expected one of position, pose, got 'orientation'"),
 ])
 def test_cli_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     rc = main(["design", PAPER, *argv, "-o", str(tmp_path / "never.csv")])
@@ -320,4 +327,4 @@ def test_cli_bad_pose_file(tmp_path, capsys):
     rc = main(["design", PAPER, "--count", "1", "--poses", str(bad)])
     assert rc == 2
     assert capsys.readouterr().err.splitlines() == [
-        f"optcal: error: pose file '{bad}', row 2, field 'q2': 200 deg is outside the joint limits [-100, 110] deg"]
+        f"optcal: error: pose file '{bad}', row 2, column 'q2': joint 2 value 200 deg is outside the limits [-100, 110] deg"]
