@@ -23,9 +23,11 @@ import scipy.linalg.lapack
 
 from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
 from ..solvers.base import Status
-from ..solvers.gauss_newton import ARMIJO_C, MAX_HALVINGS, NORMAL_EQUATIONS_RCOND, truncated_svd_step
+from ..solvers.gauss_newton import (ARMIJO_C, FLOOR_REASON, MAX_HALVINGS, NORMAL_EQUATIONS_RCOND, STEP_REASON,
+                                     truncated_svd_step)
 from ..solvers.paper import GROWTH_LIMIT, ROUNDOFF_MARGIN
 
+EPS = np.finfo(float).eps
 CLEAR_RCOND = 1e-10
 """``dtrcon`` reciprocal condition of ``R`` above which no singular value of ``J = Q R`` can be near
 pinv's cut-off ``1e-15 s_1`` (``s_n / s_1 >= rcond_1 / n``, and the estimate is within a small
@@ -259,27 +261,42 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
             break
         cost = 0.5 * _row_dot(r, r)
         slope = _row_dot(np.matmul(J.transpose(0, 2, 1), r[:, :, None])[:, :, 0], dz)
-        r_new, J_new = sp.residual(idx, (z + dz) * s, jacobian=True)  # the full step is the usual case
-        J_new = J_new * s
-        alpha, r_new, ok = _backtrack(sp, idx, z, dz, cost, slope, r_new)
-        full = alpha == 1.0
-        failed = ~ok
-        floor = failed & _small_step(dz, z, np.sqrt(tol))
-        keep = run.stop(idx, floor, Status.CONVERGED, "no decrease along the step at the round-off floor",
-                        it - 1, z * s)
-        keep &= run.stop(idx, failed & ~floor, Status.DIVERGED, "line search found no decrease", it - 1, z * s)
-        idx, z, r_new, J_new, dz, r0, alpha, full = _running(keep, idx, z, r_new, J_new, dz, r0, alpha, full)
-        step = alpha[:, None] * dz
-        z = z + step
+        # the last step (below tol, or at the round-off floor of the cost) needs no Jacobian after it
+        r_norm = _norms(r)
+        floor = _small_step(dz, z, np.sqrt(tol)) & (-slope <= r_norm * (sp.roundoff[idx] + EPS * r_norm))
+        last = floor | _small_step(dz, z + dz, tol)
+        r_new = np.empty_like(r)
+        J_new = np.empty_like(J)
+        if (~last).any():
+            r_new[~last], J_new[~last] = sp.residual(idx[~last], (z[~last] + dz[~last]) * s, jacobian=True)
+            J_new[~last] = J_new[~last] * s
+        if last.any():
+            r_new[last] = sp.residual(idx[last], (z[last] + dz[last]) * s)
+        alpha, r_new, ok, last, flat = _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol)
+        x_now = z * s
+        if flat.any():  # no decrease along a last step: round-off; the iterate is within it
+            run.record(idx[flat], x_now[flat], cost[flat])
+            r_at_x[idx[flat]] = r[flat]
+        keep = run.stop(idx, flat & floor, Status.CONVERGED, FLOOR_REASON, it, x_now)
+        keep &= run.stop(idx, flat & ~floor, Status.CONVERGED, STEP_REASON, it, x_now)
+        failed = keep & ~ok
+        at_floor = failed & _small_step(dz, z, np.sqrt(tol))
+        keep &= run.stop(idx, at_floor, Status.CONVERGED, "no decrease along the step at the round-off floor",
+                         it - 1, x_now)
+        keep &= run.stop(idx, failed & ~at_floor, Status.DIVERGED, "line search found no decrease", it - 1, x_now)
+        idx, z, r_new, J_new, dz, r0, alpha, last, floor = _running(keep, idx, z, r_new, J_new, dz, r0, alpha,
+                                                                    last, floor)
+        z = z + alpha[:, None] * dz
         x = z * s
         r, J = r_new, J_new
-        if not full.all():  # halved steps: the Jacobian at the accepted point
-            half = ~full
-            r[half], J[half] = sp.residual(idx[half], x[half], jacobian=True)
-            J[half] = J[half] * s
+        halved = ~last & (alpha != 1.0)
+        if halved.any():  # the Jacobian at the accepted point
+            r[halved], J[halved] = sp.residual(idx[halved], x[halved], jacobian=True)
+            J[halved] = J[halved] * s
         run.record(idx, x, 0.5 * _row_dot(r, r))
         r_at_x[idx] = r
-        keep = run.stop(idx, _small_step(step, z, tol), Status.CONVERGED, "relative step below tolerance", it, x)
+        keep = run.stop(idx, last & floor & (alpha == 1.0), Status.CONVERGED, FLOOR_REASON, it, x)
+        keep &= run.stop(idx, keep & last, Status.CONVERGED, STEP_REASON, it, x)
         keep &= run.stop(idx, keep & (_norms(r) <= tol * r0), Status.CONVERGED,
                          "residual below tol * initial residual (round-off level)", it, x)
         idx, z, r, J, r0 = _running(keep, idx, z, r, J, r0)
@@ -318,34 +335,53 @@ def _gauss_newton_steps(J, r, rcond, which):
     return dz, singular
 
 
-def _backtrack(sp, idx, z, dz, cost, slope, r_new):
+def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol):
     """Armijo backtracking of :class:`GaussNewtonSolver`: step lengths ``1, 1/2, ...``
-    (:data:`MAX_HALVINGS` in all), the first with ``c(z + a dz) <= c(z) + ARMIJO_C a slope``.
-    The halved lengths of the trials that need them are evaluated a few at a time in one call
-    (2, 4, then 8 lengths per trial): the same values, and the same first acceptable length, as
-    one halving after the other. Returns ``alpha`` (1 where none was found), the residual at the
-    accepted point (``r_new`` rows replaced) and the mask of trials with an accepted length."""
+    (:data:`MAX_HALVINGS` in all), the first with ``c(z + a dz) <= c(z) + ARMIJO_C a slope``; a
+    length that fails while it is a last step (``last`` for the full step, then ``a dz`` below
+    ``tol`` relative) ends the search with the current iterate (``flat``). The halved lengths of
+    the trials that need them are evaluated a few at a time in one call (2, 4, then 8 per trial):
+    the same values and the same outcome as one halving after the other.
+
+    Returns
+    -------
+    alpha : ndarray, shape ``(k,)``
+        Accepted length (1 where none).
+    r_new : ndarray
+        Residuals at the accepted points (rows replaced).
+    ok, last, flat : ndarray of bool, shape ``(k,)``
+        A length was accepted; it is a last step; the search ended on a failing last step.
+    """
     s = sp.scales
     alpha = np.ones(len(idx))
     c_new = 0.5 * _row_dot(r_new, r_new)
     ok = np.isfinite(c_new) & (c_new <= cost + ARMIJO_C * alpha * slope)
-    bad = np.flatnonzero(~ok)
+    flat = ~ok & last
+    bad = np.flatnonzero(~ok & ~last)
     tried, batch = 1, 2
     while len(bad) and tried < MAX_HALVINGS:
         n = min(batch, MAX_HALVINGS - tried)
         a = 0.5 ** np.arange(tried, tried + n)
-        Z = z[bad, None, :] + a[None, :, None] * dz[bad, None, :]
+        steps = a[None, :, None] * dz[bad, None, :]
+        Z = z[bad, None, :] + steps
         R = sp.residual(np.repeat(idx[bad], n), Z.reshape(len(bad) * n, -1) * s).reshape(len(bad), n, -1)
         C = 0.5 * np.einsum("btj,btj->bt", R, R)
         accept = np.isfinite(C) & (C <= cost[bad, None] + ARMIJO_C * a[None, :] * slope[bad, None])
-        found = accept.any(axis=1)
-        first = accept.argmax(axis=1)
+        small = (np.sqrt(np.einsum("btj,btj->bt", steps, steps))
+                 <= tol * (np.sqrt(np.einsum("btj,btj->bt", Z, Z)) + tol))
+        decided = accept | small
+        found = decided.any(axis=1)
+        first = decided.argmax(axis=1)
         for j in np.flatnonzero(found):
-            b = bad[j]
-            alpha[b], r_new[b], ok[b] = a[first[j]], R[j, first[j]], True
+            b, t = bad[j], first[j]
+            last[b] = small[j, t]
+            if accept[j, t]:
+                alpha[b], r_new[b], ok[b] = a[t], R[j, t], True
+            else:
+                flat[b] = True
         bad = bad[~found]
         tried, batch = tried + n, min(2 * batch, 8)
-    return alpha, r_new, ok
+    return alpha, r_new, ok, last, flat
 
 
 def finish(fit: Fit, layout, rows: int) -> Fit:
