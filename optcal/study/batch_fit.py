@@ -21,6 +21,7 @@ from types import SimpleNamespace
 import numpy as np
 import scipy.linalg.lapack
 
+from ..kinematics.hoist import joint_features
 from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
 from ..solvers.base import Status
 from ..solvers.gauss_newton import (ARMIJO_C, FLOOR_REASON, MAX_HALVINGS, NORMAL_EQUATIONS_RCOND, STEP_REASON,
@@ -64,12 +65,16 @@ class StackedProblem:
     shared_poses: bool = False
     """Every trial has the same commanded poses (``vary: false`` or a pose file): the Jacobian at
     the start is that of trial 0 for all (and so is its pseudo-inverse)."""
+    features: np.ndarray = None
     start: tuple = None
     """``(r, J)`` at ``x = 0`` of all ``K`` trials, computed on first use (shared by the entries of
     one formulation)."""
 
     def residual(self, idx, X, jacobian=False):
-        return self.model.residual(self.columns, X, self.Q[idx], self.Y[idx], jacobian)
+        if self.features is None:  # [q, cos q, sin q] of the poses, once
+            K, M, N = self.Q.shape
+            self.features = joint_features(self.Q.reshape(K * M, N)).reshape(K, M, 3 * N)
+        return self.model.residual(self.columns, X, self.Q[idx], self.Y[idx], jacobian, self.features[idx])
 
     def at_start(self):
         """Residual ``(K, M * rows)`` and Jacobian ``(K, M * rows, n_x)`` at ``x = 0`` (the start)."""

@@ -2,21 +2,26 @@
 
 The trials of a study chunk share the robot, the measure and the parameter columns, but not
 their poses nor their parameter values. Here the per-pose CasADi Functions of a single solve
-(:func:`optcal.problem.backends.pose_residual_function`, the kinematics' ``T_base_tool``) are
+(those of :class:`optcal.problem.backends.CasadiBackend`: the hoisted residual ``g(pre(x),
+[q, cos q, sin q], y)`` of :func:`optcal.problem.backends.hoisted_pose_function`, else
+:func:`~optcal.problem.backends.pose_residual_function`; the kinematics' ``T_base_tool``) are
 mapped with **every** input per pose (:func:`optcal.kinematics.blockmap.block_call` with
-``shared=()``): trial ``k``'s parameter vector is repeated over its poses, and the ``K x M``
-poses of a chunk go through the fixed-size block maps in a few calls. A pose's value is computed
-by the same C code as in a single solve, so it does not depend on the other poses of the call
-(bit-identical to :class:`optcal.problem.backends.CasadiBackend` and
+``shared=()``): trial ``k``'s parameters (``pre(x_k)``) are repeated over its poses, and the
+``K x M`` poses of a chunk go through the fixed-size block maps in a few calls. A pose's value is
+computed by the same code as in a single solve, so it does not depend on the other poses of the
+call (bit-identical to :class:`~optcal.problem.backends.CasadiBackend` and
 :meth:`optcal.kinematics.RobotKinematics.fk`; tests).
 """
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from ..kinematics import kinematics_for, rows_per_pose
-from ..kinematics.blockmap import block_call, mapped
-from ..problem.backends import pose_residual_function
+from ..kinematics.blockmap import SmallCall, block_call, mapped
+from ..kinematics.hoist import joint_features
+from ..problem.backends import hoisted_pose_function, pose_residual_function
 
 ENGINES = {"casadi-c": "c", "casadi": "vm"}
 """Evaluation back ends of a study that the stacked evaluation serves (block-map engines)."""
@@ -50,23 +55,37 @@ class StackedKinematics:
         self._fk_frames = block_call(kinematics_for(layout.robot, base=True, tool=True).fk_function, shared=())
         self._fk_layout = block_call(kin.fk_function, shared=())
         self._calls = {}
+        self._local = threading.local()  # the small pre(x) evaluations, one per thread
 
     def _residual_call(self, columns: tuple, jacobian: bool):
-        key = (columns, jacobian)
-        call = self._calls.get(key)
+        """``(BlockCall, pre or None)``: the per-pose Function of a single solve and its
+        parameter-only part (the hoisted form, as :class:`CasadiBackend` evaluates it)."""
+        key = (tuple(columns), jacobian)
+        parts = self._calls.get(key)
+        if parts is None:
+            h = hoisted_pose_function(*self._key, *key)
+            fun = pose_residual_function(*self._key, *key, transposed=jacobian) if h is None else h.g
+            parts = self._calls[key] = (block_call(fun, shared=(), engine=self.engine), None if h is None else h.pre)
+        return parts
+
+    def _pre(self, pre, X) -> np.ndarray:
+        """``pre(x_k)`` of every row of ``X`` ``(K, n_x) -> (K, n_w)``."""
+        calls = getattr(self._local, "pre", None)
+        if calls is None:
+            calls = self._local.pre = {}
+        call = calls.get(pre)
         if call is None:
-            call = self._calls[key] = block_call(pose_residual_function(*self._key, tuple(columns), jacobian),
-                                                 shared=(), engine=self.engine)
-        return call
+            call = calls[pre] = SmallCall(pre)
+        return np.array([call(x).copy() for x in X])
 
     def prepare(self, columns: tuple) -> None:
         """Build (or load) the block maps the residuals of ``columns`` and the kinematics use."""
-        for call in (self._residual_call(columns, True), self._residual_call(columns, False),
+        for call in (self._residual_call(columns, True)[0], self._residual_call(columns, False)[0],
                      self._fk_frames, self._fk_layout):
             for size in BLOCK:
                 mapped(call.fun, size, call.shared, call.engine)
 
-    def residual(self, columns: tuple, X, Q, Y, jacobian: bool = False):
+    def residual(self, columns: tuple, X, Q, Y, jacobian: bool = False, features=None):
         """Raw residuals ``f(q, p0 + E x_k) - y`` of trials ``k`` (and their Jacobians).
 
         Parameters
@@ -77,6 +96,8 @@ class StackedKinematics:
         Q : ndarray, shape ``(K, M, N)``
         Y : ndarray, shape ``(K, M, ydim)``
         jacobian : bool
+        features : ndarray, shape ``(K, M, 3 N)``, optional
+            :func:`optcal.kinematics.hoist.joint_features` of ``Q`` when the caller keeps them.
 
         Returns
         -------
@@ -86,13 +107,16 @@ class StackedKinematics:
         """
         K, M = Q.shape[0], Q.shape[1]
         n_x = X.shape[1]
-        outs = _evaluate(self._residual_call(columns, jacobian), K * M, np.repeat(X, M, axis=0),
-                         Q.reshape(K * M, -1), Y.reshape(K * M, -1))
+        call, pre = self._residual_call(columns, jacobian)
+        W = X if pre is None else self._pre(pre, X)
+        Qp = Q.reshape(K * M, -1)
+        if pre is not None:
+            Qp = joint_features(Qp) if features is None else features.reshape(K * M, -1)
+        outs = _evaluate(call, K * M, np.repeat(W, M, axis=0), Qp, Y.reshape(K * M, -1))
         r = outs[0].reshape(K, M * self.rows)
         if not jacobian:
             return r
-        J = outs[1].reshape(K, M, n_x, self.rows).transpose(0, 1, 3, 2).reshape(K, M * self.rows, n_x)
-        return r, J
+        return r, outs[1].reshape(K, M * self.rows, n_x)  # transposed per pose: the stacked rows
 
     def positions(self, P, Q, frames: bool = True) -> np.ndarray:
         """Tool positions ``(K, M, 3)`` of kinematic vectors ``P`` ``(K, n_kin)`` at joints ``Q``

@@ -10,7 +10,7 @@ import pytest
 
 from optcal.kinematics import kinematics_for
 from optcal.kinematics.codegen import compiler
-from optcal.problem.backends import CasadiBackend, pose_residual_function
+from optcal.problem.backends import CasadiBackend
 from optcal.study import ProcessExecutor, SerialExecutor, load_problem, run_study, simulate_trial
 from optcal.study.batch import StackedTrials, batch_context, batched_entries, error_summaries
 from optcal.study.runner import run_chunk, run_trial
@@ -84,9 +84,8 @@ def test_stacked_data_are_those_of_simulate_trial(spec):
 
 
 def test_stacked_evaluation_is_that_of_a_single_solve(spec):
-    """Per-pose parameters through the non-shared block maps: bit-identical to the per-pose
-    Function evaluated pose by pose and to RobotKinematics.fk; equal to round-off to the single
-    solve's back end (CasadiBackend, which evaluates a hoisted twin of that Function)."""
+    """Per-pose parameters through the non-shared block maps: bit-identical to CasadiBackend (the
+    hoisted per-pose Function with shared parameters) and to RobotKinematics.fk, pose by pose."""
     bc = batch_context(_context(spec))
     layout = spec.layout
     data = StackedTrials(spec, bc.model, spec.cases[0], [1, 2, 5])
@@ -95,18 +94,14 @@ def test_stacked_evaluation_is_that_of_a_single_solve(spec):
     r, J = bc.model.residual(columns, X, data.Q, data.Y, jacobian=True)
     r_only = bc.model.residual(columns, X, data.Q, data.Y)
     kin = kinematics_for(spec.robot, base=True, tool=True)
-    per_pose = pose_residual_function(spec.robot, False, False, "position", columns)
     for k in range(3):
         one = CasadiBackend(layout, "position", data.Q[k], data.Y[k], columns, compile_c=spec.backend == "casadi-c")
         dp = np.zeros(layout.n)
         dp[var_idx] = X[k]
         r1, J1 = one.residual_and_jacobian(layout.expand(dp))
-        np.testing.assert_allclose(r[k], r1.reshape(-1), rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(J[k], J1.reshape(-1, len(columns)), rtol=1e-12, atol=1e-9)
-        for i in (0, 7, len(data.Q[k]) - 1):  # pose by pose through the per-pose Function: the same bits
-            rp, Jp = (np.asarray(v) for v in per_pose(X[k], data.Q[k, i], data.Y[k, i]))
-            assert np.array_equal(r[k, 3 * i:3 * i + 3], rp.ravel()) and np.array_equal(J[k, 3 * i:3 * i + 3], Jp)
-        np.testing.assert_allclose(r_only[k], r[k], rtol=1e-12, atol=1e-9)
+        assert np.array_equal(r[k], r1.reshape(-1)) and np.array_equal(J[k], J1.reshape(-1, len(columns)))
+        one = CasadiBackend(layout, "position", data.Q[k], data.Y[k], columns, compile_c=spec.backend == "casadi-c")
+        assert np.array_equal(r_only[k], one.residual(layout.expand(dp)).reshape(-1))
         P = layout.expand(dp)
         assert np.array_equal(bc.model.positions(P[None], data.Q_val[k:k + 1])[0], kin.fk(data.Q_val[k], P)[:, :3, 3])
 
