@@ -5,7 +5,8 @@ from ..lazy import lazy_exports
 _EXPORTS = {
     **dict.fromkeys(("ColumnMapping", "load_mapping", "read_measurements_csv", "spec_mapping",
                      "write_measurements_csv"), "optcal.data.csv_io"),
-    **dict.fromkeys(("MeasurementSet", "simulate_measurements"), "optcal.data.measurements"),
+    "MeasurementSet": "optcal.data.measurements",
+    **dict.fromkeys(("GaussianNoise", "measure_robot", "simulate_measurements"), "optcal.data.simulation"),
 }
 
 __all__ = sorted(_EXPORTS)

@@ -59,16 +59,19 @@ import dataclasses
 import numpy as np
 import scipy.linalg
 
-from ..errors import ProblemError, where
+from ..analysis.numeric import check_keep, identifiability
+from ..errors import ProblemError
 from ..kinematics import MEASURES, kinematics_for, rows_per_pose
 from .backends import BACKENDS, make_backend, resolve_backend
+from .casadi_model import build_casadi_model
 from .formulation import Formulation
+from .formulation_terms import (bounds, equality_constraints, measurement_location, regularization_scaling,
+                                whitening)
+from .frame_start import problem_start, start_variables
+from .lambda_choice import choose_lambda
 from .noise import NoiseModel
+from .reduction import compressed_residual_and_jacobian
 from .robust import irls_weights, robust_cost
-
-
-def _loc(ms):
-    return where("measurement file", ms.source)
 
 
 class CalibrationProblem:
@@ -126,21 +129,17 @@ class CalibrationProblem:
         if backend not in BACKENDS:
             raise ProblemError(f"backend {backend!r}: expected one of {', '.join(BACKENDS)}")
         if ms.q.shape[1] != robot.n_joints:
-            raise ProblemError(f"{_loc(ms)}: {ms.q.shape[1]} joint values per row, robot "
+            raise ProblemError(f"{measurement_location(ms)}: {ms.q.shape[1]} joint values per row, robot "
                                f"'{robot.name}' has {robot.n_joints} joints")
         if layout.n == 0:
             raise ProblemError(f"robot '{robot.name}': no free error parameter to identify")
         self.rows_per_pose = rows = rows_per_pose(measure)
         self.n_poses = m = ms.n_poses
         if m * rows < 1:
-            raise ProblemError(f"{_loc(ms)}: no measurements")
+            raise ProblemError(f"{measurement_location(ms)}: no measurements")
         self.Y = ms.targets(measure)
         if formulation.keep is not None:
-            from ..analysis.numeric import check_keep
-
             check_keep(layout, formulation.keep, f"formulation {formulation.kind}, field 'keep'")
-        from .frame_start import problem_start  # the closed-form base/tool start
-
         self.frame_start = problem_start(layout, ms, measure, start)
         if formulation.kind in ("reduced", "constrained") and formulation.constraints is None:
             self.variable_layout = self.analysis.reduced_layout if formulation.kind == "reduced" else layout
@@ -156,22 +155,21 @@ class CalibrationProblem:
         self.column_scales = vl.column_scales()
         self.file_factors = layout.file_factors()  # file units per internal unit, (n,)
         self.rotation_scale = float(robot.characteristic_length() if rotation_scale is None else rotation_scale)
-        self._W = self._whitening(ms, rows)
+        self._W = whitening(ms, rows, measure, self.rotation_scale)
         # diagonal blocks (no covariances): keep the diagonal for a cheaper product
         self._W_diag = None if ms.covariances is not None else np.einsum("mii->mi", self._W).copy()
         self._W_unit = self._W_diag is not None and bool(np.all(self._W_diag == 1.0))
-        self.lower, self.upper = self._bounds()
-        self.constraint_matrix = self._constraints()
+        self.lower, self.upper = bounds(formulation, vl)
+        self.constraint_matrix = equality_constraints(
+            formulation, self.n_x, lambda: self.layout.indices(self.analysis.dropped) if self.analysis.dropped else [])
         self.nullspace = (scipy.linalg.null_space(self.constraint_matrix) if len(self.constraint_matrix)
                           else np.eye(self.n_x))
-        self.regularization_scaling = self._scaling()
+        self.regularization_scaling = regularization_scaling(formulation, vl)
         self._backend = make_backend(self.backend_name, layout, measure, np.asarray(ms.q), self.Y,
                                      self.kinematic_columns)
         self.n_data = m * rows
         self.lam_method = formulation.lambda_method
         if self.lam_method is not None:
-            from .lambda_choice import choose_lambda  # written with the GCV / L-curve choice
-
             self.lam = 0.0
             self.lambda_choice = choose_lambda(self.with_lambda(0.0), self.lam_method)
             lam = float(self.lambda_choice)
@@ -192,8 +190,6 @@ class CalibrationProblem:
     def analysis(self):
         """Redundancy analysis of :attr:`layout` on the calibration poses (computed once)."""
         if self._analysis is None:
-            from ..analysis.numeric import identifiability
-
             self._analysis = identifiability(self.layout, self.measure, Q=self.measurements.q,
                                              rtol=self.formulation.rtol, prefer=self.formulation.keep,
                                              dp=self.frame_start.dp)
@@ -216,77 +212,6 @@ class CalibrationProblem:
     def parameters_file_units(self, dp) -> dict:
         """``{name: value}`` of errors ``dp`` ``(n,)`` in the robot file's units."""
         return dict(zip(self.layout.names, (np.asarray(dp) * self.file_factors).tolist()))
-
-    def _whitening(self, ms, rows):
-        m = ms.n_poses
-        sw = np.ones(m) if ms.weights is None else np.sqrt(ms.weights)
-        if ms.covariances is not None:
-            if ms.covariances.shape[1] != rows:
-                raise ProblemError(f"{_loc(ms)}, field 'covariances': {ms.covariances.shape[1]}x"
-                                   f"{ms.covariances.shape[1]} blocks, {self.measure} data needs "
-                                   f"{rows}x{rows}")
-            Linv = np.linalg.inv(np.linalg.cholesky(ms.covariances))
-            return Linv * sw[:, None, None]
-        diag = np.ones(rows)
-        if rows == 6:
-            diag[3:] = self.rotation_scale
-        return np.eye(rows)[None] * diag[None, :, None] * sw[:, None, None]
-
-    def _bounds(self):
-        n_x = self.n_x
-        lo, hi = np.full(n_x, -np.inf), np.full(n_x, np.inf)
-        b = self.formulation.bounds
-        if b is None:
-            return lo, hi
-        vl = self.variable_layout
-        if isinstance(b, dict):
-            for name in b:
-                if name not in vl.names:
-                    raise ProblemError(f"formulation bounded, field 'bounds': unknown parameter "
-                                       f"'{name}' (known: {', '.join(vl.names)})")
-            file_b = np.array([float(b.get(nm, np.inf)) for nm in vl.names])
-        else:  # one bound for the robot's error parameters; the frames stay free
-            file_b = np.where(vl.frame_mask, np.inf, float(b))
-        if np.any(np.isnan(file_b)) or np.any(file_b <= 0):
-            bad = vl.names[int(np.argmax(np.isnan(file_b) | (file_b <= 0)))]
-            raise ProblemError(f"formulation bounded, field 'bounds', parameter '{bad}': expected a "
-                               f"positive bound")
-        internal = vl.from_file(file_b)
-        return -internal, internal
-
-    def _constraints(self):
-        f = self.formulation
-        n_x = self.n_x
-        if f.kind != "constrained":
-            return np.zeros((0, n_x))
-        if f.constraints is None:
-            dropped = self.layout.indices(self.analysis.dropped) if self.analysis.dropped else []
-            return np.eye(n_x)[list(dropped)]
-        C = np.atleast_2d(np.asarray(f.constraints, dtype=float))
-        if C.ndim != 2 or C.shape[1] != n_x or not np.all(np.isfinite(C)):
-            raise ProblemError(f"formulation constrained, field 'constraints': expected a finite "
-                               f"(k, {n_x}) matrix, got shape {C.shape}")
-        return C
-
-    def _scaling(self):
-        s = self.formulation.scaling
-        vl = self.variable_layout
-        default = np.where(vl.frame_mask, 0.0, np.where(vl.angle_mask, vl.robot.characteristic_length(), 1.0))
-        if s is None:
-            return default
-        if isinstance(s, dict):
-            out = default.copy()
-            for name, v in s.items():
-                if name not in vl.names:
-                    raise ProblemError(f"formulation {self.formulation.kind}, field 'scaling': unknown "
-                                       f"parameter '{name}'")
-                out[vl.index(name)] = float(v)
-            return out
-        arr = np.asarray(s, dtype=float)
-        if arr.shape != (vl.n,) or not np.all(np.isfinite(arr)):
-            raise ProblemError(f"formulation {self.formulation.kind}, field 'scaling': expected "
-                               f"{vl.n} finite values")
-        return arr
 
     def with_lambda(self, lam: float) -> "CalibrationProblem":
         """The same problem with Tikhonov weight ``lam`` (shares the analysis)."""
@@ -315,8 +240,6 @@ class CalibrationProblem:
         See :func:`optcal.problem.frame_start.start_variables` (zeros without calibrated frames).
         """
         if getattr(self, "_x0", None) is None:
-            from .frame_start import start_variables
-
             self._x0 = start_variables(self)
             self._x0.setflags(write=False)
         return self._x0.copy()
@@ -382,8 +305,6 @@ class CalibrationProblem:
         or QR, :mod:`optcal.problem.reduction`), ``(n_x + 1 [+ n_x],)`` and ``(n_x + 1 [+ n_x], n_x)``:
         same norm, ``J^T J``, ``J^T r`` and least-squares steps, memory ``O(block)``. Problems of
         at most ``reduction.DIRECT_ROWS`` data rows get their whole rows."""
-        from .reduction import compressed_residual_and_jacobian
-
         return compressed_residual_and_jacobian(self, x, robust_weights)
 
     def raw_residual(self, x) -> np.ndarray:
@@ -473,8 +394,6 @@ class CalibrationProblem:
 
     def casadi_model(self):
         """The symbolic model (:class:`optcal.problem.casadi_model.CasadiModel`), cached by structure."""
-        from .casadi_model import build_casadi_model
-
         return build_casadi_model(self.structure_key)
 
     def casadi_parameters(self, robust_weights=None) -> np.ndarray:

@@ -57,6 +57,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ProblemError
 from ..kinematics.transforms import frame_matrix, matrix_to_rpy
 from ..kinematics.vectorized import fk
 from ..model.layout import BASE_NAMES, TOOL_NAMES, kinematic_slices
@@ -310,8 +311,6 @@ def problem_start(layout, measurements, measure: str, start="closed-form") -> Fr
     ProblemError
         An unknown ``start`` or a :class:`FrameStart` of another layout.
     """
-    from ..errors import ProblemError
-
     if isinstance(start, FrameStart):
         if start.dp.shape != (layout.n,):
             raise ProblemError(f"start: a frame start of {start.dp.shape[0]} parameters for a layout "

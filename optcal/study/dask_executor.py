@@ -36,6 +36,7 @@ import warnings
 
 from ..errors import EnvError, ProblemError
 from ..threads import limit_threads, thread_limit
+from .executors import check_workers, default_workers, die_with_parent
 
 SCHEMES = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 _ADDRESS = re.compile(rf"^(?:(?:{'|'.join(SCHEMES)})://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{{1,5}})$")
@@ -103,8 +104,6 @@ def dask_setup(worker):
     import signal
     import threading
 
-    from .executors import die_with_parent
-
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     quiet_distributed()
@@ -154,8 +153,6 @@ class DaskExecutor:
 
     def __init__(self, address: str = "local", workers: int | None = None, processes: bool = True,
                  client=None):
-        from .executors import check_workers, default_workers
-
         self.address = check_address(address) if client is None else address
         self._local_workers = default_workers() if workers is None else check_workers(workers)
         self.processes = processes
@@ -187,6 +184,9 @@ class DaskExecutor:
                 logging.getLogger(name).setLevel(logging.ERROR)
             cluster = LocalCluster(n_workers=self._local_workers, threads_per_worker=1,
                                    processes=self.processes, dashboard_address=None,
+                                   # the scheduler's HTTP server (health checks) on a free port: no
+                                   # "port 8787 is already in use" warning beside another cluster
+                                   scheduler_kwargs={"dashboard_address": ":0"},
                                    preload=[__name__] if self.processes else [])
             self._own.append(cluster)
             client = Client(cluster)

@@ -153,27 +153,3 @@ class ProcessExecutor:
 
     def close(self):
         pass
-
-
-def make_executor(workers: int | None = None, dask: str | None = None, n_tasks: int | None = None):
-    """The executor for ``--workers`` / ``--dask``.
-
-    ``dask`` wins when given. Otherwise ``workers`` (default :func:`default_workers`), capped by
-    the number of tasks; one worker means :class:`SerialExecutor` (no extra process).
-    """
-    if dask:
-        from .dask_executor import DaskExecutor
-
-        return DaskExecutor(dask, None if workers is None else check_workers(workers))
-    n = default_workers() if workers is None else check_workers(workers)
-    if n_tasks is not None:
-        n = min(n, max(1, n_tasks))
-    return SerialExecutor() if n == 1 else ProcessExecutor(n)
-
-
-def __getattr__(name):  # DaskExecutor lives in its own module (distributed imported on use)
-    if name in ("DaskExecutor", "ClusterLost"):
-        from . import dask_executor
-
-        return getattr(dask_executor, name)
-    raise AttributeError(name)

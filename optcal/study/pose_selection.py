@@ -61,7 +61,7 @@ from pathlib import Path
 from ..io_atomic import write_json_atomic
 from ..io_read import file_sha256
 from ..report.pose_selection import write_pose_selection_report
-from .executors import make_executor
+from .executor_choice import make_executor
 from .journal import Journal
 from .kinds import RunOptions, StudyResult, typed_results
 from .output_set import OutputSet, study_inputs

@@ -32,6 +32,7 @@ from pathlib import Path
 
 from .aggregate import save_results
 from .batch import batch_context, run_batched
+from .executor_choice import make_executor
 from .journal import Journal, StudyInterrupted
 from .output_set import OutputSet, study_inputs
 from .spec import StudySpec
@@ -97,7 +98,7 @@ def run_study_results(spec: StudySpec, outdir, *, executor=None, resume: bool = 
     spec : StudySpec
     outdir : str or Path
     executor : SerialExecutor, ProcessExecutor or DaskExecutor, optional
-        Default: :func:`optcal.study.executors.make_executor` with its defaults.
+        Default: :func:`optcal.study.executor_choice.make_executor` with its defaults.
     resume : bool
         Keep the trials of the journal and run only the missing ones.
     progress : bool
@@ -120,8 +121,6 @@ def run_study_results(spec: StudySpec, outdir, *, executor=None, resume: bool = 
         On Ctrl-C; the finished trials stay in the journal.
     """
     import time
-
-    from .executors import make_executor
 
     outdir = Path(outdir)
     own_outputs = outputs is None

@@ -27,11 +27,13 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..analysis.design import design_poses
 from ..data import MeasurementSet
-from ..data.measurements import measure_robot
+from ..data.simulation import measure_robot
 from ..errors import ProblemError
 from ..kinematics.sampling import uniform_poses
 from ..kinematics import kinematics_for
+from ..kinematics.transforms import rotation_angle
 from .spec import STREAMS, PoseSource, StudySpec
 
 
@@ -91,8 +93,6 @@ def sample_poses(spec: StudySpec, source: PoseSource, rng: np.random.Generator, 
 
 @lru_cache(maxsize=64)
 def _designed_cached(layout, measure, count, index, candidates, seed, margin) -> np.ndarray:
-    from ..analysis.design import design_poses
-
     sel = design_poses(layout, count, index=index, measure=measure, candidates=candidates, seed=seed,
                        margin=margin)
     Q = np.array(sel.Q, dtype=float)
@@ -165,7 +165,5 @@ def rotation_errors(spec: StudySpec, p, validation: MeasurementSet):
     poses: the angle of ``R(Q_val, p)^T R_val``; None when the validation set has no orientations."""
     if validation.rotations is None:
         return None
-    from ..kinematics.transforms import rotation_angle
-
     R = _fk(spec, validation.q, p)[:, :3, :3]
     return np.abs(rotation_angle(R, np.asarray(validation.rotations, dtype=float).reshape(-1, 3, 3)))

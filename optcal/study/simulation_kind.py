@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..report import write_report
-from .executors import make_executor
+from .executor_choice import make_executor
 from .kinds import RunOptions, StudyResult, typed_results
 from .output_set import OutputSet, study_inputs
 from .runner import run_study_results

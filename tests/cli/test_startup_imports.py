@@ -189,3 +189,20 @@ def test_no_function_local_imports_of_optcal(path):
                                                       for a in node.names):
                 local.append(f"line {node.lineno}: import {', '.join(a.name for a in node.names)}")
     assert not local, local
+
+
+ALL_MODULES = sorted(str(p.relative_to(REPO)) for p in (REPO / "optcal").rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", ALL_MODULES)
+def test_no_module_imports_optcal_inside_a_function(path):
+    """Every optcal module imports optcal's own modules at its top (issue 13): a function-local
+    import would hide an import cycle; optional third-party packages (matplotlib, dask, cvxpy,
+    clarabel, tqdm) may still be imported where they are used."""
+    tree = ast.parse((REPO / path).read_text(encoding="utf-8"))
+    local = [f"line {node.lineno}" for fn in ast.walk(tree)
+             if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) and fn.name != "__getattr__"
+             for node in ast.walk(fn)
+             if (isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith("optcal")))
+             or (isinstance(node, ast.Import) and any(a.name.split(".")[0] == "optcal" for a in node.names))]
+    assert not local, local

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from optcal.data.measurements import simulate_measurements
+from optcal.data.simulation import simulate_measurements
 from optcal.errors import DataError
 from optcal.kinematics.sampling import uniform_poses
 from optcal.model import ParameterLayout

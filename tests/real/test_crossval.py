@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optcal.data.measurements import MeasurementSet, simulate_measurements
+from optcal.data.measurements import MeasurementSet
+from optcal.data.simulation import simulate_measurements
 from optcal.errors import ProblemError
 from optcal.kinematics.sampling import uniform_poses
 from optcal.model import Frame, ParameterLayout, load_robot

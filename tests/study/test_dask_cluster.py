@@ -210,3 +210,24 @@ def test_a_finished_chunk_lost_with_the_last_worker_ends_the_run_after_the_grace
     with pytest.raises(ClusterLost, match="has had no worker for 0.3 s"):
         ex._result(Orphan(), _WorkerWatch(ex, NoWorkers()))
     assert Orphan.calls >= 2 and time.monotonic() - start < 10
+
+
+def test_a_local_dask_run_beside_a_busy_dashboard_port_prints_nothing(tmp_path):
+    """Another cluster (or any server) on the default dashboard port 8787: the run's LocalCluster
+    does not warn about it (its scheduler's HTTP server takes a free port)."""
+    import socket
+
+    busy = socket.socket()
+    try:
+        busy.bind(("", 8787))
+        busy.listen()
+    except OSError:  # already taken by someone else: the same situation
+        pass
+    try:
+        run = _optcal("run", PROBLEM, "-o", tmp_path / "out", "--trials", "4", "--dask", "local", "--workers", "1",
+                      "--quiet")
+        out, err = run.communicate(timeout=120)
+    finally:
+        busy.close()
+    assert run.returncode == 0, err
+    assert err == "", err
