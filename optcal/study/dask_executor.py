@@ -178,10 +178,10 @@ class DaskExecutor:
         except ImportError:
             raise ProblemError("--dask: the 'distributed' package is not installed "
                                "(pip install 'dask[distributed]')") from None
+        for name in QUIET_LOGGERS:  # the client (and a local scheduler and nannies) run in this process:
+            logging.getLogger(name).setLevel(logging.ERROR)  # optcal reports a lost cluster in one line
         if self.address == "local":
             os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "error")  # inherited by the workers
-            for name in QUIET_LOGGERS:  # the scheduler and nannies run in this process
-                logging.getLogger(name).setLevel(logging.ERROR)
             cluster = LocalCluster(n_workers=self._local_workers, threads_per_worker=1,
                                    processes=self.processes, dashboard_address=None,
                                    # the scheduler's HTTP server (health checks) on a free port: no

@@ -152,18 +152,15 @@ def test_robust_weights_downweight_outliers(case):
 
 
 def test_lambda_choice_hook_is_called(case, monkeypatch):
-    import sys
-    import types
+    from optcal.problem import calibration
 
     calls = []
-    fake = types.ModuleType("optcal.problem.lambda_choice")
 
     def choose_lambda(problem, method):
         calls.append((problem.lam, method, problem.kind))
         return 1e-4
 
-    fake.choose_lambda = choose_lambda
-    monkeypatch.setitem(sys.modules, "optcal.problem.lambda_choice", fake)
+    monkeypatch.setattr(calibration, "choose_lambda", choose_lambda)
     p = case.problem(Formulation("regularized", lam="gcv"))
     assert calls == [(0.0, "gcv", "regularized")] and p.lam == 1e-4 and p.n_rows == p.n_data + p.n_x
 
