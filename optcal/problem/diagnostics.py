@@ -24,9 +24,11 @@ JSON under ``diagnostics``.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from ..analysis.numeric import identifiability
 from ..errors import DataError
+from .reduction import compressed_data
 
 UNIT_RATIO = 20.0
 CLUSTER_FRACTION = 0.02
@@ -157,10 +159,8 @@ def solution_warning(problem, result) -> str | None:
     """
     if rank_warning(problem) or not problem.analysis.condition_number <= CONDITION_LIMIT:
         return None
-    import scipy.linalg
-
     cs = problem.column_scales
-    _, J = problem.data_residual_and_jacobian(result.x)
+    _, J = compressed_data(problem, result.x)  # blockwise R (same singular values and vectors as J)
     # the free directions in scaled variables (constrained: the null space of C diag(cs))
     N = (scipy.linalg.null_space(problem.constraint_matrix * cs[None, :]) if problem.has_constraints
          else np.eye(problem.n_x))

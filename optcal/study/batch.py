@@ -2,8 +2,8 @@
 
 Every trial of a study has the same robot, formulation, parameter columns and Jacobian
 structure; only the data differ. :func:`run_batched` therefore simulates the trials of a chunk
-together (each trial's own random streams, :mod:`optcal.study.simulate`; the forward kinematics
-of all their poses in one call, :mod:`optcal.study.stacked`), solves each batched grid entry for
+together (each trial by the one simulator, :func:`optcal.study.simulate.simulate_trial`, the
+data stacked), solves each batched grid entry for
 all of them at once (:mod:`optcal.study.batch_fit`) and measures the validation errors the same
 way; nothing is built per trial. A grid entry is batched when :func:`batched_entries` allows it:
 
@@ -25,12 +25,11 @@ import time
 
 import numpy as np
 
-from ..data import MeasurementSet
 from ..errors import OptcalError
 from ..jsonable import to_jsonable
 from ..solvers.min_norm import DEFAULT_RCOND
 from .batch_fit import StackedProblem, finish, gauss_newton_fit, paper_fit
-from .simulate import TrialData, _poses_for, trial_rng
+from .simulate import TrialData, simulate_trial
 from .stacked import ENGINES, StackedKinematics
 from .trial import (_check_finite_data, _mark_non_finite, _solve_entry, _trial_error,
                     trial_analyses, trial_record)
@@ -93,32 +92,18 @@ class StackedTrials:
     Q_val, Y_val : ndarray, shapes ``(K, V, N)`` and ``(K, V, 3)``: validation joints and true positions
     """
 
-    def __init__(self, spec, model, case, trials):
-        layout = spec.layout
-        noise = spec.noise if case.noise_scale == 1.0 else spec.noise.scaled(case.noise_scale)
+    def __init__(self, spec, case, trials):
         self.trials = list(trials)
-        fixed = spec.true_errors.values is not None  # a fixed table draws nothing
-        self.dp_true = np.array([spec.true_errors.draw(None if fixed else trial_rng(spec, "true_errors", t))
-                                 for t in trials], dtype=float)
-        P_true = layout.expand(self.dp_true)
-        self.Q = np.array([_poses_for(spec, spec.calibration, "calibration", t, case.calibration_poses)
-                           for t in trials], dtype=float)
-        Q_act = self.Q
-        if noise.joint is not None:
-            Q_act = self.Q + np.array([noise.joint.sample(trial_rng(spec, "joint_noise", t), self.Q.shape[1:])
-                                       for t in trials])
-        self.Y = model.positions(P_true, Q_act)
-        if noise.position is not None:
-            self.Y += np.array([noise.position.sample(trial_rng(spec, "measurement_noise", t), self.Y.shape[1:])
-                                for t in trials])
-        self.Q_val = np.array([_poses_for(spec, spec.validation, "validation", t) for t in trials], dtype=float)
-        self.Y_val = model.positions(P_true, self.Q_val)
+        self._data = [simulate_trial(spec, t, case) for t in self.trials]  # the one simulator, per trial
+        self.dp_true = np.array([d.dp_true for d in self._data], dtype=float)
+        self.Q = np.array([d.calibration.q for d in self._data], dtype=float)
+        self.Y = np.array([d.calibration.positions for d in self._data], dtype=float)
+        self.Q_val = np.array([d.validation.q for d in self._data], dtype=float)
+        self.Y_val = np.array([d.validation.positions for d in self._data], dtype=float)
 
     def trial_data(self, k: int) -> TrialData:
-        """Trial ``k`` of the chunk as :class:`TrialData` (what :func:`simulate_trial` returns)."""
-        return TrialData(self.trials[k], self.dp_true[k],
-                         MeasurementSet(self.Q[k], self.Y[k], source="simulated"),
-                         MeasurementSet(self.Q_val[k], self.Y_val[k], source="validation"))
+        """Trial ``k`` of the chunk as :func:`simulate_trial` returned it."""
+        return self._data[k]
 
     def check(self, spec, case, before) -> None:
         """The ProblemError of :func:`optcal.study.trial.run_trial` at the first trial whose data
@@ -140,7 +125,7 @@ def run_batched(spec, ctx, case_index: int, trials) -> list:
     of them at once (see the module docstring), in the order of ``trials``."""
     bc = batch_context(ctx)
     case = spec.cases[case_index]
-    data = StackedTrials(spec, bc.model, case, trials)
+    data = StackedTrials(spec, case, trials)
     before = bc.model.positions(np.repeat(bc.p0[None], len(trials), axis=0), data.Q_val) - data.Y_val
     data.check(spec, case, before)
     history = [k for k, t in enumerate(trials) if t < spec.history_trials]

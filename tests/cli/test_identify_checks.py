@@ -311,17 +311,19 @@ def test_a_frame_started_half_a_turn_off_is_a_local_minimum(solver):
     assert good.status is Status.CONVERGED and good.residual.rms < 0.1
 
 
-@pytest.mark.parametrize("pitch_deg,formulation", [(90, "reduced"), (90, "constrained"), (10, "constrained")])
-def test_a_frame_ending_at_gimbal_lock_is_named(capsys, tmp_path, pitch_deg, formulation):
+@pytest.mark.parametrize("pitch_deg,formulation,poses", [(90, "reduced", 40), (90, "constrained", 40),
+                                                         (10, "constrained", 40), (90, "reduced", 400)])
+def test_a_frame_ending_at_gimbal_lock_is_named(capsys, tmp_path, pitch_deg, formulation, poses):
     """A measurement frame at pitch 90 deg: well conditioned at the closed-form start, singular
     at the exact solution (roll and yaw about one axis). The fit is right, and the warning names
     the frame's roll and yaw (it was silent, with a condition number of 1e16 in the JSON). At
     pitch 10 deg no such warning, also on ``constrained`` (whose variables hold the redundant
-    parameters, fixed by the constraints: their columns are no ill-conditioning)."""
+    parameters, fixed by the constraints: their columns are no ill-conditioning). 400 poses (2400
+    rows): the same warning from the blockwise factor of the Jacobian."""
     layout = ParameterLayout.for_robot(ROBOT, base=True, tool=True)
     rng = np.random.default_rng(3)
     lim = ROBOT.joint_limits()
-    Q = rng.uniform(lim[:, 0] * 0.9, lim[:, 1] * 0.9, (40, 6))
+    Q = rng.uniform(lim[:, 0] * 0.9, lim[:, 1] * 0.9, (poses, 6))
     frames = {"base_x": 1500.0, "base_y": -800.0, "base_pitch": math.radians(pitch_deg), "base_yaw": 2.0,
               "tool_z": 150.0, "tool_roll": math.pi, "tool_yaw": 0.7}
     dp = np.array([frames.get(n, 0.0) for n in layout.names])

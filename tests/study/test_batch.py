@@ -71,9 +71,8 @@ def test_entries_with_options_run_per_trial_beside_batched_ones(tmp_path):
 
 
 def test_stacked_data_are_those_of_simulate_trial(spec):
-    bc = batch_context(_context(spec))
     trials = [0, 3, 4, 11]
-    data = StackedTrials(spec, bc.model, spec.cases[0], trials)
+    data = StackedTrials(spec, spec.cases[0], trials)
     for k, t in enumerate(trials):
         one = simulate_trial(spec, t, spec.cases[0])
         assert np.array_equal(data.dp_true[k], one.dp_true)
@@ -88,7 +87,7 @@ def test_stacked_evaluation_is_that_of_a_single_solve(spec):
     hoisted per-pose Function with shared parameters) and to RobotKinematics.fk, pose by pose."""
     bc = batch_context(_context(spec))
     layout = spec.layout
-    data = StackedTrials(spec, bc.model, spec.cases[0], [1, 2, 5])
+    data = StackedTrials(spec, spec.cases[0], [1, 2, 5])
     columns, _, var_idx = bc.variables["reduced"]
     X = np.random.default_rng(3).normal(0.0, 1e-3, (3, len(columns)))
     r, J = bc.model.residual(columns, X, data.Q, data.Y, jacobian=True)
@@ -122,7 +121,7 @@ def test_shared_poses_match_the_single_trial_solvers_in_any_chunk(tmp_path):
     """``vary: false``: one Jacobian and one pseudo-inverse for all trials of a chunk, the same
     records as the single-trial solvers, and as chunks of one."""
     spec = _problem(tmp_path, trials=7, calibration={"count": 30, "seed": 1, "vary": False})
-    data = StackedTrials(spec, batch_context(_context(spec)).model, spec.cases[0], range(7))
+    data = StackedTrials(spec, spec.cases[0], range(7))
     assert all(np.array_equal(q, data.Q[0]) for q in data.Q) and not np.array_equal(data.Y[0], data.Y[1])
     _assert_same_as_single_trials(spec)
     whole = _without_times(run_chunk(spec, [(0, t) for t in range(7)]))
