@@ -18,7 +18,7 @@ from ..checks import option, option_number
 from ..data import read_measurements_csv
 from ..errors import DataError, ProblemError, where
 from ..io_atomic import check_output, same_file, write_text_atomic
-from ..problem.noise import NoiseModel, per_pose_errors
+from ..problem.noise import OUTLIER_FACTOR, NoiseModel, outlier_poses, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
 from ..solvers.registry import solver_class
 
@@ -142,11 +142,28 @@ def check_warnings(problem, result, size: PlausibleSize) -> list[str]:
     if result.status.value == "local_minimum":
         notes.append(f"status local_minimum: {result.reason.split('; ')[-1]}")
     notes += plausibility_warnings(problem, result, size)
+    if not problem.formulation.is_robust:
+        note = outlier_warning(problem, result)
+        if note:
+            notes.append(note)
     rows = down_weighted_rows(problem, result)
     if rows:
         notes.append(f"{problem.formulation.loss} loss down-weighted {len(rows)} of {problem.n_poses} "
                      f"rows: {', '.join(map(str, rows[:50]))}{' ...' if len(rows) > 50 else ''}")
     return notes
+
+
+def outlier_warning(problem, result) -> str | None:
+    """The poses a least-squares fit leaves far above the others (:func:`optcal.problem.noise.outlier_poses`)."""
+    pos, _ = per_pose_errors(problem, result.x)
+    idx, med = outlier_poses(problem, pos)
+    if not idx.size:
+        return None
+    unit = problem.layout.robot.length_unit
+    rows = ", ".join(str(i + 1) for i in idx[:20]) + (" ..." if idx.size > 20 else "")
+    return (f"{idx.size} of {problem.n_poses} poses have position errors above {OUTLIER_FACTOR:g} x the median "
+            f"{med:.4g} {unit} (rows {rows}: up to {float(pos[idx].max()):.4g} {unit}): outliers pull a "
+            f"least-squares fit; check those measurements or use --loss huber --loss-scale S")
 
 
 def print_extras(out: dict, robot, result) -> None:

@@ -25,6 +25,11 @@ handle; a wrong local minimum or a wrong set-up raises the error of most poses):
   e.g. a measurement frame started 180 degrees off).
 
 Such a fit gets status ``local_minimum`` (not ``converged``) and a one-line warning.
+
+A few poses far off the rest while the median is fine are outliers, not a wrong basin
+(:func:`outlier_poses`): a pose whose position error exceeds ``OUTLIER_FACTOR = 8`` times the
+median per-pose error (with noise, ``8 x median = 12.3 sigma`` per component: never noise, for
+any number of poses) is named, so that a least-squares fit they pull says so.
 """
 from __future__ import annotations
 
@@ -38,6 +43,9 @@ from ..kinematics import rotation_angle
 NOISE_FACTOR = 10.0
 CHI3_MEDIAN = 1.5382
 LENGTH_CEILING = 0.01
+OUTLIER_FACTOR = 8.0
+EXACT_FIT = 1e-9
+"""Median per-pose error, relative to ``L``, below which a fit is exact (no outlier test)."""
 ANGLE_CEILING = 0.05
 WRONG_BASIN_ANGLE = math.pi / 2
 
@@ -119,6 +127,29 @@ def far_above_noise(problem, x, errors=None) -> str | None:
         return (f"median rotation error {med_r * af:.4g} {au} is above {limit * af:.4g} {au} ({what}): "
                 f"a local minimum or a wrong set-up")
     return None
+
+
+def outlier_poses(problem, pos) -> tuple[np.ndarray, float]:
+    """Poses whose position error is far above the others' (module docstring).
+
+    Parameters
+    ----------
+    problem : CalibrationProblem
+    pos : ndarray, shape ``(M,)``
+        Per-pose position error norms (:func:`per_pose_errors`).
+
+    Returns
+    -------
+    indices : ndarray of int
+        0-based poses above ``OUTLIER_FACTOR`` times the median (none for an exact fit).
+    med : float
+        The median per-pose error.
+    """
+    med = median(pos)
+    floor = EXACT_FIT * problem.layout.robot.characteristic_length()
+    if not (math.isfinite(med) and med > floor):
+        return np.zeros(0, dtype=int), med
+    return np.flatnonzero(pos > OUTLIER_FACTOR * med), med
 
 
 def median(values) -> float:

@@ -234,6 +234,26 @@ def test_robust_loss_lists_the_down_weighted_rows(capsys, tmp_path):
     assert all(weights[k] < 0.1 for k in (5, 17, 33)) and weights[1] == 1.0
 
 
+def test_a_least_squares_fit_names_the_outlying_poses(capsys, tmp_path):
+    """Three 35 mm outliers among 60 poses: the median is fine (no local_minimum), the plain fit
+    says converged and names rows 5, 17, 33; the same data without them, and a huber fit of them,
+    have no such warning."""
+    for outliers in ((5, 17, 33), ()):
+        data = write(tmp_path, "out.csv", simulate(seed=6, outliers=outliers)[0])
+        code, doc, err = run(capsys, "identify", FANUC, data, "-o", tmp_path / "cal.yaml", "--json")
+        assert code == 0 and doc["status"] == "converged", err
+        note = [w for w in doc["warnings"] if "outliers pull" in w]
+        if outliers:
+            assert len(note) == 1 and "3 of 60 poses" in note[0] and "rows 5, 17, 33:" in note[0], doc["warnings"]
+            assert note[0] in err
+        else:
+            assert note == [], doc["warnings"]
+    data = write(tmp_path, "out.csv", simulate(seed=6, outliers=(5, 17, 33))[0])
+    code, doc, err = run(capsys, "identify", FANUC, data, "--loss", "huber", "--loss-scale", "0.5",
+                         "-o", tmp_path / "cal.yaml", "--json")
+    assert code == 0 and not [w for w in doc["warnings"] if "outliers pull" in w]
+
+
 def test_orientation_columns_without_measure_pose_warn(capsys, tmp_path):
     data = write(tmp_path, "pose.csv", simulate(sigma_r=1e-4)[0])
     code, doc, err = run(capsys, "identify", FANUC, data, "-o", tmp_path / "cal.yaml", "--json")
