@@ -19,10 +19,10 @@ import numpy as np
 
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
-from ..kinematics.transforms import rotation_angle
 from ..model.kinematic_params import is_angle, kinematic_names, kinematic_slices, kinematic_vector
 from ..model.robot import Robot
 from .ur_calibration import link_at_zero, parallel_links
+from .urdf import max_pose_difference
 
 
 def flange_difference(robot_a: Robot, robot_b: Robot, count: int = 1000, seed=0) -> tuple[float, float]:
@@ -45,9 +45,7 @@ def flange_difference(robot_a: Robot, robot_b: Robot, count: int = 1000, seed=0)
     Q = uniform_poses(robot_a, count, seed)
     Ta = kinematics_for(robot_a).fk(Q, kinematic_vector(robot_a))
     Tb = kinematics_for(robot_b).fk(Q, kinematic_vector(robot_b))
-    dpos = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
-    drot = rotation_angle(Ta[:, :3, :3], Tb[:, :3, :3])
-    return float(dpos.max()), float(np.abs(drot).max())
+    return max_pose_difference(Ta, Tb)
 
 
 def parallel_groups(nominal: Robot) -> list[list[int]]:

@@ -350,6 +350,26 @@ def read_urdf_chain(path, base_link: str | None = None, tip_link: str | None = N
     return parse_urdf_chain(read_text(path, KIND), path, base_link, tip_link, strict)
 
 
+def max_pose_difference(Ta: np.ndarray, Tb: np.ndarray) -> tuple[float, float]:
+    """Largest position and rotation difference of two pose stacks.
+
+    Parameters
+    ----------
+    Ta, Tb : ndarray, shape ``(M, 4, 4)``
+        Same length unit.
+
+    Returns
+    -------
+    max_position_diff : float
+        Largest ``|p_a - p_b|``, the poses' length unit.
+    max_rotation_diff : float
+        Largest angle of ``R_a^T R_b``, radians.
+    """
+    dpos = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
+    drot = rotation_angle(Ta[:, :3, :3], Tb[:, :3, :3])
+    return float(dpos.max()), float(np.abs(drot).max())
+
+
 def urdf_difference(robot: Robot, chain: UrdfChain, count: int = 200, seed=0) -> tuple[float, float]:
     """Largest pose difference between ``robot`` and a URDF chain of it (robot length unit, rad).
 
@@ -362,6 +382,5 @@ def urdf_difference(robot: Robot, chain: UrdfChain, count: int = 200, seed=0) ->
     scale = robot.meters_per_length_unit
     Qm = Q * np.array([1.0 if j.is_revolute else scale for j in robot.joints])
     U = chain.fk(Qm)
-    dpos = np.linalg.norm(U[:, :3, 3] / scale - T[:, :3, 3], axis=1)
-    drot = rotation_angle(U[:, :3, :3], T[:, :3, :3])
-    return float(dpos.max()), float(np.abs(drot).max())
+    U[:, :3, 3] /= scale
+    return max_pose_difference(U, T)
