@@ -76,10 +76,7 @@ def group_invariants(robot: Robot, group: list[int]) -> tuple[float, float]:
         ``atan2(T10 - T01, T00 + T11)``, the rotation about ``z_{k-1}`` from frame ``k-1`` to
         ``E`` (first order: ``sum theta``; error second order in the tilts), radians.
     """
-    F = np.eye(4)
-    for j in robot.joints[:group[0]]:
-        F = F @ link_at_zero(j.d, j.theta, j.a, j.alpha, j.beta)
-    T = np.eye(4)
+    T = np.eye(4)  # F_{k-1}^-1 E: the links k .. m, then link m+1 without its alpha
     for j in robot.joints[group[0]:group[-1] + 1]:
         T = T @ link_at_zero(j.d, j.theta, j.a, j.alpha, j.beta)
     last = robot.joints[group[-1] + 1]
