@@ -108,10 +108,10 @@ def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot, combin
         raw and the written model, as deltas from the nominal.
     """
     f = nominal.angle_factor
-    nominal_values = _by_name(nominal)
+    nominal_values, raw_values, written_values = _by_name(nominal), _by_name(raw), _by_name(written)
 
-    def delta(robot, name):
-        diff = _by_name(robot)[name] - nominal_values[name]
+    def delta(values, name):
+        diff = values[name] - nominal_values[name]
         return float(diff * (f if is_angle(name) else 1.0))
 
     linear = {}
@@ -119,8 +119,8 @@ def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot, combin
         if len(terms) < 2:
             continue
         linear[kept] = {"terms": terms,
-                        "raw": sum(c * delta(raw, n) for n, c in terms.items()),
-                        "written": sum(c * delta(written, n) for n, c in terms.items())}
+                        "raw": sum(c * delta(raw_values, n) for n, c in terms.items()),
+                        "written": sum(c * delta(written_values, n) for n, c in terms.items())}
     groups = []
     for g in parallel_groups(nominal):
         joints = list(range(g[0] + 1, g[-1] + 3))          # 1-based joints k .. m+1
