@@ -34,10 +34,10 @@ import hashlib
 
 import numpy as np
 
+from ..checks import number
 from ..errors import DataError
 from ..io_yaml import safe_load_yaml
 from ..kinematics.transforms import frame_matrix, homogeneous, link_matrix, np_rot
-from ..model.robot_file import number
 from ..model.urdf_robot import xyz_rpy_of
 from .urdf import read_urdf_chain
 from .urdf_patch import calibrated_origins
@@ -122,7 +122,7 @@ def read_ur_kinematics(path) -> dict:
         if not isinstance(seg, dict):
             raise DataError(f"UR kinematics file '{path}', field 'kinematics.{segment}': missing")
         out[segment] = {f: number(seg.get(f), f"UR kinematics file '{path}', field 'kinematics.{segment}.{f}'",
-                                  err=DataError) for f in FIELDS}
+                                  DataError) for f in FIELDS}
     return out
 
 
