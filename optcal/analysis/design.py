@@ -45,7 +45,7 @@ Candidates
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -168,6 +168,10 @@ class PoseSelection:
     measure : str
     candidates : ndarray, shape ``(K, n_joints)``
         The candidate poses (after the filters), internal units; ``Q == candidates[indices]``.
+    blocks : ndarray, shape ``(K, rows, layout.n)`` or None
+        The candidates' scaled Jacobian blocks (:func:`optcal.analysis.observability.scaled_blocks`)
+        the selection was made on; :func:`random_baseline` draws from them instead of
+        evaluating the candidates' Jacobians again. None: evaluated when needed.
     """
 
     Q: np.ndarray
@@ -179,6 +183,7 @@ class PoseSelection:
     layout: ParameterLayout
     measure: str
     candidates: np.ndarray
+    blocks: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def n_candidates(self) -> int:
@@ -267,7 +272,7 @@ def design_poses(layout: ParameterLayout, count: int, *, index: str = "O1", meas
     B = blocks[design]
     return PoseSelection(Q=Q[design], indices=design, index=index, method=ran,
                          observability=observability_indices(B.reshape(-1, red.n)),
-                         trajectory=trajectory, layout=red, measure=measure, candidates=Q)
+                         trajectory=trajectory, layout=red, measure=measure, candidates=Q, blocks=blocks)
 
 
 def random_baseline(selection: PoseSelection, n_sets: int = 25, seed=0) -> list[ObservabilityIndices]:
@@ -284,7 +289,9 @@ def random_baseline(selection: PoseSelection, n_sets: int = 25, seed=0) -> list[
     list of ObservabilityIndices, length ``n_sets`` (same parameters and measure as ``selection``)
     """
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    blocks = scaled_blocks(selection.layout, selection.candidates, selection.measure)
+    blocks = selection.blocks
+    if blocks is None:
+        blocks = scaled_blocks(selection.layout, selection.candidates, selection.measure)
     count = selection.indices.size
     out = []
     for _ in range(int(n_sets)):
