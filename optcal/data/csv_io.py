@@ -198,9 +198,14 @@ def _read_rows(path):
         raise DataError(f"{where(KIND, path, column=dup)}: duplicate column in the header")
     if len(rows) == 1:
         raise DataError(f"{where(KIND, path)}: no data rows")
-    if len(rows) - 1 > MAX_MEASUREMENTS:
-        raise DataError(f"{where(KIND, path)}: {len(rows) - 1} data rows, at most {MAX_MEASUREMENTS}")
+    _check_row_count(len(rows) - 1, path)
     return header, rows[1:]
+
+
+def _check_row_count(n_rows: int, path) -> None:
+    """DataError naming the file when it has more than :data:`~optcal.limits.MAX_MEASUREMENTS` data rows."""
+    if n_rows > MAX_MEASUREMENTS:
+        raise DataError(f"{where(KIND, path)}: {n_rows} data rows, at most {MAX_MEASUREMENTS}")
 
 
 def _parse(rows, header, path, names):
@@ -232,8 +237,8 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
         See the module docstring.
     """
     table = read_numeric_table(path, KIND)  # vectorized common case; None: validate row by row
-    if table is not None and len(table[1]) > MAX_MEASUREMENTS:
-        table = None  # the row-by-row reader states the limit
+    if table is not None:
+        _check_row_count(len(table[1]), path)
     header, rows = table if table is not None else _read_rows(path)
     if mapping is None:
         mapping = spec_mapping(robot, header, str(path))
