@@ -102,7 +102,7 @@ def analytic_redundancy(layout: ParameterLayout, measure: str, prefer=None) -> A
 
     Relations -> null space (:func:`relation_null_space`) -> rank, and the kept/dropped split and
     combinations by the same greedy preference as the numeric analysis
-    (:func:`optcal.analysis.numeric.select_basis`) applied to the row space orthogonal to that
+    (:func:`optcal.analysis.basis.select_basis`) applied to the row space orthogonal to that
     null space.
 
     Parameters
