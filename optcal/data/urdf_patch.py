@@ -21,15 +21,14 @@ from __future__ import annotations
 
 import re
 import xml.parsers.expat
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
-from ..io_read import read_text
+from ..errors import DataError, where
+from ..io_read import read_bytes
 from ..kinematics.transforms import frame_matrix, homogeneous
 from ..model.urdf_robot import robot_from_chain, xyz_rpy_of
-from .urdf import KIND, UrdfChain, _axis_rotation, _fmt, check_xml, parse_urdf_chain, urdf_difference
+from .urdf import KIND, UrdfChain, _axis_rotation, _fmt, parse_urdf_chain, urdf_difference
 
 
 def _motion(axis, revolute: bool, amount: float) -> np.ndarray:
@@ -191,16 +190,14 @@ def export_into(robot, original_path, check_count: int = 200) -> tuple[bytes, di
         Unreadable original, a chain that does not match, or a re-read that differs by more
         than 1e-9 m / 1e-9 rad (nothing is returned then).
     """
-
-    text = read_text(original_path, KIND)
-    check_xml(text, original_path)
-    base_link, tip_link = robot.chain if robot.chain is not None else (None, None)
-    chain = parse_urdf_chain(text, original_path, base_link, tip_link, strict=True)
-    origins, notes = calibrated_origins(robot, chain)
+    raw = read_bytes(original_path, KIND)  # read once: parsed as text, patched as bytes
     try:
-        raw = Path(original_path).read_bytes()
-    except OSError as exc:
-        raise DataError(f"{KIND} '{original_path}': cannot read ({exc.__class__.__name__})") from None
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{where(KIND, original_path)}: cannot read (not UTF-8 text: byte {exc.start})") from None
+    base_link, tip_link = robot.chain if robot.chain is not None else (None, None)
+    chain = parse_urdf_chain(text, original_path, base_link, tip_link, strict=True)  # check_xml first
+    origins, notes = calibrated_origins(robot, chain)
     patched = patch_urdf(raw, original_path, origins)
     dpos, drot = _difference(robot, patched, original_path, chain, check_count)
     if dpos > 1e-9 or drot > 1e-9:
