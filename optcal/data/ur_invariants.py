@@ -19,10 +19,10 @@ import numpy as np
 
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
-from ..kinematics.transforms import rotation_angle
 from ..model.kinematic_params import is_angle, kinematic_names, kinematic_slices, kinematic_vector
 from ..model.robot import Robot
 from .ur_calibration import link_at_zero, parallel_links
+from .urdf import max_pose_difference
 
 
 def flange_difference(robot_a: Robot, robot_b: Robot, count: int = 1000, seed=0) -> tuple[float, float]:
@@ -45,9 +45,7 @@ def flange_difference(robot_a: Robot, robot_b: Robot, count: int = 1000, seed=0)
     Q = uniform_poses(robot_a, count, seed)
     Ta = kinematics_for(robot_a).fk(Q, kinematic_vector(robot_a))
     Tb = kinematics_for(robot_b).fk(Q, kinematic_vector(robot_b))
-    dpos = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
-    drot = rotation_angle(Ta[:, :3, :3], Tb[:, :3, :3])
-    return float(dpos.max()), float(np.abs(drot).max())
+    return max_pose_difference(Ta, Tb)
 
 
 def parallel_groups(nominal: Robot) -> list[list[int]]:
@@ -78,10 +76,7 @@ def group_invariants(robot: Robot, group: list[int]) -> tuple[float, float]:
         ``atan2(T10 - T01, T00 + T11)``, the rotation about ``z_{k-1}`` from frame ``k-1`` to
         ``E`` (first order: ``sum theta``; error second order in the tilts), radians.
     """
-    F = np.eye(4)
-    for j in robot.joints[:group[0]]:
-        F = F @ link_at_zero(j.d, j.theta, j.a, j.alpha, j.beta)
-    T = np.eye(4)
+    T = np.eye(4)  # F_{k-1}^-1 E: the links k .. m, then link m+1 without its alpha
     for j in robot.joints[group[0]:group[-1] + 1]:
         T = T @ link_at_zero(j.d, j.theta, j.a, j.alpha, j.beta)
     last = robot.joints[group[-1] + 1]
@@ -113,10 +108,10 @@ def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot, combin
         raw and the written model, as deltas from the nominal.
     """
     f = nominal.angle_factor
-    nominal_values = _by_name(nominal)
+    nominal_values, raw_values, written_values = _by_name(nominal), _by_name(raw), _by_name(written)
 
-    def delta(robot, name):
-        diff = _by_name(robot)[name] - nominal_values[name]
+    def delta(values, name):
+        diff = values[name] - nominal_values[name]
         return float(diff * (f if is_angle(name) else 1.0))
 
     linear = {}
@@ -124,8 +119,8 @@ def identifiable_combinations(nominal: Robot, raw: Robot, written: Robot, combin
         if len(terms) < 2:
             continue
         linear[kept] = {"terms": terms,
-                        "raw": sum(c * delta(raw, n) for n, c in terms.items()),
-                        "written": sum(c * delta(written, n) for n, c in terms.items())}
+                        "raw": sum(c * delta(raw_values, n) for n, c in terms.items()),
+                        "written": sum(c * delta(written_values, n) for n, c in terms.items())}
     groups = []
     for g in parallel_groups(nominal):
         joints = list(range(g[0] + 1, g[-1] + 3))          # 1-based joints k .. m+1
