@@ -20,7 +20,6 @@ from ..analysis.numeric import check_keep
 from ..data import load_mapping, read_measurements_csv
 from ..data.measurements import check_pose_count
 from ..errors import OptcalWarning, ProblemError
-from ..io_atomic import check_output
 from ..checks import option, option_integer, option_number
 from ..limits import MAX_ITERATIONS
 from ..model import ParameterLayout
@@ -94,8 +93,6 @@ def identify(args):
 
 def run(args) -> int:
     check_calibrated_output(args.output, args.robot)
-    if args.ur_kinematics is not None:
-        check_output(args.ur_kinematics)
     result, problem, robot, extras = identify(args)
     diagnostics = diagnose(problem)
     at_solution = solution_warning(problem, result)

@@ -13,7 +13,8 @@ DEFAULT_FORMULATION = "reduced"
 
 
 def add_arguments(parser) -> None:
-    parser.set_defaults(_inputs=("robot", "data", "mapping", "validate"))  # the files -o must not be (io_atomic)
+    # the files the outputs must not be, and the outputs checked before any work (io_atomic)
+    parser.set_defaults(_inputs=("robot", "data", "mapping", "validate"), _outputs=("output", "ur_kinematics"))
     add_robot_argument(parser)
     parser.add_argument("data", help="measurement file (CSV, SPEC section 3 or --mapping)")
     parser.add_argument("-o", "--output", required=True,

@@ -18,7 +18,7 @@ from ..errors import DataError, ModelError
 from ..io_yaml import load_yaml_text
 from ..checks import check_count
 from ..limits import MAX_SAMPLES, MAX_SEED
-from ..io_atomic import check_output, write_text_atomic
+from ..io_atomic import write_text_atomic
 from ..model import ParameterLayout, dump_robot, load_robot, parse_robot
 from .common import format_table, print_json
 from .robot_output import write_ur_kinematics
@@ -98,8 +98,7 @@ def run(args) -> int:
     check_count(args.seed, "--seed", MAX_SEED, DataError, minimum=0)
     text, report = ur_import(args.calibration, args.nominal, args.output, args.samples, args.seed)
     written = None
-    if args.ur_kinematics is not None:  # checked before anything is written
-        check_output(args.ur_kinematics)
+    if args.ur_kinematics is not None:  # a UR DH robot (checked before anything is written)
         written = parse_robot(load_yaml_text(text, "robot file", args.output), args.output)
         segments_from_dh(written)
     write_text_atomic(args.output, text)

@@ -8,7 +8,8 @@ HELP = "import a Universal Robots calibration.conf as an equivalent, well-condit
 
 
 def add_arguments(parser) -> None:
-    parser.set_defaults(_inputs=("calibration", "nominal"))  # the files the output must not be (io_atomic)
+    # the files the outputs must not be, and the outputs checked before any work (io_atomic)
+    parser.set_defaults(_inputs=("calibration", "nominal"), _outputs=("output", "ur_kinematics"))
     parser.add_argument("calibration", help="controller calibration.conf ([mounting] section)")
     parser.add_argument("--nominal", required=True, help="nominal robot file (standard DH, e.g. yaml_robots/ur10e.yaml)")
     parser.add_argument("-o", "--output", required=True, help="calibrated robot file to write (YAML)")

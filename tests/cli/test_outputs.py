@@ -162,3 +162,17 @@ def test_options_that_are_not_files_are_not_inputs(tmp_path, capsys, inputs, mon
     code = main(["identify", str(inputs["robot"]), str(inputs["data"]), "--measure", "position", "-o", "position"])
     assert code == 0, capsys.readouterr().err
     assert (tmp_path / "position").read_text().startswith("# calibrated by optcal identify")
+
+
+@pytest.mark.parametrize("name", ["identify", "ur-import"])
+def test_ur_kinematics_output_naming_an_input_or_the_output_is_refused(tmp_path, capsys, inputs, name):
+    """``--ur-kinematics`` is a second output: refused before any work when it is an input or ``-o``."""
+    before = _snapshot(inputs)
+    out = tmp_path / "calibrated.yaml"
+    argv, roles = COMMANDS[name]
+    argv = [a.format(**inputs) for a in argv] + ["-o", str(out)]
+    for target, fragment in [(inputs[r], "is also the input") for r in roles] + [(out, "named twice")]:
+        code = main(argv + ["--ur-kinematics", str(target)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and fragment in err[0] and str(target) in err[0], err
+    assert _snapshot(inputs) == before and not out.exists()
