@@ -17,7 +17,7 @@ import numpy as np
 from ..checks import option, option_number
 from ..data import read_measurements_csv
 from ..errors import DataError, ProblemError, where
-from ..io_atomic import check_output, same_file, write_text_atomic
+from ..io_atomic import check_output, probe_writable, same_file, write_text_atomic
 from ..problem.noise import NoiseModel, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
 from ..solvers.registry import solver_class
@@ -38,16 +38,20 @@ def selected_layout(layout, args):
 
 
 def check_outputs(args) -> None:
-    """Refuse a ``--residuals`` path that is a folder or one of the inputs (before any work)."""
+    """Refuse a ``--residuals`` path that is a folder, one of the inputs or another output, and
+    probe its folder (before any work; ``-o`` and ``--ur-kinematics`` are checked by
+    :func:`optcal.io_atomic.check_command_output`)."""
     if args.residuals is None:
         return
     check_output(args.residuals)
     for name, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
-                         ("--validate", args.validate), ("-o", args.output)):
+                       ("--validate", args.validate), ("-o", args.output),
+                       ("--ur-kinematics", args.ur_kinematics)):
         # same_file: one resolved path, or hard links of one file
         if path is not None and (str(path) == str(args.residuals) or same_file(path, args.residuals)):
             raise ProblemError(f"{option('--residuals')}: '{args.residuals}' is also the {name} file; "
                                f"give the residuals a file of their own")
+    probe_writable(args.residuals)
 
 
 def noise_from_args(args, robot) -> NoiseModel:

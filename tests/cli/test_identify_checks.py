@@ -369,3 +369,13 @@ def test_joint_errors_the_data_barely_determine_are_named(capsys, tmp_path):
     assert code == 0 and out["status"] == "converged", out["reason"]
     assert not any(w.startswith(("poorly", "implausible")) for w in out["warnings"]), out["warnings"]
     assert out["residual"]["rms"] < 0.05
+
+
+def test_residuals_never_overwrite_the_ur_kinematics_output(capsys, tmp_path, position_csv):
+    """``--residuals`` and ``--ur-kinematics`` naming one file: refused before the solve."""
+    both = tmp_path / "both.yaml"
+    code, _, err = run(capsys, "identify", FANUC, position_csv, "-o", tmp_path / "cal.yaml",
+                       "--residuals", both, "--ur-kinematics", both)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "option --residuals" in err and "is also the --ur-kinematics file" in err, err
+    assert not both.exists() and not (tmp_path / "cal.yaml").exists()
