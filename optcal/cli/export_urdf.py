@@ -8,13 +8,12 @@ with the model's at random joint vectors before anything is written.
 """
 from __future__ import annotations
 
-import os
 import warnings
 
 from ..data.urdf import parse_urdf_chain, robot_to_urdf, urdf_difference
 from ..data.urdf_patch import export_into
 from ..errors import DataError, OptcalWarning
-from ..io_atomic import write_bytes_atomic, write_text_atomic
+from ..io_atomic import same_file, write_bytes_atomic, write_text_atomic
 from ..model.robot import URDF
 from .arguments import add_robot_argument
 from .common import load_robot_arg, print_json
@@ -37,7 +36,7 @@ def add_arguments(parser) -> None:
 
 def write_into(robot, original, output) -> dict:
     """Write the joint-origin robot ``robot`` into ``original`` as ``output``."""
-    if os.path.realpath(original) == os.path.realpath(output):
+    if same_file(original, output):  # the commands refuse it before any work (io_atomic); kept for callers
         raise DataError(f"option -o: '{output}' is the original URDF; write the calibration to a new file")
     if robot.convention != URDF:
         raise DataError(f"robot file '{robot.source}': a {robot.convention.upper()} calibration has other link frames "

@@ -176,3 +176,16 @@ def test_ur_kinematics_output_naming_an_input_or_the_output_is_refused(tmp_path,
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and fragment in err[0] and str(target) in err[0], err
     assert _snapshot(inputs) == before and not out.exists()
+
+
+def test_write_into_refuses_a_hard_link_of_the_original(tmp_path):
+    """The library call (no command-line check before it) compares files, not only resolved paths."""
+    from optcal.cli.export_urdf import write_into
+    from optcal.errors import DataError
+
+    original = tmp_path / "robot.urdf"
+    original.write_text("<robot name='r'/>\n")
+    os.link(original, tmp_path / "link.urdf")
+    with pytest.raises(DataError, match="is the original URDF"):
+        write_into(None, original, tmp_path / "link.urdf")
+    assert original.read_text() == "<robot name='r'/>\n"
