@@ -6,6 +6,7 @@ HELP = "joint commands that bring the calibrated robot to target poses (nominal 
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("calibrated", "nominal", "targets", "mapping"))  # the files the output must not be
     parser.add_argument("calibrated", help="calibrated robot file (YAML or URDF)")
     parser.add_argument("nominal", help="nominal robot file the controller uses (YAML or URDF)")
     parser.add_argument("targets", help="targets (CSV: q1..qN nominal commands, x, y, z [, orientation])")

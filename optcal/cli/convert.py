@@ -28,6 +28,7 @@ REL_TOL = 1e-12
 
 
 def add_arguments(parser) -> None:
+    parser.set_defaults(_inputs=("robot",))  # the files the output must not be (io_atomic)
     add_robot_argument(parser)
     parser.add_argument("--to", required=True, choices=("urdf", "dh", "mdh"), help="the description to write")
     parser.add_argument("-o", "--output", required=True, help="robot file to write (YAML)")

@@ -189,3 +189,17 @@ def test_write_into_refuses_a_hard_link_of_the_original(tmp_path):
     with pytest.raises(DataError, match="is the original URDF"):
         write_into(None, original, tmp_path / "link.urdf")
     assert original.read_text() == "<robot name='r'/>\n"
+
+
+def test_convert_output_named_like_its_to_word_is_no_input_clash(tmp_path, capsys, inputs, monkeypatch):
+    """``--to urdf -o urdf`` over an old output is written; ``-o`` naming the robot file is refused."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "urdf").write_text("an old output\n")
+    code = main(["convert", str(inputs["robot"]), "--to", "urdf", "-o", "urdf"])
+    assert code == 0, capsys.readouterr().err
+    assert "convention: urdf" in (tmp_path / "urdf").read_text()
+    before = inputs["robot"].read_bytes()
+    code = main(["convert", str(inputs["robot"]), "--to", "urdf", "-o", str(inputs["robot"])])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "is also the input" in err[0], err
+    assert inputs["robot"].read_bytes() == before
