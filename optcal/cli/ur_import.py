@@ -20,6 +20,7 @@ from ..checks import check_count
 from ..limits import MAX_SAMPLES, MAX_SEED
 from ..io_atomic import write_text_atomic
 from ..model import ParameterLayout, dump_robot, load_robot, parse_robot
+from ..model.robot import Robot
 from .common import format_table, print_json
 from .robot_output import write_ur_kinematics
 
@@ -37,7 +38,7 @@ def nominal_combinations(nominal) -> dict:
     return identifiability(ParameterLayout.for_robot(nominal), "pose").combinations_file_units()
 
 
-def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int = 0) -> tuple[str, dict]:
+def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int = 0) -> tuple[str, dict, Robot]:
     """Build the written file's text and the report (nothing is written here).
 
     Returns
@@ -46,6 +47,8 @@ def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int 
         Robot file text of the well-conditioned model.
     report : dict
         The JSON object of the command (robot units: length unit, angle unit of the file).
+    written : Robot
+        ``text`` as it loads back (the model the check compared).
 
     Raises
     ------
@@ -90,19 +93,17 @@ def ur_import(calibration, nominal_path, output, samples: int = 1000, seed: int 
                         **({"beta": j.beta * nominal.angle_factor} if j.beta is not None else {}))
                    for i, j in enumerate(written.joints, start=1)],
     }
-    return text, report
+    return text, report, written
 
 
 def run(args) -> int:
     check_count(args.samples, "--samples", MAX_SAMPLES, DataError)
     check_count(args.seed, "--seed", MAX_SEED, DataError, minimum=0)
-    text, report = ur_import(args.calibration, args.nominal, args.output, args.samples, args.seed)
-    written = None
+    text, report, written = ur_import(args.calibration, args.nominal, args.output, args.samples, args.seed)
     if args.ur_kinematics is not None:  # a UR DH robot (checked before anything is written)
-        written = parse_robot(load_yaml_text(text, "robot file", args.output), args.output)
         segments_from_dh(written)
     write_text_atomic(args.output, text)
-    if written is not None:
+    if args.ur_kinematics is not None:
         report["ur_kinematics"] = {"output": args.ur_kinematics, "kinematics": write_ur_kinematics(
             written, None, args.ur_kinematics, args.ur_hash,
             f"Universal Robots calibration {args.calibration} imported by optcal ur-import")}
