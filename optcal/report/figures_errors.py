@@ -16,7 +16,7 @@ import numpy as np
 
 from .plotting import axes, color, figure, legend, marker, png, positive
 from .reference import error_levels
-from .selection import best_entry, case_entries, case_suffix
+from .selection import best_entry, case_suffix
 
 
 def _padded(curve, n: int) -> list:
@@ -34,7 +34,7 @@ def plot_iterations(results, case_index: int = 0) -> bytes | None:
     are drawn over the same iterations, ``0 .. max`` of both: a curve that stopped early keeps
     its last value.
     """
-    entries = [e for e in case_entries(results, case_index) if e.history.trial0]
+    entries = [e for e in results.case_entries(case_index) if e.history.trial0]
     if not entries:
         return None
     fig, ax = axes()
@@ -83,7 +83,7 @@ def plot_per_sample(results, case_index: int = 0) -> bytes | None:
     if d is None or not len(d.before_vectors):
         return None
     before = _norms(d.before_vectors)
-    order = [e.label for e in case_entries(results, case_index)]
+    order = [e.label for e in results.case_entries(case_index)]
     after = {k: d.after_vectors[k] for k in sorted(d.after_vectors, key=lambda k: (k not in order,
                                                                                order.index(k) if k in order else 0))}
     fig, ax = axes((max(7.0, min(14.0, 0.12 * len(before) + 4)), 4.2))

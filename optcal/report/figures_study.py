@@ -16,7 +16,6 @@ import math
 import numpy as np
 
 from .plotting import MARKERS, axes, color, figure, fmt_num, legend, png
-from .selection import case_entries
 
 
 def plot_singular_values(results, case_index: int = 0) -> bytes | None:
@@ -87,7 +86,7 @@ def plot_solvers(results, timings=None, case_index: int = 0) -> bytes | None:
     trials (thin) and +- one standard deviation (thick). Right: solver time per identification
     (``timings.json``), median with the 5-95 % range. Marker: formulation.
     """
-    entries = [e for e in case_entries(results, case_index) if e.after_mean is not None]
+    entries = [e for e in results.case_entries(case_index) if e.after_mean is not None]
     if not entries:
         return None
     times = (timings or {}).get("solver_time_s", {})
@@ -143,7 +142,7 @@ def plot_lambda_path(results, case_index: int = 0) -> bytes | None:
     median chosen lambda, each with its own marker and colour; the reduced entries, when
     present, are horizontal reference lines.
     """
-    entries = [e for e in case_entries(results, case_index)
+    entries = [e for e in results.case_entries(case_index)
                if e.formulation in ("regularized", "bounded") and e.lam is not None and e.after_mean is not None]
     if len(entries) < 2:
         return None
@@ -176,7 +175,7 @@ def plot_lambda_path(results, case_index: int = 0) -> bytes | None:
                 ax.plot([at(e.lambda_used.p50)], [e.after_mean], mk, ms=ms, color=cc, mec="k",
                         mew=0.6, linestyle="none",
                         label=f"{e.lam} choice ({solver}): median lambda {fmt_num(e.lambda_used.p50)}")
-    for e in case_entries(results, case_index):
+    for e in results.case_entries(case_index):
         if e.formulation == "reduced" and e.after_mean is not None:
             ax.axhline(e.after_mean, color="0.4", ls=":", lw=1)
             ax.annotate(e.label, (0.01, e.after_mean), xycoords=("axes fraction", "data"), fontsize=7,
@@ -252,7 +251,7 @@ def plot_monte_carlo(results, case_index: int = 0) -> bytes | None:
     """
     if results.trials < 5:
         return None
-    entries = [e for e in case_entries(results, case_index) if e.after_mean is not None]
+    entries = [e for e in results.case_entries(case_index) if e.after_mean is not None]
     vals = _monte_carlo_values(entries)
     keep = [(e, v) for e, v in zip(entries, vals) if v.size]
     if not keep:

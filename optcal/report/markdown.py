@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..study.result_values import plain
 from .compare import CRITERION, judge, sentence, trial_items
 from .reference import reference_table
-from .selection import case_entries, reference_case
+from .selection import reference_case
 from .tables import combination_table, error_table, fmt, markdown_table, parameter_table, rotation_table
 
 FIGURE_TITLES = {
@@ -62,7 +62,7 @@ def render_report(results, timings=None, figures=()) -> str:
         if len(results.cases) > 1:
             lines += [f"### {case.label}", ""]
         lines += [error_table(results, case.label), ""]
-        verdict = judge(trial_items(case_entries(results, ci)))
+        verdict = judge(trial_items(results.case_entries(ci)))
         if verdict is not None:
             lines += [f"Mean error before calibration {fmt(case.before.mean.mean)} {unit}. "
                       + sentence(verdict, fmt, unit, criterion=False), ""]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import re
 
-from .selection import case_entries, reference_case
+from .selection import reference_case
 from .tables import fmt, markdown_table, pm
 
 FORMULATION_WORDS = (("non_redundant", "reduced"), ("reduced", "reduced"), ("constrained", "constrained"),
@@ -40,7 +40,7 @@ def optcal_value(results, key: str):
     ``before``, ``after``, ``combination``, ``parameter`` or None (no match)."""
     ci = reference_case(results)
     case = results.cases[ci]
-    entries = case_entries(results, ci)
+    entries = results.case_entries(ci)
     k = key.lower()
     if "before" in k:
         return "before", pm(case.before.mean), None

@@ -12,11 +12,6 @@ def reference_case(results) -> int:
     return 0
 
 
-def case_entries(results, case_index: int = 0) -> list:
-    """The entries (:class:`~optcal.study.simulation_results.EntryResult`) of case ``case_index``."""
-    return results.case_entries(case_index)
-
-
 def case_suffix(results, case_index: int) -> str:
     """`` [case label]`` when the study has several cases, else ``''``."""
     return f" [{results.cases[case_index].label}]" if len(results.cases) > 1 else ""
@@ -28,5 +23,5 @@ def best_entry(results, case_index: int = 0):
     Only the lowest: whether it is *best* beyond the trial-to-trial spread is
     :func:`optcal.report.compare.judge`'s call.
     """
-    entries = [e for e in case_entries(results, case_index) if e.after_mean is not None]
+    entries = [e for e in results.case_entries(case_index) if e.after_mean is not None]
     return min(entries, key=lambda e: e.after_mean) if entries else None
