@@ -39,17 +39,19 @@ def _errors(spread) -> dict:
     return {"mean": spread.mean.mean, "max": spread.max.mean, "rms": spread.rms.mean}
 
 
-def summary(results, outdir, written, timings) -> dict:
-    """The ``--json`` object of a simulation study (:class:`~optcal.study.simulation_results.SimulationResults`)."""
+def _simulation_json(result) -> dict:
+    """The ``--json`` object of a simulation study (``result.summary``:
+    :class:`~optcal.study.simulation_results.SimulationResults`)."""
+    results = result.summary
     return {
-        "problem": results.problem.name, "output": str(outdir),
-        "results": str(Path(outdir) / "results.json"), "report": written["report"],
-        "figures": written["figures"], "trials": results.trials,
+        "problem": results.problem.name, "output": str(result.outdir),
+        "results": str(result.results_path), "report": str(result.report),
+        "figures": [str(f) for f in result.figures], "trials": results.trials,
         "entries": [{"case": e.case, "label": e.label, "formulation": e.formulation, "solver": e.solver,
                      "before": _errors(e.before), "after": _errors(e.after), "after_std": e.after.mean.std,
                      "status": status_counts_json(e.status)}
                     for e in results.entries],
-        "elapsed_s": timings["elapsed_s"],
+        "elapsed_s": result.timings["elapsed_s"],
     }
 
 
@@ -92,11 +94,6 @@ def _print_simulation(result, args) -> None:
     print(format_table(headers, [r[0:] if many else r[1:] for r in rows], floatfmt="{:.4g}"))
     print(f"\nreport: {result.report}  results: {result.results_path}  "
           f"figures: {len(result.figures)} in {result.outdir / 'figures'}")
-
-
-def _simulation_json(result) -> dict:
-    written = {"report": str(result.report), "figures": [str(f) for f in result.figures]}
-    return summary(result.summary, result.outdir, written, result.timings)
 
 
 # kind -> (--json object, console summary) of its StudyResult
