@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 
 import numpy as np
 
@@ -51,9 +50,6 @@ def _rows_text(rows) -> str:
 
 
 def run(args) -> int:
-    for given in (args.calibrated, args.nominal, args.targets):
-        if os.path.realpath(given) == os.path.realpath(args.output):
-            raise DataError(f"option -o: '{args.output}' is an input file; write the commands to a new file")
     calibrated, nominal = (load_robot(p, args.chain if is_urdf_path(p) else None)
                            for p in (args.calibrated, args.nominal))
     ms = read_measurements_csv(args.targets, nominal, load_mapping(args.mapping) if args.mapping else None)

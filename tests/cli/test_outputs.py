@@ -203,3 +203,18 @@ def test_convert_output_named_like_its_to_word_is_no_input_clash(tmp_path, capsy
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and "is also the input" in err[0], err
     assert inputs["robot"].read_bytes() == before
+
+
+def test_compensate_output_naming_an_input_is_refused(tmp_path, capsys, inputs):
+    """The commands file is none of the three inputs nor the mapping (same path or a hard link)."""
+    before = _snapshot(inputs)
+    os.link(inputs["data"], tmp_path / "targets-link.csv")
+    argv = ["compensate", str(inputs["robot"]), str(inputs["robot"]), str(inputs["data"])]
+    for output in (inputs["data"], inputs["robot"], tmp_path / "targets-link.csv"):
+        code = main(argv + ["-o", str(output)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and "is also the input" in err[0], (output, err)
+    assert _snapshot(inputs) == before
+    out = tmp_path / "commands.csv"
+    assert main(argv + ["-o", str(out)]) == 0, capsys.readouterr().err
+    assert out.read_text().startswith("q1,")
