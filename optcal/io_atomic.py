@@ -54,7 +54,8 @@ def _check_kind(path, *, folder: bool) -> None:
 
 
 def same_file(a, b) -> bool:
-    """Both exist and are one file (same resolved path, or hard links: same st_dev and st_ino)."""
+    """``a`` and ``b`` name one file: the same resolved path (existing or not, so also two
+    spellings of one new output), or both exist and are hard links (same st_dev and st_ino)."""
     try:
         return os.path.realpath(a) == os.path.realpath(b) or os.path.samefile(a, b)
     except OSError:  # one of them does not exist: writing ``a`` cannot destroy ``b``
@@ -109,7 +110,7 @@ def check_command_output(args, *, folder: bool = False) -> None:
     for k, (name, path) in enumerate(outputs):
         others = [p for _, p in outputs[:k]]
         check_output(path, inputs, folder=folder and name == "output")
-        if any(str(path) == str(p) or same_file(path, p) for p in others):
+        if any(same_file(path, p) for p in others):
             raise OptcalError(f"output '{path}': named twice; give each output its own name")
         probe_writable(path, folder=folder and name == "output")
 

@@ -47,8 +47,7 @@ def check_outputs(args) -> None:
     for name, path in (("robot", args.robot), ("data", args.data), ("--mapping", args.mapping),
                        ("--validate", args.validate), ("-o", args.output),
                        ("--ur-kinematics", args.ur_kinematics)):
-        # same_file: one resolved path, or hard links of one file
-        if path is not None and (str(path) == str(args.residuals) or same_file(path, args.residuals)):
+        if path is not None and same_file(path, args.residuals):  # one resolved path, or hard links
             raise ProblemError(f"{option('--residuals')}: '{args.residuals}' is also the {name} file; "
                                f"give the residuals a file of their own")
     probe_writable(args.residuals)
