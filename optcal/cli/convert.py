@@ -9,11 +9,11 @@ kept (:data:`REL_TOL` of the robot's size).
 from __future__ import annotations
 
 import numpy as np
-import yaml
 
 from ..checks import option_number
 from ..errors import ModelError, where
 from ..io_atomic import write_text_atomic
+from ..io_yaml import load_yaml_text
 from ..kinematics.transforms import rotation_angle
 from ..kinematics.vectorized import fk
 from ..kinematics.sampling import uniform_poses
@@ -46,7 +46,7 @@ def run(args) -> int:
     if converted.convention != args.to:  # a DH robot asked for MDH, or the other way round
         converted = to_dh(to_joint_origin(robot), args.to, tol)
     text = dump_robot(converted, f"converted by optcal convert from {args.robot} ({robot.convention} -> {args.to})")
-    written = parse_robot(yaml.safe_load(text), args.output)
+    written = parse_robot(load_yaml_text(text, "robot file", args.output), args.output)
     Q = uniform_poses(robot, 200, 0)
     T = fk(robot, Q, kinematic_vector(robot))
     U = fk(written, Q, kinematic_vector(written))
