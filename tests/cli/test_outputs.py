@@ -162,3 +162,59 @@ def test_options_that_are_not_files_are_not_inputs(tmp_path, capsys, inputs, mon
     code = main(["identify", str(inputs["robot"]), str(inputs["data"]), "--measure", "position", "-o", "position"])
     assert code == 0, capsys.readouterr().err
     assert (tmp_path / "position").read_text().startswith("# calibrated by optcal identify")
+
+
+@pytest.mark.parametrize("name", ["identify", "ur-import"])
+def test_ur_kinematics_output_naming_an_input_or_the_output_is_refused(tmp_path, capsys, inputs, name):
+    """``--ur-kinematics`` is a second output: refused before any work when it is an input or ``-o``."""
+    before = _snapshot(inputs)
+    out = tmp_path / "calibrated.yaml"
+    argv, roles = COMMANDS[name]
+    argv = [a.format(**inputs) for a in argv] + ["-o", str(out)]
+    for target, fragment in [(inputs[r], "is also the input") for r in roles] + [(out, "named twice")]:
+        code = main(argv + ["--ur-kinematics", str(target)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and fragment in err[0] and str(target) in err[0], err
+    assert _snapshot(inputs) == before and not out.exists()
+
+
+def test_write_into_refuses_a_hard_link_of_the_original(tmp_path):
+    """The library call (no command-line check before it) compares files, not only resolved paths."""
+    from optcal.cli.export_urdf import write_into
+    from optcal.errors import DataError
+
+    original = tmp_path / "robot.urdf"
+    original.write_text("<robot name='r'/>\n")
+    os.link(original, tmp_path / "link.urdf")
+    with pytest.raises(DataError, match="is the original URDF"):
+        write_into(None, original, tmp_path / "link.urdf")
+    assert original.read_text() == "<robot name='r'/>\n"
+
+
+def test_convert_output_named_like_its_to_word_is_no_input_clash(tmp_path, capsys, inputs, monkeypatch):
+    """``--to urdf -o urdf`` over an old output is written; ``-o`` naming the robot file is refused."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "urdf").write_text("an old output\n")
+    code = main(["convert", str(inputs["robot"]), "--to", "urdf", "-o", "urdf"])
+    assert code == 0, capsys.readouterr().err
+    assert "convention: urdf" in (tmp_path / "urdf").read_text()
+    before = inputs["robot"].read_bytes()
+    code = main(["convert", str(inputs["robot"]), "--to", "urdf", "-o", str(inputs["robot"])])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "is also the input" in err[0], err
+    assert inputs["robot"].read_bytes() == before
+
+
+def test_compensate_output_naming_an_input_is_refused(tmp_path, capsys, inputs):
+    """The commands file is none of the three inputs nor the mapping (same path or a hard link)."""
+    before = _snapshot(inputs)
+    os.link(inputs["data"], tmp_path / "targets-link.csv")
+    argv = ["compensate", str(inputs["robot"]), str(inputs["robot"]), str(inputs["data"])]
+    for output in (inputs["data"], inputs["robot"], tmp_path / "targets-link.csv"):
+        code = main(argv + ["-o", str(output)])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and "is also the input" in err[0], (output, err)
+    assert _snapshot(inputs) == before
+    out = tmp_path / "commands.csv"
+    assert main(argv + ["-o", str(out)]) == 0, capsys.readouterr().err
+    assert out.read_text().startswith("q1,")
