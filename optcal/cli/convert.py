@@ -8,13 +8,12 @@ kept (:data:`REL_TOL` of the robot's size).
 """
 from __future__ import annotations
 
-import numpy as np
 
 from ..checks import option_number
 from ..errors import ModelError, where
 from ..io_atomic import write_text_atomic
 from ..io_yaml import load_yaml_text
-from ..kinematics.transforms import rotation_angle
+from ..kinematics.transforms import max_pose_difference
 from ..kinematics.vectorized import fk
 from ..kinematics.sampling import uniform_poses
 from ..model import dump_robot, kinematic_vector, parse_robot
@@ -50,8 +49,7 @@ def run(args) -> int:
     Q = uniform_poses(robot, 200, 0)
     T = fk(robot, Q, kinematic_vector(robot))
     U = fk(written, Q, kinematic_vector(written))
-    dpos = float(np.linalg.norm(T[:, :3, 3] - U[:, :3, 3], axis=1).max())
-    drot = float(np.abs(rotation_angle(T[:, :3, :3], U[:, :3, :3])).max())
+    dpos, drot = max_pose_difference(T, U)
     if dpos > tol or drot > rtol:
         raise ModelError(f"{where('robot file', args.robot)}: the {args.to} form differs by {dpos:.3g} {robot.length_unit} / "
                          f"{drot:.3g} rad (not written)")

@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import DataError
 from ..io_read import parse_number, read_text
 from ..kinematics.sampling import uniform_poses
-from ..kinematics.transforms import (frame_matrix, homogeneous, link_matrix, matrix_to_rpy, rotation_angle,
+from ..kinematics.transforms import (frame_matrix, homogeneous, link_matrix, matrix_to_rpy, max_pose_difference,
                                      rpy_to_matrix)
 from ..kinematics.vectorized import fk
 from ..model.layout import kinematic_vector
@@ -348,26 +348,6 @@ def read_urdf_chain(path, base_link: str | None = None, tip_link: str | None = N
                     strict: bool = False) -> UrdfChain:
     """Read a URDF file's serial chain (see :func:`parse_urdf_chain`)."""
     return parse_urdf_chain(read_text(path, KIND), path, base_link, tip_link, strict)
-
-
-def max_pose_difference(Ta: np.ndarray, Tb: np.ndarray) -> tuple[float, float]:
-    """Largest position and rotation difference of two pose stacks.
-
-    Parameters
-    ----------
-    Ta, Tb : ndarray, shape ``(M, 4, 4)``
-        Same length unit.
-
-    Returns
-    -------
-    max_position_diff : float
-        Largest ``|p_a - p_b|``, the poses' length unit.
-    max_rotation_diff : float
-        Largest angle of ``R_a^T R_b``, radians.
-    """
-    dpos = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
-    drot = rotation_angle(Ta[:, :3, :3], Tb[:, :3, :3])
-    return float(dpos.max()), float(np.abs(drot).max())
 
 
 def urdf_difference(robot: Robot, chain: UrdfChain, count: int = 200, seed=0) -> tuple[float, float]:

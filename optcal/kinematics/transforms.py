@@ -101,3 +101,23 @@ def rotation_angle(R_a, R_b) -> np.ndarray:
                                        M[..., 1, 0] - M[..., 0, 1]], axis=-1), axis=-1)
     c = 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(s, c)
+
+
+def max_pose_difference(Ta: np.ndarray, Tb: np.ndarray) -> tuple[float, float]:
+    """Largest position and rotation difference of two pose stacks.
+
+    Parameters
+    ----------
+    Ta, Tb : ndarray, shape ``(M, 4, 4)``
+        Same length unit.
+
+    Returns
+    -------
+    max_position_diff : float
+        Largest ``|p_a - p_b|``, the poses' length unit.
+    max_rotation_diff : float
+        Largest angle of ``R_a^T R_b``, radians.
+    """
+    dpos = np.linalg.norm(Ta[:, :3, 3] - Tb[:, :3, 3], axis=1)
+    drot = rotation_angle(Ta[:, :3, :3], Tb[:, :3, :3])
+    return float(dpos.max()), float(np.abs(drot).max())

@@ -1,9 +1,9 @@
-"""max_pose_difference: the one measure behind urdf_difference and flange_difference."""
+"""max_pose_difference: the one measure behind urdf_difference, flange_difference and convert's check."""
 import math
 
 import numpy as np
 
-from optcal.data.urdf import max_pose_difference
+from optcal.kinematics.transforms import max_pose_difference
 
 
 def _rz(angle, p):
