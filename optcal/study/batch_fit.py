@@ -259,13 +259,14 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
             break
         keep = run.stop(idx, ~(_finite_rows(r) & _finite_rows(J)), Status.DIVERGED,
                         "non-finite residual or Jacobian", it - 1, z * s)
-        dz, singular = _gauss_newton_steps(J, r, rcond, keep)
+        g = _gradients(J, r)
+        dz, singular = _gauss_newton_steps(J, r, rcond, keep, g)
         keep &= run.stop(idx, singular, Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1, z * s)
-        idx, z, r, J, dz, r0 = _running(keep, idx, z, r, J, dz, r0)
+        idx, z, r, J, dz, g, r0 = _running(keep, idx, z, r, J, dz, g, r0)
         if not len(idx):
             break
         cost = 0.5 * _row_dot(r, r)
-        slope = _row_dot(np.matmul(J.transpose(0, 2, 1), r[:, :, None])[:, :, 0], dz)
+        slope = _row_dot(g, dz)  # directional derivative of the cost
         # the last step (below tol, or at the round-off floor of the cost) needs no Jacobian after it
         r_norm = _norms(r)
         floor = _small_step(dz, z, np.sqrt(tol)) & (-slope <= r_norm * (sp.roundoff[idx] + EPS * r_norm))
@@ -310,19 +311,23 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
     return run.fit(r_at_x)
 
 
-def _gauss_newton_steps(J, r, rcond, which):
+def _gradients(J, r):
+    """``J^T r`` ``(K, n)`` of each trial (one stacked product)."""
+    return np.matmul(J.transpose(0, 2, 1), r[:, :, None])[:, :, 0]
+
+
+def _gauss_newton_steps(J, r, rcond, which, g=None):
     """:func:`truncated_svd_step` of the trials ``which`` ``(K,)`` (bool): ``dz`` ``(K, n)`` (0 for
     the others) and the mask of trials whose Jacobian is zero. ``J^T J`` and ``J^T r`` of all
-    trials in two stacked products; a trial whose ``J^T J`` is well conditioned (LAPACK
-    ``dpocon`` above :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test)
-    takes the Cholesky solve, any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
+    trials in two stacked products (``g``: the caller's :func:`_gradients`, which it also uses for
+    the line search's slopes); a trial whose ``J^T J`` is well conditioned (LAPACK ``dpocon`` above
+    :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test) takes the Cholesky solve, any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
     lapack = scipy.linalg.lapack
     K, m, n = J.shape
     dz = np.zeros((K, n))
     singular = np.zeros(K, dtype=bool)
-    JT = J.transpose(0, 2, 1)
-    A = np.matmul(JT, J)
-    g = np.matmul(JT, r[:, :, None])[:, :, 0]
+    A = np.matmul(J.transpose(0, 2, 1), J)
+    g = _gradients(J, r) if g is None else g
     anorm = np.abs(A).sum(axis=1).max(axis=1)
     for j in np.flatnonzero(which):
         if m >= n:
