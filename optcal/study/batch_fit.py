@@ -153,7 +153,8 @@ def _running(keep, *arrays):
 
 
 def _row_dot(a, b):
-    return np.einsum("ij,ij->i", a, b)
+    """Dot products along the last axis (``(..., n) -> (...)``)."""
+    return np.einsum("...j,...j->...", a, b)
 
 
 def _norms(a):
@@ -165,6 +166,7 @@ def _finite_rows(a):
 
 
 def _small_step(step, x, tol):
+    """:func:`optcal.solvers.space.small_step` of each step (last axis)."""
     return _norms(step) <= tol * (_norms(x) + tol)
 
 
@@ -321,7 +323,8 @@ def _gauss_newton_steps(J, r, rcond, which, g=None):
     the others) and the mask of trials whose Jacobian is zero. ``J^T J`` and ``J^T r`` of all
     trials in two stacked products (``g``: the caller's :func:`_gradients`, which it also uses for
     the line search's slopes); a trial whose ``J^T J`` is well conditioned (LAPACK ``dpocon`` above
-    :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test) takes the Cholesky solve, any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
+    :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test) takes the Cholesky solve,
+    any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
     lapack = scipy.linalg.lapack
     K, m, n = J.shape
     dz = np.zeros((K, n))
@@ -375,10 +378,9 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol):
         steps = a[None, :, None] * dz[bad, None, :]
         Z = z[bad, None, :] + steps
         R = sp.residual(np.repeat(idx[bad], n), Z.reshape(len(bad) * n, -1) * s).reshape(len(bad), n, -1)
-        C = 0.5 * np.einsum("btj,btj->bt", R, R)
+        C = 0.5 * _row_dot(R, R)
         accept = np.isfinite(C) & (C <= cost[bad, None] + ARMIJO_C * a[None, :] * slope[bad, None])
-        small = (np.sqrt(np.einsum("btj,btj->bt", steps, steps))
-                 <= tol * (np.sqrt(np.einsum("btj,btj->bt", Z, Z)) + tol))
+        small = _small_step(steps, Z, tol)
         decided = accept | small
         found = decided.any(axis=1)
         first = decided.argmax(axis=1)
