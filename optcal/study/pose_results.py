@@ -7,7 +7,7 @@ orientation errors in rad.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from types import MappingProxyType
 
 from ..jsonable import to_jsonable
@@ -113,14 +113,13 @@ class PoseProblem:
     description: str
     robot_file: str
 
-    FIELDS = ("name", "kind", "file", "sha256", "description", "robot_file")
-
     @classmethod
     def from_json(cls, doc) -> PoseProblem:
-        return cls(**{k: doc[k] for k in cls.FIELDS})
+        return cls(**{f.name: doc[f.name] for f in fields(cls)})
 
     def to_json(self) -> dict:
-        return {k: getattr(self, k) for k in self.FIELDS}
+        """The document, its keys in the order of the fields."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 @dataclass(frozen=True)

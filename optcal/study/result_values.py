@@ -227,13 +227,10 @@ class ProblemInfo:
     sweep: str | None
     document: object
 
-    FIELDS = ("name", "description", "file", "sha256", "robot", "robot_file", "measure", "base", "tool",
-              "backend", "iterations", "calibration_poses", "validation_poses", "sampler", "parameters",
-              "units", "length_unit", "sweep", "document")
-
     @classmethod
     def from_json(cls, doc) -> ProblemInfo:
-        return cls(**{k: frozen(doc[k]) for k in cls.FIELDS})
+        return cls(**{f.name: frozen(doc[f.name]) for f in fields(cls)})
 
     def to_json(self) -> dict:
-        return {k: plain(getattr(self, k)) for k in self.FIELDS}
+        """The document, its keys in the order of the fields."""
+        return {f.name: plain(getattr(self, f.name)) for f in fields(self)}
