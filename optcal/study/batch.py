@@ -29,9 +29,9 @@ from ..errors import OptcalError
 from ..jsonable import to_jsonable
 from ..solvers.min_norm import DEFAULT_RCOND
 from .batch_fit import StackedProblem, finish, gauss_newton_fit, paper_fit
-from .simulate import TrialData, simulate_trial
+from .simulate import TrialData
 from .stacked import ENGINES, StackedKinematics
-from .trial import (_check_finite_data, _mark_non_finite, _solve_entry, _trial_error,
+from .trial import (_check_finite_data, _mark_non_finite, _simulate, _solve_entry, _trial_error,
                     trial_analyses, trial_record)
 
 BATCHED = {("full", "paper"), ("reduced", "paper"), ("reduced", "gauss-newton")}
@@ -94,7 +94,8 @@ class StackedTrials:
 
     def __init__(self, spec, case, trials):
         self.trials = list(trials)
-        self._data = [simulate_trial(spec, t, case) for t in self.trials]  # the one simulator, per trial
+        # the one simulator, per trial; non-finite measurements: run_trial's ProblemError (field 'noise')
+        self._data = [_simulate(spec, case, t) for t in self.trials]
         self.dp_true = np.array([d.dp_true for d in self._data], dtype=float)
         self.Q = np.array([d.calibration.q for d in self._data], dtype=float)
         self.Y = np.array([d.calibration.positions for d in self._data], dtype=float)
