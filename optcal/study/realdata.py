@@ -284,12 +284,12 @@ def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: b
     nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)
     robot = nominal
-    starts = {m: problem_start(model_layout(robot, "frames"), data, m, START[spec.initial_frames])
-              for m in spec.measures}
-    models, fits = [], {}
     if "pose" in spec.measures and data.rotations is None:
         raise ProblemError(f"{KIND} '{problem_path}', field 'measures': pose fits need orientations in "
                            f"the data ('{spec.data_path}')")
+    starts = {m: problem_start(model_layout(robot, "frames"), data, m, START[spec.initial_frames])
+              for m in spec.measures}
+    models, fits = [], {}
     with tqdm(total=len(spec.measures) * len(spec.models), desc=spec.name, unit="model", file=sys.stderr,
               disable=not progress) as bar:
         for measure in spec.measures:
