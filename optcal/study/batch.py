@@ -27,6 +27,7 @@ import numpy as np
 
 from ..errors import OptcalError
 from ..jsonable import to_jsonable
+from ..solvers import SolveOptions
 from ..solvers.min_norm import DEFAULT_RCOND
 from .batch_fit import StackedProblem, finish, gauss_newton_fit, paper_fit
 from .simulate import TrialData
@@ -155,7 +156,7 @@ def _entry_parts(spec, bc, data, entry, history, problems) -> list:
         shared = not spec.calibration.vary or spec.calibration.sampler == "csv"
         sp = problems[entry.formulation] = StackedProblem(bc.model, columns, scales, data.Q, data.Y, roundoff,
                                                           shared_poses=shared)
-    tol = 1e-12 if spec.tolerance is None else spec.tolerance
+    tol = SolveOptions.tol if spec.tolerance is None else spec.tolerance  # the single solve's default
     start = time.perf_counter()
     if entry.solver == "paper":
         fit = paper_fit(sp, spec.iterations, tol, history)
