@@ -77,9 +77,10 @@ def _keep(ctx, value, layout):
     return tuple(value)
 
 
-def _check_pose_counts(ctx, robot, measure, base, tool, count, cases, measured) -> None:
-    """Every calibration set must give at least as many equations as parameters (as identify)."""
-    n = ParameterLayout.for_robot(robot, base=base, tool=tool).n
+def _check_pose_counts(ctx, layout, measure, count, cases, measured) -> None:
+    """Every calibration set must give at least as many equations as the parameters of ``layout``
+    (as identify)."""
+    n = layout.n
     rows = 3 if measure == "position" else 6
     need = -(-n // rows)
     field_counts = [("calibration.count", count)] if not measured else []
@@ -161,7 +162,7 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     cal_layout = layout if params == "all" and fix is None else layout.select(params, fix)
     keep = _keep(ctx, doc.get("keep"), cal_layout)
     if check_pose_counts:
-        _check_pose_counts(ctx, robot, measure, base, tool, calibration.count, cases, measured is not None)
+        _check_pose_counts(ctx, layout, measure, calibration.count, cases, measured is not None)
     return StudySpec(
         path=str(path), name=name, description=description.strip(), robot=robot, measure=measure,
         base=base, tool=tool, true_errors=true_errors, calibration=calibration, validation=validation,
