@@ -68,7 +68,6 @@ class BatchContext:
                 self.model.prepare(tuple(vl.columns))
         self.kept_idx = layout.indices(self.analysis.kept)
         self.p0 = layout.nominal_kinematic
-        self.L = layout.robot.characteristic_length()
 
 
 def batch_context(ctx):
