@@ -11,7 +11,7 @@ from tqdm import tqdm
 from ..analysis.observability import pose_set_observability
 from ..model.layout import is_angle
 from .pose_selection_file import INDICES
-from .simulate import simulate_trial
+from .simulate import calibration_joints
 from .stats import summarize
 
 def combination_errors(record: dict) -> tuple:
@@ -62,7 +62,8 @@ def trial_measures(records) -> dict:
 def set_indices(spec, case_index: int, trials: int) -> dict:
     """Observability indices of the calibration pose sets of the first ``trials`` trials.
 
-    The poses are those the runner's trials use (:func:`optcal.study.simulate.simulate_trial`);
+    The poses are those the runner's trials use (:func:`optcal.study.simulate.calibration_joints`,
+    no measurements simulated);
     the indices are of the scaled, reduced Jacobian
     (:func:`optcal.analysis.observability.pose_set_observability`).
 
@@ -72,7 +73,7 @@ def set_indices(spec, case_index: int, trials: int) -> dict:
         ``{index name: summarize(...)}`` for O1..O5 and ``condition_number``.
     """
     case = spec.cases[case_index]
-    sets = [pose_set_observability(spec.layout, simulate_trial(spec, t, case).calibration.q, spec.measure)
+    sets = [pose_set_observability(spec.layout, calibration_joints(spec, t, case), spec.measure)
             for t in range(trials)]
     return {k: summarize([s.as_dict()[k] for s in sets]) for k in INDICES + ("condition_number",)}
 

@@ -110,6 +110,15 @@ def _poses_for(spec: StudySpec, source: PoseSource, stream: str, trial: int, cou
     return np.array(sample_poses(spec, source, rng, count, stream), dtype=float)
 
 
+def calibration_joints(spec: StudySpec, trial: int, case=None) -> np.ndarray:
+    """The commanded calibration joints ``(M, N)`` of trial ``trial`` (those of
+    :func:`simulate_trial`'s calibration set), without simulating its measurements."""
+    if spec.measured is not None:
+        return _split_trial(spec, trial).calibration.q
+    count = None if case is None else case.calibration_poses
+    return _poses_for(spec, spec.calibration, "calibration", trial, count)
+
+
 def simulate_trial(spec: StudySpec, trial: int, case=None) -> TrialData:
     """The data of trial ``trial`` (see the module docstring).
 
@@ -127,8 +136,7 @@ def simulate_trial(spec: StudySpec, trial: int, case=None) -> TrialData:
     dp_true = spec.true_errors.draw(trial_rng(spec, "true_errors", trial))
     p_true = layout.expand(dp_true)
     noise = spec.noise if case is None or case.noise_scale == 1.0 else spec.noise.scaled(case.noise_scale)
-    count = None if case is None else case.calibration_poses
-    Q_cal = _poses_for(spec, spec.calibration, "calibration", trial, count)
+    Q_cal = calibration_joints(spec, trial, case)
     cal = measure_robot(spec.robot, p_true, Q_cal, rotations=spec.measure == "pose", joint_noise=noise.joint,
                         position_noise=noise.position, rotation_noise=noise.rotation, rng_joint=trial_rng(spec, "joint_noise", trial),
                         rng_meas=trial_rng(spec, "measurement_noise", trial))
