@@ -153,7 +153,8 @@ def _running(keep, *arrays):
 
 
 def _row_dot(a, b):
-    return np.einsum("ij,ij->i", a, b)
+    """Dot products along the last axis (``(..., n) -> (...)``)."""
+    return np.einsum("...j,...j->...", a, b)
 
 
 def _norms(a):
@@ -165,6 +166,7 @@ def _finite_rows(a):
 
 
 def _small_step(step, x, tol):
+    """:func:`optcal.solvers.space.small_step` of each step (last axis)."""
     return _norms(step) <= tol * (_norms(x) + tol)
 
 
@@ -259,13 +261,14 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
             break
         keep = run.stop(idx, ~(_finite_rows(r) & _finite_rows(J)), Status.DIVERGED,
                         "non-finite residual or Jacobian", it - 1, z * s)
-        dz, singular = _gauss_newton_steps(J, r, rcond, keep)
+        g = _gradients(J, r)
+        dz, singular = _gauss_newton_steps(J, r, rcond, keep, g)
         keep &= run.stop(idx, singular, Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1, z * s)
-        idx, z, r, J, dz, r0 = _running(keep, idx, z, r, J, dz, r0)
+        idx, z, r, J, dz, g, r0 = _running(keep, idx, z, r, J, dz, g, r0)
         if not len(idx):
             break
         cost = 0.5 * _row_dot(r, r)
-        slope = _row_dot(np.matmul(J.transpose(0, 2, 1), r[:, :, None])[:, :, 0], dz)
+        slope = _row_dot(g, dz)  # directional derivative of the cost
         # the last step (below tol, or at the round-off floor of the cost) needs no Jacobian after it
         r_norm = _norms(r)
         floor = _small_step(dz, z, np.sqrt(tol)) & (-slope <= r_norm * (sp.roundoff[idx] + EPS * r_norm))
@@ -310,19 +313,24 @@ def gauss_newton_fit(sp: StackedProblem, max_iter: int, tol: float, rcond: float
     return run.fit(r_at_x)
 
 
-def _gauss_newton_steps(J, r, rcond, which):
+def _gradients(J, r):
+    """``J^T r`` ``(K, n)`` of each trial (one stacked product)."""
+    return np.matmul(J.transpose(0, 2, 1), r[:, :, None])[:, :, 0]
+
+
+def _gauss_newton_steps(J, r, rcond, which, g=None):
     """:func:`truncated_svd_step` of the trials ``which`` ``(K,)`` (bool): ``dz`` ``(K, n)`` (0 for
     the others) and the mask of trials whose Jacobian is zero. ``J^T J`` and ``J^T r`` of all
-    trials in two stacked products; a trial whose ``J^T J`` is well conditioned (LAPACK
-    ``dpocon`` above :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test)
-    takes the Cholesky solve, any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
+    trials in two stacked products (``g``: the caller's :func:`_gradients`, which it also uses for
+    the line search's slopes); a trial whose ``J^T J`` is well conditioned (LAPACK ``dpocon`` above
+    :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test) takes the Cholesky solve,
+    any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
     lapack = scipy.linalg.lapack
     K, m, n = J.shape
     dz = np.zeros((K, n))
     singular = np.zeros(K, dtype=bool)
-    JT = J.transpose(0, 2, 1)
-    A = np.matmul(JT, J)
-    g = np.matmul(JT, r[:, :, None])[:, :, 0]
+    A = np.matmul(J.transpose(0, 2, 1), J)
+    g = _gradients(J, r) if g is None else g
     anorm = np.abs(A).sum(axis=1).max(axis=1)
     for j in np.flatnonzero(which):
         if m >= n:
@@ -370,10 +378,9 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol):
         steps = a[None, :, None] * dz[bad, None, :]
         Z = z[bad, None, :] + steps
         R = sp.residual(np.repeat(idx[bad], n), Z.reshape(len(bad) * n, -1) * s).reshape(len(bad), n, -1)
-        C = 0.5 * np.einsum("btj,btj->bt", R, R)
+        C = 0.5 * _row_dot(R, R)
         accept = np.isfinite(C) & (C <= cost[bad, None] + ARMIJO_C * a[None, :] * slope[bad, None])
-        small = (np.sqrt(np.einsum("btj,btj->bt", steps, steps))
-                 <= tol * (np.sqrt(np.einsum("btj,btj->bt", Z, Z)) + tol))
+        small = _small_step(steps, Z, tol)
         decided = accept | small
         found = decided.any(axis=1)
         first = decided.argmax(axis=1)
