@@ -8,7 +8,6 @@ kept (:data:`REL_TOL` of the robot's size).
 """
 from __future__ import annotations
 
-
 from ..checks import option_number
 from ..errors import ModelError, where
 from ..io_atomic import write_text_atomic
