@@ -159,6 +159,7 @@ class CalibrationProblem:
         # diagonal blocks (no covariances): keep the diagonal for a cheaper product
         self._W_diag = None if ms.covariances is not None else np.einsum("mii->mi", self._W).copy()
         self._W_unit = self._W_diag is not None and bool(np.all(self._W_diag == 1.0))
+        self._roundoff = None  # roundoff_residual_norm, computed on first use
         self.lower, self.upper = bounds(formulation, vl)
         self.constraint_matrix = equality_constraints(
             formulation, self.n_x, lambda: self.layout.indices(self.analysis.dropped) if self.analysis.dropped else [])
@@ -354,10 +355,13 @@ class CalibrationProblem:
 
         A residual row is computed from values of the size of the measurement (``|y|`` for
         position rows, 1 for rotation rows), so its round-off is ``eps`` times that, whitened.
+        It depends on the data and weights only: computed once (an ``O(M)`` pass) and kept.
         """
-        mag = np.ones((self.n_poses, self.rows_per_pose))
-        mag[:, :3] = np.abs(self.Y[:, :3])
-        return float(np.finfo(float).eps * np.linalg.norm(self._whiten(mag, None, None)))
+        if self._roundoff is None:
+            mag = np.ones((self.n_poses, self.rows_per_pose))
+            mag[:, :3] = np.abs(self.Y[:, :3])
+            self._roundoff = float(np.finfo(float).eps * np.linalg.norm(self._whiten(mag, None, None)))
+        return self._roundoff
 
     def pose_norms(self, r_data) -> np.ndarray:
         """Norm of each pose's rows of a data residual ``(M * rows,) -> (M,)``."""

@@ -97,18 +97,13 @@ def truncated_svd_step(J, r, rcond: float):
     return -(Vt[:k].T @ ((U[:, :k].T @ r) / s[:k])), k
 
 
-def at_roundoff_floor(problem, r, slope: float, cache=None) -> bool:
+def at_roundoff_floor(problem, r, slope: float) -> bool:
     """Whether the decrease ``-slope`` ``(= -g . dz)`` a step predicts is below the round-off of the
     cost ``1/2 ||r||^2`` at this residual ``r``, ``||r|| (rho + eps ||r||)`` with ``rho`` the
-    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, kept in
-    the list ``cache`` when one is given): a line search along it can only compare noise, and no
-    later step can change the cost measurably."""
-    if cache:
-        rho = cache[0]
-    else:
-        rho = problem.roundoff_residual_norm()
-        if cache is not None:
-            cache.append(rho)
+    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, computed
+    once per problem): a line search along it can only compare noise, and no later step can change
+    the cost measurably."""
+    rho = problem.roundoff_residual_norm()
     r_norm = norm(r)
     return -slope <= r_norm * (rho + np.finfo(float).eps * r_norm)
 
@@ -133,7 +128,6 @@ class GaussNewtonSolver(Solver):
         cap = rank_cap(problem, J, rcond) if all_finite(J) else None
         r0_norm = norm(r)
         rank = 0
-        noise = []  # the data residual's round-off, computed once when first needed
 
         def done(x, reason, it):
             Jx = None if rw is not None or J is None else space.unscale_jacobian(J)
@@ -154,7 +148,7 @@ class GaussNewtonSolver(Solver):
             # The full step is the usual case. It is the last one, and needs no Jacobian after it,
             # when it is below the tolerance or at the round-off floor of the cost (its predicted
             # decrease is below the cost's round-off while it is below sqrt(tol) relative).
-            floor = small_step(dz, z, np.sqrt(options.tol)) and at_roundoff_floor(problem, r, slope, noise)
+            floor = small_step(dz, z, np.sqrt(options.tol)) and at_roundoff_floor(problem, r, slope)
             last = floor or small_step(dz, z + dz, options.tol)
             if last:
                 r_new, J_new = space.residual(z + dz, rw), None
