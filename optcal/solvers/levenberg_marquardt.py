@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from .base import Solver
-from .min_norm import minimum_norm_step, rank_cap, step_rcond
+from .min_norm import minimum_norm_step, rank_cap, step_rcond, triangular_factor
 from .result import Solution
 from .space import ScaledSpace, all_finite, iteration_cost, small_step
 from .status import Status, parse_extra
@@ -68,12 +68,16 @@ class LevenbergMarquardtSolver(Solver):
         nu = 2.0
         cost = 0.5 * float(r @ r)
         accepted = 0
+        factor = gn = None  # QR of (J, r) and the undamped step at the current iterate, made once
         for it in range(1, int(options.max_iter) + 1):
             g = J.T @ r
             if float(np.max(np.abs(g))) <= options.tol * max(1.0, cost):
                 return Solution(space.x(z), Status.CONVERGED, "gradient below tolerance", it - 1,
                                 {"mu": mu, "accepted": accepted})
-            dz = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap, mu=mu)[0] if truncated else damped_step(J, r, mu)
+            if truncated and factor is None:
+                factor = triangular_factor(J, r)
+            dz = minimum_norm_step(R=factor[0], qtr=factor[1], rcond=rcond, rank=cap, mu=mu)[0] if truncated \
+                else damped_step(J, r, mu)
             if dz is None:
                 return Solution(space.x(z), Status.SOLVER_FAILURE, "singular step: zero Jacobian", it - 1)
             predicted = -(float(g @ dz) + 0.5 * float(np.sum((J @ dz) ** 2)))
@@ -90,6 +94,7 @@ class LevenbergMarquardtSolver(Solver):
                     rw = problem.robust_weights(x)
                     r_new, J_new = space.reduced_residual_and_jacobian(z, rw)
                 r, J, cost = r_new, J_new, 0.5 * float(r_new @ r_new)
+                factor = gn = None
                 recorder.record(x, iteration_cost(problem, x, r) if not robust else problem.cost(x),
                                 float(np.linalg.norm(space.N @ dz)))
                 if small_step(dz, z, options.tol):
@@ -99,7 +104,10 @@ class LevenbergMarquardtSolver(Solver):
                 if predicted <= 0 and small_step(dz, z, np.sqrt(options.tol)):
                     return Solution(space.x(z), Status.CONVERGED, "no predicted decrease (round-off floor)",
                                     it, {"mu": mu, "accepted": accepted})
-                gn = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)[0]
+                if gn is None:  # rejected steps at one iterate share it
+                    if factor is None:
+                        factor = triangular_factor(J, r)
+                    gn = minimum_norm_step(R=factor[0], qtr=factor[1], rcond=rcond, rank=cap)[0]
                 if gn is not None and small_step(gn, z, np.sqrt(options.tol)):  # as gauss-newton's floor
                     return Solution(space.x(z), Status.CONVERGED, "no decrease along the step at the "
                                     "round-off floor", it, {"mu": mu, "accepted": accepted})
