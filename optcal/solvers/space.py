@@ -47,20 +47,24 @@ class ScaledSpace:
     def residual(self, z, robust_weights=None) -> np.ndarray:
         return self.problem.residual(self.x(z), robust_weights)
 
+    def scale_jacobian(self, J):
+        """``J N`` ``(k, n_z)`` of a Jacobian ``J`` ``(k, n_x)`` with respect to ``x``."""
+        return J * self._scales[None, :] if self._scales is not None else J @ self.N
+
     def residual_and_jacobian(self, z, robust_weights=None):
         """``r (n_rows,)`` and ``J N (n_rows, n_z)``."""
         r, J = self.problem.residual_and_jacobian(self.x(z), robust_weights)
-        return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
+        return r, self.scale_jacobian(J)
 
     def reduced_residual_and_jacobian(self, z, robust_weights=None):
         """The blockwise-reduced ``r_c``, ``J_c N`` (:mod:`optcal.problem.reduction`): same norm,
         normal equations and least-squares steps as :meth:`residual_and_jacobian`, a few rows."""
         r, J = self.problem.reduced_residual_and_jacobian(self.x(z), robust_weights)
-        return r, (J * self._scales[None, :] if self._scales is not None else J @ self.N)
+        return r, self.scale_jacobian(J)
 
     def x_norm(self, dz) -> float:
         """``||N dz||``: the norm of a step ``dz`` ``(n_z,)`` in internal units."""
-        return norm(self._scales * dz if self._scales is not None else self.N @ dz)
+        return norm(self.x(dz))
 
     def unscale_jacobian(self, Jz):
         """``J`` with respect to ``x`` from ``J_z = J N`` (no constraints only), else None."""
