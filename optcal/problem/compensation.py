@@ -149,15 +149,16 @@ def compensate(calibrated: Robot, nominal: Robot, Q_nominal, positions, rotation
     L = calibrated.characteristic_length()
     Y = P if not pose else np.hstack([P, np.asarray(rotations, dtype=float).transpose(0, 2, 1).reshape(len(Q0), 9)])
     lim = calibrated.joint_limits()
+    scale = _column_scale(calibrated, L)
     out_q, status, iters = np.empty_like(Q0), [], np.zeros(len(Q0), dtype=int)
     for k in range(len(Q0)):
         q, J, ok, it = _solve_one(fun, Q0[k], p, Y[k], L, TOL * L, max_iter)
         out_q[k], iters[k] = q, it
-        s = np.linalg.svd(J * _column_scale(calibrated, L), compute_uv=False)
-        if not ok:
-            status.append("unreachable" if s[-1] > SINGULAR_RTOL * s[0] else "singular")
-        elif s[-1] <= SINGULAR_RTOL * s[0]:
+        s = np.linalg.svd(J * scale, compute_uv=False)
+        if s[-1] <= SINGULAR_RTOL * s[0]:
             status.append("singular")
+        elif not ok:
+            status.append("unreachable")
         elif np.any(q < lim[:, 0] - 1e-12) or np.any(q > lim[:, 1] + 1e-12):
             status.append("limits")
         else:
