@@ -153,8 +153,12 @@ def objective_scale(problem, x0, tol: float = TOL_FLOOR) -> float:
     ``max_j ||J_j|| * eps ||W y||`` (:meth:`CalibrationProblem.roundoff_residual_norm`): a start at
     the optimum (a warm start, a re-weighted re-solve) has a round-off gradient, and a tolerance
     relative to it cannot be met (Ipopt then ran to ``max_iter`` at the solution).
+
+    Both need only ``J^T J`` and ``J^T r``: the blockwise-reduced rows
+    (:meth:`CalibrationProblem.reduced_residual_and_jacobian`, ``O(n_x)`` rows) give them without
+    the whole ``(n_rows, n_x)`` Jacobian.
     """
-    r, J = problem.residual_and_jacobian(x0)
+    r, J = problem.reduced_residual_and_jacobian(x0)
     Js = J * problem.column_scales[None, :]
     gmax = float(np.max(np.abs(Js.T @ r), initial=0.0))
     w = 1.0 / gmax if np.isfinite(gmax) and gmax > 0 else 1.0
