@@ -161,7 +161,7 @@ class GaussNewtonSolver(Solver):
                     break
                 if last:  # no decrease along a last step: round-off; the iterate is within it
                     x = space.x(z)
-                    recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), 0.0)
+                    recorder.record(x, iteration_cost(problem, x, r), 0.0)
                     return done(x, FLOOR_REASON if floor else STEP_REASON, it)
                 alpha *= 0.5
                 last = small_step(alpha * dz, z + alpha * dz, options.tol)
@@ -178,13 +178,13 @@ class GaussNewtonSolver(Solver):
             step_norm = space.x_norm(step)
             if last:
                 r, J = r_new, J_new
-                recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+                recorder.record(x, iteration_cost(problem, x, r), step_norm)
                 return done(x, FLOOR_REASON if floor and alpha == 1.0 else STEP_REASON, it)
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
             r, J = (r_new, J_new) if J_new is not None else space.reduced_residual_and_jacobian(z, rw)
-            recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+            recorder.record(x, iteration_cost(problem, x, r), step_norm)
             if norm(r) <= options.tol * r0_norm:
                 return done(x, "residual below tol * initial residual (round-off level)", it)
         return Solution(space.x(z), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",

@@ -95,7 +95,7 @@ class LevenbergMarquardtSolver(Solver):
                     r_new, J_new = space.reduced_residual_and_jacobian(z, rw)
                 r, J, cost = r_new, J_new, 0.5 * float(r_new @ r_new)
                 factor = gn = None
-                recorder.record(x, iteration_cost(problem, x, r) if not robust else problem.cost(x),
+                recorder.record(x, iteration_cost(problem, x, r),
                                 space.x_norm(dz))
                 if small_step(dz, z, options.tol):
                     return Solution(x, Status.CONVERGED, "relative step below tolerance", it,

@@ -66,7 +66,7 @@ class ScipySolver(Solver):
             x = space.x(zz)
             step = 0.0 if state["last"] is None else float(np.linalg.norm(x - state["last"]))
             if state["last"] is not None:
-                recorder.record(x, iteration_cost(problem, x, r) if not robust else problem.cost(x), step)
+                recorder.record(x, iteration_cost(problem, x, r), step)
             state["last"] = x
             return J
 
