@@ -137,7 +137,7 @@ class GaussNewtonSolver(Solver):
         for it in range(1, int(options.max_iter) + 1):
             if not all_finite(r, J):
                 return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
-            if cap is None or cap >= J.shape[1]:
+            if cap is None:
                 dz, rank = truncated_svd_step(J, r, rcond)
             else:
                 dz, rank = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)

@@ -63,7 +63,7 @@ class LevenbergMarquardtSolver(Solver):
         settings = parse_extra(self.name, options.extra, self.OPTIONS)
         rcond = step_rcond(problem, settings["rcond"])
         cap = rank_cap(problem, J, rcond)
-        truncated = cap is not None and cap < J.shape[1]
+        truncated = cap is not None
         mu = settings["mu0"] * max(float(np.max(np.sum(J * J, axis=0))), 1e-300)
         nu = 2.0
         cost = 0.5 * float(r @ r)

@@ -109,7 +109,7 @@ def rank_cap(problem, Jz, rcond: float) -> int | None:
     (``reduced``, the default ``constrained``). When the variables are the whole layout
     (``full``, ``bounded``), the redundancy analysis' rank on the calibration poses; otherwise
     (user constraints) the numeric rank of the start's scaled Jacobian ``Jz`` ``(n_rows, n_z)``
-    at ``rcond``.
+    at ``rcond``. A cap, when there is one, is below ``n_z`` (callers need no second test).
     """
     n_z = Jz.shape[1]
     if problem.lam > 0 or n_z <= problem.analysis.rank:

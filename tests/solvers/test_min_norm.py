@@ -113,3 +113,28 @@ def test_user_constraints_that_leave_redundancy_get_the_numeric_rank_cap():
         assert max(abs(v) for v in res.parameters.values()) < 1.5, res.parameters
     gn = get_solver("gauss-newton").solve(problem)
     assert gn.stats["rank"] == 19  # 22 without the cap: weakly identifiable directions were moved
+
+
+@pytest.mark.parametrize("kind", ["full", "reduced", "regularized", "constrained-user"])
+def test_a_rank_cap_is_none_or_below_the_free_directions(kind):
+    """The solvers rely on it: a cap is always a truncation (fewer than n_z singular values)."""
+    from optcal.problem import Formulation
+    from optcal.solvers.min_norm import rank_cap, step_rcond
+    from optcal.solvers.space import ScaledSpace
+
+    problem, _ = _fanuc_problem(seed=2)
+    if kind == "constrained-user":
+        C = np.zeros((1, problem.layout.n))
+        C[0, problem.layout.index("d2")] = 1.0
+        formulation = Formulation("constrained", constraints=C)
+    else:
+        formulation = Formulation(kind, lam=1e-6) if kind == "regularized" else Formulation(kind)
+    problem = CalibrationProblem(problem.layout, problem.measurements, "position", formulation)
+    space = ScaledSpace(problem)
+    _, Jz = space.reduced_residual_and_jacobian(space.z(problem.x0))
+    cap = rank_cap(problem, Jz, step_rcond(problem, None))
+    assert cap is None or 0 < cap < Jz.shape[1]
+    if kind in ("full", "constrained-user"):
+        assert cap is not None
+    else:
+        assert cap is None
