@@ -97,18 +97,13 @@ def truncated_svd_step(J, r, rcond: float):
     return -(Vt[:k].T @ ((U[:, :k].T @ r) / s[:k])), k
 
 
-def at_roundoff_floor(problem, r, slope: float, cache=None) -> bool:
+def at_roundoff_floor(problem, r, slope: float) -> bool:
     """Whether the decrease ``-slope`` ``(= -g . dz)`` a step predicts is below the round-off of the
     cost ``1/2 ||r||^2`` at this residual ``r``, ``||r|| (rho + eps ||r||)`` with ``rho`` the
-    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, kept in
-    the list ``cache`` when one is given): a line search along it can only compare noise, and no
-    later step can change the cost measurably."""
-    if cache:
-        rho = cache[0]
-    else:
-        rho = problem.roundoff_residual_norm()
-        if cache is not None:
-            cache.append(rho)
+    round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, computed
+    once per problem): a line search along it can only compare noise, and no later step can change
+    the cost measurably."""
+    rho = problem.roundoff_residual_norm()
     r_norm = norm(r)
     return -slope <= r_norm * (rho + np.finfo(float).eps * r_norm)
 
@@ -133,7 +128,6 @@ class GaussNewtonSolver(Solver):
         cap = rank_cap(problem, J, rcond) if all_finite(J) else None
         r0_norm = norm(r)
         rank = 0
-        noise = []  # the data residual's round-off, computed once when first needed
 
         def done(x, reason, it):
             Jx = None if rw is not None or J is None else space.unscale_jacobian(J)
@@ -143,7 +137,7 @@ class GaussNewtonSolver(Solver):
         for it in range(1, int(options.max_iter) + 1):
             if not all_finite(r, J):
                 return Solution(space.x(z), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
-            if cap is None or cap >= J.shape[1]:
+            if cap is None:
                 dz, rank = truncated_svd_step(J, r, rcond)
             else:
                 dz, rank = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)
@@ -154,7 +148,7 @@ class GaussNewtonSolver(Solver):
             # The full step is the usual case. It is the last one, and needs no Jacobian after it,
             # when it is below the tolerance or at the round-off floor of the cost (its predicted
             # decrease is below the cost's round-off while it is below sqrt(tol) relative).
-            floor = small_step(dz, z, np.sqrt(options.tol)) and at_roundoff_floor(problem, r, slope, noise)
+            floor = small_step(dz, z, np.sqrt(options.tol)) and at_roundoff_floor(problem, r, slope)
             last = floor or small_step(dz, z + dz, options.tol)
             if last:
                 r_new, J_new = space.residual(z + dz, rw), None
@@ -167,7 +161,7 @@ class GaussNewtonSolver(Solver):
                     break
                 if last:  # no decrease along a last step: round-off; the iterate is within it
                     x = space.x(z)
-                    recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), 0.0)
+                    recorder.record(x, iteration_cost(problem, x, r), 0.0)
                     return done(x, FLOOR_REASON if floor else STEP_REASON, it)
                 alpha *= 0.5
                 last = small_step(alpha * dz, z + alpha * dz, options.tol)
@@ -184,13 +178,13 @@ class GaussNewtonSolver(Solver):
             step_norm = space.x_norm(step)
             if last:
                 r, J = r_new, J_new
-                recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+                recorder.record(x, iteration_cost(problem, x, r), step_norm)
                 return done(x, FLOOR_REASON if floor and alpha == 1.0 else STEP_REASON, it)
             if problem.formulation.is_robust:
                 rw = problem.robust_weights(x)
                 J_new = None
             r, J = (r_new, J_new) if J_new is not None else space.reduced_residual_and_jacobian(z, rw)
-            recorder.record(x, iteration_cost(problem, x, r) if rw is None else problem.cost(x), step_norm)
+            recorder.record(x, iteration_cost(problem, x, r), step_norm)
             if norm(r) <= options.tol * r0_norm:
                 return done(x, "residual below tol * initial residual (round-off level)", it)
         return Solution(space.x(z), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
