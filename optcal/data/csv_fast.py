@@ -59,8 +59,9 @@ def read_numeric_table(path, kind: str):
         return None
     n_rows = raw.count(b"\n") + (0 if raw.endswith(b"\n") else 1)
     try:
-        values = np.loadtxt(io.StringIO(raw.decode("ascii")), delimiter=",", comments=None, ndmin=2,
-                            dtype=float)
+        # a BytesIO shares the buffer; a StringIO of a large file costs as much as the parse itself
+        values = np.loadtxt(io.BytesIO(raw), delimiter=",", comments=None, ndmin=2, dtype=float,
+                            encoding="ascii")
     except ValueError:
         return None
     if values.shape != (n_rows, len(header)) or not np.isfinite(values).all():
