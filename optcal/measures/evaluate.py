@@ -23,6 +23,7 @@ from ..kinematics.blockmap import SmallCall, block_call, default_engine
 from ..kinematics.hoist import hoisted, joint_features
 from ..kinematics.symbolic import symbolic_fk
 from ..model.layout import kinematic_vector
+from ..problem.reduction import normal_reduction
 from .registry import measure_type
 
 
@@ -236,18 +237,45 @@ class StackedRows:
 
     def normal_equations(self, z):
         """``(J^T J (n_x, n_x), J^T r (n_x,), r^T r)`` at ``z``: one BLAS product per campaign
-        block on its own variables, added into their rows and columns (the remembered rows when
-        ``z`` is a remembered evaluation's)."""
+        block on its own variables, added into their rows and columns (remembered with the
+        evaluation at ``z``; read-only)."""
         hit = self._evaluate(z, True)
-        r = hit["r"]
-        G, g = np.zeros((self.n_x, self.n_x)), np.zeros(self.n_x)
-        for (a0, *_, runs), Jp in zip(self._parts, hit["parts"]):
-            Gp, gp = Jp.T @ Jp, Jp.T @ r[a0: a0 + len(Jp)]
-            for s1, d1 in runs:  # slices: no gather/scatter of G
-                g[d1] += gp[s1]
+        if "normal" not in hit:
+            r = hit["r"]
+            G, g, grams = np.zeros((self.n_x, self.n_x)), np.zeros(self.n_x), []
+            for (a0, *_, runs), Jp in zip(self._parts, hit["parts"]):
+                Gp, gp = Jp.T @ Jp, Jp.T @ r[a0: a0 + len(Jp)]
+                grams.append(Gp)
+                for s1, d1 in runs:  # slices: no gather/scatter of G
+                    g[d1] += gp[s1]
+                    for s2, d2 in runs:
+                        G[d1, d2] += Gp[s1, s2]
+            G.flags.writeable = g.flags.writeable = False
+            hit["normal"], hit["grams"] = (G, g, float(r @ r)), grams
+        return hit["normal"]
+
+    def reduction(self, z):
+        """The :class:`~optcal.problem.reduction.Reduction` of the rows at ``z`` from
+        :meth:`normal_equations` (:func:`~optcal.problem.reduction.normal_reduction`), None when
+        ``J^T J`` is not well conditioned; remembered with the evaluation (the solver's last
+        factor is the covariance's)."""
+        hit = self._evaluate(z, True)
+        if "reduction" not in hit:
+            hit["reduction"] = normal_reduction(*self.normal_equations(z))
+        return hit["reduction"]
+
+    def block_grams(self, z) -> list:
+        """``J_b^T J_b`` ``(n_x, n_x)`` of every campaign block's whitened rows at ``z`` (the
+        products of :meth:`normal_equations`, on all the variables)."""
+        self.normal_equations(z)
+        out = []
+        for (*_, runs), Gp in zip(self._parts, self._evaluate(z, True)["grams"]):
+            G = np.zeros((self.n_x, self.n_x))
+            for s1, d1 in runs:
                 for s2, d2 in runs:
-                    G[d1, d2] += Gp[s1, s2]
-        return G, g, float(r @ r)
+                    G[d1, d2] = Gp[s1, s2]
+            out.append(G)
+        return out
 
 
 def _runs(dst) -> list:

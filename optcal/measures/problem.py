@@ -39,7 +39,7 @@ from ..kinematics import kinematics_for
 from ..problem.formulation import Formulation
 from ..problem.formulation_terms import LeastSquaresRows, bounds, regularization_scaling
 from ..problem.lambda_choice import choose_lambda
-from ..problem.reduction import normal_reduction, reduce
+from ..problem.reduction import reduce
 from ..problem.robust import irls_weights, robust_cost
 from ..problem.casadi_model import build_casadi_model
 from . import symbolic
@@ -309,8 +309,7 @@ class CampaignProblem(LeastSquaresRows):
         barely more rows than unknowns."""
         if self.n_data <= 2 * (self.n_x + 1):
             return self.residual_and_jacobian(x, robust_weights)
-        red = (normal_reduction(*self._stack.normal_equations(self.full(x)))
-               if self._stack is not None and robust_weights is None else None)
+        red = self._stack.reduction(self.full(x)) if self._stack is not None and robust_weights is None else None
         red = reduce(self, x, robust_weights) if red is None else red
         J_c = np.zeros((self.n_x + 1, self.n_x))
         J_c[: self.n_x] = red.R

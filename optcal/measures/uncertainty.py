@@ -10,7 +10,8 @@ block's rows share a measurement type and a stated sigma). At the solution ``x``
 ``1/sigma_b``) in column-scaled coordinates and ``T`` its determined directions:
 
 * redundancy numbers ``r_i = 1 - h_ii``, ``h_ii = ||(J T diag(s^-1))_i||^2`` (the hat matrix'
-  diagonal), summed over block ``b``'s seen rows to ``R_b`` (``sum_b R_b = n_rows - rank``);
+  diagonal), summed over block ``b``'s seen rows to ``R_b = n_seen_b - tr(diag(s^-2) T^T J_b^T
+  J_b T)`` (a missing reading's row is zero; ``sum_b R_b = n_rows - rank``);
 * the variance component of block ``b``, ``s_b^2 = ||v_b||^2 / R_b`` (``v_b`` its whitened
   residual rows; Foerstner, as :mod:`optcal.problem.variance_components`): the block's
   a-posteriori noise is ``s_b sigma_b`` (reported per block in the length unit);
@@ -33,11 +34,14 @@ import numpy as np
 
 from ..blockqr import BlockQR
 from ..problem.uncertainty import (PositionPredictor, Uncertainty, describe_direction,
-                                   determined_directions, sandwich)
+                                   determined_directions)
 
 POINT_TYPES = ("pivot", "position")
 """Block types whose rows measure the tool point (their noise is the prediction's noise)."""
 
+GRAM_CONDITION = 1e4
+"""Largest condition number of the determined part for which the covariance is taken from the
+normal equations the solver formed (:func:`_determined`); above it, from a QR of the rows."""
 MIN_REDUNDANCY = 0.5
 """A block with less redundancy than this keeps its stated sigma (``s_b = 1``): its residual
 tells nothing of its noise (a single known distance among unknown points: R_b ~ 0.002)."""
@@ -71,32 +75,15 @@ def campaign_uncertainty(problem, x) -> Uncertainty:
         variables (robot errors and nuisance).
     """
     x = np.asarray(x, dtype=float)
-    n, c = problem.n_x, np.asarray(problem.column_scales, dtype=float)
-    chunks = [(lo, hi, r, J * c[None, :]) for lo, hi, r, J in problem.data_blocks(x)]
+    c = np.asarray(problem.column_scales, dtype=float)
     blocks = problem.campaign.blocks
-    total, parts = BlockQR(n), [BlockQR(n) for _ in blocks]
-    for lo, _, _, Js in chunks:
-        parts[problem.block_of_rows(lo)].add(Js)
-    for p in parts:  # [J_1; J_2; ...] and [R_1; R_2; ...] have the same R^T R
-        total.add(p.R)
-    if problem.lam > 0:  # prior rows (optcal.measures.prior): in H, not in the noise (the regularized sandwich)
-        total.add(np.diag(math.sqrt(problem.lam) * np.asarray(problem.regularization_scaling) * c))
-    B = np.eye(n)
-    if not np.all(np.isfinite(total.R)):
-        B = B[:, :0]
-    cap = problem.gauges.rank if problem.kind == "full" else n
-    T, inv, s, rest = determined_directions(total.R @ B, B, problem.rtol, cap)
+    T, inv, s, rest, M, vv = _determined(problem, x, c)
     k = T.shape[1]
-    red, vv = np.zeros(len(blocks)), np.zeros(len(blocks))
-    for lo, hi, r, Js in chunks:
-        b = problem.block_of_rows(lo)
-        a0 = problem.block_row_start(b)
-        seen = blocks[b].weights.reshape(-1)[lo - a0: hi - a0] > 0
-        h = np.einsum("ik,k->i", (Js @ T) ** 2, inv)
-        red[b] += float(np.sum((1.0 - h)[seen]))
-        vv[b] += float(r @ r)
+    seen = np.array([np.count_nonzero(b.weights > 0) for b in blocks], dtype=float)
+    red = seen - np.array([float(np.diag(Mb) @ inv) for Mb in M])  # sum_i h_ii = tr(J_b H^-1 J_b^T)
     s2 = np.where(red > MIN_REDUNDANCY, vv / np.maximum(red, MIN_REDUNDANCY), 1.0)
-    cov_z, cov = sandwich(T, inv, [math.sqrt(v) * p.R for v, p in zip(s2, parts)], c)
+    cov_z = inv[:, None] * sum(v * Mb for v, Mb in zip(s2, M)) * inv[None, :] if M else np.zeros((k, k))
+    cov = c[:, None] * (T @ cov_z @ T.T) * c[None, :]
     names = problem.variable_names
     factors = _file_factors(problem)
     sigma = {_block_label(b): math.sqrt(v) * _stated_sigma(b) for b, v in zip(blocks, s2)}
@@ -112,6 +99,45 @@ def campaign_uncertainty(problem, x) -> Uncertainty:
                        redundancy=redundancy, source="estimated", not_determined=tuple(loose),
                        position_noise=noise2 * np.eye(3), basis=T, inverse_hessian=inv,
                        basis_covariance=cov_z)
+
+
+def _determined(problem, x, c) -> tuple:
+    """:func:`~optcal.problem.uncertainty.determined_directions` ``T, inv, s, rest`` of the
+    column-scaled whitened rows at ``x``, with ``M_b = (J_b T)^T (J_b T)`` ``(k, k)`` and
+    ``||r_b||^2`` ``(n_blocks,)`` per block.
+
+    A small campaign's remembered evaluation gives them without a pass over the rows
+    (:class:`~optcal.measures.evaluate.StackedRows`: the factor ``R`` of ``J^T J`` the solver's
+    last iteration made and each block's ``J_b^T J_b``) when that Gram factor exists (no prior,
+    ``J^T J`` well conditioned) and the determined part has a condition number of at most
+    :data:`GRAM_CONDITION` (the Gram's round-off, ``~cond^2 eps``, stays below 1e-8); otherwise
+    the rows are factored by blockwise QR, block by block (the accuracy of ``J`` itself).
+    """
+    n = problem.n_x
+    cap = problem.gauges.rank if problem.kind == "full" else n
+    stack = getattr(problem, "_stack", None)
+    if stack is not None and problem.lam == 0:
+        z = problem.full(x)
+        red = stack.reduction(z)
+        if red is not None and np.all(np.isfinite(red.R)):
+            T, inv, s, rest = determined_directions(red.R * c[None, :], np.eye(n), problem.rtol, cap)
+            if T.shape[1] and s[0] <= GRAM_CONDITION * s[T.shape[1] - 1]:
+                r = stack(z, jacobian=False)[0]
+                M = [T.T @ (c[:, None] * G * c[None, :]) @ T for G in stack.block_grams(z)]
+                return T, inv, s, rest, M, np.array([float(r[lo:hi] @ r[lo:hi]) for lo, hi in stack.spans])
+    blocks = problem.campaign.blocks
+    total, parts, vv = BlockQR(n), [BlockQR(n) for _ in blocks], np.zeros(len(blocks))
+    for lo, _, r, J in problem.data_blocks(x):
+        b = problem.block_of_rows(lo)
+        parts[b].add(J * c[None, :])
+        vv[b] += float(r @ r)
+    for p in parts:  # [J_1; J_2; ...] and [R_1; R_2; ...] have the same R^T R
+        total.add(p.R)
+    if problem.lam > 0:  # prior rows (optcal.measures.prior): in H, not in the noise (the regularized sandwich)
+        total.add(np.diag(math.sqrt(problem.lam) * np.asarray(problem.regularization_scaling) * c))
+    B = np.eye(n) if np.all(np.isfinite(total.R)) else np.zeros((n, 0))
+    T, inv, s, rest = determined_directions(total.R @ B, B, problem.rtol, cap)
+    return T, inv, s, rest, [(p.R @ T).T @ (p.R @ T) for p in parts], vv
 
 
 def _file_factors(problem) -> np.ndarray:
