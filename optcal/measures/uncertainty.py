@@ -107,24 +107,28 @@ def _determined(problem, x, c) -> tuple:
     ``||r_b||^2`` ``(n_blocks,)`` per block.
 
     A small campaign's remembered evaluation gives them without a pass over the rows
-    (:class:`~optcal.measures.evaluate.StackedRows`: the factor ``R`` of ``J^T J`` the solver's
-    last iteration made and each block's ``J_b^T J_b``) when that Gram factor exists (no prior,
-    ``J^T J`` well conditioned) and the determined part has a condition number of at most
-    :data:`GRAM_CONDITION` (the Gram's round-off, ``~cond^2 eps``, stays below 1e-8); otherwise
-    the rows are factored by blockwise QR, block by block (the accuracy of ``J`` itself).
+    (:class:`~optcal.measures.evaluate.StackedRows`: the ``J^T J`` and each block's ``J_b^T J_b``
+    the solver's last iteration formed, ``T`` and ``s`` from the eigenvectors and eigenvalues of
+    the column-scaled ``J^T J``) when the solver could factor that Gram (no prior, ``J^T J`` well
+    conditioned, :func:`optcal.problem.reduction.normal_reduction`) and the determined part has a
+    condition number of at most :data:`GRAM_CONDITION` (the Gram's round-off, ``~cond^2 eps``,
+    stays below 1e-8); otherwise the rows are factored by blockwise QR, block by block (the
+    accuracy of ``J`` itself).
     """
     n = problem.n_x
     cap = problem.gauges.rank if problem.kind == "full" else n
     stack = getattr(problem, "_stack", None)
     if stack is not None and problem.lam == 0:
         z = problem.full(x)
-        red = stack.reduction(z)
-        if red is not None and np.all(np.isfinite(red.R)):
-            T, inv, s, rest = determined_directions(red.R * c[None, :], np.eye(n), problem.rtol, cap)
-            if T.shape[1] and s[0] <= GRAM_CONDITION * s[T.shape[1] - 1]:
-                r = stack(z, jacobian=False)[0]
+        if stack.reduction(z) is not None:  # the solver's test: J^T J well conditioned
+            lam, V = np.linalg.eigh(c[:, None] * stack.normal_equations(z)[0] * c[None, :])
+            s, V = np.sqrt(np.clip(lam[::-1], 0.0, None)), V[:, ::-1]  # singular values, descending
+            k = min(int(np.sum(s > problem.rtol * s[0])), cap)
+            if k and s[0] <= GRAM_CONDITION * s[k - 1]:
+                T, r = V[:, :k], stack(z, jacobian=False)[0]
                 M = [T.T @ (c[:, None] * G * c[None, :]) @ T for G in stack.block_grams(z)]
-                return T, inv, s, rest, M, np.array([float(r[lo:hi] @ r[lo:hi]) for lo, hi in stack.spans])
+                return (T, 1.0 / s[:k] ** 2, s, V[:, k:], M,
+                        np.array([float(r[lo:hi] @ r[lo:hi]) for lo, hi in stack.spans]))
     blocks = problem.campaign.blocks
     total, parts, vv = BlockQR(n), [BlockQR(n) for _ in blocks], np.zeros(len(blocks))
     for lo, _, r, J in problem.data_blocks(x):
