@@ -152,7 +152,7 @@ class StackedRows:
     """The whitened residual ``(n_data,)`` and Jacobian ``(n_data, n_x)`` of all blocks, whole.
 
     One pass over the blocks' bound evaluators: each campaign block's raw rows are kept and
-    weighted, and the columns of its Jacobian that are variables are gathered (one fancy index) into
+    weighted, and the columns of its Jacobian that are variables are gathered (one ``take``) into
     a contiguous ``(rows, variables of the block)`` array, weighted in place.
     The normal equations are then one BLAS product per campaign block, added into its variables'
     rows and columns; the stacked ``(n_data, n_x)`` Jacobian is written only when asked for. The
@@ -222,7 +222,7 @@ class StackedRows:
             a1 = a0 + ev.m * ev.rows
             if jacobian:  # all rows at once (the evaluation blocks copied out), then one gather
                 rb, Jb = ev.residual_and_jacobian(z[dcols], z[ncols])
-                Jp = Jb.reshape(a1 - a0, -1)[:, sel]  # fancy indexing: measured cheaper than np.take
+                Jp = np.take(Jb.reshape(a1 - a0, -1), sel, axis=1)  # C order: fancy indexing gives F
                 Jp *= uniform if uniform is not None else w
                 Jp.flags.writeable = False
                 parts.append(Jp)

@@ -25,6 +25,7 @@ gradient ``||J^T r||_inf <= tol * max(1, cost)``; ``DIVERGED`` on non-finite val
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from ..linalg import lapack
@@ -52,6 +53,42 @@ def damped_step(J, r, mu: float):
     if info != 0:
         raise np.linalg.LinAlgError(f"dgels failed (info {info})")
     return x[:n]
+
+
+@lru_cache(maxsize=16)
+def _strictly_lower(n: int) -> np.ndarray:
+    return np.flatnonzero(np.tri(n, n, -1, dtype=bool))
+
+
+def _upper(R) -> bool:
+    """True when the square ``R`` is upper triangular (exact zeros below the diagonal)."""
+    return not np.take(R, _strictly_lower(R.shape[0])).any()
+
+
+def compressed_factor(J, r):
+    """``(R, Q^T r)`` of ``J`` ``(m, n)``, ``r`` ``(m,)``: ``J`` itself when it is the compressed
+    pair of :mod:`optcal.problem.reduction` (``[R; 0]``, ``R`` upper triangular: its QR is
+    ``R``), else :func:`~optcal.solvers.min_norm.triangular_factor`."""
+    n = J.shape[1]
+    if J.shape[0] == n + 1 and not J[n].any() and _upper(J[:n]):
+        return J[:n], r[:n]
+    return triangular_factor(J, r)
+
+
+def undamped_step(R, qtr, rcond: float, cap):
+    """The minimum-norm undamped step ``-R^+ qtr`` (:func:`~optcal.solvers.min_norm.minimum_norm_step`
+    at ``rcond``, ``cap``), by a triangular solve when ``R`` is square, upper triangular and so
+    well conditioned that no singular value can be cut (LAPACK ``dtrcon``: the 1-norm condition
+    bounds ``s_1 / s_n`` within a factor ``n``; kept 1000 times below ``1 / rcond``), ``(n,)`` or
+    None."""
+    n = R.shape[1]
+    if cap is None and R.shape[0] == n and _upper(R):
+        rc, info = lapack.dtrcon(R, norm="1", uplo="U")
+        if info == 0 and rc * (1e-3 / n) > rcond:
+            step, info = lapack.dtrtrs(R, qtr, lower=0)
+            if info == 0:
+                return -step
+    return minimum_norm_step(R=R, qtr=qtr, rcond=rcond, rank=cap)[0]
 
 
 class LevenbergMarquardtSolver(Solver):
@@ -84,7 +121,7 @@ class LevenbergMarquardtSolver(Solver):
                 return Solution(space.x(z), Status.CONVERGED, "gradient below tolerance", it - 1,
                                 {"mu": mu, "accepted": accepted})
             if truncated and factor is None:
-                factor = triangular_factor(J, r)
+                factor = compressed_factor(J, r)
             dz = minimum_norm_step(R=factor[0], qtr=factor[1], rcond=rcond, rank=cap, mu=mu)[0] if truncated \
                 else damped_step(J, r, mu)
             if dz is None:
@@ -116,8 +153,8 @@ class LevenbergMarquardtSolver(Solver):
                                     it, {"mu": mu, "accepted": accepted})
                 if gn is None:  # rejected steps at one iterate share it
                     if factor is None:
-                        factor = triangular_factor(J, r)
-                    gn = minimum_norm_step(R=factor[0], qtr=factor[1], rcond=rcond, rank=cap)[0]
+                        factor = compressed_factor(J, r)
+                    gn = undamped_step(*factor, rcond, cap)
                 if gn is not None and small_step(gn, z, np.sqrt(options.tol)):  # as gauss-newton's floor
                     return Solution(space.x(z), Status.CONVERGED, "no decrease along the step at the "
                                     "round-off floor", it, {"mu": mu, "accepted": accepted})
