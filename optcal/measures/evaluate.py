@@ -185,6 +185,7 @@ class StackedRows:
             self._parts.append((a0, ev, cols[: ev.n_k], cols[ev.n_k:], sel, uniform, w.reshape(-1, 1), _runs(dst)))
             a0 += rows
         self.n_data = a0
+        self._dst = [np.asarray(dst, dtype=int) for _, dst in x_columns]
         self.spans = [(p[0], p[0] + b.n_obs * b.rows) for p, b in zip(self._parts, blocks)]
         self.forget()
 
@@ -265,17 +266,10 @@ class StackedRows:
         return hit["reduction"]
 
     def block_grams(self, z) -> list:
-        """``J_b^T J_b`` ``(n_x, n_x)`` of every campaign block's whitened rows at ``z`` (the
-        products of :meth:`normal_equations`, on all the variables)."""
+        """``[(variables (k_b,), J_b^T J_b (k_b, k_b))]``: every campaign block's Gram on its own
+        variables (their indices in ``x``) at ``z``, the products of :meth:`normal_equations`."""
         self.normal_equations(z)
-        out = []
-        for (*_, runs), Gp in zip(self._parts, self._evaluate(z, True)["grams"]):
-            G = np.zeros((self.n_x, self.n_x))
-            for s1, d1 in runs:
-                for s2, d2 in runs:
-                    G[d1, d2] = Gp[s1, s2]
-            out.append(G)
-        return out
+        return list(zip(self._dst, self._evaluate(z, True)["grams"]))
 
 
 def _runs(dst) -> list:

@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from ..blockqr import BlockQR
+from ..linalg import lapack
 from ..problem.uncertainty import (PositionPredictor, Uncertainty, describe_direction,
                                    determined_directions)
 
@@ -121,12 +122,13 @@ def _determined(problem, x, c) -> tuple:
     if stack is not None and problem.lam == 0:
         z = problem.full(x)
         if stack.reduction(z) is not None:  # the solver's test: J^T J well conditioned
-            lam, V = np.linalg.eigh(c[:, None] * stack.normal_equations(z)[0] * c[None, :])
-            s, V = np.sqrt(np.clip(lam[::-1], 0.0, None)), V[:, ::-1]  # singular values, descending
-            k = min(int(np.sum(s > problem.rtol * s[0])), cap)
-            if k and s[0] <= GRAM_CONDITION * s[k - 1]:
+            lam, V, info = lapack.dsyevd(c[:, None] * stack.normal_equations(z)[0] * c[None, :], lower=1)
+            s, V = np.sqrt(np.maximum(lam[::-1], 0.0)), V[:, ::-1]  # singular values, descending
+            k = min(int(np.count_nonzero(s > problem.rtol * s[0])), cap)
+            if info == 0 and k and s[0] <= GRAM_CONDITION * s[k - 1]:
                 T, r = V[:, :k], stack(z, jacobian=False)[0]
-                M = [T.T @ (c[:, None] * G * c[None, :]) @ T for G in stack.block_grams(z)]
+                Tx = c[:, None] * T  # J_b T = (J_b / c) (c T): the Grams are in x
+                M = [Tx[v].T @ G @ Tx[v] for v, G in stack.block_grams(z)]
                 return (T, 1.0 / s[:k] ** 2, s, V[:, k:], M,
                         np.array([float(r[lo:hi] @ r[lo:hi]) for lo, hi in stack.spans]))
     blocks = problem.campaign.blocks
