@@ -266,8 +266,9 @@ class BlockCall:
 class BoundBlocks:
     """A :class:`BlockCall` bound to fixed per-pose inputs (a calibration problem's joint values
     and measurements). Up to :data:`OWN_BUFFERS` blocks, every block has its own FunctionBuffer,
-    pointed at its slice of the inputs once, here (an evaluation then only copies the shared
-    inputs and runs); beyond that, one FunctionBuffer per block size, pointed at each block's slice
+    pointed at its slice of the inputs once, here, and at its slice of one array per output
+    (an evaluation then only copies the shared inputs and runs, and :meth:`views` reads the
+    outputs of all poses in place); beyond that, one FunctionBuffer per block size, pointed at each block's slice
     in turn (one buffer per block cost 2.6 s at 10^6 poses). The short last block reads a padded
     copy. All blocks share one array per shared input. Not thread-safe: use one per thread.
     """
@@ -291,10 +292,15 @@ class BoundBlocks:
             self._buffers = {}
         self._blocks = []
         self._pinned = []  # the input slices the buffers point at
+        if own and "flat" not in self._buffers:  # own buffers write into one array per output
+            padded = blocks[-1][0] + blocks[-1][2] if blocks else 0
+            self._buffers["flat"] = [np.empty(k * padded) for k in self._nnz]
+        flat = self._buffers.get("flat")
         for start, stop, block in blocks:
             key = (start if own else 0, block)
             if key not in self._buffers:
-                self._buffers[key] = self._buffer(block)
+                self._buffers[key] = self._buffer(block, None if flat is None else
+                                                  [f[start * k: (start + block) * k] for f, k in zip(flat, self._nnz)])
             views = []
             for i, a in fixed.items():
                 k = nnz_in[i]
@@ -317,12 +323,12 @@ class BoundBlocks:
         except Exception:  # interpreter shutdown, or built only partly
             pass
 
-    def _buffer(self, block):
+    def _buffer(self, block, outs=None):
         call = self.call
         buf, run = mapped(call.fun, block, call.shared, call.engine).buffer()
         for i, a in self.shared.items():
             buf.set_arg(i, memoryview(a))
-        outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
+        outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs] if outs is None else outs
         for j, o in enumerate(call.outputs):
             buf.set_res(o, memoryview(outs[j]))
         return buf, run, outs
@@ -345,6 +351,18 @@ class BoundBlocks:
         for start, stop, buf, run, views, outs in self._blocks:
             self._run(buf, run, views)
             yield start, stop, outs
+
+    def views(self, shared_values: dict) -> list[np.ndarray]:
+        """Flat outputs for all poses as views of the evaluation buffers, valid until the next
+        evaluation (no copies when every block has its own buffer; else new arrays, as
+        :meth:`__call__`)."""
+        flat = self._buffers.get("flat")
+        if flat is None:
+            return self(shared_values)
+        self._set_shared(shared_values)
+        for _, _, buf, run, views, _ in self._blocks:
+            self._run(buf, run, views)
+        return [f[: k * self.m] for f, k in zip(flat, self._nnz)]
 
     def __call__(self, shared_values: dict) -> list[np.ndarray]:
         """Flat outputs for all poses (new arrays)."""

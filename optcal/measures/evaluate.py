@@ -139,6 +139,13 @@ class BlockEvaluator:
         r, J = bound(shared)
         return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_k + self.n_nu)
 
+    def rows_at(self, w):
+        """``(r (M, rows), J (M, rows, n_k + n_nu))`` at ``w = [x; nu]``: views of the evaluation
+        buffers, valid until this evaluator's next evaluation (no copies)."""
+        bound, pre = self._bound[True]
+        r, J = bound.views({0: w if pre is None else pre(w)})
+        return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_k + self.n_nu)
+
 
 REMEMBERED = {True: 2, False: 1}
 """Evaluations :class:`StackedRows` remembers, with and without the Jacobian: the current iterate
@@ -182,7 +189,7 @@ class StackedRows:
             w = np.asarray(b.weights, dtype=float).reshape(-1)
             uniform = float(w[0]) if w.size and np.all(w == w[0]) else None
             sel, dst = np.asarray(sel, dtype=int), np.asarray(dst, dtype=int)
-            self._parts.append((a0, ev, cols[: ev.n_k], cols[ev.n_k:], sel, uniform, w.reshape(-1, 1), _runs(dst)))
+            self._parts.append((a0, ev, np.asarray(cols, dtype=int), sel, uniform, w.reshape(-1, 1), _runs(dst)))
             a0 += rows
         self.n_data = a0
         self._dst = [np.asarray(dst, dtype=int) for _, dst in x_columns]
@@ -219,16 +226,16 @@ class StackedRows:
                     return hit
         r, raw = np.empty(self.n_data), np.empty(self.n_data)
         parts = []
-        for a0, ev, dcols, ncols, sel, uniform, w, _ in self._parts:
+        for a0, ev, cols, sel, uniform, w, _ in self._parts:
             a1 = a0 + ev.m * ev.rows
-            if jacobian:  # all rows at once (the evaluation blocks copied out), then one gather
-                rb, Jb = ev.residual_and_jacobian(z[dcols], z[ncols])
+            if jacobian:  # all rows at once (read in place), then one gather
+                rb, Jb = ev.rows_at(z[cols])
                 Jp = np.take(Jb.reshape(a1 - a0, -1), sel, axis=1)  # C order: fancy indexing gives F
                 Jp *= uniform if uniform is not None else w
                 Jp.flags.writeable = False
                 parts.append(Jp)
             else:
-                rb = ev.residual(z[dcols], z[ncols])
+                rb = ev.residual(z[cols[: ev.n_k]], z[cols[ev.n_k:]])
             raw[a0:a1] = rb.reshape(-1)
             np.multiply(raw[a0:a1, None], uniform if uniform is not None else w, out=r[a0:a1, None])
         r.flags.writeable = raw.flags.writeable = False
