@@ -355,11 +355,13 @@ class BoundBlocks:
     def views(self, shared_values: dict) -> list[np.ndarray]:
         """Flat outputs for all poses as views of the evaluation buffers, valid until the next
         evaluation (no copies when every block has its own buffer; else new arrays, as
-        :meth:`__call__`)."""
+        :meth:`__call__`). ``shared_values`` None: the shared inputs as they are (written in
+        :attr:`shared` by the caller)."""
         flat = self._buffers.get("flat")
         if flat is None:
-            return self(shared_values)
-        self._set_shared(shared_values)
+            return self(shared_values if shared_values is not None else self.shared)
+        if shared_values is not None:
+            self._set_shared(shared_values)
         for _, _, buf, run, views, _ in self._blocks:
             self._run(buf, run, views)
         return [f[: k * self.m] for f, k in zip(flat, self._nnz)]
@@ -382,13 +384,14 @@ class BoundBlocks:
 class SmallCall:
     """Evaluate a one-input, one-output Function on numpy arrays through a FunctionBuffer (no DM
     conversion: a few microseconds). The returned array is reused by the next call. Not
-    thread-safe: use one per thread."""
+    thread-safe: use one per thread. ``out`` (float, contiguous, ``nnz_out(0)`` values) is the
+    array it writes into (default its own)."""
 
-    def __init__(self, fun):
+    def __init__(self, fun, out=None):
         self.fun = fun
         self._buf, self._run = fun.buffer()
         self._in = np.zeros(fun.nnz_in(0))
-        self._out = np.zeros(fun.nnz_out(0))
+        self._out = np.zeros(fun.nnz_out(0)) if out is None else out  # out: e.g. a BoundBlocks' shared input
         self._buf.set_arg(0, memoryview(self._in))
         self._buf.set_res(0, memoryview(self._out))
 

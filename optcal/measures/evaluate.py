@@ -112,8 +112,8 @@ class BlockEvaluator:
                 self._bound[jac] = (call.bind(self.m, {1: self.block.Q, 2: self.block.Y}), None)
             else:
                 qcs = joint_features(self.block.Q) if qcs is None else qcs
-                call = block_call(h.g, shared=(0,), engine=self._engine)
-                self._bound[jac] = (call.bind(self.m, {1: qcs, 2: self.block.Y}), SmallCall(h.pre))
+                bound = block_call(h.g, shared=(0,), engine=self._engine).bind(self.m, {1: qcs, 2: self.block.Y})
+                self._bound[jac] = (bound, SmallCall(h.pre, out=bound.shared[0]))  # pre(x) is g's input
         return self
 
     def _shared(self, x, nu, jacobian):
@@ -143,7 +143,9 @@ class BlockEvaluator:
         """``(r (M, rows), J (M, rows, n_k + n_nu))`` at ``w = [x; nu]``: views of the evaluation
         buffers, valid until this evaluator's next evaluation (no copies)."""
         bound, pre = self._bound[True]
-        r, J = bound.views({0: w if pre is None else pre(w)})
+        if pre is not None:
+            pre(w)  # written into the bound shared input
+        r, J = bound.views(None if pre is not None else {0: w})
         return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_k + self.n_nu)
 
 
@@ -193,6 +195,7 @@ class StackedRows:
             a0 += rows
         self.n_data = a0
         self._dst = [np.asarray(dst, dtype=int) for _, dst in x_columns]
+        self._into = [(d[:, None] * self.n_x + d[None, :]).reshape(-1) for d in self._dst]  # G's flat entries
         self.spans = [(p[0], p[0] + b.n_obs * b.rows) for p, b in zip(self._parts, blocks)]
         self.forget()
 
@@ -251,13 +254,16 @@ class StackedRows:
         if "normal" not in hit:
             r = hit["r"]
             G, g, grams = np.zeros((self.n_x, self.n_x)), np.zeros(self.n_x), []
-            for (a0, *_, runs), Jp in zip(self._parts, hit["parts"]):
+            flat = G.reshape(-1)
+            for (a0, *_, runs), Jp, dst, into in zip(self._parts, hit["parts"], self._dst, self._into):
                 Gp, gp = Jp.T @ Jp, Jp.T @ r[a0: a0 + len(Jp)]
                 grams.append(Gp)
-                for s1, d1 in runs:  # slices: no gather/scatter of G
-                    g[d1] += gp[s1]
-                    for s2, d2 in runs:
-                        G[d1, d2] += Gp[s1, s2]
+                if len(runs) == 1:  # one range of x: slices
+                    G[runs[0][1], runs[0][1]] += Gp
+                    g[runs[0][1]] += gp
+                else:  # each entry of G once: a scatter
+                    flat[into] += Gp.reshape(-1)
+                    g[dst] += gp
             G.flags.writeable = g.flags.writeable = False
             hit["normal"], hit["grams"] = (G, g, float(r @ r)), grams
         return hit["normal"]
