@@ -14,6 +14,7 @@ iteration; with a C compiler each map is generated C, compiled once.
 """
 from __future__ import annotations
 
+import copy
 from functools import lru_cache
 
 import casadi as ca
@@ -51,8 +52,9 @@ def _spec_of(key) -> dict:
 
 @lru_cache(maxsize=128)
 def observation_function(robot, base: bool, tool: bool, columns: tuple, key: tuple, n_nu: int,
-                         jacobian: bool = True):
-    """Per-observation CasADi Function of a block structure ``key`` (see the module docstring)."""
+                         jacobian: bool = True, wrt: tuple | None = None):
+    """Per-observation CasADi Function of a block structure ``key`` (see the module docstring);
+    its Jacobian with respect to the entries ``wrt`` of ``w`` only (default all)."""
     spec = _spec_of(key)
     mt = measure_type(key[0])
     n_x = len(columns)
@@ -68,7 +70,7 @@ def observation_function(robot, base: bool, tool: bool, columns: tuple, key: tup
     r = ca.densify(mt.residual(T, nu, y, spec))
     outs, names = [r], ["r"]
     if jacobian:
-        outs.append(ca.densify(ca.jacobian(r, w).T))
+        outs.append(ca.densify(ca.jacobian(r, w if wrt is None else ca.vertcat(*[w[i] for i in wrt])).T))
         names.append("J_T")
     tag = f"obs_{key[0]}{'_jac' if jacobian else ''}"
     return ca.Function(tag, [w, q, y], outs, ["x", "q", "y"], names, {"cse": True})
@@ -81,7 +83,8 @@ def hoisted_observation_function(*key):
 
 
 class BlockEvaluator:
-    """Raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_k + n_nu)`` of one block.
+    """Raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_J)`` of one block (``n_J = n_k + n_nu``,
+    or the entries :meth:`kept` names).
 
     Parameters
     ----------
@@ -101,14 +104,20 @@ class BlockEvaluator:
         self.n_k = layout.n
         self._bound = {}
         self._engine = engine
+        self.wrt = None  # the Jacobian's columns (entries of [x; nu]); None: all
+        self.n_J = None
 
-    def bind(self, n_nu: int):
-        self.n_nu = n_nu
+    def bind(self, n_nu: int, wrt: tuple | None = None, jacobians=(True, False)):
+        """Build (or load) the block's kernels, with and without the Jacobian (``jacobians``),
+        the Jacobian with respect to the entries ``wrt`` of ``[x; nu]`` only (default all)."""
+        self.n_nu, self.wrt = n_nu, wrt
+        self.n_J = n_nu + self.n_k if wrt is None else len(wrt)
         qcs = None
-        for jac in (True, False):
-            h = hoisted_observation_function(*self._key, n_nu, jac) if self.block.type.needs_joints else None
+        for jac in jacobians:
+            fkey = (*self._key, n_nu, jac) + ((wrt,) if jac and wrt is not None else ())
+            h = hoisted_observation_function(*fkey) if self.block.type.needs_joints else None
             if h is None:
-                call = block_call(observation_function(*self._key, n_nu, jac), shared=(0,), engine=self._engine)
+                call = block_call(observation_function(*fkey), shared=(0,), engine=self._engine)
                 self._bound[jac] = (call.bind(self.m, {1: self.block.Q, 2: self.block.Y}), None)
             else:
                 qcs = joint_features(self.block.Q) if qcs is None else qcs
@@ -116,18 +125,28 @@ class BlockEvaluator:
                 self._bound[jac] = (bound, SmallCall(h.pre, out=bound.shared[0]))  # pre(x) is g's input
         return self
 
+    def kept(self, wrt) -> "BlockEvaluator":
+        """This evaluator with its Jacobian on the entries ``wrt`` of ``[x; nu]`` only (the
+        variables: no derivative computed for held entries); ``self`` when ``wrt`` is all of them."""
+        wrt = tuple(int(i) for i in wrt)
+        if wrt == tuple(range(self.n_k + self.n_nu)):
+            return self
+        out = copy.copy(self)
+        out._bound = {False: self._bound[False]}
+        return out.bind(self.n_nu, wrt, jacobians=(True,))
+
     def _shared(self, x, nu, jacobian):
         bound, pre = self._bound[jacobian]
         w = np.concatenate([x, nu])
         return bound, {0: w if pre is None else pre(w)}
 
     def each(self, x, nu, jacobian: bool = True):
-        """Yield ``(start, stop, r (n, rows), J (n, rows, n_k + n_nu) or None)`` per block of rows
+        """Yield ``(start, stop, r (n, rows), J (n, rows, n_J) or None)`` per block of rows
         (views of the evaluation buffers, valid until the next block: no copies)."""
         bound, shared = self._shared(x, nu, jacobian)
         for a, b, outs in bound.blocks(shared):
             r = outs[0].reshape(b - a, self.rows)
-            yield a, b, r, (outs[1].reshape(b - a, self.rows, self.n_k + self.n_nu) if jacobian else None)
+            yield a, b, r, (outs[1].reshape(b - a, self.rows, self.n_J) if jacobian else None)
 
     def residual(self, x, nu) -> np.ndarray:
         bound, shared = self._shared(x, nu, False)
@@ -137,16 +156,16 @@ class BlockEvaluator:
     def residual_and_jacobian(self, x, nu):
         bound, shared = self._shared(x, nu, True)
         r, J = bound(shared)
-        return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_k + self.n_nu)
+        return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_J)
 
     def rows_at(self, w):
-        """``(r (M, rows), J (M, rows, n_k + n_nu))`` at ``w = [x; nu]``: views of the evaluation
+        """``(r (M, rows), J (M, rows, n_J))`` at ``w = [x; nu]``: views of the evaluation
         buffers, valid until this evaluator's next evaluation (no copies)."""
         bound, pre = self._bound[True]
         if pre is not None:
             pre(w)  # written into the bound shared input
         r, J = bound.views(None if pre is not None else {0: w})
-        return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_k + self.n_nu)
+        return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_J)
 
 
 REMEMBERED = {True: 2, False: 1}
@@ -161,8 +180,9 @@ class StackedRows:
     """The whitened residual ``(n_data,)`` and Jacobian ``(n_data, n_x)`` of all blocks, whole.
 
     One pass over the blocks' bound evaluators: each campaign block's raw rows are kept and
-    weighted, and the columns of its Jacobian that are variables are gathered (one ``take``) into
-    a contiguous ``(rows, variables of the block)`` array, weighted in place.
+    weighted, and its Jacobian, computed for the block's variables only
+    (:meth:`BlockEvaluator.kept`), is weighted into a contiguous ``(rows, variables of the
+    block)`` array.
     The normal equations are then one BLAS product per campaign block, added into its variables'
     rows and columns; the stacked ``(n_data, n_x)`` Jacobian is written only when asked for. The
     last evaluations are remembered by the full parameter vector ``z`` (the solver's start, its last
@@ -191,6 +211,8 @@ class StackedRows:
             w = np.asarray(b.weights, dtype=float).reshape(-1)
             uniform = float(w[0]) if w.size and np.all(w == w[0]) else None
             sel, dst = np.asarray(sel, dtype=int), np.asarray(dst, dtype=int)
+            ev = ev.kept(sel)  # the Jacobian of the variables only
+            sel = None if ev.wrt is not None or np.array_equal(sel, np.arange(ev.n_J)) else sel
             self._parts.append((a0, ev, np.asarray(cols, dtype=int), sel, uniform, w.reshape(-1, 1), _runs(dst)))
             a0 += rows
         self.n_data = a0
@@ -231,10 +253,10 @@ class StackedRows:
         parts = []
         for a0, ev, cols, sel, uniform, w, _ in self._parts:
             a1 = a0 + ev.m * ev.rows
-            if jacobian:  # all rows at once (read in place), then one gather
+            if jacobian:  # all rows at once (read in place), weighted into a new array
                 rb, Jb = ev.rows_at(z[cols])
-                Jp = np.take(Jb.reshape(a1 - a0, -1), sel, axis=1)  # C order: fancy indexing gives F
-                Jp *= uniform if uniform is not None else w
+                Jb = Jb.reshape(a1 - a0, -1) if sel is None else np.take(Jb.reshape(a1 - a0, -1), sel, axis=1)
+                Jp = np.multiply(Jb, uniform if uniform is not None else w)
                 Jp.flags.writeable = False
                 parts.append(Jp)
             else:
