@@ -266,10 +266,10 @@ class BlockCall:
 class BoundBlocks:
     """A :class:`BlockCall` bound to fixed per-pose inputs (a calibration problem's joint values
     and measurements). Up to :data:`OWN_BUFFERS` blocks, every block has its own FunctionBuffer,
-    pointed at its slice of the inputs once, here, and at its slice of one array per output
-    (an evaluation then only copies the shared inputs and runs, and :meth:`views` reads the
-    outputs of all poses in place); beyond that, one FunctionBuffer per block size, pointed at each block's slice
-    in turn (one buffer per block cost 2.6 s at 10^6 poses). The short last block reads a padded
+    pointed once, here, at its slice of the inputs and of one array per output (an evaluation
+    only copies the shared inputs and runs; :meth:`views` reads all outputs in place); beyond
+    that, one FunctionBuffer per block size, pointed at each block's slice in turn (one buffer
+    per block cost 2.6 s at 10^6 poses). The short last block reads a padded
     copy. All blocks share one array per shared input. Not thread-safe: use one per thread.
     """
 
@@ -293,8 +293,7 @@ class BoundBlocks:
         self._blocks = []
         self._pinned = []  # the input slices the buffers point at
         if own and "flat" not in self._buffers:  # own buffers write into one array per output
-            padded = blocks[-1][0] + blocks[-1][2] if blocks else 0
-            self._buffers["flat"] = [np.empty(k * padded) for k in self._nnz]
+            self._buffers["flat"] = [np.empty(k * (blocks[-1][0] + blocks[-1][2] if blocks else 0)) for k in self._nnz]
         flat = self._buffers.get("flat")
         for start, stop, block in blocks:
             key = (start if own else 0, block)
@@ -353,10 +352,8 @@ class BoundBlocks:
             yield start, stop, outs
 
     def views(self, shared_values: dict) -> list[np.ndarray]:
-        """Flat outputs for all poses as views of the evaluation buffers, valid until the next
-        evaluation (no copies when every block has its own buffer; else new arrays, as
-        :meth:`__call__`). ``shared_values`` None: the shared inputs as they are (written in
-        :attr:`shared` by the caller)."""
+        """Flat outputs for all poses, views valid until the next evaluation when every block has
+        its own buffer (else new arrays); ``shared_values`` None: :attr:`shared` as it is."""
         flat = self._buffers.get("flat")
         if flat is None:
             return self(shared_values if shared_values is not None else self.shared)
@@ -384,14 +381,13 @@ class BoundBlocks:
 class SmallCall:
     """Evaluate a one-input, one-output Function on numpy arrays through a FunctionBuffer (no DM
     conversion: a few microseconds). The returned array is reused by the next call. Not
-    thread-safe: use one per thread. ``out`` (float, contiguous, ``nnz_out(0)`` values) is the
-    array it writes into (default its own)."""
+    thread-safe: use one per thread. ``out``: the array it writes into (``nnz_out(0)`` floats)."""
 
     def __init__(self, fun, out=None):
         self.fun = fun
         self._buf, self._run = fun.buffer()
         self._in = np.zeros(fun.nnz_in(0))
-        self._out = np.zeros(fun.nnz_out(0)) if out is None else out  # out: e.g. a BoundBlocks' shared input
+        self._out = np.zeros(fun.nnz_out(0)) if out is None else out  # e.g. a BoundBlocks' shared input
         self._buf.set_arg(0, memoryview(self._in))
         self._buf.set_res(0, memoryview(self._out))
 

@@ -2,7 +2,8 @@
 
 The type's one residual expression ``r(T(q, p), nu, y)`` (:mod:`optcal.measures.base`) is composed
 with the robot's symbolic forward kinematics at ``p = p0 + E x`` (``E`` selects the layout's
-kinematic-vector ``columns``) and differentiated by CasADi with respect to ``(x, nu)`` only.
+kinematic-vector ``columns``) and differentiated by CasADi with respect to ``(x, nu)`` only (the
+whole-rows evaluation: only the entries that are variables, :meth:`BlockEvaluator.kept`).
 The per-observation Function ``(w = [x; nu] (n_k + n_nu,), q (N,), y (w,)) -> (r (rows,),
 [dr/dx, dr/dnu]^T (n_k + n_nu, rows))`` is cached per structure, rewritten without its
 pose-independent work when it can be (:func:`optcal.kinematics.hoist.hoisted`: cosines of the

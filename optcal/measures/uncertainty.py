@@ -81,7 +81,7 @@ def campaign_uncertainty(problem, x) -> Uncertainty:
     T, inv, s, rest, M, vv = _determined(problem, x, c)
     k = T.shape[1]
     seen = np.array([np.count_nonzero(b.weights > 0) for b in blocks], dtype=float)
-    red = seen - np.array([float(np.diag(Mb) @ inv) for Mb in M])  # sum_i h_ii = tr(J_b H^-1 J_b^T)
+    red = seen - np.array([float(Mb.diagonal() @ inv) for Mb in M])  # sum_i h_ii = tr(J_b H^-1 J_b^T)
     s2 = np.where(red > MIN_REDUNDANCY, vv / np.maximum(red, MIN_REDUNDANCY), 1.0)
     cov_z = inv[:, None] * sum(v * Mb for v, Mb in zip(s2, M)) * inv[None, :] if M else np.zeros((k, k))
     cov = c[:, None] * (T @ cov_z @ T.T) * c[None, :]
