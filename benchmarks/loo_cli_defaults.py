@@ -8,15 +8,18 @@ prints / writes the held-out position RMS (robot length unit, here metres) and i
 Data sets (``problems/data/real``, read their SOURCE.txt and LICENSE): the UR10e camera set (23 poses,
 DH robot ``yaml_robots/ur10e.yaml``, ``--base --tool``, position and pose fits), the TIAGo
 motion-capture set (34 poses, URDF, position only) and the two TIAGo Pro motion-capture sessions
-(44 and 48 poses, right arm URDF, position only; ``problems/tiago_pro_mocap.yaml``). Models: frames only (``--params frames``), the
-regularized default (``--lambda cv``), GCV, and the MAP prior of the studies
+(44 and 48 poses, right arm URDF, position only; ``problems/tiago_pro_mocap.yaml``). Models: frames only
+(``--params frames``), the regularized default (``--lambda evidence``), ``--lambda cv``, GCV, and the
+MAP prior of the studies
 (``problems/ur10e_camera.yaml``, ``problems/tiago_mocap.yaml``, ``problems/tiago_pro_mocap.yaml``; these tolerances come from the UR
 factory calibrations, not from these files).
 
 Usage::
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/loo_cli_defaults.py \\
-        [--out benchmarks/results/loo_cli_defaults.json] [--only ur10e-position,...]
+        [--out benchmarks/results/loo_cli_defaults.json] [--only ur10e-position,...] [--models frames,default]
+
+Results already in ``--out`` are kept, the cases and models run replace theirs.
 """
 from __future__ import annotations
 
@@ -59,7 +62,8 @@ def cases(folder: Path) -> dict:
                 for day, stamp, kind in (("0701", "20260701_0913", "position"), ("0805", "20260805_1246", "pose"))}
     models = {
         "frames-only": ["--params", "frames"],
-        "regularized (default: --lambda cv)": ["--formulation", "regularized"],
+        "regularized (default: --lambda evidence)": ["--formulation", "regularized"],
+        "regularized --lambda cv": ["--formulation", "regularized", "--lambda", "cv"],
         "regularized --lambda gcv": ["--formulation", "regularized", "--lambda", "gcv"],
     }
     out = {}
@@ -97,11 +101,15 @@ def each_case(only=None):
                 yield folder, case, runs
 
 
-def run(only=None) -> dict:
+def run(only=None, models=None) -> dict:
+    """``{case: {model label: loo result}}`` of the cases named in ``only`` and the models whose label
+    contains one of ``models`` (all when None)."""
     results = {}
     for folder, case, runs in each_case(only):
         results[case] = {}
         for label, argv in runs.items():
+            if models and not any(m in label for m in models):
+                continue
             r = loo(argv, folder)
             results[case][label] = r
             print(f"{case:16s} {label:44s} LOO {r['loo_rms'] * 1e3:7.3f} +- {r['loo_rms_se'] * 1e3:5.3f} mm  "
@@ -115,8 +123,12 @@ if __name__ == "__main__":
     parser.add_argument("--only", default=None, help="comma-separated cases (ur10e-position, ur10e-pose, "
                                                        "tiago-position, tiago-pro-0701-position, "
                                                        "tiago-pro-0805-position)")
+    parser.add_argument("--models", default=None, help="comma-separated parts of model labels (e.g. "
+                                                         "'frames,evidence'); default all")
     args = parser.parse_args()
-    res = run(None if args.only is None else args.only.split(","))
-    old = json.loads(Path(args.out).read_text())["results"] if args.only and Path(args.out).is_file() else {}
-    write_json_atomic(args.out, {"command": "python benchmarks/loo_cli_defaults.py", "results": {**old, **res}})
+    res = run(None if args.only is None else args.only.split(","),
+              None if args.models is None else args.models.split(","))
+    old = json.loads(Path(args.out).read_text())["results"] if Path(args.out).is_file() else {}
+    merged = {case: {**old.get(case, {}), **res.get(case, {})} for case in {**old, **res}}
+    write_json_atomic(args.out, {"command": "python benchmarks/loo_cli_defaults.py", "results": merged})
     print(f"wrote {args.out}")

@@ -51,9 +51,9 @@ def campaign_formulation(args, layout):
     """The :class:`~optcal.problem.Formulation` of the options for a campaign (as for CSV data:
     :func:`optcal.cli.identify_fit.settings_from_args`), and whether the loss scale comes from the data."""
     lam = args.lam
-    if args.formulation == "regularized" and lam in (None, "cv"):
-        if lam == "cv":
-            raise ProblemError(f"{option('--lambda')}: cv folds the rows of one measurement file; a campaign "
+    if args.formulation == "regularized" and lam in (None, "cv", "evidence"):
+        if lam is not None:
+            raise ProblemError(f"{option('--lambda')}: {lam} works on the rows of one measurement file; a campaign "
                                f"takes a number, gcv (the default) or lcurve")
         lam = CAMPAIGN_DEFAULT_LAMBDA
     settings = settings_from_args(argparse.Namespace(**{**vars(args), "lam": lam}), layout, None, None, {}, None)

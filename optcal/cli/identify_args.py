@@ -36,9 +36,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--base", action="store_true", help="calibrate the base frame too")
     parser.add_argument("--tool", action="store_true", help="calibrate the tool frame too")
     parser.add_argument("--lambda", dest="lam", default=None,
-                        help="Tikhonov weight (regularized, bounded): a number, gcv, lcurve or cv (k-fold "
-                             "cross-validated on the data: the largest lambda within one paired standard error of the best, frames only "
-                             "unless it beats them at 5 %%; the default of regularized)")
+                        help="Tikhonov weight (regularized, bounded): a number, gcv, lcurve, evidence (the default "
+                             "of regularized: maximum marginal likelihood of the linearized model, frames only unless "
+                             "a likelihood ratio test rejects them at 5 %%) or cv (k-fold cross-validated on the data: "
+                             "the largest lambda within one paired standard error of the best, frames only unless it "
+                             "beats them at 5 %%)")
     parser.add_argument("--prior", default=None, metavar="length=S,angle=A",
                         help="regularized: MAP with stated tolerances (standard deviations of the joint errors, "
                              "robot units); lambda = the noise variance")

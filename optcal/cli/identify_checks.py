@@ -210,6 +210,11 @@ def print_extras(out: dict, robot, result) -> None:
     if "lambda_cv" in out:
         c = out["lambda_cv"]
         print(f"lambda {c['lambda']:g} by {c['folds']}-fold cross-validation on the data ({c['rule']})")
+    if "lambda_evidence" in out:
+        c = out["lambda_evidence"]
+        chosen = "frames only (no joint errors)" if c["frames_only"] else f"lambda {c['lam']:.4g}"
+        print(f"{chosen} by maximum marginal likelihood: likelihood ratio {c['rlrt']:.3g} against frames only "
+              f"(5 % critical value {c['critical']:.3g})")
     if "prior" in out:
         p = out["prior"]
         print(f"prior: length {p['length']:g} {unit}, angle {p['angle'] * robot.angle_factor:g} {robot.angle_unit}; "

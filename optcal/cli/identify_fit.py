@@ -5,11 +5,13 @@ defaults of :mod:`optcal.solvers.policy`:
 
 * a robust loss without ``--loss-scale`` takes its scale from the data
   (:func:`optcal.problem.robust.data_loss_scale`, re-estimated from each robust fit);
-* ``--lambda cv`` (the default of ``regularized``, :data:`optcal.solvers.policy.DEFAULT_LAMBDA`)
-  chooses lambda by k-fold cross-validation on the data (the paired one-standard-error rule, the
-  frames-only fit unless the chosen lambda beats it at the 5 % level)
-  (:func:`optcal.problem.lambda_choice.cross_validated_lambda`); ``gcv`` / ``lcurve`` / a number
-  as before;
+* ``--lambda evidence`` (the default of ``regularized``, :data:`optcal.solvers.policy.DEFAULT_LAMBDA`)
+  takes the lambda of maximum marginal likelihood of the model linearized at the closed-form start,
+  the frames-only fit unless the likelihood ratio test of "no joint errors" rejects at 5 %
+  (:mod:`optcal.problem.lambda_evidence`); ``--lambda cv`` chooses it by k-fold cross-validation
+  on the data (the paired one-standard-error rule, the frames-only fit unless the chosen lambda
+  beats it at the 5 % level) (:func:`optcal.problem.lambda_choice.cross_validated_lambda`);
+  ``gcv`` / ``lcurve`` / a number as before;
 * ``--prior length=S,angle=A`` is the MAP fit of stated tolerances: ``S = 1 / tolerance`` per
   joint parameter and ``lam = sigma^2``, the stated ``--sigma-position`` or the residual variance
   of a frames-only fit (the real-data study's ``prior`` model, :mod:`optcal.study.realdata_fit`);
@@ -29,13 +31,14 @@ from ..problem import CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units
 from ..problem.lambda_choice import (CV_FOLDS, CV_GRID, CV_RULE, cross_validated_lambda, prior_scaling,
                                      residual_variance)
+from ..problem.lambda_evidence import EVIDENCE_RULE, choose_lambda_evidence
 from ..solvers.policy import DEFAULT_LAMBDA, solve_with_defaults
 from ..problem.robust import data_loss_scale
 from ..problem.crossval import cross_validate, kfold_splits, loo_splits
 
 SCALE_ROUNDS = 5
 """Robust fits at most, re-estimating the loss scale from each one's residuals."""
-LAMBDA_WORDS = ("gcv", "lcurve", "cv")
+LAMBDA_WORDS = ("gcv", "lcurve", "cv", "evidence")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -188,7 +191,7 @@ def _predict(fitted, Q):
 
 
 def _lambda(settings, ms, formulation, notes):
-    """``formulation`` with lambda chosen on ``ms`` (``cv``) or the MAP prior (``--prior``)."""
+    """``formulation`` with lambda chosen on ``ms`` (``evidence``, ``cv``) or the MAP prior (``--prior``)."""
     options = {**settings.options, "validation": None}
     if settings.prior is not None:
         scaling = prior_scaling(settings.layout, *settings.prior)
@@ -209,6 +212,8 @@ def _lambda(settings, ms, formulation, notes):
             notes["json"]["prior"] = {"length": settings.prior[0], "angle": settings.prior[1], "lambda": lam,
                                       "lambda_source": source}
         return dataclasses.replace(formulation, lam=lam, scaling=scaling)
+    if settings.lam_spec == "evidence":
+        return _evidence(settings, ms, formulation, notes)
     if settings.lam_spec != "cv":
         return formulation
     frames = _frames_only(settings)
@@ -223,6 +228,20 @@ def _lambda(settings, ms, formulation, notes):
         notes["json"]["lambda_cv"] = {"lambda": lam, "folds": min(CV_FOLDS, ms.n_poses),
                                       "rule": CV_RULE,
                                       "scores": scores}
+    return dataclasses.replace(formulation, lam=lam)
+
+
+def _evidence(settings, ms, formulation, notes):
+    """``formulation`` with the lambda of maximum marginal likelihood (``lam = inf``: frames only),
+    :func:`optcal.problem.lambda_evidence.choose_lambda_evidence` at the closed-form start."""
+    problem = CalibrationProblem(settings.layout, ms, settings.measure, dataclasses.replace(formulation, lam=0.0),
+                                 noise=settings.noise)
+    choice = choose_lambda_evidence(problem)
+    # frames only: the strongest weight of the cv grid stands for lam = inf (fit() then fits the frames alone)
+    lam = CV_GRID[-1] if choice["frames_only"] else choice["lam"]
+    if notes is not None:
+        notes["json"]["lambda_evidence"] = {**{k: None if v == float("inf") else v for k, v in choice.items()},
+                                            "rule": EVIDENCE_RULE}
     return dataclasses.replace(formulation, lam=lam)
 
 
@@ -245,12 +264,14 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
     if formulation.kind == "regularized":
         formulation = _lambda(settings, ms, formulation, notes)
         frames = _frames_only(settings)
-        if settings.lam_spec == "cv" and formulation.lam == CV_GRID[-1] and frames is not None:
-            # the frames-only end of the grid chosen: the joint errors stay at the prior's mean (0), the
-            # fit is the frames-only fit (the calibrated file holds the nominal joints)
+        if settings.lam_spec in ("cv", "evidence") and formulation.lam == CV_GRID[-1] and frames is not None:
+            # the frames-only end chosen: the joint errors stay at the prior's mean (0), the fit is the
+            # frames-only fit (the calibrated file holds the nominal joints)
             if notes is not None:
-                notes["notes"].append("--lambda cv: no lambda beats the frames-only fit on held-out poses; "
-                                      "the joint errors stay at 0 (the frames-only fit)")
+                why = ("no lambda beats the frames-only fit on held-out poses" if settings.lam_spec == "cv" else
+                       "the marginal likelihood is highest without joint errors")
+                notes["notes"].append(f"--lambda {settings.lam_spec}: {why}; the joint errors stay at 0 (the "
+                                      f"frames-only fit)")
             return _solve(frames, ms, frames.formulation)
     return _solve(settings, ms, formulation)
 

@@ -205,8 +205,9 @@ def choose_lambda_linear(A, b, method: str = "gcv", n_free: int = 0) -> LambdaCh
     return LambdaChoice(float(curve.lam[k]), method, curve)
 
 
-def standard_form(problem) -> tuple[np.ndarray, np.ndarray, int]:
-    """``(A (n_data, n_reg), b (n_data,), n_free)`` of the module docstring at ``problem.x0``.
+def standard_form(problem, x=None) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(A (n_data, n_reg), b (n_data,), n_free)`` of the module docstring at ``problem.x0``
+    (or at ``x`` ``(n_x,)``: ``b = J x - r(x)``, the Gauss-Newton model there).
 
     ``A`` has the regularized columns (``S_k > 0``) only, with the range of the ``n_free``
     unregularized ones (``S_k = 0``) projected out of ``A`` and ``b``.
@@ -226,7 +227,7 @@ def standard_form(problem) -> tuple[np.ndarray, np.ndarray, int]:
     if not np.any(reg):
         raise ProblemError(f"formulation {problem.kind}: no regularized parameter (the base/tool "
                            f"frames are free); there is no lambda to choose")
-    x0 = np.asarray(problem.x0, dtype=float)
+    x0 = np.asarray(problem.x0 if x is None else x, dtype=float)
     r0, J = problem.data_residual_and_jacobian(x0)
     A, b = J[:, reg] / S[None, reg], J @ x0 - r0
     n_free = 0

@@ -15,10 +15,11 @@ back ends whose defaults it names (``optcal.solvers`` imports ``optcal.problem``
   length ``L``, which over-weights a camera's rotations (the API and the command line gave
   different answers on the same pose data, issue 22); :func:`calibrate` and
   :func:`solve_with_defaults` apply the estimated ratio, and ``optcal identify`` calls them;
-* **lambda of the regularized formulation** (:data:`DEFAULT_LAMBDA`): k-fold cross-validation
-  on the calibration data, the paired one-standard-error rule on a grid that ends at the
-  frames-only fit, kept only where it beats frames only at the 5 % level (:func:`optcal.problem.lambda_choice.cross_validated_lambda`), or the MAP
-  weight of stated tolerances (``--prior``, :func:`optcal.problem.lambda_choice.prior_scaling`).
+* **lambda of the regularized formulation** (:data:`DEFAULT_LAMBDA`): the maximum of the
+  marginal (restricted) likelihood of the linearized model, frames only unless the likelihood
+  ratio test of "no joint errors" rejects at 5 % (:mod:`optcal.problem.lambda_evidence`), or the
+  MAP weight of stated tolerances (``--prior``, :func:`optcal.problem.lambda_choice.prior_scaling`);
+  ``--lambda cv`` cross-validates instead (:func:`optcal.problem.lambda_choice.cross_validated_lambda`).
 """
 from __future__ import annotations
 
@@ -35,8 +36,8 @@ DEFAULT_SOLVER = {"full": "gauss-newton", "reduced": "gauss-newton", "constraine
 """Default solver of each formulation kind."""
 ROTATION_WEIGHTING = "estimated"
 """Pose data: rotation rows weighted by the estimated noise ratio (variance-component estimation)."""
-DEFAULT_LAMBDA = "cv"
-"""Regularized without a lambda: k-fold cross-validated (paired 1-SE rule, tested against frames only)."""
+DEFAULT_LAMBDA = "evidence"
+"""Regularized without a lambda: type-II maximum likelihood, tested against frames only (issue 22 item 9)."""
 
 
 def solver_help() -> str:

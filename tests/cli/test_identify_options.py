@@ -1,5 +1,5 @@
-"""identify's held-out check and the options of issue 22 items 9 and 10: ``--cv``, ``--lambda cv``
-(the default of regularized), ``--prior``, ``--bound-length`` / ``--bound-angle``, ``--limit-margin``."""
+"""identify's held-out check and the options of issue 22 items 9 and 10: ``--cv``, ``--lambda
+evidence`` (the default of regularized), ``--lambda cv``, ``--prior``, ``--bound-length`` / ``--bound-angle``, ``--limit-margin``."""
 from __future__ import annotations
 
 import json
@@ -11,6 +11,7 @@ import pytest
 from optcal.cli import main
 from optcal.model import load_robot
 from optcal.problem.lambda_choice import CV_GRID, CV_RULE, FRAMES_Z, ONE_SE
+from optcal.problem.lambda_evidence import EVIDENCE_RULE
 
 from ..conftest import SHARED_REAL
 from .test_identify_checks import FANUC, simulate, write
@@ -41,9 +42,27 @@ def test_cv_reports_the_held_out_error(capsys, tmp_path, fanuc_csv):
     assert code == 0 and "cross-validation (loo, 24 folds) held-out position error" in text
 
 
-def test_regularized_defaults_to_a_cross_validated_lambda(capsys, tmp_path, fanuc_csv):
+def test_regularized_defaults_to_the_maximum_likelihood_lambda(capsys, tmp_path, fanuc_csv):
+    """0.3 mm / 0.05 deg joint errors, 0.02 mm noise: the test rejects frames only, the weight is
+    the likelihood's maximum and the fit uses it; the text line says how it was chosen."""
     code, out, err = run(capsys, "identify", FANUC, fanuc_csv, "-o", tmp_path / "c.yaml", "--formulation",
                          "regularized", "--json")
+    doc = json.loads(out)
+    assert code == 0, err
+    c = doc["lambda_evidence"]
+    assert not c["frames_only"] and c["rlrt"] > c["critical"] == pytest.approx(2.7055, abs=1e-4)
+    assert doc["lambda"] == c["lam"] == c["ml_lambda"] and c["rule"] == EVIDENCE_RULE
+    # scaled errors of 0.3 mm (lengths) and 0.97 mm (0.05 deg times L = 1114 mm): tau between the two
+    assert (0.02 / 1.0) ** 2 / 3 < c["lam"] < 3 * (0.02 / 0.3) ** 2
+    assert c["sigma2"] == pytest.approx(0.02 ** 2, rel=0.5)
+    code, text, err = run(capsys, "identify", FANUC, fanuc_csv, "-o", tmp_path / "c.yaml", "--formulation",
+                          "regularized")
+    assert code == 0 and f"lambda {c['lam']:.4g} by maximum marginal likelihood" in text, (text, c)
+
+
+def test_lambda_cv_is_cross_validated(capsys, tmp_path, fanuc_csv):
+    code, out, err = run(capsys, "identify", FANUC, fanuc_csv, "-o", tmp_path / "c.yaml", "--formulation",
+                         "regularized", "--lambda", "cv", "--json")
     doc = json.loads(out)
     assert code == 0, err
     c = doc["lambda_cv"]

@@ -101,7 +101,8 @@ def test_identify_campaign_residuals_and_validation(campaign, other_placement, t
 
 @pytest.mark.parametrize("options, words", [
     (["--formulation", "bounded", "--bound", "1", "--solver", "paper"], "solver 'paper' does not support the bounded"),
-    (["--formulation", "regularized", "--lambda", "cv"], "option --lambda: cv folds the rows"),
+    (["--formulation", "regularized", "--lambda", "cv"], "option --lambda: cv works on the rows"),
+    (["--formulation", "regularized", "--lambda", "evidence"], "option --lambda: evidence works on the rows"),
     (["--loss", "huber", "--solver", "ipopt"], "does not support the robust loss huber")])
 def test_campaign_option_errors_are_one_line(campaign, tmp_path, capsys, options, words):
     path, _ = campaign
