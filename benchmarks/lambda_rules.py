@@ -6,13 +6,19 @@ regularized``) and every outer leave-one-out fold: the inner 5-fold held-out err
 :data:`optcal.problem.lambda_choice.CV_GRID` on the training poses (what a rule sees), and the
 held-out error of every weight fitted on the training poses at the left-out pose (what the choice
 then costs). A rule maps the inner errors to a weight; its leave-one-out RMS is that of the outer
-errors at its choices, fold by fold. The default (``one_se_choice``: paired 1-SE rule, then a 5 %
-paired test against frames only) is printed with the alternatives below and the fixed weights.
+errors at its choices, fold by fold. The ``--lambda cv`` rule (``one_se_choice``: paired 1-SE rule,
+then a 5 % paired test against frames only) is printed with the alternatives below and the fixed
+weights.
+
+``--evidence`` prints instead, per data set, what the default rule (``--lambda evidence``,
+:mod:`optcal.problem.lambda_evidence`) sees on each leave-one-out training set: the likelihood
+ratio statistic against frames only (its range, and how many folds stay below the 5 % critical
+value 2.71, i.e. fit frames only) and the range of the chosen lambda (seconds, no solve).
 
 Usage::
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/lambda_rules.py \\
-        [--only ur10e-position,...] [--out benchmarks/results/lambda_rules.json]
+        [--only ur10e-position,...] [--out benchmarks/results/lambda_rules.json] [--evidence]
 """
 from __future__ import annotations
 
@@ -30,6 +36,7 @@ from optcal.cli import identify_fit as F
 from optcal.cli.identify import identify
 from optcal.io_atomic import write_json_atomic
 from optcal.problem.lambda_choice import CV_FOLDS, CV_GRID, one_se_choice
+from optcal.problem.lambda_evidence import RLRT_CRITICAL
 from optcal.problem.crossval import cross_validate, kfold_splits, loo_splits, paired_difference
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -105,6 +112,28 @@ def nested(settings, ms):
     return np.asarray(inner), np.asarray(outer)
 
 
+def evidence_folds(only=None) -> dict:
+    """``{case: {rlrt, lam (per fold; None: frames only), frames_only_folds}}`` of the default rule on
+    every leave-one-out training set (module docstring)."""
+    out = {}
+    for folder, case, runs in each_case(only):
+        argv = [a for a in runs["frames-only"] if a not in ("--params", "frames")]
+        settings, ms = settings_of(argv, folder)
+        rlrt, lam = [], []
+        for s in loo_splits(ms.n_poses):
+            notes = {"notes": [], "json": {}}
+            F._evidence(settings, ms.subset(s.train), settings.formulation, notes)
+            c = notes["json"]["lambda_evidence"]
+            rlrt.append(c["rlrt"])
+            lam.append(c["lam"])
+        chosen = [v for v in lam if v is not None]
+        out[case] = {"rlrt": rlrt, "lam": lam, "frames_only_folds": len(lam) - len(chosen)}
+        print(f"{case}: {len(lam)} folds; likelihood ratio vs frames only {min(rlrt):.3g} .. {max(rlrt):.3g} "
+              f"(median {np.median(rlrt):.3g}; critical {RLRT_CRITICAL:.3g}); {len(lam) - len(chosen)} folds "
+              f"frames only" + (f"; lambda {min(chosen):.3g} .. {max(chosen):.3g}" if chosen else ""), flush=True)
+    return out
+
+
 def run(only=None) -> dict:
     out = {}
     for folder, case, runs in each_case(only):
@@ -128,10 +157,15 @@ def run(only=None) -> dict:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default=str(REPO / "benchmarks" / "results" / "lambda_rules.json"))
+    parser.add_argument("--out", default=None, help="default benchmarks/results/lambda_rules.json (--evidence: "
+                                                    "lambda_evidence_folds.json)")
     parser.add_argument("--only", default="ur10e-position,ur10e-pose,tiago-position",
                         help="comma-separated cases of loo_cli_defaults.py")
+    parser.add_argument("--evidence", action="store_true", help="the default rule's statistic per fold instead")
     args = parser.parse_args()
-    result = run(args.only.split(","))
+    result = (evidence_folds if args.evidence else run)(args.only.split(","))
+    if args.out is None:
+        args.out = str(REPO / "benchmarks" / "results" / ("lambda_evidence_folds.json" if args.evidence
+                                                          else "lambda_rules.json"))
     write_json_atomic(args.out, {"command": "python benchmarks/lambda_rules.py", "results": result})
     print(f"wrote {args.out}")
