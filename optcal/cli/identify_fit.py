@@ -126,6 +126,9 @@ def settings_from_args(args, layout, noise, solver, options, keep) -> FitSetting
     lam_spec = args.lam
     if lam_spec is not None and lam_spec not in LAMBDA_WORDS:
         lam_spec = option_number(lam_spec, "--lambda", lo=0.0)
+    if lam_spec in ("cv", "evidence") and kind != "regularized":
+        raise ProblemError(f"{option('--lambda')}: {lam_spec} chooses the weight of --formulation regularized only; "
+                           f"give {kind} a number")
     if kind == "regularized" and lam_spec is None and prior is None:
         lam_spec = DEFAULT_LAMBDA
     if args.loss_scale is not None and args.loss == "linear":

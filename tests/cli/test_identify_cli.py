@@ -105,6 +105,8 @@ def test_iteration_limit_exits_3_and_writes_only_with_keep_best(capsys, tmp_path
     (["--formulation", "regularized", "--lambda", "cv", "--prior", "length=1,angle=1"],
      "option --prior: sets lambda itself"),
     (["--formulation", "regularized", "--prior", "length=1"], "option --prior: give both length and angle"),
+    (["--formulation", "bounded", "--bound", "1", "--lambda", "evidence"],
+     "option --lambda: evidence chooses the weight of --formulation regularized only"),
     (["--cv", "1"], "option --cv: expected an integer from 2 to 60"),
     (["--solver", "paper", "--formulation", "bounded", "--bound", "1"],
      "solver 'paper' does not support the bounded formulation"),
