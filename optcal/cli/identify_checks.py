@@ -212,9 +212,12 @@ def print_extras(out: dict, robot, result) -> None:
         print(f"lambda {c['lambda']:g} by {c['folds']}-fold cross-validation on the data ({c['rule']})")
     if "lambda_evidence" in out:
         c = out["lambda_evidence"]
-        chosen = "frames only (no joint errors)" if c["frames_only"] else f"lambda {c['lam']:.4g}"
-        print(f"{chosen} by maximum marginal likelihood: likelihood ratio {c['rlrt']:.3g} against frames only "
-              f"(5 % critical value {c['critical']:.3g})")
+        test = (f"likelihood ratio statistic {c['rlrt']:.3g} of the best lambda against frames only, 5 % critical "
+                f"value {c['critical']:.3g}")
+        if c["frames_only"]:
+            print(f"frames only (joint errors at 0): {test}")
+        else:
+            print(f"lambda {c['lam']:.4g} by maximum marginal likelihood ({test})")
     if "prior" in out:
         p = out["prior"]
         print(f"prior: length {p['length']:g} {unit}, angle {p['angle'] * robot.angle_factor:g} {robot.angle_unit}; "

@@ -272,7 +272,7 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
             # frames-only fit (the calibrated file holds the nominal joints)
             if notes is not None:
                 why = ("no lambda beats the frames-only fit on held-out poses" if settings.lam_spec == "cv" else
-                       "the marginal likelihood is highest without joint errors")
+                       "the likelihood ratio test does not reject 'no joint errors' at 5 %")
                 notes["notes"].append(f"--lambda {settings.lam_spec}: {why}; the joint errors stay at 0 (the "
                                       f"frames-only fit)")
             return _solve(frames, ms, frames.formulation)
