@@ -24,8 +24,8 @@ for choosing the smoothing parameter in the generalized spline smoothing problem
 415-447). ``lam`` maximizes the marginal likelihood (minimizes ``F``). Unlike GCV, a prediction
 criterion whose minimum is flat and variable on small samples, the likelihood has a sharper
 optimum and a smaller sampling variance (Wahba 1985; Kohn, Ansley & Tharm 1991, JASA 86,
-1042-1050; Reiss & Ogden 2009, JRSS B 71, 505-523), and it never regularizes less than the noise
-asks for, the failure of GCV on tens of poses.
+1042-1050; Reiss & Ogden 2009, JRSS B 71, 505-523) and is less prone to GCV's occasional far too
+small lambda (undersmoothing), the failure seen on tens of poses (docs/solvers.md).
 
 The model is a linear mixed model: the frames are its fixed effects, the scaled joint errors its
 random effects of variance ``tau^2``, and ``-F / 2`` is its profile restricted (REML) log-likelihood
