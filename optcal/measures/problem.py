@@ -23,21 +23,28 @@ at their start (robot errors at 0, i.e. nominal) so that the gauges the campaign
 steps of the solvers handle the null space). ``regularized`` and ``bounded`` keep every robot
 error (the prior or the bounds act on them, as for CSV data) and the identifiable frame and
 nuisance entries: a gauge that moves only frames and nuisance (which are never regularized nor
-bounded by default) stays held at its start.
+bounded by default) stays held at its start. ``constrained`` keeps every one of the robot's own
+errors (not its frames) and the identifiable frame and nuisance entries, with ``C x = 0``
+(:attr:`constraint_matrix` ``(k, n_x)``, :attr:`nullspace`): by default one row per robot error
+the gauges leave free (held at 0 = nominal: the ``reduced`` solution); or the formulation's
+``constraints`` ``(k, n)`` over the layout's entries (as for CSV data; a frame entry a row names
+is a variable too). A frame or nuisance entry a gauge leaves free stays held at its start (which
+is not 0, so no homogeneous constraint can hold it there).
 
 The interface is the one :class:`~optcal.problem.CalibrationProblem` offers the solvers
 (``x0``, ``residual_and_jacobian``, ``reduced_residual_and_jacobian``, ``data_blocks``,
-``cost``, ``robust_weights``, ``column_scales``, bounds and constraints (none), ...), so the
+``cost``, ``robust_weights``, ``column_scales``, bounds and constraints, ...), so the
 least-squares back ends (``levenberg-marquardt``, ``gauss-newton``, ``paper``) run it unchanged.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from .. import linalg
 from ..errors import ProblemError
 from ..kinematics import kinematics_for
 from ..problem.formulation import Formulation
-from ..problem.formulation_terms import LeastSquaresRows, bounds, regularization_scaling
+from ..problem.formulation_terms import LeastSquaresRows, bounds, equality_constraints, regularization_scaling
 from ..problem.lambda_choice import choose_lambda
 from ..problem.reduction import normal_reduction, reduce
 from ..problem.robust import irls_weights, robust_cost
@@ -50,9 +57,8 @@ from .pivot import pivot_tool_start
 from .sessions import plan_sessions, start_frames
 
 
-KINDS = ("reduced", "full", "regularized", "bounded")
-"""Formulations a campaign takes (:mod:`optcal.problem.formulation`); ``constrained`` holds its
-dropped entries at 0, which a nuisance entry's start is not."""
+KINDS = ("reduced", "full", "constrained", "regularized", "bounded")
+"""Formulations a campaign takes (every kind of :mod:`optcal.problem.formulation`)."""
 
 
 class _Rank:
@@ -70,7 +76,7 @@ class CampaignProblem(LeastSquaresRows):
     layout : ParameterLayout
         Robot (and base/tool frame) errors under study, ``(n,)``.
     campaign : Campaign
-    formulation : Formulation or {'reduced', 'full', 'regularized', 'bounded'}
+    formulation : Formulation or {'reduced', 'full', 'constrained', 'regularized', 'bounded'}
         As for CSV data (:mod:`optcal.problem.formulation`): ``regularized`` pulls the robot's own
         errors towards 0 (nominal), ``bounded`` bounds them; the frames and every nuisance entry
         are free (:mod:`optcal.model.parameter_blocks`). A robust ``loss`` reweights whole
@@ -120,10 +126,9 @@ class CampaignProblem(LeastSquaresRows):
         self.n_poses = sum(b.n_obs for b in campaign.blocks)
         self.rtol = float(rtol)
         self.gauges = campaign_gauges(self, self._z_analysis, rtol=rtol)
-        kept = np.asarray(self.gauges.kept if formulation.kind == "reduced" else np.arange(self.n_full), dtype=int)
-        if formulation.kind in ("regularized", "bounded"):  # every robot error; the frames and nuisance a
-            kept = np.union1d(np.arange(layout.n), self.gauges.kept)  # gauge leaves free stay held
+        kept, C = self._variables(formulation)
         self.kept = kept[kept >= layout.n] if hold_robot else kept
+        C = C[:0] if hold_robot else C  # the robot held: nothing to constrain
         self.n_x = len(self.kept)
         if self.n_x == 0 and not hold_robot:
             raise ProblemError(f"{campaign.path}: the campaign determines nothing "
@@ -142,8 +147,9 @@ class CampaignProblem(LeastSquaresRows):
         self.variable_names = tuple(self.names[k] for k in self.kept)
         self.variable_layout = vl = self.parameter_blocks.take(self.kept)
         self.lower, self.upper = bounds(formulation, vl)
-        self.constraint_matrix = np.zeros((0, self.n_x))
-        self.nullspace = np.eye(self.n_x)
+        self.constraint_matrix = np.zeros((len(C), self.n_x))  # C on the variables
+        self.constraint_matrix[:, self.kept < layout.n] = C[:, self.kept[self.kept < layout.n]]
+        self.nullspace = linalg.null_space(self.constraint_matrix) if self.has_constraints else np.eye(self.n_x)
         self.regularization_scaling = regularization_scaling(formulation, vl)
         self.analysis = _Rank(self.n_x)
         self.measure = "campaign"
@@ -155,6 +161,21 @@ class CampaignProblem(LeastSquaresRows):
         elif formulation.lam is not None:
             self.lam = float(formulation.lam)
         self.n_rows = self.n_data + (self.n_x if self.lam > 0 else 0)
+
+    def _variables(self, formulation):
+        """The kept entries of ``z`` ``(n_x,)`` and the equality constraints over the layout's entries
+        ``C`` ``(k, n)`` (module docstring; ``(0, n)`` but for ``constrained``)."""
+        kind, n, g_kept = formulation.kind, self.layout.n, self.gauges.kept
+        if kind == "reduced":
+            return np.asarray(g_kept, dtype=int), np.zeros((0, n))
+        if kind == "full":
+            return np.arange(self.n_full), np.zeros((0, n))
+        if kind in ("regularized", "bounded"):  # every robot error; the frames and nuisance a gauge
+            return np.union1d(np.arange(n), g_kept).astype(int), np.zeros((0, n))  # leaves free stay held
+        own = np.flatnonzero(~self.parameter_blocks.frame_mask[:n])  # the robot's own errors
+        C = equality_constraints(formulation, n, lambda: np.setdiff1d(own, g_kept))
+        named = np.flatnonzero(np.any(C != 0, axis=0))  # a frame entry a user constraint names
+        return np.union1d(np.union1d(own, g_kept), named).astype(int), C
 
     # ---- start ----------------------------------------------------------------------------
     def _start(self) -> np.ndarray:
@@ -207,7 +228,9 @@ class CampaignProblem(LeastSquaresRows):
     def has_bounds(self) -> bool:
         return bool(np.any(np.isfinite(self.lower)) or np.any(np.isfinite(self.upper)))
 
-    has_constraints = False
+    @property
+    def has_constraints(self) -> bool:
+        return self.constraint_matrix.shape[0] > 0
 
     # ---- evaluation ---------------------------------------------------------------------------
     def raw_blocks(self, z, jacobian: bool = True):

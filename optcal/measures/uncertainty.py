@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from .. import linalg
 from ..blockqr import BlockQR
 from ..problem.uncertainty import (PositionPredictor, Uncertainty, describe_direction,
                                    determined_directions, sandwich)
@@ -81,7 +82,7 @@ def campaign_uncertainty(problem, x) -> Uncertainty:
         total.add(p.R)
     if problem.lam > 0:  # prior rows (optcal.measures.prior): in H, not in the noise (the regularized sandwich)
         total.add(np.diag(math.sqrt(problem.lam) * np.asarray(problem.regularization_scaling) * c))
-    B = np.eye(n)
+    B = linalg.null_space(problem.constraint_matrix * c[None, :]) if problem.has_constraints else np.eye(n)
     if not np.all(np.isfinite(total.R)):
         B = B[:, :0]
     cap = problem.gauges.rank if problem.kind == "full" else n

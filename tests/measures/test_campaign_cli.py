@@ -69,6 +69,8 @@ def other_placement(paper_robot, tmp_path_factory):
 
 @pytest.mark.parametrize("options", [["--formulation", "regularized", "--lambda", "1e-9"],
                                      ["--formulation", "full", "--solver", "scipy"],
+                                     ["--formulation", "constrained", "--solver", "gauss-newton"],
+                                     ["--formulation", "constrained", "--solver", "sqp"],
                                      ["--formulation", "bounded", "--bound", "2", "--solver", "ipopt"],
                                      ["--loss", "cauchy", "--loss-scale", "0.01"]])
 def test_identify_campaign_takes_the_formulations_solvers_and_losses(campaign, tmp_path, capsys, options):

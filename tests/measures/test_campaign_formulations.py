@@ -21,6 +21,8 @@ from optcal.measures.simulate import simulate_campaign
 from optcal.measures.validation import down_weighted_rows
 from optcal.model.layout import ParameterLayout
 from optcal.problem import Formulation
+from optcal.errors import ProblemError
+from optcal.solvers.registry import solver_class, solver_names
 
 RECIPES = {
     "pivots": [{"type": "pivot", "point": "s0", "rows": 10}, {"type": "pivot", "point": "s1", "rows": 10},
@@ -62,8 +64,8 @@ def held_out_error(layout, dp_true, dp_fit, scale):
     return float(np.max(aligned_error(A, B, scale)))
 
 
-FORMULATIONS = [Formulation("reduced"), Formulation("full"), Formulation("regularized", lam=1e-12),
-                Formulation("bounded", bounds=5.0)]
+FORMULATIONS = [Formulation("reduced"), Formulation("full"), Formulation("constrained"),
+                Formulation("regularized", lam=1e-12), Formulation("bounded", bounds=5.0)]
 
 
 @pytest.mark.parametrize("formulation", FORMULATIONS, ids=lambda f: f.kind)
@@ -76,9 +78,14 @@ def test_every_formulation_recovers_the_truth(case, formulation):
     err0 = held_out_error(layout, dp, np.zeros(layout.n), name == "planes")
     err = held_out_error(layout, dp, res.z[: layout.n], name == "planes")
     assert err0 > 0.5 and err <= 1e-8 * layout.robot.characteristic_length(), (name, formulation.kind, err, err0)
-    if formulation.kind == "reduced":  # the kept robot errors are the true ones
-        kept = [k for k in problem.kept if k < layout.n]
+    if formulation.kind in ("reduced", "constrained"):  # the kept robot errors are the true ones
+        kept = [k for k in problem.gauges.kept if k < layout.n]
         assert np.max(np.abs(res.z[kept] - dp[kept])) <= 1e-8
+    if formulation.kind == "constrained":  # every robot error a variable, C holds the redundant ones at 0
+        own = np.flatnonzero(~layout.frame_mask)
+        held = np.setdiff1d(own, problem.gauges.kept)
+        assert np.all(np.isin(own, problem.kept)) and len(held) == len(problem.constraint_matrix) > 0
+        assert np.max(np.abs(res.z[held])) <= 1e-12
 
 
 def test_regularization_and_bounds_act_on_the_robot_errors_only(case):
@@ -105,6 +112,38 @@ def test_every_solver_takes_a_campaign(paper_robot, campaigns, solver):
     res = fit_campaign(problem, solver, {"max_iter": 200})
     assert res.status.value in ("converged", "local_minimum"), (solver, res.message)
     assert held_out_error(layout, dp, res.z[: layout.n], False) <= 1e-6, solver
+
+
+CONSTRAINED_SOLVERS = [n for n in solver_names() if "constrained" in solver_class(n).supports]
+
+
+@pytest.mark.parametrize("solver", CONSTRAINED_SOLVERS)
+def test_every_constrained_solver_takes_a_campaign(paper_robot, campaigns, solver):
+    layout, dp, path = campaigns["pivots"]
+    problem = CampaignProblem(layout, load_campaign(path, paper_robot), Formulation("constrained"))
+    res = fit_campaign(problem, solver, {"max_iter": 200})
+    assert res.status.value in ("converged", "local_minimum"), (solver, res.message)
+    assert held_out_error(layout, dp, res.z[: layout.n], False) <= 1e-6, solver
+    assert np.max(np.abs(problem.constraint_matrix @ res.x)) <= 1e-9, solver
+
+
+def test_user_constraints_hold_another_redundant_parameter(case):
+    """``d2`` and ``d3`` are redundant (parallel joint axes): holding ``d3`` instead of ``d2`` by a
+    user constraint gives ``d2 = d2 + d3`` of the truth and the same tool points."""
+    name, layout, dp, path = case
+    campaign = load_campaign(path, layout.robot)
+    default = CampaignProblem(layout, campaign, Formulation("constrained"))
+    held = [layout.index(n) for n in default.gauges.redundant if n in layout.names]
+    assert layout.index("d2") in held and layout.index("d3") not in held
+    rows = np.eye(layout.n)[[layout.index("d3") if k == layout.index("d2") else k for k in held]]
+    problem = CampaignProblem(layout, campaign, Formulation("constrained", constraints=rows))
+    res = fit_campaign(problem, "levenberg-marquardt", {"max_iter": 200})
+    assert res.converged, res.message
+    assert held_out_error(layout, dp, res.z[: layout.n], name == "planes") <= 1e-8 * layout.robot.characteristic_length()
+    d2, d3 = layout.index("d2"), layout.index("d3")
+    assert abs(res.z[d3]) <= 1e-12 and abs(res.z[d2] - dp[d2] - dp[d3]) <= 1e-6  # planes: weaker conditioning
+    with pytest.raises(ProblemError, match=r"field 'constraints': expected a finite \(k, 24\) matrix"):
+        CampaignProblem(layout, campaign, Formulation("constrained", constraints=rows[:, :5]))
 
 
 def with_tracker_rows(layout, dp, path, folder, outliers=(2, 7, 14), n=20):
