@@ -12,16 +12,24 @@ observations (rows of its file; a ``distance`` block has one). A type declares
   fixed-size blocks, :mod:`optcal.measures.evaluate`) and every Jacobian come from it by AD;
 * ``entities(spec)``: the nuisance unknowns it uses (fixed points, planes, marker offsets),
   shared by name across blocks (a ``distance`` names the points of two ``pivot`` blocks);
-* ``start(block, T0, entity)``: a closed-form start of an entity from the nominal end frames
-  ``T0`` ``(M, 4, 4)`` (pivot centre = mean tool point, plane = SVD fit, marker offsets = least
-  squares);
+* ``start_parts(entity, parts)``: a closed-form start of an entity from the blocks using it and
+  their nominal end frames, ``parts = [(block, T0 (M, 4, 4)), ...]`` (pivot centre = mean tool
+  point, plane = SVD fit, marker offsets = least squares): its value ``(k,)``, or ``(value,
+  frame)`` when the entity carries reference data the residual reads as the blocks' ``y`` (a
+  plane's start normal and tangent basis);
 * ``carries_length``: whether its data fix the length scale (a tracker's coordinates, a known
   distance or plane offset), and ``world_fixed``: whether its data are tied to the robot's base
   frame (a tracker, a known plane) rather than only to unknown points and planes;
-* ``read(...)``: its data columns and checks (:mod:`optcal.measures.table`).
+* ``read(...)``: its data columns and checks (:mod:`optcal.measures.table`);
+* ``check(spec, at)``: its own fields checked (``at``: the block's location, one-line errors,
+  :class:`optcal.measures.campaign.SpecCheck`); ``structure(spec)`` / ``spec_of(key)``: what its
+  residual expression depends on (the cache key of the generated code) and a spec of that shape;
+  ``point_rows``: its rows are points in the base frame (3 per point); ``refers``: the field
+  naming entities that blocks before it define (a distance's ``between``); ``why_rows``.
 
-Adding a type: a module defining a :class:`MeasureType` subclass and one line in
-:data:`optcal.measures.registry.TYPES`.
+Nothing outside a type's module branches on its name: adding a type is a module defining a
+:class:`MeasureType` subclass and one line in :data:`optcal.measures.registry.TYPES`
+(``tests/measures/test_new_type.py`` adds a ``sphere`` type that way).
 """
 from __future__ import annotations
 
@@ -128,6 +136,22 @@ class MeasureType:
     world_fixed = False
     fields = ()  # optional fields besides 'type', 'file', 'mapping', 'sigma', 'unit', 'missing', 'session'
     missing_allowed = False
+    point_rows = False  # rows are points in the base frame, 3 per point (a world rotation turns them)
+    refers = None  # the field naming entities defined by blocks before it (a distance's 'between')
+    why_rows = ""  # why a block needs min_rows rows (the message's tail)
+
+    def check(self, spec: dict, at) -> dict:
+        """The block's fields ``spec`` checked and normalized by the type (``at``: the block's
+        location, ``at.fail(field, message)`` raises the one-line error)."""
+        return spec
+
+    def structure(self, spec) -> tuple:
+        """Hashable key of what the residual expression depends on (the type and its shape)."""
+        return (self.name,)
+
+    def spec_of(self, key) -> dict:
+        """A spec of structure ``key`` (placeholder names) to build the expression from."""
+        return {"type": self.name}
 
     def rows(self, spec) -> int:
         raise NotImplementedError

@@ -61,6 +61,30 @@ def _block_where(path, i, type_name, fieldname=None) -> str:
     return loc + (f", field '{fieldname}'" if fieldname else "")
 
 
+class SpecCheck:
+    """Block ``i`` of campaign file ``path`` as a type's ``check(spec, at)`` sees it: one-line
+    errors naming the file, the block and the field (:meth:`MeasureType.check
+    <optcal.measures.base.MeasureType.check>`)."""
+
+    def __init__(self, path, i: int, type_name: str):
+        self.path, self.i, self.type_name = path, i, type_name
+        self.checks = Checks(KIND, path, ProblemError)
+
+    def where(self, fieldname=None) -> str:
+        return _block_where(self.path, self.i, self.type_name, fieldname)
+
+    def fail(self, fieldname, message: str):
+        raise ProblemError(f"{self.where(fieldname)}: {message}")
+
+    def number(self, value, fieldname, positive: bool = False) -> float:
+        """``value`` as a finite float (``> 0`` with ``positive``)."""
+        return _num(value, self.where(fieldname), positive)
+
+    def key(self, fieldname) -> str:
+        """The field's path for :class:`~optcal.checks.Checks` messages (``blocks[1].known``)."""
+        return f"blocks[{self.i}].{fieldname}"
+
+
 def load_campaign(path, robot) -> Campaign:
     """Read and check a campaign file for ``robot`` (see the module docstring).
 
@@ -94,7 +118,8 @@ def _check_spec(path, i, spec, robot) -> dict:
         raise ProblemError(f"{_block_where(path, i, None, 'type')}: unknown block type {show(name)} "
                            f"(expected one of {', '.join(TYPES)})")
     mt = measure_type(name)
-    loc = lambda f=None: _block_where(path, i, name, f)  # noqa: E731
+    at = SpecCheck(path, i, name)
+    loc = at.where
     allowed = COMMON_FIELDS + tuple(mt.fields)
     for key in spec:
         if key not in allowed:
@@ -104,7 +129,6 @@ def _check_spec(path, i, spec, robot) -> dict:
             raise ProblemError(f"{loc(key)}: required field missing")
     if not mt.needs_joints and "file" in spec:
         raise ProblemError(f"{loc('file')}: a {name} block reads no file")
-    c = Checks(KIND, path, ProblemError)
     out = dict(spec)
     if "sigma" in spec:
         out["sigma"] = _num(spec["sigma"], loc("sigma"), positive=True)
@@ -114,8 +138,8 @@ def _check_spec(path, i, spec, robot) -> dict:
         if spec["missing"] not in ("allowed", "none"):
             raise ProblemError(f"{loc('missing')}: expected 'allowed' or 'none', got {show(spec['missing'])}")
         if spec["missing"] == "allowed" and not mt.missing_allowed:
-            raise ProblemError(f"{loc('missing')}: a {name} block has no optional readings (only "
-                               f"position, pose and markers blocks do)")
+            some = ", ".join(n for n in TYPES if measure_type(n).missing_allowed)
+            raise ProblemError(f"{loc('missing')}: a {name} block has no optional readings (only {some} blocks do)")
     if "joints" in spec:
         js = spec["joints"]
         if not isinstance(js, list) or len(js) != robot.n_joints or not all(isinstance(j, str) for j in js):
@@ -128,27 +152,7 @@ def _check_spec(path, i, spec, robot) -> dict:
         key = "point" if "point" in spec else "plane"
         if not isinstance(spec[key], str) or not spec[key].isidentifier():
             raise ProblemError(f"{loc(key)}: expected a name (letters, digits, _), got {show(spec[key])}")
-    if name == "plane":
-        if ("plane" in spec) == ("known" in spec):
-            raise ProblemError(f"{loc('plane')}: a plane block names an unknown plane ('plane: <name>') "
-                               f"or gives a known one ('known: {{normal, offset}}'), exactly one of them")
-        if "known" in spec:
-            k = c.mapping(spec["known"], f"blocks[{i}].known", ("normal", "offset"), ("normal", "offset"))
-            n = np.array(c.numbers(k["normal"], f"blocks[{i}].known.normal"), dtype=float)
-            if not np.linalg.norm(n) > 0:
-                raise ProblemError(f"{loc('known.normal')}: the normal is zero")
-            out["known"] = {"normal": n.tolist(), "offset": _num(k["offset"], loc("known.offset"))}
-    if name == "markers":
-        ms = spec["markers"]
-        if (not isinstance(ms, list) or not ms or not all(isinstance(m, str) and m.isidentifier() for m in ms)
-                or len(set(ms)) != len(ms)):
-            raise ProblemError(f"{loc('markers')}: expected a list of distinct names, got {show(ms)}")
-    if name == "distance":
-        b = spec["between"]
-        if not isinstance(b, list) or len(b) != 2 or not all(isinstance(x, str) for x in b) or b[0] == b[1]:
-            raise ProblemError(f"{loc('between')}: expected two different point names, got {show(b)}")
-        out["length"] = _num(spec["length"], loc("length"), positive=True)
-    return out
+    return mt.check(out, at)
 
 
 def _num(value, loc, positive=False) -> float:
@@ -174,10 +178,10 @@ def _read_block(path, i, spec, robot, default_sigma, campaign) -> Block:
         Q = np.zeros((len(Y), robot.n_joints))
     if len(Q) < mt.min_rows(spec):
         raise ProblemError(f"{_block_where(path, i, mt.name, 'file')}: {len(Q)} rows, a {mt.name} block needs "
-                           f"at least {mt.min_rows(spec)}{_why_rows(mt.name, spec)}")
+                           f"at least {mt.min_rows(spec)}{mt.why_rows}")
     sigma = spec["sigma"] * _length_factor(spec, robot) if "sigma" in spec else default_sigma
     w = np.full(mask.shape, 1.0 / sigma)
-    if mt.name == "pose":
+    if getattr(mt, "rotation_rows", None) is not None:  # rotation rows (a pose's): the rotation scale
         sr = spec.get("sigma_rotation")
         w[:, mt.rotation_rows] *= sigma / float(sr) if sr is not None else robot.characteristic_length()
     w[~mask] = 0.0
@@ -185,10 +189,10 @@ def _read_block(path, i, spec, robot, default_sigma, campaign) -> Block:
         raise ProblemError(f"{_block_where(path, i, mt.name, 'file')}: every reading is missing")
     keys = []
     for ent in mt.entities(spec):
-        if mt.name == "distance" and ent.key not in campaign.entities:
-            known = [n for k, n in campaign.entities if k == "point"]
-            raise ProblemError(f"{_block_where(path, i, mt.name, 'between')}: unknown point '{ent.name}' "
-                               f"(points of the pivot blocks before it: {', '.join(known) or 'none'})")
+        if mt.refers is not None and ent.key not in campaign.entities:
+            known = [n for k, n in campaign.entities if k == ent.kind]
+            raise ProblemError(f"{_block_where(path, i, mt.name, mt.refers)}: unknown {ent.kind} '{ent.name}' "
+                               f"({ent.kind}s of the blocks before it: {', '.join(known) or 'none'})")
         campaign.entities.setdefault(ent.key, ent)
         keys.append(ent.key)
     return Block(mt, i, spec, source, np.asarray(Q, dtype=float), np.asarray(Y, dtype=float), w, keys, sigma)
@@ -199,10 +203,3 @@ def _length_factor(spec, robot) -> float:
     unit = spec.get("unit")
     return 1.0 if unit is None else LENGTH_UNITS[unit] / robot.meters_per_length_unit
 
-
-def _why_rows(name, spec) -> str:
-    if name == "pivot":
-        return " (one row only locates its point)"
-    if name == "plane":
-        return " (three points only locate the plane)"
-    return ""

@@ -9,6 +9,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..checks import show
 from .base import MeasureType, point_entity
 from .table import LENGTH_UNITS
 
@@ -18,6 +19,13 @@ class DistanceType(MeasureType):
     needs_joints = False
     fields = ("between", "length")
     required = ("between", "length")
+    refers = "between"
+
+    def check(self, spec, at):
+        b = spec["between"]
+        if not isinstance(b, list) or len(b) != 2 or not all(isinstance(x, str) for x in b) or b[0] == b[1]:
+            at.fail("between", f"expected two different point names, got {show(b)}")
+        return {**spec, "length": at.number(spec["length"], "length", positive=True)}
 
     def rows(self, spec) -> int:
         return 1

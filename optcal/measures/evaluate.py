@@ -27,33 +27,17 @@ from .registry import measure_type
 
 
 def structure(spec) -> tuple:
-    """Hashable key of what a block's residual expression depends on (type and shape)."""
-    name = spec["type"]
-    if name == "markers":
-        return (name, len(spec["markers"]))
-    if name == "plane":
-        return (name, "known" in spec)
-    return (name,)
-
-
-def _spec_of(key) -> dict:
-    if key[0] == "markers":
-        return {"type": "markers", "markers": [f"m{j}" for j in range(key[1])]}
-    if key[0] == "plane":
-        return {"type": "plane", **({"known": {}} if key[1] else {"plane": "p"})}
-    if key[0] == "pivot":
-        return {"type": "pivot", "point": "c"}
-    if key[0] == "distance":
-        return {"type": "distance", "between": ["a", "b"], "length": 1.0}
-    return {"type": key[0]}
+    """Hashable key of what a block's residual expression depends on (type and shape: the type's
+    :meth:`~optcal.measures.base.MeasureType.structure`)."""
+    return measure_type(spec["type"]).structure(spec)
 
 
 @lru_cache(maxsize=128)
 def observation_function(robot, base: bool, tool: bool, columns: tuple, key: tuple, n_nu: int,
                          jacobian: bool = True):
     """Per-observation CasADi Function of a block structure ``key`` (see the module docstring)."""
-    spec = _spec_of(key)
     mt = measure_type(key[0])
+    spec = mt.spec_of(key)
     n_x = len(columns)
     w = ca.SX.sym("w", n_x + n_nu)
     x, nu = w[:n_x], w[n_x:]

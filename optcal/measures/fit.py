@@ -82,11 +82,11 @@ def block_errors(problem, x) -> list:
     out = []
     for b, r in zip(problem.campaign.blocks, problem.raw_residuals(x)):
         seen = b.weights > 0
-        if b.type.name in ("position", "pivot", "markers") and seen.all():  # nothing missing: no masks
+        if b.type.point_rows and seen.all():  # nothing missing: no masks
             e = np.linalg.norm(r.reshape(len(r), -1, 3), axis=2).reshape(-1)
-        elif b.type.name in ("position", "pivot", "markers"):
+        elif b.type.point_rows:
             e = np.linalg.norm(np.where(seen, r, 0.0).reshape(len(r), -1, 3), axis=2)[seen.reshape(len(r), -1, 3).all(axis=2)]
-        elif b.type.name == "pose":
+        elif getattr(b.type, "has_rotation", False):
             e = np.linalg.norm(np.where(seen[:, :3], r[:, :3], 0.0), axis=1)
         else:
             e = np.abs(r[seen])

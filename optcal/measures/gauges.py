@@ -171,14 +171,14 @@ AXES = ("x", "y", "z")
 def orbit_directions(problem, r) -> np.ndarray:
     """How the whitened residual ``r`` ``(n_data,)`` moves along the gauge orbits, ``(n_data, 4)``:
     ``r`` itself (the length scale: ``r -> (1 + s) r``) and ``omega x r`` on every point triple
-    of the blocks whose rows are points in the base frame (position, pivot, markers) for the
+    of the blocks whose rows are points in the base frame (a type's ``point_rows``) for the
     three axes (a rotation of the world: ``||r||`` is unchanged); scalar rows (plane, distance)
     are invariant under rotations."""
     out = np.zeros((len(r), 4))
     out[:, 0] = r
     a = 0
     for b, rows in zip(problem.campaign.blocks, problem.block_rows):
-        if b.type.name in ("position", "pivot", "markers"):
+        if b.type.point_rows:
             R = r[a:a + rows].reshape(-1, 3)
             for k in range(3):
                 out[a:a + rows, k + 1] = np.cross(np.eye(3)[k], R).reshape(-1)

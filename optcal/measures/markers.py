@@ -12,6 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..checks import show
 from ..errors import DataError
 from .base import MeasureType, marker_entity
 
@@ -21,6 +22,20 @@ class MarkersType(MeasureType):
     fields = ("joints", "markers")
     required = ("file", "markers")
     missing_allowed = True
+    point_rows = True
+
+    def check(self, spec, at):
+        ms = spec["markers"]
+        if (not isinstance(ms, list) or not ms or not all(isinstance(m, str) and m.isidentifier() for m in ms)
+                or len(set(ms)) != len(ms)):
+            at.fail("markers", f"expected a list of distinct names, got {show(ms)}")
+        return spec
+
+    def structure(self, spec) -> tuple:
+        return (self.name, len(spec["markers"]))
+
+    def spec_of(self, key) -> dict:
+        return {"type": self.name, "markers": [f"m{j}" for j in range(key[1])]}
 
     def rows(self, spec) -> int:
         return 3 * len(spec["markers"])

@@ -17,6 +17,8 @@ class PivotType(MeasureType):
     name = "pivot"
     fields = ("joints", "point")
     required = ("file", "point")
+    point_rows = True
+    why_rows = " (one row only locates its point)"
 
     def rows(self, spec) -> int:
         return 3

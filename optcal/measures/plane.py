@@ -51,6 +51,25 @@ def normal_of(value, frame) -> np.ndarray:
 class PlaneType(MeasureType):
     name = "plane"
     fields = ("joints", "plane", "known")
+    why_rows = " (three points only locate the plane)"
+
+    def check(self, spec, at):
+        if ("plane" in spec) == ("known" in spec):
+            at.fail("plane", "a plane block names an unknown plane ('plane: <name>') or gives a known one "
+                             "('known: {normal, offset}'), exactly one of them")
+        if "known" not in spec:
+            return spec
+        k = at.checks.mapping(spec["known"], at.key("known"), ("normal", "offset"), ("normal", "offset"))
+        n = np.array(at.checks.numbers(k["normal"], at.key("known.normal")), dtype=float)
+        if n.shape != (3,) or not np.linalg.norm(n) > 0:
+            at.fail("known.normal", f"expected three numbers, not all zero, got {n.tolist()}")
+        return {**spec, "known": {"normal": n.tolist(), "offset": at.number(k["offset"], "known.offset")}}
+
+    def structure(self, spec) -> tuple:
+        return (self.name, "known" in spec)
+
+    def spec_of(self, key) -> dict:
+        return {"type": self.name, **({"known": {}} if key[1] else {"plane": "p"})}
 
     def rows(self, spec) -> int:
         return 1

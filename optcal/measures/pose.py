@@ -24,6 +24,7 @@ class PoseType(PositionType):
     name = "pose"
     fields = ("joints", "sigma_rotation", "mapping")
     missing_allowed = True
+    point_rows = False  # its rotation rows are no point
     has_rotation = True
     rotation_rows = slice(3, 6)
 

@@ -17,6 +17,7 @@ class PositionType(MeasureType):
     name = "position"
     fields = ("joints", "mapping")
     missing_allowed = True
+    point_rows = True
     has_rotation = False
     rotation_rows = slice(3, 3)  # none
 

@@ -189,8 +189,10 @@ class CampaignProblem(LeastSquaresRows):
         for key, ent in self.campaign.entities.items():
             parts = [(b, T) for b, T in zip(self.campaign.blocks, T0)
                      if key in b.entities and hasattr(b.type, "start_parts")]
+            if not parts:  # no type starts it in closed form: at 0
+                continue
             value = parts[0][0].type.start_parts(ent, parts)
-            if ent.kind == "plane":
+            if isinstance(value, tuple):  # (value, frame): the entity's reference data, the blocks' y (a plane's)
                 value, frame = value
                 self.campaign.entities[key] = ent = type(ent)(ent.kind, ent.name, ent.names, ent.angle, frame)
                 for b, _ in parts:
