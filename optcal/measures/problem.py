@@ -172,7 +172,7 @@ class CampaignProblem(LeastSquaresRows):
             return np.arange(self.n_full), np.zeros((0, n))
         if kind in ("regularized", "bounded"):  # every robot error; the frames and nuisance a gauge
             return np.union1d(np.arange(n), g_kept).astype(int), np.zeros((0, n))  # leaves free stay held
-        own = np.flatnonzero(~self.parameter_blocks.frame_mask[:n])  # the robot's own errors
+        own = np.flatnonzero(~self.layout.frame_mask)  # the robot's own errors (not its frames)
         C = equality_constraints(formulation, n, lambda: np.setdiff1d(own, g_kept))
         named = np.flatnonzero(np.any(C != 0, axis=0))  # a frame entry a user constraint names
         return np.union1d(np.union1d(own, g_kept), named).astype(int), C
