@@ -13,7 +13,10 @@ Kinds (:data:`KINDS`):
 ``constrained``
     Every free parameter is a variable, with linear equality constraints ``C dp = 0``: by default
     one row per redundant parameter of the analysis (``dp_d = 0``), which gives the same solution
-    as ``reduced``; or the user's ``constraints`` matrix ``(k, n)`` (internal units).
+    as ``reduced``; or the user's ``constraints`` matrix ``(k, n)`` (internal units). On a
+    campaign (:class:`optcal.measures.problem.CampaignProblem`) the variables are the robot's own
+    errors (every one) and the identifiable frame and nuisance entries; the default rows hold the
+    robot errors the campaign's gauges leave free.
 ``regularized``
     Every free parameter, objective ``1/2 ||r||^2 + 1/2 lam ||S dp||^2`` (Tikhonov). ``S`` is
     diagonal, default 1 for length parameters and ``L`` (characteristic length) for angle
