@@ -36,7 +36,7 @@ from ..checks import choice
 from ..errors import ProblemError
 from ..kinematics import MEASURES, rows_per_pose, scaled_jacobian
 from ..kinematics.vectorized import fk_and_jacobian
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from ..model.layout import ParameterLayout
 from .numeric import DEFAULT_RTOL, identifiability
 

@@ -56,7 +56,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from ..model.layout import ParameterLayout
 from ..model.robot import Robot
 

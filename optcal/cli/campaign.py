@@ -22,11 +22,11 @@ from ..checks import option, option_integer
 from ..data import read_measurements_csv
 from ..errors import ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
+from ..measurement_types.position import block_from_measurements
+from ..measurement_types.registry import measure_type
 from ..measures.campaign import Campaign, is_campaign_path, load_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
-from ..measures.position import block_from_measurements
 from ..measures.problem import CampaignProblem
-from ..measures.registry import measure_type
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
 from ..model import ParameterLayout

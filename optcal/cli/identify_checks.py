@@ -19,7 +19,7 @@ from ..checks import option, option_number
 from ..data import read_measurements_csv
 from ..errors import DataError, ProblemError, where
 from ..io_atomic import check_output, probe_writable, same_file, write_text_atomic
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from ..problem.noise import OUTLIER_FACTOR, NoiseModel, outlier_poses, per_pose_errors
 from ..problem.plausibility import PlausibleSize, plausibility_warnings
 from ..solvers.policy import default_solver

@@ -22,9 +22,9 @@ from ..checks import option
 from ..data import load_mapping, read_measurements_csv
 from ..errors import ProblemError, where
 from ..io_atomic import check_output
+from ..measurement_types.position import block_from_measurements
+from ..measurement_types.registry import measure_type
 from ..measures.campaign import Campaign, is_campaign_path
-from ..measures.position import block_from_measurements
-from ..measures.registry import measure_type
 from ..model.joint_terms import parse_joint_side
 from . import identify_checks as checks
 from .campaign import run_identify

@@ -1,8 +1,8 @@
-"""Measurement types as parts of the model, and campaigns of several types in one fit.
+"""Campaigns: blocks of several measurement types in one fit.
 
-* :mod:`.base` the interface of a type, :mod:`.registry` the types by name;
-* one module per type: :mod:`.position`, :mod:`.pose`, :mod:`.pivot`, :mod:`.distance`,
-  :mod:`.plane`, :mod:`.markers`;
+* the types themselves (interface, registry, one module per type) are
+  :mod:`optcal.measurement_types`, below the problem; ``measure_type`` and ``TYPES`` are
+  re-exported here;
 * :mod:`.campaign` reads a campaign file (``blocks:``) into blocks and nuisance entities;
 * :mod:`.evaluate` evaluates a block's residual and AD Jacobian over its rows in fixed-size
   blocks (generated C when a compiler works);

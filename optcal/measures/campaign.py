@@ -9,7 +9,7 @@
       - {type: distance, between: [s0, s1], length: 0.050, sigma: 0.0001}
 
 Paths are relative to the campaign file; lengths in the robot's length unit unless a block says
-``unit: m|mm``. Common block fields: ``type`` (a name of :data:`optcal.measures.registry.TYPES`),
+``unit: m|mm``. Common block fields: ``type`` (a name of :data:`optcal.measurement_types.registry.TYPES`),
 ``file``, ``sigma`` (standard deviation of a residual row, length unit), ``unit``, ``mapping``
 (position and pose: a column mapping file, :mod:`optcal.data.csv_io`), ``session`` (the
 measurement session: its own base, and tool, frame; :mod:`optcal.measures.sessions`), ``missing``
@@ -33,9 +33,9 @@ from ..errors import ProblemError, where
 from ..data.csv_io import load_mapping
 from ..io_yaml import safe_load_yaml
 from ..model.joint_terms import parse_joint_side
-from .base import Block
+from ..measurement_types.base import Block
+from ..measurement_types.registry import TYPES, measure_type
 from .campaign_path import KIND, is_campaign_path  # noqa: F401 (is_campaign_path: re-exported)
-from .registry import TYPES, measure_type
 from .table import LENGTH_UNITS, BlockTable
 
 COMMON_FIELDS = ("type", "file", "sigma", "unit", "missing", "session", "joint_side")

@@ -1,6 +1,6 @@
 """A block's residual and AD Jacobian over its rows, on the blockwise generated-C path.
 
-The type's one residual expression ``r(T(q, p), nu, y)`` (:mod:`optcal.measures.base`) is composed
+The type's one residual expression ``r(T(q, p), nu, y)`` (:mod:`optcal.measurement_types.base`) is composed
 with the robot's symbolic forward kinematics at ``p = p0 + E x`` (``E`` selects the layout's
 kinematic-vector ``columns``) and differentiated by CasADi with respect to ``(x, nu)`` only.
 The per-observation Function ``(w = [x; nu] (n_k + n_nu,), q (N,), y (w,)) -> (r (rows,),
@@ -23,7 +23,7 @@ from ..kinematics.blockmap import SmallCall, block_call, default_engine
 from ..kinematics.hoist import hoisted, joint_features
 from ..kinematics.symbolic import symbolic_fk
 from ..model.layout import kinematic_vector
-from .registry import measure_type
+from ..measurement_types.registry import measure_type
 
 
 def structure(spec) -> tuple:

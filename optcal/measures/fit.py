@@ -17,7 +17,7 @@ from ..solvers.registry import get_solver
 from ..solvers.status import SolveOptions, Status, parse_extra
 from ..problem.robust import data_loss_scale
 from ..problem.uncertainty import predicted_position_covariance
-from .plane import normal_of
+from ..measurement_types.plane import normal_of
 from .uncertainty import campaign_predictor, campaign_std, campaign_uncertainty
 
 

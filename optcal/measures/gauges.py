@@ -38,7 +38,7 @@ from .. import linalg
 from ..analysis.basis import _greedy_basis, preference_order
 from ..transforms import frame_matrix, matrix_to_rpy
 from ..model.kinematic_params import offset_names, parameter_table
-from .plane import normal_of
+from ..measurement_types.plane import normal_of
 from .sessions import frame_sets, is_session_frame
 
 STEP = 1e-6

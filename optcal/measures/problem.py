@@ -42,11 +42,11 @@ from ..problem.lambda_choice import choose_lambda
 from ..problem.reduction import normal_reduction, reduce
 from ..problem.robust import irls_weights, robust_cost
 from ..problem.casadi_model import build_casadi_model
+from ..measurement_types.pivot import pivot_tool_start
 from . import symbolic
 from .evaluate import STACK_ROWS, BlockEvaluator, StackedRows
 from .gauges import campaign_gauges
 from .joint_sides import side_layout
-from .pivot import pivot_tool_start
 from .sessions import plan_sessions, start_frames
 
 

@@ -11,13 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..checks import number_text
+from ..data.csv_io import ANGLE_UNITS, LENGTH_UNITS
 from ..errors import DataError, where
 from ..io_read import read_csv_rows
 from ..limits import MAX_MEASUREMENTS
 
 KIND = "measurement file"
-LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
-ANGLE_UNITS = {"rad": 1.0, "deg": np.pi / 180.0}
 
 
 class BlockTable:

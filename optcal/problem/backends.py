@@ -36,7 +36,7 @@ from ..kinematics.blockmap import SmallCall, block_call, default_engine, fallbac
 from ..kinematics.codegen import compiled
 from ..kinematics.hoist import hoisted, joint_features
 from ..kinematics.vectorized import fk_and_jacobian
-from ..measures.registry import measure_type, rotation_rows
+from ..measurement_types.registry import measure_type, rotation_rows
 from ..model.layout import kinematic_vector
 from ..model.robot import has_joint_terms
 

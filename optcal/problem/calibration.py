@@ -15,8 +15,8 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
 
   ``f`` position (3 rows) or pose (3 position rows + 3 rotation rows
   ``vee(skew(R_meas^T R))``, radians, end frame): the measurement data are one ``position`` or
-  ``pose`` block of a campaign, whose type (:attr:`measure_type`, :mod:`optcal.measures.position`,
-  :mod:`optcal.measures.pose`) gives the rows per pose, the observation data ``y`` and the
+  ``pose`` block of a campaign, whose type (:attr:`measure_type`, :mod:`optcal.measurement_types.position`,
+  :mod:`optcal.measurement_types.pose`) gives the rows per pose, the observation data ``y`` and the
   per-row weighting. ``W_i`` weights pose ``i``:
 
   - without covariances, ``W_i = sqrt(w_i) diag(1, 1, 1[, ell, ell, ell])`` with ``w_i`` the
@@ -65,7 +65,7 @@ from .. import linalg
 from ..analysis.numeric import check_keep, identifiability
 from ..errors import ProblemError
 from ..kinematics import MEASURES, kinematics_for
-from ..measures.registry import measure_type
+from ..measurement_types.registry import measure_type
 from .backends import BACKENDS, make_backend, resolve_backend
 from .casadi_model import build_casadi_model
 from .formulation import Formulation

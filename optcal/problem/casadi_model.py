@@ -34,7 +34,7 @@ from functools import lru_cache
 import casadi as ca
 
 from ..kinematics import rows_per_pose
-from ..measures.registry import measure_type
+from ..measurement_types.registry import measure_type
 from .backends import residual_jacobian_map
 
 

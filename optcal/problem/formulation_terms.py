@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ProblemError, where
-from ..measures.registry import measure_type
+from ..measurement_types.registry import measure_type
 
 
 def measurement_location(ms) -> str:

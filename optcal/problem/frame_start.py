@@ -60,7 +60,7 @@ import numpy as np
 from ..errors import ProblemError
 from ..transforms import frame_matrix, matrix_to_rpy
 from ..kinematics.vectorized import fk
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from ..model.layout import BASE_NAMES, TOOL_NAMES, kinematic_slices
 from ..model.robot import Frame
 

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import rotation_angle
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 
 NOISE_FACTOR = 10.0
 CHI3_MEDIAN = 1.5382

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ..blockqr import BlockQR
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from .variance_components import group_variances
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kinematics import kinematics_for, rotation_angle
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 
 
 @dataclass(frozen=True)

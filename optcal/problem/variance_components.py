@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import linalg
 from ..blockqr import BlockQR
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from .calibration import CalibrationProblem
 
 RTOL = 1e-3

@@ -14,7 +14,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..measures.registry import rotation_rows
+from ..measurement_types.registry import rotation_rows
 from ..problem.noise import far_above_noise, per_pose_errors
 from ..problem.reduction import compressed_rows
 from ..problem.statistics import ResidualStats, combination_values, problem_residual_stats, residual_stats

@@ -42,7 +42,7 @@ from pathlib import Path
 
 from ..checks import Checks
 from ..errors import ProblemError
-from ..measures.registry import TYPES
+from ..measurement_types.registry import TYPES
 from .campaign_select import ALPHA
 
 KIND = "problem file"

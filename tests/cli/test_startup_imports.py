@@ -106,7 +106,8 @@ def test_numpy_only_kinematics_does_not_load_casadi():
     assert done.returncode == 0, done.stderr
 
 
-@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study", "optcal.problem", "optcal.solvers"])
+@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study", "optcal.problem", "optcal.solvers",
+                                     "optcal.measures", "optcal.measurement_types"])
 def test_lazy_names_resolve_to_their_submodule_objects(package):
     pkg = importlib.import_module(package)
     assert pkg.__all__ and set(pkg.__all__) <= set(dir(pkg))
@@ -121,7 +122,8 @@ def test_lazy_names_resolve_to_their_submodule_objects(package):
         pkg.no_such_name  # noqa: B018
 
 
-@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study", "optcal.problem", "optcal.solvers"])
+@pytest.mark.parametrize("package", ["optcal", "optcal.kinematics", "optcal.model", "optcal.data", "optcal.study", "optcal.problem", "optcal.solvers",
+                                     "optcal.measures", "optcal.measurement_types"])
 def test_no_lazy_name_is_also_a_submodule(package):
     """Importing submodule ``pkg.x`` sets the package attribute ``x`` to the module, so a lazy name
     ``x`` of another module would silently turn into that module."""

@@ -9,7 +9,7 @@ from optcal.measures.campaign import load_campaign
 from optcal.measures.consistency import aligned_error
 from optcal.measures.fit import fit_campaign
 from optcal.measures.gauges import campaign_gauges
-from optcal.measures.plane import fit_plane  # noqa: F401 (the start used by the plane type)
+from optcal.measurement_types.plane import fit_plane  # noqa: F401 (the start used by the plane type)
 from optcal.measures.problem import CampaignProblem
 from optcal.measures.simulate import simulate_campaign
 from optcal.model.layout import ParameterLayout

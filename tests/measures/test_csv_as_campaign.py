@@ -1,5 +1,5 @@
 """A CSV is a campaign of one position or pose block: the CSV problem and the campaign problem of
-that one block (:func:`optcal.measures.position.block_from_measurements`) are the same model."""
+that one block (:func:`optcal.measurement_types.position.block_from_measurements`) are the same model."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,9 +10,9 @@ from optcal.data import read_measurements_csv
 from optcal.kinematics import kinematics_for
 from optcal.kinematics.sampling import uniform_poses
 from optcal.measures.campaign import Campaign
-from optcal.measures.position import block_from_measurements
+from optcal.measurement_types.position import block_from_measurements
 from optcal.measures.problem import CampaignProblem
-from optcal.measures.registry import measure_type, rotation_rows
+from optcal.measurement_types.registry import measure_type, rotation_rows
 from optcal.model.layout import ParameterLayout
 from optcal.problem import CalibrationProblem, NoiseModel
 from optcal.problem.formulation_terms import whitening

@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from .base import MeasureType, point_entity
-from .table import LENGTH_UNITS
+from ..data.csv_io import LENGTH_UNITS
 
 
 class DistanceType(MeasureType):

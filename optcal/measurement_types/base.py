@@ -1,4 +1,4 @@
-"""What a measurement type is: the interface every module of :mod:`optcal.measures` implements.
+"""What a measurement type is: the interface every module of :mod:`optcal.measurement_types` implements.
 
 A campaign (:mod:`optcal.measures.campaign`) is a list of **blocks**; each block has one type
 (``position``, ``pose``, ``pivot``, ``distance``, ``plane``, ``markers``) and holds ``M``
@@ -21,7 +21,7 @@ observations (rows of its file; a ``distance`` block has one). A type declares
 * ``read(...)``: its data columns and checks (:mod:`optcal.measures.table`).
 
 Adding a type: a module defining a :class:`MeasureType` subclass and one line in
-:data:`optcal.measures.registry.TYPES`.
+:data:`optcal.measurement_types.registry.TYPES`.
 """
 from __future__ import annotations
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 import importlib
 
 TYPES = {
-    "position": "optcal.measures.position:PositionType",
-    "pose": "optcal.measures.pose:PoseType",
-    "pivot": "optcal.measures.pivot:PivotType",
-    "distance": "optcal.measures.distance:DistanceType",
-    "plane": "optcal.measures.plane:PlaneType",
-    "markers": "optcal.measures.markers:MarkersType",
+    "position": "optcal.measurement_types.position:PositionType",
+    "pose": "optcal.measurement_types.pose:PoseType",
+    "pivot": "optcal.measurement_types.pivot:PivotType",
+    "distance": "optcal.measurement_types.distance:DistanceType",
+    "plane": "optcal.measurement_types.plane:PlaneType",
+    "markers": "optcal.measurement_types.markers:MarkersType",
 }
 
 _instances: dict = {}
@@ -22,7 +22,7 @@ def rotation_rows(name: str) -> bool:
 
 
 def measure_type(name: str):
-    """The :class:`~optcal.measures.base.MeasureType` registered as ``name`` (KeyError if none)."""
+    """The :class:`~optcal.measurement_types.base.MeasureType` registered as ``name`` (KeyError if none)."""
     if name not in _instances:
         module, cls = TYPES[name].split(":")
         _instances[name] = getattr(importlib.import_module(module), cls)()
