@@ -1,7 +1,18 @@
-"""The measurement types by campaign ``type:`` name. Adding a type: its module and one line here."""
+"""The measurement types by campaign ``type:`` name. Adding a type: its module and one line here
+(and its name in the ``TYPE_CHECKING`` import below).
+
+A type's module is imported when a block first asks for it (a CSV identify loads ``position``
+alone); editors and type checkers follow the ``TYPE_CHECKING`` import, which a test keeps equal
+to :data:`TYPES`.
+"""
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # every module of TYPES, for editors and type checkers (at run time: on first use)
+    from . import distance, markers, pivot, plane, pose, position  # noqa: F401
+    from .base import MeasureType
 
 TYPES = {
     "position": "optcal.measurement_types.position:PositionType",
@@ -21,7 +32,7 @@ def rotation_rows(name: str) -> bool:
     return bool(getattr(measure_type(name), "has_rotation", False))
 
 
-def measure_type(name: str):
+def measure_type(name: str) -> MeasureType:
     """The :class:`~optcal.measurement_types.base.MeasureType` registered as ``name`` (KeyError if none)."""
     if name not in _instances:
         module, cls = TYPES[name].split(":")

@@ -9,10 +9,10 @@ from scipy.spatial.transform import Rotation
 from optcal.data import read_measurements_csv
 from optcal.kinematics import kinematics_for
 from optcal.kinematics.sampling import uniform_poses
-from optcal.measures.campaign import Campaign
 from optcal.measurement_types.position import block_from_measurements
-from optcal.measures.problem import CampaignProblem
 from optcal.measurement_types.registry import measure_type, rotation_rows
+from optcal.measures.campaign import Campaign
+from optcal.measures.problem import CampaignProblem
 from optcal.model.layout import ParameterLayout
 from optcal.problem import CalibrationProblem, NoiseModel
 from optcal.problem.formulation_terms import whitening
