@@ -3,7 +3,7 @@
 This module is that module: it defines a ``sphere`` type (the tool point on an unknown sphere of
 known radius, e.g. a ball seat probed over its surface: ``r = ||p(q) - c|| - radius``, 1 row, ``c``
 = ``point_<name>_x|y|z`` in the base frame), registers it with one line of
-:data:`optcal.measures.registry.TYPES` and runs noise-free campaigns with it (three spheres and a
+:data:`optcal.measurement_types.registry.TYPES` and runs noise-free campaigns with it (three spheres and a
 known distance between two of their centres) through the machinery every type uses: reading and
 checks, the generated-C residual and AD Jacobian, the closed-form start, the gauges (against an
 independent numeric null space), the fit (reduced and constrained), ``optcal analyze`` and
@@ -21,8 +21,8 @@ import yaml
 from optcal.cli import main
 from optcal.kinematics import kinematics_for
 from optcal.kinematics.sampling import uniform_poses
-from optcal.measures import registry
-from optcal.measures.base import MeasureType, point_entity
+from optcal.measurement_types import registry
+from optcal.measurement_types.base import MeasureType, point_entity
 from optcal.measures.campaign import load_campaign
 from optcal.measures.consistency import aligned_error
 from optcal.measures.fit import fit_campaign

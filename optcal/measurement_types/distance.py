@@ -11,7 +11,7 @@ import numpy as np
 
 from ..checks import show
 from .base import MeasureType, point_entity
-from .table import LENGTH_UNITS
+from ..data.csv_io import LENGTH_UNITS
 
 
 class DistanceType(MeasureType):

@@ -1,4 +1,4 @@
-"""What a measurement type is: the interface every module of :mod:`optcal.measures` implements.
+"""What a measurement type is: the interface every module of :mod:`optcal.measurement_types` implements.
 
 A campaign (:mod:`optcal.measures.campaign`) is a list of **blocks**; each block has one type
 (``position``, ``pose``, ``pivot``, ``distance``, ``plane``, ``markers``) and holds ``M``
@@ -28,7 +28,7 @@ observations (rows of its file; a ``distance`` block has one). A type declares
   naming entities that blocks before it define (a distance's ``between``); ``why_rows``.
 
 Nothing outside a type's module branches on its name: adding a type is a module defining a
-:class:`MeasureType` subclass and one line in :data:`optcal.measures.registry.TYPES`
+:class:`MeasureType` subclass and one line in :data:`optcal.measurement_types.registry.TYPES`
 (``tests/measures/test_new_type.py`` adds a ``sphere`` type that way).
 """
 from __future__ import annotations
