@@ -1,8 +1,8 @@
 """Trials files of ``optcal accuracy``: repeated measurements of commanded poses (ISO 9283).
 
-A trials file is a measurement CSV (docs/spec.md section 3, or a column mapping's layout; read by
-:func:`optcal.data.csv_io.read_measurements_csv`, so its cells, units and joint limits are checked
-the same way) with two more columns: ``cycle`` (an integer: the test cycle) and ``pose`` (the
+A trials file is a measurement CSV (docs/spec.md section 3, or a column mapping's layout; read once,
+by :func:`optcal.data.csv_io.measurements_from_rows`, so its cells, units and joint limits are
+checked the same way) with two more columns: ``cycle`` (an integer: the test cycle) and ``pose`` (the
 commanded pose's id, any text). Every cycle measures every pose once; a pose id is one command
 (the same joints in every cycle). Pose ids keep the order in which they first appear.
 
@@ -18,9 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..checks import integer_text, show
-from ..data.csv_io import read_measurements_csv, spec_mapping
+from ..data.csv_io import measurements_from_rows, read_measurement_rows, spec_mapping
 from ..errors import DataError, where
-from ..io_read import read_csv_rows
 
 KIND = "trials file"
 COLUMNS = ("cycle", "pose")
@@ -145,10 +144,9 @@ def read_trials_csv(path, robot, mapping=None) -> Trials:
         One line naming the file and the row (module docstring; the measurement columns as in
         :func:`~optcal.data.csv_io.read_measurements_csv`).
     """
-    ms = read_measurements_csv(path, robot, mapping)
-    table = read_csv_rows(path, KIND)
-    header = [c.strip() for c in table[0]]
-    cycles, poses = _ids(path, header, table[1:])
+    header, rows = read_measurement_rows(path)  # the file is read once, for both column sets
+    ms = measurements_from_rows(path, robot, header, rows, mapping)
+    cycles, poses = _ids(path, header, rows)
     mapping = mapping if mapping is not None else spec_mapping(robot, header, str(path))
     pose_ids, cycle_ids = _first_order(poses), _first_order(cycles)
     seen = _check_counts(path, cycles, poses, pose_ids, cycle_ids)

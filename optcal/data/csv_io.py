@@ -189,7 +189,19 @@ def spec_mapping(robot, header, source: str = "<csv>") -> ColumnMapping:
                          source="docs/spec.md section 3")
 
 
-def _read_rows(path):
+def read_measurement_rows(path) -> tuple[list, list]:
+    """Header (stripped names) and data rows (lists of strings) of a measurement CSV, read once.
+
+    For files with text columns beside the measurement (a trials file's pose ids): the rows go to
+    :func:`measurements_from_rows` and the caller reads its own columns from the same rows.
+
+    Raises
+    ------
+    DataError
+        A robot file given as the CSV, an unreadable or empty file, a duplicate column, no data rows,
+        too many rows.
+    """
+    _check_not_robot_file(path)
     rows = read_csv_rows(path, KIND)
     if not rows or not any(c.strip() for c in rows[0]):
         raise DataError(f"{where(KIND, path)}: empty file (a header row is required)")
@@ -201,6 +213,12 @@ def _read_rows(path):
         raise DataError(f"{where(KIND, path)}: no data rows")
     _check_row_count(len(rows) - 1, path)
     return header, rows[1:]
+
+
+def _check_not_robot_file(path) -> None:
+    if str(path).lower().endswith(ROBOT_SUFFIXES):
+        raise DataError(f"{where(KIND, path)}: looks like a robot file, not a measurement CSV; are the "
+                        f"arguments swapped? (the robot file comes first, then the CSV)")
 
 
 def _check_row_count(n_rows: int, path) -> None:
@@ -237,13 +255,27 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
     DataError
         See the module docstring.
     """
-    if str(path).lower().endswith(ROBOT_SUFFIXES):
-        raise DataError(f"{where(KIND, path)}: looks like a robot file, not a measurement CSV; are the "
-                        f"arguments swapped? (the robot file comes first, then the CSV)")
+    _check_not_robot_file(path)
     table = read_numeric_table(path, KIND)  # vectorized common case; None: validate row by row
-    if table is not None:
-        _check_row_count(len(table[1]), path)
-    header, rows = table if table is not None else _read_rows(path)
+    if table is None:
+        return measurements_from_rows(path, robot, *read_measurement_rows(path), mapping)
+    _check_row_count(len(table[1]), path)
+    return measurements_from_rows(path, robot, *table, mapping)
+
+
+def measurements_from_rows(path, robot, header, rows, mapping: ColumnMapping | None = None) -> MeasurementSet:
+    """:func:`read_measurements_csv` of a table already read (:func:`read_measurement_rows`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file, for messages.
+    robot : Robot
+    header : list of str
+    rows : list of list of str, or ndarray of shape ``(M, len(header))``
+        Data rows: text (each parsed and checked cell by cell) or numeric (checked as a whole).
+    mapping : ColumnMapping, optional
+    """
     if mapping is None:
         mapping = spec_mapping(robot, header, str(path))
     if len(mapping.joints) != robot.n_joints:
@@ -254,7 +286,8 @@ def read_measurements_csv(path, robot, mapping: ColumnMapping | None = None) -> 
             raise DataError(f"{where(KIND, path, column=c)}: missing column named by the "
                             f"{MAPPING_KIND} '{mapping.source}' (the header has {len(header)} columns)")
     names = list(mapping.columns())
-    vals = rows[:, [header.index(c) for c in names]] if table is not None else _parse(rows, header, path, names)
+    numeric = isinstance(rows, np.ndarray)
+    vals = rows[:, [header.index(c) for c in names]] if numeric else _parse(rows, header, path, names)
     magnitudes(vals, lambda r, k: where(KIND, path, row=r + 1, column=names[k]), DataError)
     n = robot.n_joints
     length = LENGTH_UNITS[mapping.length_unit] / robot.meters_per_length_unit  # robot units per file unit

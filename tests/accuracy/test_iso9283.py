@@ -252,3 +252,14 @@ def test_accuracy_package_names_resolve_lazily():
     assert pkg.read_trials_csv is read_trials_csv and pkg.iso9283_accuracy is iso9283_accuracy
     with pytest.raises(AttributeError):
         pkg.no_such_name  # noqa: B018
+
+
+def test_trials_file_is_read_once(tmp_path, monkeypatch):
+    """The measurement columns and the cycle / pose columns come from one read of the file."""
+    import os
+
+    path = str(_hand_trials(tmp_path / "t.csv"))
+    opened, real_open = [], os.open
+    monkeypatch.setattr(os, "open", lambda p, *a, **k: (opened.append(str(p)), real_open(p, *a, **k))[1])
+    trials = read_trials_csv(path, load_robot(PLANAR))
+    assert opened.count(path) == 1 and trials.poses == ("A", "B") and trials.n_cycles == 3

@@ -20,7 +20,7 @@ ROWS = [line.split(",") for line in (GOOD / "data.csv").read_text().strip().spli
 
 
 def _slow(path):
-    header, rows = csv_io._read_rows(path)
+    header, rows = csv_io.read_measurement_rows(path)
     return header, csv_io._parse(rows, header, path, header)
 
 

@@ -25,7 +25,7 @@ def test_fast_path_states_the_limit_without_rereading(tmp_path, monkeypatch, rob
     def no_second_read(p):
         raise AssertionError("the file was read again row by row")
 
-    monkeypatch.setattr(csv_io, "_read_rows", no_second_read)
+    monkeypatch.setattr(csv_io, "read_measurement_rows", no_second_read)
     with pytest.raises(DataError, match=r"measurement file '.*m\.csv': 6 data rows, at most 5$"):
         csv_io.read_measurements_csv(path, robot)
 
