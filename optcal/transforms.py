@@ -77,6 +77,29 @@ def frame_matrix(xyz, rpy) -> np.ndarray:
     return homogeneous(rpy_to_matrix(rpy), xyz)
 
 
+def rotvec_to_matrix(v) -> np.ndarray:
+    """Rotation vector (axis times angle, radians) to rotation matrix, ``(..., 3) -> (..., 3, 3)``.
+
+    Rodrigues' formula ``R = I + sin(t)/t K + (1 - cos t)/t^2 K^2`` with ``K = [v]x`` and
+    ``t = |v|``; both coefficients as ``sinc`` terms, so small angles (and 0) are exact.
+    """
+    v = np.asarray(v, dtype=float)
+    t = np.linalg.norm(v, axis=-1)[..., None, None]
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return np.eye(3) + np.sinc(t / np.pi) * K + 0.5 * np.sinc(t / (2.0 * np.pi)) ** 2 * (K @ K)
+
+
+def quaternion_to_matrix(wxyz) -> np.ndarray:
+    """Unit quaternion ``(w, x, y, z)`` to rotation matrix, ``(..., 4) -> (..., 3, 3)`` (normalized first)."""
+    qn = np.asarray(wxyz, dtype=float)
+    w, x, y, z = np.moveaxis(qn / np.linalg.norm(qn, axis=-1, keepdims=True), -1, 0)
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                     np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                     np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
 def rotation_error(R_model, R_meas) -> np.ndarray:
     """Small-rotation residual in the end frame, ``vee(skew(R_meas^T R_model))``, shape ``(..., 3)``.
 

@@ -1,6 +1,7 @@
 """What replaced a heavy import on the command's path gives what the import gave: the chi-square
-quantile, the model-error root (bisection vs scipy's brentq), XML attribute quoting, and the
-structural rank on spread poses vs random ones."""
+quantile, the model-error root (bisection vs scipy's brentq), XML attribute quoting, the
+structural rank on spread poses vs random ones, and rotation vectors / quaternions (numpy vs
+scipy's Rotation)."""
 from __future__ import annotations
 
 import numpy as np
@@ -47,3 +48,36 @@ def test_spread_poses_give_the_rank_of_random_ones(robot):
     for measure in ("position", "pose"):
         s = structural_identifiability(layout, measure)
         assert s.rank == identifiability(layout, measure).rank and s.kept == identifiability(layout, measure).kept
+
+
+def test_rotation_vectors_and_quaternions_match_scipy():
+    from scipy.spatial.transform import Rotation
+
+    from optcal.transforms import quaternion_to_matrix, rotvec_to_matrix
+
+    rng = np.random.default_rng(4)
+    v = np.vstack([rng.normal(size=(50, 3)), [[0.0, 0.0, 0.0], [1e-9, 0.0, 0.0], [0.0, 0.0, np.pi]]])
+    v[:50] *= rng.uniform(0.0, np.pi, 50)[:, None] / np.linalg.norm(v[:50], axis=1)[:, None]
+    assert np.allclose(rotvec_to_matrix(v), Rotation.from_rotvec(v).as_matrix(), rtol=0, atol=1e-14)
+    wxyz = rng.normal(size=(50, 4))
+    R = Rotation.from_quat(wxyz[:, [1, 2, 3, 0]]).as_matrix()  # scipy: (x, y, z, w)
+    assert np.allclose(quaternion_to_matrix(wxyz), R, rtol=0, atol=1e-14)
+
+
+def test_reading_pose_data_loads_no_scipy(tmp_path):
+    """A measurement CSV with rotation vectors or quaternions is read without scipy (0.6 s of imports
+    on a command that does not otherwise need it: ``identify`` with ``--measure position``)."""
+    import subprocess
+    import sys
+
+    rot = tmp_path / "rot.csv"
+    rot.write_text("q1,q2,q3,x,y,z,rx,ry,rz\n0,0,0,1,2,3,0.1,0.2,0.3\n")
+    quat = tmp_path / "quat.csv"
+    quat.write_text("q1,q2,q3,x,y,z,qw,qx,qy,qz\n0,0,0,1,2,3,1,0,0,0\n")
+    code = ("import sys; from optcal.model import load_robot; from optcal.data.csv_io import read_measurements_csv;"
+            f"r = load_robot({str(ROBOTS / 'planar_3r.yaml')!r});"
+            f"ms = [read_measurements_csv(p, r) for p in ({str(rot)!r}, {str(quat)!r})];"
+            "assert all(m.rotations is not None for m in ms);"
+            "print(sorted(m for m in sys.modules if m.startswith('scipy')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

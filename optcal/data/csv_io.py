@@ -39,7 +39,7 @@ from ..io_atomic import write_text_atomic
 from ..io_yaml import safe_load_yaml
 from ..io_read import read_csv_rows
 from ..limits import MAX_MEASUREMENTS
-from ..transforms import rpy_to_matrix
+from ..transforms import quaternion_to_matrix, rotvec_to_matrix, rpy_to_matrix
 from .csv_fast import read_numeric_table
 from .header_hint import ROBOT_SUFFIXES, header_hint
 from .measurements import MeasurementSet
@@ -316,8 +316,6 @@ def _check_limits(q, robot, path, mapping):
 
 
 def _rotations(v, mapping, path):
-    from scipy.spatial.transform import Rotation
-
     kind = mapping.orientation_kind
     if kind == "quaternion":
         norm = np.linalg.norm(v, axis=1)
@@ -326,13 +324,12 @@ def _rotations(v, mapping, path):
             r = int(bad[0])
             raise DataError(f"{where(KIND, path, row=r + 1, column=mapping.orientation[0])}: quaternion "
                             f"norm {norm[r]:.9g} is not 1 (tolerance {QUATERNION_TOL:g})")
-        w = v / norm[:, None]
-        return Rotation.from_quat(np.hstack([w[:, 1:], w[:, :1]])).as_matrix()  # scipy: (x, y, z, w)
+        return quaternion_to_matrix(v)
     angles = v * ANGLE_UNITS[mapping.orientation_unit]
     _check_angle_sizes(angles, kind, mapping, path)
     if kind == "rpy":
         return rpy_to_matrix(angles)
-    return Rotation.from_rotvec(angles).as_matrix()
+    return rotvec_to_matrix(angles)
 
 
 def _check_angle_sizes(angles, kind: str, mapping, path) -> None:
