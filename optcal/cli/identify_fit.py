@@ -93,7 +93,8 @@ def _bounds(args, layout):
     if by_kind["length"] is None and by_kind["angle"] is None:
         return bound
     if args.formulation != "bounded":
-        raise ProblemError(f"{option('--bound-length')}: only with --formulation bounded")
+        given = "--bound-length" if by_kind["length"] is not None else "--bound-angle"
+        raise ProblemError(f"{option(given)}: only with --formulation bounded")
     out = {}
     for k, name in enumerate(layout.names):
         if layout.frame_mask[k]:

@@ -79,6 +79,12 @@ def test_bound_lengths_and_angles_separately(capsys, tmp_path, fanuc_csv):
     assert any("at their bounds" in w for w in doc["warnings"])
 
 
+@pytest.mark.parametrize("opt", ["--bound-length", "--bound-angle"])
+def test_a_bound_without_the_bounded_formulation_names_the_option_given(capsys, tmp_path, fanuc_csv, opt):
+    code, _, err = run(capsys, "identify", FANUC, fanuc_csv, "-o", tmp_path / "c.yaml", opt, "0.05")
+    assert code == 2 and err.count("\n") == 1 and f"option {opt}: only with --formulation bounded" in err, err
+
+
 def test_limit_margin_reads_data_a_hair_outside_the_limits(capsys, tmp_path):
     urdf, data = TIAGO / "tiago_48_schunk.urdf", TIAGO / "qualysis_base_hand_calibration.csv"
     mapping = tmp_path / "map.yaml"
