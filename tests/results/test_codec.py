@@ -76,9 +76,22 @@ def test_non_finite_numbers_are_written_as_null():
     assert _outer(vector=np.array([np.inf]), count=1).to_json()["data"]["vector"] == [None]
 
 
-@pytest.mark.parametrize("kind", ["simulation", "real_data", "pose_selection"])
+@pytest.mark.parametrize("kind", ["simulation", "real_data", "pose_selection", "campaign"])
 def test_every_result_class_reads_and_writes_through_the_converter(kind):
     module = importlib.import_module(f"optcal.results.{kind}")
     classes = [v for v in vars(module).values() if isinstance(v, type) and v.__module__ == module.__name__
                and issubclass(v, JsonResult)]
     assert classes and all("to_json" not in vars(c) for c in classes)
+
+
+def test_a_campaign_document_reads_back_and_writes_again_key_for_key():
+    from optcal.results.campaign import CampaignResults
+
+    doc = {"kind": "campaign", "name": "c", "robot": "iiwa", "length_unit": "m",
+           "fits": [{"label": "front", "gauges": ["tool frame"], "prior": {}, "test_consistency": 0.1}],
+           "designs": [{"label": "d", "blocks": ["position"], "max_error": [0.1, 0.2]}],
+           "published": {"value": 0.3}}
+    r = CampaignResults.from_json(json.loads(json.dumps(doc)))
+    assert r.fits[0]["gauges"] == ("tool frame",) and r.published["value"] == 0.3 and r.kind == "campaign"
+    assert r.to_json() == doc
+    assert CampaignResults.from_json({k: v for k, v in doc.items() if k != "published"}).published is None
