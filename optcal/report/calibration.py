@@ -21,6 +21,7 @@ from ..io_atomic import write_text_atomic
 from ..output_set import OutputSet
 from .figures_uncertainty import (plot_parameters, plot_residuals_per_pose, plot_residuals_vs_joints,
                                   plot_uncertainty_map, plot_validation)
+from . import units
 from .output import FIGURE_DIR, drawn, write_pngs
 from .tables import markdown_table
 
@@ -57,14 +58,11 @@ class DisplayUnits:
     @classmethod
     def for_unit(cls, length_unit: str, lengths=(), angles=()) -> "DisplayUnits":
         """:meth:`choose` for a robot length unit ``length_unit`` ('m', 'mm', 'cm', other)."""
-        to_mm = {"m": 1000.0, "mm": 1.0, "cm": 10.0}.get(length_unit, 1.0)
-        big_l = max((abs(v) * to_mm for v in lengths if math.isfinite(v)), default=1.0)
-        big_a = max((abs(math.degrees(v)) for v in angles if math.isfinite(v)), default=1.0)
-        lf, lu = (to_mm * 1000.0, "um") if big_l < 1.0 else (to_mm, "mm")
-        af, au = (180e3 / math.pi, "mdeg") if big_a < 0.1 else (180.0 / math.pi, "deg")
-        if length_unit not in ("m", "mm", "cm"):
-            lf, lu = 1.0, length_unit
-        return cls(lf, lu, af, au)
+        a = units.angle_unit(list(angles), "rad", by="max")
+        if length_unit not in units.METRES:
+            return cls(1.0, length_unit, a.factor, a.name)
+        d = units.length_unit(list(lengths), length_unit, by="max", table=units.WHOLE_MM)
+        return cls(d.factor, d.name, a.factor, a.name)
 
 
 def fixed(v, spread=None, digits: int = 3) -> str:

@@ -37,6 +37,13 @@ ANGLE_UNITS = (("deg", math.pi / 180.0, 0.1 * math.pi / 180.0), ("mdeg", math.pi
 """Display angle units, ``(name, radians, smallest typical magnitude in radians)``: deg while
 the typical magnitude is at least 0.1 deg, mdeg below."""
 
+WHOLE_MM = (("mm", 1.0e-3, 1.0e-3), ("um", 1.0e-6, 0.0))
+"""Display length units of tables with fixed decimals (accuracy, calibration reports): mm while
+the magnitude that sets the unit is at least 1 mm, um below."""
+
+WHOLE_DEG = (("deg", math.pi / 180.0, math.pi / 180.0), ("mdeg", math.pi / 180.0e3, 0.0))
+"""Display angle units of the accuracy tables: deg while the magnitude is at least 1 deg, mdeg below."""
+
 SIGNIFICANT = 4
 """Significant digits of :func:`plain` by default."""
 
@@ -92,7 +99,7 @@ def _choose(values, to_si: float, table, by: str = "median") -> DisplayUnit:
     return DisplayUnit(name, to_si / si)
 
 
-def length_unit(values, robot_unit: str = "m", by: str = "median") -> DisplayUnit:
+def length_unit(values, robot_unit: str = "m", by: str = "median", table=LENGTH_UNITS) -> DisplayUnit:
     """Display unit (mm or um) of a column of lengths given in ``robot_unit``.
 
     Parameters
@@ -102,13 +109,16 @@ def length_unit(values, robot_unit: str = "m", by: str = "median") -> DisplayUni
     robot_unit : {'m', 'mm', 'um'}
     by : {'median', 'max'}
         Typical magnitude of the column (:func:`_typical`).
+    table : tuple, optional
+        The units and where each starts (:data:`LENGTH_UNITS`, or :data:`WHOLE_MM`).
     """
-    return _choose(values, METRES[robot_unit], LENGTH_UNITS, by)
+    return _choose(values, METRES[robot_unit], table, by)
 
 
-def angle_unit(values, robot_unit: str = "rad", by: str = "median") -> DisplayUnit:
-    """Display unit (deg or mdeg) of a column of angles given in ``robot_unit`` (``rad`` / ``deg``)."""
-    return _choose(values, RADIANS[robot_unit], ANGLE_UNITS, by)
+def angle_unit(values, robot_unit: str = "rad", by: str = "median", table=ANGLE_UNITS) -> DisplayUnit:
+    """Display unit (deg or mdeg) of a column of angles given in ``robot_unit`` (``rad`` / ``deg``);
+    ``table``: :data:`ANGLE_UNITS` or :data:`WHOLE_DEG`."""
+    return _choose(values, RADIANS[robot_unit], table, by)
 
 
 def unit_for(kind_or_unit: str, values, length: str = "m", angle: str = "rad", by: str = "median") -> DisplayUnit:

@@ -182,3 +182,21 @@ def test_figures_with_long_labels_and_readable_reference_labels(study):  # noqa:
 def test_round_off_reads_as_zero_not_as_twelve_decimals():
     u = length_unit([1e-6, 2e-6], "m")
     assert u.name == "um" and u.text(3.4e-19) == "~0" and u.text(0.0) == "0" and u.text(1e-6) == "1.000"
+
+
+@pytest.mark.parametrize("robot_unit,lengths,name", [("m", [0.0004, 0.0002], "um"), ("m", [0.002], "mm"),
+                                                     ("mm", [0.9, 0.5], "um"), ("mm", [], "mm")])
+def test_accuracy_and_calibration_units_are_the_shared_ones(robot_unit, lengths, name):
+    """The accuracy tables and the calibration reports choose units through optcal.report.units:
+    mm from a largest length of 1 mm, deg (accuracy) from 1 deg, deg (calibration) from 0.1 deg."""
+    from optcal.accuracy import display
+    from optcal.report import units
+    from optcal.report.calibration import DisplayUnits
+
+    acc = display.length_unit(lengths, robot_unit)
+    shared = units.length_unit(lengths, robot_unit, by="max", table=units.WHOLE_MM)
+    assert isinstance(acc, units.DisplayUnit) and (acc.name, acc.factor) == (shared.name, shared.factor) == (
+        name, units.METRES[robot_unit] / units.METRES[name])
+    cal = DisplayUnits.for_unit(robot_unit, lengths, [np.radians(0.5)])
+    assert (cal.length_unit, cal.length, cal.angle_unit) == (name, shared.factor, "deg")
+    assert display.angle_unit([np.radians(0.5)]).name == "mdeg"
