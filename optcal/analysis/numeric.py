@@ -181,6 +181,23 @@ def structural_identifiability(layout: ParameterLayout, measure: str = "position
     return identifiability(layout, measure, Q=spread_poses(layout.robot, max(GENERIC_POSES, layout.n)))
 
 
+def estimated_unknowns(layout: ParameterLayout, measure: str, kind: str) -> tuple[int, str]:
+    """``(count, what)``: the unknowns formulation ``kind`` estimates from the data (issue 22 item 5).
+
+    ``regularized`` and ``bounded`` exist for few poses: the prior or the bounds determine the joint
+    errors the data do not, so the data must determine the free (unregularized, unbounded) frame
+    parameters only (at least one equation). Every other kind estimates the identifiable
+    combinations: the rank of the layout on generic poses (:func:`structural_identifiability`:
+    poses spread over the limits), not every parameter (31 of 61 on a KUKA iiwa with a tracker).
+    """
+    if kind in ("regularized", "bounded"):
+        frames = int(np.sum(layout.frame_mask))
+        return max(frames, 1), (f"free frame parameters ({kind}: the prior or bounds determine the joint "
+                                f"errors)")
+    rank = structural_identifiability(layout, measure).rank
+    return rank, f"identifiable combinations (of {layout.n} parameters)"
+
+
 def identifiability(layout: ParameterLayout, measure: str = "position", Q=None, n_poses: int = 200,
                     seed=0, rtol: float | None = None, prefer=None, dp=None,
                     few_poses: bool = False) -> Identifiability:

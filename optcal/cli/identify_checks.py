@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis.numeric import structural_identifiability
+from ..analysis import numeric
 from ..checks import option, option_number
 from ..data import read_measurements_csv
 from ..errors import DataError, ProblemError, where
@@ -54,21 +54,9 @@ def check_outputs(args) -> None:
     probe_writable(args.residuals)
 
 
-def estimated_unknowns(layout, measure: str, kind: str) -> tuple[int, str]:
-    """``(count, what)``: the unknowns formulation ``kind`` estimates from the data (issue 22 item 5).
-
-    ``regularized`` and ``bounded`` exist for few poses: the prior or the bounds determine the joint
-    errors the data do not, so the data must determine the free (unregularized, unbounded) frame
-    parameters only (at least one equation). Every other kind estimates the identifiable
-    combinations: the rank of the layout on generic poses (:func:`structural_identifiability`:
-    poses spread over the limits), not every parameter (31 of 61 on a KUKA iiwa with a tracker).
-    """
-    if kind in ("regularized", "bounded"):
-        frames = int(np.sum(layout.frame_mask))
-        return max(frames, 1), (f"free frame parameters ({kind}: the prior or bounds determine the joint "
-                                f"errors)")
-    rank = structural_identifiability(layout, measure).rank
-    return rank, f"identifiable combinations (of {layout.n} parameters)"
+estimated_unknowns = numeric.estimated_unknowns
+"""The unknowns a formulation estimates (:func:`optcal.analysis.numeric.estimated_unknowns`, shared
+with the study files' check)."""
 
 
 def with_limit_margin(robot, text):

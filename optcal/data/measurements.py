@@ -138,7 +138,7 @@ def check_pose_count(ms: MeasurementSet, layout, measure: str, needed: int | Non
     needed : int, optional
         The unknowns the formulation estimates from the data (default ``layout.n``; e.g. the
         identifiable combinations of ``reduced``, the frames of ``regularized``:
-        :func:`optcal.cli.identify_checks.estimated_unknowns`).
+        :func:`optcal.analysis.numeric.estimated_unknowns`).
     what : str, optional
         What ``needed`` counts, for the message (default "parameters").
     """

@@ -19,6 +19,7 @@ from ..checks import Checks, show, text
 from ..errors import DataError, ModelError, ProblemError
 from ..io_yaml import safe_load_yaml
 from ..limits import MAX_LIST, MAX_SEED, MAX_TRIALS
+from ..analysis.numeric import estimated_unknowns
 from ..model import ParameterLayout, load_robot
 from ..problem.backends import BACKENDS, resolve_backend
 from .schema_grid import parse_grid, parse_sweep
@@ -77,25 +78,30 @@ def _keep(ctx, value, layout):
     return tuple(value)
 
 
-def _check_pose_counts(ctx, layout, measure, count, cases, measured) -> None:
-    """Every calibration set must give at least as many equations as the parameters of ``layout``
-    (as identify)."""
-    n = layout.n
+def _check_pose_counts(ctx, layout, measure, count, cases, measured, grid) -> None:
+    """Every calibration set must give at least as many equations as the unknowns each grid
+    formulation estimates from the data (as identify: :func:`optcal.analysis.numeric.estimated_unknowns`,
+    the identifiable combinations, or the free frame parameters of regularized and bounded)."""
     rows = 3 if measure == "position" else 6
-    need = -(-n // rows)
     field_counts = [("calibration.count", count)] if not measured else []
     field_counts += [("sweep.calibration_poses", c.calibration_poses) for c in cases if c.calibration_poses]
-    for fieldname, k in field_counts:
+    short = [(fieldname, k) for fieldname, k in field_counts if k * rows < layout.n]
+    if not short:  # equations for every parameter: no analysis needed
+        return
+    needs = {e.formulation: estimated_unknowns(layout, measure, e.formulation) for e in grid}
+    kind = max(needs, key=lambda f: needs[f][0])
+    n, what = needs[kind]
+    for fieldname, k in short:
         if k * rows < n:
-            ctx.fail(fieldname, f"{k} poses x {rows} {measure} rows = {k * rows} equations < {n} parameters "
-                                f"(use at least {need} poses)")
+            ctx.fail(fieldname, f"{k} poses x {rows} {measure} rows = {k * rows} equations < {n} {what} of "
+                                f"the {kind} formulation (use at least {-(-n // rows)} poses)")
 
 
 def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> StudySpec:
     """Validate a parsed problem document (see :func:`load_problem`).
 
-    ``check_pose_counts=False`` leaves the "enough equations for every parameter" check to the
-    caller (a study that identifies only the reduced set checks against that instead).
+    ``check_pose_counts=False`` leaves the "enough equations for what each formulation
+    estimates" check to the caller (a pose-selection study checks its own pose counts).
     """
     ctx = ProblemChecks(path)
     if not isinstance(doc, dict):
@@ -162,7 +168,7 @@ def parse_problem(doc, path="<problem>", *, check_pose_counts: bool = True) -> S
     cal_layout = layout if params == "all" and fix is None else layout.select(params, fix)
     keep = _keep(ctx, doc.get("keep"), cal_layout)
     if check_pose_counts:
-        _check_pose_counts(ctx, layout, measure, calibration.count, cases, measured is not None)
+        _check_pose_counts(ctx, cal_layout, measure, calibration.count, cases, measured is not None, grid)
     return StudySpec(
         path=str(path), name=name, description=description.strip(), robot=robot, measure=measure,
         base=base, tool=tool, true_errors=true_errors, calibration=calibration, validation=validation,

@@ -223,3 +223,25 @@ def test_bounds_leave_the_frames_free_unless_named(tmp_path):
     groups = bounds({"length": 0.5, "angle": 0.1, "base_x": 3.0})
     assert groups["a2"] == 0.5 and groups["alpha2"] == 0.1 and groups["base_x"] == 3.0
     assert "base_y" not in groups and "tool_yaw" not in groups
+
+
+REGULARIZED = {"formulation": "regularized", "solver": "gauss-newton", "lambda": 1e-3}
+REDUCED = {"formulation": "reduced", "solver": "gauss-newton"}
+
+
+@pytest.mark.parametrize("count,grid", [(7, [REDUCED]), (1, [REGULARIZED])], ids=["reduced", "regularized"])
+def test_pose_count_is_checked_against_what_the_formulation_estimates(tmp_path, count, grid):
+    """As identify (issue 22 item 5): 7 poses x 3 = 21 equations are enough for the 19 combinations
+    of the paper robot's 24 parameters; regularized needs one equation (no free frames)."""
+    spec = parse_problem(small_problem(calibration={"count": count, "seed": 1}, grid=grid), tmp_path / "p.yaml")
+    assert spec.calibration.count == count
+
+
+def test_too_few_poses_names_the_formulation_that_needs_more(tmp_path):
+    doc = small_problem(calibration={"count": 6, "seed": 1}, grid=[REGULARIZED, REDUCED])
+    with pytest.raises(ProblemError, match=r"field 'calibration.count': 6 poses x 3 position rows = 18 equations "
+                                           r"< 19 identifiable combinations \(of 24 parameters\) of the reduced "
+                                           r"formulation \(use at least 7 poses\)$"):
+        parse_problem(doc, tmp_path / "p.yaml")
+    doc = small_problem(params="d1,d2,d3,theta2", calibration={"count": 2, "seed": 1})  # 4 parameters, 6 equations
+    assert parse_problem(doc, tmp_path / "p.yaml").calibration.count == 2
