@@ -19,8 +19,8 @@ numpy arrays. No CasADi Function is built inside an evaluation.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from functools import cached_property, lru_cache
-from threading import Lock
+from functools import lru_cache
+from threading import Lock, RLock
 
 import casadi as ca
 import numpy as np
@@ -34,6 +34,27 @@ from .sx_transforms import sx_frame, sx_link
 MEASURES = ("position", "pose")
 CSE = {"cse": True}
 """Options of every Function: common subexpressions eliminated once, at build time."""
+
+
+class built_once:
+    """A cached property built by one thread only: ``functools.cached_property`` without its
+    lock (Python 3.12 dropped it) would let two threads (a threaded Dask worker, ``DaskExecutor(
+    processes=False)``) build the same CasADi Function twice. The instance's ``_lock`` guards the
+    build; once built the value is a plain instance attribute (no lock on reads)."""
+
+    def __init__(self, build):
+        self.build, self.name, self.__doc__ = build, build.__name__, build.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        with obj._lock:
+            if self.name not in obj.__dict__:
+                obj.__dict__[self.name] = self.build(obj)
+        return obj.__dict__[self.name]
 
 
 def rows_per_pose(measure: str) -> int:
@@ -113,18 +134,19 @@ class RobotKinematics:
         p = ca.SX.sym("p", self.n_kin)
         T = symbolic_fk(robot, q, p, base=base, tool=tool)
         self._sx = (q, p, T, ca.jacobian(T[:3, 3], p))
+        self._lock = RLock()  # one build of each Function (built_once), also across threads
         self.residual_functions = _Residuals(self)
 
     def __reduce__(self):  # rebuilt where unpickled (CasADi's SX expressions do not pickle)
         return (kinematics_for, (self.robot, self.base, self.tool))
 
     # ---- the Functions, each built on first use (a position fit never builds the pose ones) ----
-    @cached_property
+    @built_once
     def fk_function(self) -> ca.Function:
         q, p, T, _ = self._sx
         return ca.Function("T_base_tool", [q, p], [ca.densify(T)], ["q", "p"], ["T_base_tool"], CSE)
 
-    @cached_property
+    @built_once
     def jac_function(self) -> ca.Function:
         q, p, T, J_pos = self._sx
         R = T[:3, :3]
@@ -132,7 +154,7 @@ class RobotKinematics:
         J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
         return ca.Function("J_pose", [q, p], [ca.densify(ca.vertcat(J_pos, J_rot))], ["q", "p"], ["J_pose"], CSE)
 
-    @cached_property
+    @built_once
     def pos_jac_function(self) -> ca.Function:
         q, p, _, J_pos = self._sx
         return ca.Function("J_position", [q, p], [ca.densify(J_pos)], ["q", "p"], ["J_position"], CSE)
@@ -260,12 +282,12 @@ class _Residuals(Mapping):
     """``{'position' | 'pose': casadi.Function}`` of a :class:`RobotKinematics`, each built on first use."""
 
     def __init__(self, kin: RobotKinematics):
-        self._kin, self._built, self._lock = kin, {}, Lock()
+        self._kin, self._built = kin, {}
 
     def __getitem__(self, measure: str) -> ca.Function:
         if measure not in MEASURES:
             raise KeyError(measure)
-        with self._lock:
+        with self._kin._lock:
             if measure not in self._built:
                 self._built[measure] = self._kin._residual_function(measure)
             return self._built[measure]
@@ -282,6 +304,9 @@ class _Residuals(Mapping):
 
 def _residuals_of(kin: RobotKinematics) -> _Residuals:
     return kin.residual_functions
+
+
+_BUILDING = Lock()
 
 
 @lru_cache(maxsize=64)
@@ -303,7 +328,8 @@ def kinematics_for(robot_or_layout, base: bool | None = None, tool: bool | None 
         tool = robot_or_layout.calibrates_tool if tool is None else tool
     else:
         robot = robot_or_layout
-    return _cached(robot, bool(base), bool(tool))
+    with _BUILDING:  # lru_cache alone lets two threads build the same kinematics at once
+        return _cached(robot, bool(base), bool(tool))
 
 
 def scaled_jacobian(J: np.ndarray, layout: ParameterLayout, measure: str) -> np.ndarray:
