@@ -18,6 +18,7 @@ numpy arrays. No CasADi Function is built inside an evaluation.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from functools import lru_cache
 from threading import Lock, RLock
@@ -26,7 +27,8 @@ import casadi as ca
 import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_slices, kinematic_vector
-from ..model.robot import URDF, Robot
+from ..model.robot import URDF, Joint, Robot
+from ..model.urdf_robot import TERM_FIELDS
 from .blockmap import block_call
 from .joint_origin import sx_chain
 from .sx_transforms import sx_frame, sx_link
@@ -309,13 +311,44 @@ def _residuals_of(kin: RobotKinematics) -> _Residuals:
 _BUILDING = Lock()
 
 
+def structure_of(robot: Robot, base: bool, tool: bool) -> Robot:
+    """``robot`` with every value its kinematics take as a parameter (``p``) set to 0: the key of
+    :func:`kinematics_for`'s cache, and the robot the kinematics are built from.
+
+    What stays is what a :class:`RobotKinematics` builds in: the convention, the joints' types,
+    names and optional fields (``beta``, scale, coupling, compliance: present or not), URDF axes
+    and gravity loads, and the base (tool) frame when it is not symbolic (``base=False``). The
+    joint values, the joint limits (unused by kinematics) and the symbolic frames are zeroed, so
+    robots that differ only there (the nominal and a calibrated robot, one robot's sessions) share
+    one set of compiled Functions.
+    """
+    return robot.replace(joints=tuple(_zeroed(j) for j in robot.joints),
+                         base=None if base else robot.base, tool=None if tool else robot.tool)
+
+
+def _zeroed(joint):
+    """A joint with its kinematic values (and limits) 0, its optional fields kept present or absent."""
+    if isinstance(joint, Joint):  # DH / MDH
+        return dataclasses.replace(joint, d=0.0, theta=0.0, a=0.0, alpha=0.0, limits=(0.0, 0.0),
+                                   beta=None if joint.beta is None else 0.0)
+    terms = {f: 0.0 for f in TERM_FIELDS if getattr(joint, f) is not None}
+    return dataclasses.replace(joint, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), offset=0.0, limits=(0.0, 0.0),
+                               **terms)
+
+
 @lru_cache(maxsize=64)
 def _cached(robot: Robot, base: bool, tool: bool) -> RobotKinematics:
-    return RobotKinematics(robot, base, tool)
+    return _by_structure(structure_of(robot, base, tool), base, tool)
+
+
+@lru_cache(maxsize=64)
+def _by_structure(structure: Robot, base: bool, tool: bool) -> RobotKinematics:
+    return RobotKinematics(structure, base, tool)
 
 
 def kinematics_for(robot_or_layout, base: bool | None = None, tool: bool | None = None) -> RobotKinematics:
-    """The :class:`RobotKinematics` for a robot (or a layout's robot and frames), built once.
+    """The :class:`RobotKinematics` for a robot (or a layout's robot and frames), built once per
+    structure (:func:`structure_of`: robots that differ only in values ``p`` carries share it).
 
     Parameters
     ----------
