@@ -38,6 +38,7 @@ from ..report.campaign_report import write_campaign_report
 from .common import format_table, load_robot_arg, print_json
 from .identify_report import check_report_output, report_inputs
 from .robot_output import check_calibrated_output, urdf_options, write_calibrated
+from .session_weights import fit_sessions
 from .session_output import describe_data, has_sessions, header_note, session_json, session_table, source_text
 
 NOT_FOR_CAMPAIGNS = (("mapping", "--mapping"), ("ur_kinematics", "--ur-kinematics"), ("keep", "--keep"),
@@ -109,12 +110,17 @@ def run_identify(args, read=None) -> int:
     check_solver(solver, formulation)
     validation = read_validation_campaign(args, robot)
     campaign = load_campaign(args.data, robot) if read is None else read(args, robot)  # read once (up to 6 fits)
-    scale = None
+    scale = components = None
     if scale_from_data:
         problem, scale = _problem_with_scale(args, robot, formulation, campaign, solver, max_iter)
+        result = fit_campaign(problem, solver, {"max_iter": max_iter})
+    elif read is not None and args.measure == "pose":  # --sessions: the rotation weight of one file
+        problem, result, components = fit_sessions(lambda c: campaign_problem(args, robot, formulation, c), campaign,
+                                                   noise_from_args(args, robot), robot.characteristic_length(),
+                                                   solver, {"max_iter": max_iter})
     else:
         problem = campaign_problem(args, robot, formulation, campaign)
-    result = fit_campaign(problem, solver, {"max_iter": max_iter})
+        result = fit_campaign(problem, solver, {"max_iter": max_iter})
     keep_best = bool(getattr(args, "keep_best", False))
     wrote = result.converged or keep_best
     calibrated = result.calibrated_robot()
@@ -128,6 +134,8 @@ def run_identify(args, read=None) -> int:
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output) if wrote else None,
            "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem),
            "residuals_file": args.residuals, "down_weighted_rows": down_weighted_rows(problem, result.x)}
+    if components is not None:
+        out["noise"] = components.to_dict(robot)
     if scale is not None:
         out["loss_scale"] = {"value": scale, "source": "data", "unit": "whitened (residual rows over their sigma)"}
     if validation is not None:
@@ -152,6 +160,10 @@ def _print_identify(out, problem, result, robot, args, solver) -> None:
           f"{problem.n_data} rows, {problem.n_x} unknowns, formulation {problem.formulation.describe()}, "
           f"solver {solver}")
     print(f"status: {result.status.value} ({result.message}), {result.iterations} iterations")
+    if out.get("noise", {}).get("rounds", 1) > 1:
+        n = out["noise"]
+        print(f"  re-weighted fits: {n['rounds']} (rotation weight {n['rotation_scale']:.4g} {robot.length_unit}/rad "
+              f"from the residuals), {n['iterations']} iterations in all; the status is the last fit's")
     rows = [[n, v, problem.layout.unit_of(n)] for n, v in result.parameters.items()]
     print(format_table(["parameter", "error", "unit"], rows))
     print(format_table(["nuisance", "estimate"], [[n, v] for n, v in result.nuisance.items()]))

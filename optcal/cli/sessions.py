@@ -9,7 +9,8 @@ read like ``identify``'s ``DATA.csv`` (docs/spec.md section 3, joint limits chec
 one column mapping for every file or a comma-separated list of one per file, ``--joint-side`` likewise
 (``motor`` or ``link``: which encoders the file's joint angles come from, docs/sessions.md). Rows are weighted
 by ``1/--sigma-position`` (default 1) and rotation rows by ``1/--sigma-rotation`` (default: the
-robot's characteristic length, as a campaign's pose block). ``--sessions`` implies ``--base``.
+noise ratio estimated from the residuals, as for one file: :mod:`optcal.cli.session_weights`).
+``--sessions`` implies ``--base``.
 The calibrated file holds the robot and the first session's frames; JSON ``sessions`` holds
 every session's frames, residuals and frame change.
 """
