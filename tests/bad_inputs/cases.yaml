@@ -158,7 +158,7 @@ cases:
     problems/unknown_params.yaml: "field 'params': unknown parameter 'd9'"
     problems/fix_not_names.yaml: "field 'fix': expected a name list (all, offsets, frames or NAME,...), got 3"
     problems/params_frames_no_frame.yaml: "field 'params': 'frames' selects nothing"
-    problems/too_few_poses.yaml: "field 'calibration.count': 3 poses x 3 position rows = 9 equations < 24 parameters"
+    problems/too_few_poses.yaml: "field 'calibration.count': 3 poses x 3 position rows = 9 equations < 19 identifiable combinations (of 24 parameters) of the reduced formulation"
     problems/octal_seed.yaml: "field 'seed': '0615' is a YAML 1.1 octal number (397)"
     problems/sexagesimal_count.yaml: "field 'calibration.count': '1:30' is a YAML 1.1 sexagesimal number (90)"
     problems/huge_integer_seed.yaml: "field 'seed': integer of 5000 digits"
