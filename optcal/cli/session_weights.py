@@ -11,19 +11,20 @@ variance-component estimation finds in the fit's own residuals, as
 over the position rows and the rotation rows of every session (``R_p``, ``R_r``), and
 ``s_g^2 = ||v_g||^2 / R_g``. The rotation weight becomes ``ell = s_p / (s_r / ell)`` and the
 sessions are fitted again from the previous solution until ``ell`` changes by less than
-:data:`~optcal.problem.variance_components.RTOL`. A stated ``--sigma-rotation`` (with or without
-``--sigma-position``) is held: nothing is estimated.
+:data:`~optcal.problem.variance_components.RTOL`
+(:func:`~optcal.problem.variance_components.iterate_weights`, the loop of one file). A stated
+``--sigma-position`` or ``--sigma-rotation`` is held and the other estimated; with both stated
+nothing is.
 """
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
 from ..blockqr import BlockQR
 from ..measures.fit import fit_campaign
-from ..problem.variance_components import MAX_ROUNDS, MIN_REDUNDANCY, RTOL, VarianceComponents
+from ..problem.variance_components import iterate_weights
 
 RANK_RTOL = 1e-10
 """Singular values of the whitened Jacobian below this fraction of the largest are gauges."""
@@ -43,9 +44,11 @@ def _row_groups(problem) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(rot), np.concatenate(seen)
 
 
-def group_variances(problem, x) -> tuple[float, float, float, float]:
-    """``(s_p^2, s_r^2, R_p, R_r)`` of the whitened data rows of a campaign problem at ``x``
-    (module docstring)."""
+def group_variances(problem, x, sigma: float = 1.0) -> tuple[float, float, float, float]:
+    """``(s_p^2, s_r^2, R_p, R_r)`` of the data rows of a campaign problem at ``x`` (module
+    docstring), as :func:`optcal.problem.variance_components.group_variances` gives them: the
+    position rows in the length unit (the blocks' whitening by the stated ``sigma`` undone), the
+    rotation rows times the rotation weight."""
     c = np.asarray(problem.column_scales, dtype=float)
     chunks = [(lo, hi, r, J * c[None, :]) for lo, hi, r, J in problem.data_blocks(x)]
     acc = BlockQR(problem.n_x)
@@ -62,6 +65,7 @@ def group_variances(problem, x) -> tuple[float, float, float, float]:
         for i, rows in enumerate((~g & ok, g & ok)):
             red[i] += float(np.sum(1.0 - h[rows]))
             v2[i] += float(np.sum(r[rows] ** 2))
+    v2 *= sigma ** 2
     return v2[0] / max(red[0], 1e-300), v2[1] / max(red[1], 1e-300), float(red[0]), float(red[1])
 
 
@@ -77,7 +81,7 @@ def _reweighted(campaign, factor: float):
     return dataclasses.replace(campaign, blocks=blocks)
 
 
-def fit_sessions(build, campaign, noise, ell: float, solver: str, options: dict):
+def fit_sessions(build, campaign, noise, L: float, solver: str, options: dict):
     """Fit the sessions ``campaign`` with the rotation weight estimated (module docstring).
 
     Parameters
@@ -85,11 +89,13 @@ def fit_sessions(build, campaign, noise, ell: float, solver: str, options: dict)
     build : callable
         ``build(campaign) -> CampaignProblem``.
     campaign : Campaign
-        Its pose blocks' rotation rows weighted ``ell`` (length per radian) relative to the
-        position rows.
+        Its pose blocks as :func:`optcal.measures.position.block_from_measurements` weights them
+        for ``noise``: position rows ``1/sigma`` (``noise.position``, else 1), rotation rows
+        ``1/noise.rotation``, else ``L/sigma``.
     noise : NoiseModel
-        The stated sigmas (``rotation`` stated: nothing is estimated).
-    ell : float
+        The stated sigmas (a stated one is held; both stated: nothing is estimated).
+    L : float
+        The robot's characteristic length.
     solver : str
     options : dict
         Solver options (``max_iter``).
@@ -104,27 +110,20 @@ def fit_sessions(build, campaign, noise, ell: float, solver: str, options: dict)
     """
     problem = build(campaign)
     result = fit_campaign(problem, solver, options)
-    if noise.rotation is not None or not any(b.type.name == "pose" for b in campaign.blocks):
+    if noise.rotation_scale is not None or not any(b.type.name == "pose" for b in campaign.blocks):
         return problem, result, None
-    s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
-    rounds, converged, iterations = 1, False, result.iterations
-    while rounds < MAX_ROUNDS and result.converged and min(R_p, R_r) >= MIN_REDUNDANCY:
-        sp = math.sqrt(s_p2) if noise.position is None else 1.0  # stated: the whitened rows' unit
-        sr = math.sqrt(s_r2) / ell
-        if not (sp > 0 and sr > 0 and math.isfinite(sp / sr)):
-            break
-        new = sp / sr
-        if abs(new - ell) <= RTOL * ell:
-            converged = True
-            break
-        campaign, ell = _reweighted(campaign, new / ell), new
-        problem = build(campaign)
-        start = {"x0": result.x} if result.x.shape == (problem.n_x,) else {}  # the same unknowns: warm start
-        result = fit_campaign(problem, solver, {**options, **start})
-        rounds += 1
-        iterations += result.iterations
-        s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
-    sigma = 1.0 if noise.position is None else noise.position  # the position rows' stated sigma
-    sp = math.sqrt(s_p2) * sigma if noise.position is None else noise.position
-    return problem, result, VarianceComponents(sp, math.sqrt(s_r2) / ell * sigma, ell, "estimated", rounds,
-                                               converged, {"position": R_p, "rotation": R_r}, iterations)
+    sigma = 1.0 if noise.position is None else noise.position
+    ell = L if noise.rotation is None else sigma / noise.rotation
+    state = {"campaign": campaign, "ell": ell}
+
+    def rebuild(_, new):
+        state["campaign"] = _reweighted(state["campaign"], new / state["ell"])
+        state["ell"] = new
+        return build(state["campaign"])
+
+    def solve(p, x0):
+        return fit_campaign(p, solver, {**options, **({} if x0 is None else {"x0": x0})})
+
+    result, problem, components = iterate_weights(problem, result, noise, ell,
+                                                  lambda p, x: group_variances(p, x, sigma), rebuild, solve)
+    return problem, result, components

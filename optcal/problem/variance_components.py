@@ -168,9 +168,38 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
         return result, problem, VarianceComponents(noise.position, noise.rotation, problem.rotation_scale,
                                                    "stated", redundancy={"position": R_p, "rotation": R_r},
                                                    iterations=result.iterations)
+    return iterate_weights(problem, result, noise, problem.rotation_scale, group_variances, rebuild, solve,
+                           first=(s_p2, s_r2, R_p, R_r))
+
+
+def iterate_weights(problem, result, noise, ell: float, variances, rebuild, solve, first=None):
+    """The fixed point of the rotation weight (module docstring), from a first fit ``result``.
+
+    Parameters
+    ----------
+    problem
+        A problem whose rotation rows are weighted ``ell`` (length per radian).
+    result
+        Its solution (``x``, ``status``, ``iterations``).
+    noise : NoiseModel
+        The stated sigmas (a stated one is held).
+    ell : float
+    variances : callable ``(problem, x) -> (s_p^2, s_r^2, R_p, R_r)``
+        Group variances of the position rows (length unit squared) and the rotation rows (times
+        ``ell^2``), with their redundancies (:func:`group_variances`).
+    rebuild : callable ``(problem, ell) -> problem``
+    solve : callable ``(problem, x0 or None) -> result``
+    first : tuple, optional
+        ``variances(problem, result.x)`` when already computed.
+
+    Returns
+    -------
+    result, problem, VarianceComponents
+        As :func:`solve_weighted`.
+    """
+    s_p2, s_r2, R_p, R_r = variances(problem, result.x) if first is None else first
     rounds, converged, iterations = 1, False, result.iterations
     while rounds < MAX_ROUNDS and result.status.ok and min(R_p, R_r) >= MIN_REDUNDANCY:
-        ell = problem.rotation_scale
         sp, sr = _sigmas(noise, s_p2, s_r2, ell)
         if not (sp > 0 and sr > 0 and math.isfinite(sp / sr)):
             break
@@ -178,12 +207,11 @@ def solve_weighted(problem, solve, rebuild=with_rotation_scale):
         if abs(new - ell) <= RTOL * ell:
             converged = True
             break
-        problem = rebuild(problem, new)
+        problem, ell = rebuild(problem, new), new
         result = solve(problem, result.x if result.x.shape == (problem.n_x,) else None)
         rounds += 1
         iterations += result.iterations
-        s_p2, s_r2, R_p, R_r = group_variances(problem, result.x)
-    ell = problem.rotation_scale
+        s_p2, s_r2, R_p, R_r = variances(problem, result.x)
     sp, sr = _sigmas(noise, s_p2, s_r2, ell)
     return result, problem, VarianceComponents(sp, sr, ell, "estimated", rounds, converged,
                                                {"position": R_p, "rotation": R_r}, iterations)

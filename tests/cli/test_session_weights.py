@@ -7,16 +7,14 @@ import json
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
 
 from optcal.cli import main
 from optcal.kinematics.sampling import uniform_poses
-from optcal.kinematics.vectorized import fk
 from optcal.model import load_robot
 from optcal.model.layout import ParameterLayout
 
 from ..conftest import ROBOTS
-from ..measures.test_sessions import FRAMES, TOOL, _kinematic, _truth
+from ..measures.test_sessions import FRAMES, _truth, write_session
 
 ROBOT = ROBOTS / "zhang2022_6r.yaml"
 SIGMA_P, SIGMA_R = 0.005, np.radians(0.01)  # mm per coordinate, rad per rotation component
@@ -31,18 +29,10 @@ def noisy_sessions(tmp_path_factory):
     layout = ParameterLayout.for_robot(robot, base=True, tool=True)
     dp, rng = _truth(layout), np.random.default_rng(3)
     poses = uniform_poses(robot, 300, seed=5, margin=0.1)
-    f = np.array([robot.joint_factor(i) for i in range(robot.n_joints)])
-    files = []
-    for s, frame in FRAMES.items():
-        Q = poses[rng.choice(len(poses), ROWS, replace=False)]
-        T = fk(robot, Q, _kinematic(layout, dp, frame, TOOL))
-        P = T[:, :3, 3] + SIGMA_P * rng.normal(size=(ROWS, 3))
-        R = T[:, :3, :3] @ Rotation.from_rotvec(SIGMA_R * rng.normal(size=(ROWS, 3))).as_matrix()
-        lines = [",".join([f"q{i}" for i in range(1, 7)] + ["x", "y", "z", "rx", "ry", "rz"])]
-        lines += [",".join(repr(float(v)) for v in np.r_[q * f, p, r])
-                  for q, p, r in zip(Q, P, Rotation.from_matrix(R).as_rotvec())]
-        files.append(folder / f"{s}.csv")
-        files[-1].write_text("\n".join(lines) + "\n")
+    files = [folder / f"{s}.csv" for s in FRAMES]
+    for path, frame in zip(files, FRAMES.values()):
+        write_session(path, layout, dp, frame, poses[rng.choice(len(poses), ROWS, replace=False)], rng,
+                      SIGMA_P, SIGMA_R)
     return files
 
 
@@ -64,7 +54,11 @@ def test_sessions_estimate_the_rotation_weight_as_one_file_does(noisy_sessions, 
     assert noise["rotation_scale"] == pytest.approx(SIGMA_P / SIGMA_R, rel=0.15)
 
 
-def test_a_stated_rotation_sigma_is_held(noisy_sessions, tmp_path, capsys):
-    doc = _json(capsys, "identify", ROBOT, *noisy_sessions, "--sessions", "--tool", "--measure", "pose",
-                "--sigma-rotation", "0.01", "-o", tmp_path / "cal.yaml")
-    assert "noise" not in doc and doc["status"] == "converged"
+def test_a_stated_sigma_is_held(noisy_sessions, tmp_path, capsys):
+    argv = ["identify", ROBOT, *noisy_sessions, "--sessions", "--tool", "--measure", "pose", "-o", tmp_path / "c.yaml"]
+    noise = _json(capsys, *argv, "--sigma-rotation", "0.02")["noise"]  # deg: twice the truth, held
+    assert noise["sigma_rotation"] == pytest.approx(0.02) and noise["converged"]
+    assert noise["sigma_position"] == pytest.approx(SIGMA_P, rel=0.15)
+    assert noise["rotation_scale"] == pytest.approx(noise["sigma_position"] / np.radians(0.02), rel=1e-2)
+    doc = _json(capsys, *argv, "--sigma-rotation", "0.01", "--sigma-position", "0.005")
+    assert "noise" not in doc and doc["status"] == "converged"  # both stated: nothing estimated

@@ -54,6 +54,22 @@ def _kinematic(layout, dp, base, tool):
     return p
 
 
+def write_session(path, layout, dp, frame, Q, rng, sigma_position, sigma_rotation=0.0):
+    """A session CSV (pose columns x, y, z, rx, ry, rz) of the robot with errors ``dp`` measured in
+    ``frame`` at joints ``Q``, with normal noise (per position coordinate, per rotation component)."""
+    robot = layout.robot
+    f = np.array([robot.joint_factor(i) for i in range(robot.n_joints)])
+    T = fk(robot, Q, _kinematic(layout, dp, frame, TOOL))
+    P = T[:, :3, 3] + sigma_position * rng.normal(size=(len(Q), 3))
+    R = T[:, :3, :3]
+    if sigma_rotation:
+        R = R @ Rotation.from_rotvec(sigma_rotation * rng.normal(size=(len(Q), 3))).as_matrix()
+    lines = [",".join([f"q{i}" for i in range(1, 7)] + ["x", "y", "z", "rx", "ry", "rz"])]
+    lines += [",".join(repr(float(v)) for v in np.r_[q * f, p, r])
+              for q, p, r in zip(Q, P, Rotation.from_matrix(R).as_rotvec())]
+    path.write_text("\n".join(lines) + "\n")
+
+
 @pytest.fixture(scope="module")
 def sessions_data(paper_robot, tmp_path_factory):
     """Three session CSVs (pose columns x, y, z, rx, ry, rz) and a campaign naming them."""
@@ -63,16 +79,10 @@ def sessions_data(paper_robot, tmp_path_factory):
     dp = _truth(layout)
     rng = np.random.default_rng(7)
     poses = uniform_poses(robot, 300, seed=5, margin=0.1)
-    f = np.array([robot.joint_factor(i) for i in range(robot.n_joints)])
     blocks = []
     for s, frame in FRAMES.items():
         Q = poses[rng.choice(len(poses), ROWS, replace=False)]
-        T = fk(robot, Q, _kinematic(layout, dp, frame, TOOL))
-        P = T[:, :3, 3] + NOISE * rng.normal(size=(ROWS, 3))
-        rv = Rotation.from_matrix(T[:, :3, :3]).as_rotvec()
-        lines = [",".join([f"q{i}" for i in range(1, 7)] + ["x", "y", "z", "rx", "ry", "rz"])]
-        lines += [",".join(repr(float(v)) for v in np.r_[q * f, p, r]) for q, p, r in zip(Q, P, rv)]
-        (folder / f"{s}.csv").write_text("\n".join(lines) + "\n")
+        write_session(folder / f"{s}.csv", layout, dp, frame, Q, rng, NOISE)
         blocks.append({"type": "position", "file": f"{s}.csv", "session": s})
     (folder / "campaign.yaml").write_text(yaml.safe_dump({"blocks": blocks}))
     return SimpleNamespace(folder=folder, layout=layout, dp=dp)
