@@ -41,8 +41,9 @@ chi^2_1, 2.71 (:data:`RLRT_CRITICAL`); in finite samples the point mass at 0 is 
 """
 from __future__ import annotations
 
+from statistics import NormalDist
+
 import numpy as np
-from scipy.stats import chi2
 
 from .lambda_choice import standard_form
 
@@ -51,8 +52,9 @@ SPAN = (-14.0, 8.0)
 one 1e8 times tighter (filter factors below 1e-8: frames only in effect)."""
 RLRT_LEVEL = 0.05
 """Level of the test of ``tau^2 = 0`` (frames only): the conventional 5 %, as the cv rule's."""
-RLRT_CRITICAL = float(chi2.ppf(1.0 - 2.0 * RLRT_LEVEL, 1))
-"""5 % critical value of the 50:50 chi^2_0 : chi^2_1 mixture (2.706)."""
+RLRT_CRITICAL = NormalDist().inv_cdf(1.0 - RLRT_LEVEL) ** 2
+"""5 % critical value of the 50:50 chi^2_0 : chi^2_1 mixture (2.706): the chi^2_1 quantile at
+``1 - 2 level``, which is the square of the normal quantile at ``1 - level`` (no scipy.stats at import)."""
 EVIDENCE_RULE = ("the lambda of maximum marginal (restricted) likelihood of the linearized model, noise variance "
                  "profiled out; frames only unless the likelihood ratio test of no joint errors rejects at 5 %")
 """The rule of :func:`evidence_lambda`, as reported (JSON ``lambda_evidence.rule``)."""
