@@ -14,13 +14,16 @@ from ..results.campaign import CampaignResults
 from .plotting import axes, color, png
 
 
-def _model(fit) -> str:
-    """A fit's parameters and prior tolerances, in words."""
+def _model(fit, f=1.0, fu="") -> str:
+    """A fit's parameters, prior tolerances and model choice, in words (lengths times ``f``, in ``fu``)."""
     prior = fit.get("prior") or {}
     words = ", ".join(f"{k} {v:g}" for k, v in prior.items())
     test = fit.get("candidate_test") or {}
     p = test.get("p")
-    shown = "" if p is None else (f"; F test p {'< 0.0001' if p < 1e-4 else f'{p:.4f}'}, "
+    risk = test.get("workspace") or {}
+    change = "" if risk.get("sd_big") is None else (f"; workspace change {risk['change'] * f:.2f} {fu}, "
+                                                    f"sd {risk['sd_small'] * f:.2f} -> {risk['sd_big'] * f:.2f}")
+    shown = "" if p is None else (f"; F test p {'< 0.0001' if p < 1e-4 else f'{p:.4f}'}{change}, "
                                   f"{'kept' if test['kept'] else 'not kept'}")
     return f"{fit.get('params', '-')}" + (f"; prior {words}" if words else "") + shown
 
@@ -46,7 +49,7 @@ def write_campaign_study_report(results, outdir) -> dict:
         for fit in results.fits:
             dn = ", ".join(f"{e * f:+.3f}" for e in fit["test_distance_error_nominal"])
             dc = ", ".join(f"{e * f:+.3f}" for e in fit["test_distance_error"])
-            lines.append(f"| {fit['label']} | {_model(fit)} | {fit['status']} | {fit['unknowns']} | "
+            lines.append(f"| {fit['label']} | {_model(fit, f, fu)} | {fit['status']} | {fit['unknowns']} | "
                          f"{_fmt(fit['train_consistency'], f)} | "
                          f"{_fmt(fit['test_consistency_nominal'], f)} | {_fmt(fit['test_consistency'], f)} | {dn} | {dc} |")
         if results.published:
