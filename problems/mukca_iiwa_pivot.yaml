@@ -26,14 +26,16 @@ fits:
   - {label: all but front + scale, train: data/real/mukca_pivot/campaigns/kuka_14_without_front.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml], params: "all,scale"}
   - {label: all but left_back + scale, train: data/real/mukca_pivot/campaigns/kuka_14_without_left_back.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml], params: "all,scale"}
   - {label: all but raised_left + scale, train: data/real/mukca_pivot/campaigns/kuka_14_without_raised_left.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], params: "all,scale"}
-  # the joint scale only where the training campaign's nested F test keeps it (alpha 0.01;
-  # optcal.study.campaign_select): chosen from the training data alone
-  - {label: front + scale if F test, train: data/real/mukca_pivot/campaigns/kuka_14_front.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml, data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], candidate: {params: "all,scale"}}
-  - {label: left_back + scale if F test, train: data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml, data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], candidate: {params: "all,scale"}}
-  - {label: raised_left + scale if F test, train: data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml, data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml], candidate: {params: "all,scale"}}
-  - {label: all but front + scale if F test, train: data/real/mukca_pivot/campaigns/kuka_14_without_front.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml], candidate: {params: "all,scale"}}
-  - {label: all but left_back + scale if F test, train: data/real/mukca_pivot/campaigns/kuka_14_without_left_back.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml], candidate: {params: "all,scale"}}
-  - {label: all but raised_left + scale if F test, train: data/real/mukca_pivot/campaigns/kuka_14_without_raised_left.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], candidate: {params: "all,scale"}}
+  # the joint scale only where the training campaign selects it (optcal.study.campaign_select): its
+  # nested F test (alpha 0.01) finds the extra terms significant AND the workspace risk (Mallows' Cp
+  # over joint configurations uniform in the limits) finds that they change the predictions by more
+  # than the prediction variance they add; chosen from the training data alone
+  - {label: front + scale if selected, train: data/real/mukca_pivot/campaigns/kuka_14_front.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml, data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], candidate: {params: "all,scale"}}
+  - {label: left_back + scale if selected, train: data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml, data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], candidate: {params: "all,scale"}}
+  - {label: raised_left + scale if selected, train: data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml, data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml], candidate: {params: "all,scale"}}
+  - {label: all but front + scale if selected, train: data/real/mukca_pivot/campaigns/kuka_14_without_front.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml], candidate: {params: "all,scale"}}
+  - {label: all but left_back + scale if selected, train: data/real/mukca_pivot/campaigns/kuka_14_without_left_back.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml], candidate: {params: "all,scale"}}
+  - {label: all but raised_left + scale if selected, train: data/real/mukca_pivot/campaigns/kuka_14_without_raised_left.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml], candidate: {params: "all,scale"}}
   # in-sample floor: every placement in the fit, judged on each (no held-out figure of this model can
   # be expected below what it reaches on its own training placements)
   - {label: all (in-sample floor), train: data/real/mukca_pivot/campaigns/kuka_14_all.yaml, test: [data/real/mukca_pivot/campaigns/kuka_14_front.yaml, data/real/mukca_pivot/campaigns/kuka_14_left_back.yaml, data/real/mukca_pivot/campaigns/kuka_14_raised_left.yaml]}

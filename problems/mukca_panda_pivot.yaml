@@ -5,7 +5,7 @@
 # two others the way MUKCa reports it: the mean distance of each row's ball centre to its socket's
 # centroid (pivot consistency) and the socket distance against 50 mm. The 'all but' fits calibrate
 # on two placements (four sockets, two distances) and are judged on the third. Then: MUKCa's own
-# regularizer as a prior, the joint scale (forced, or kept by the training data's F test), and the
+# regularizer as a prior, the joint scale (forced, or selected from the training data), and the
 # in-sample floor (docs/measurements.md, "Real data: MUKCa").
 # Model: URDF joint-origin errors of panda_link0 -> ball_link + the tool point (ball offset).
 # Run: optcal run problems/mukca_panda_pivot.yaml -o out/mukca_panda
@@ -34,14 +34,16 @@ fits:
   - {label: all but front + scale, train: data/real/mukca_pivot/campaigns/panda_1_without_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml], params: "all,scale"}
   - {label: all but back-high + scale, train: data/real/mukca_pivot/campaigns/panda_1_without_back-high.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], params: "all,scale"}
   - {label: all but right + scale, train: data/real/mukca_pivot/campaigns/panda_1_without_right.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_right.yaml], params: "all,scale"}
-  # the joint scale only where the training campaign's nested F test keeps it (alpha 0.01;
-  # optcal.study.campaign_select): chosen from the training data alone
-  - {label: front + scale if F test, train: data/real/mukca_pivot/campaigns/panda_1_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_back-high.yaml, data/real/mukca_pivot/campaigns/panda_1_right.yaml], candidate: {params: "all,scale"}}
-  - {label: back-high + scale if F test, train: data/real/mukca_pivot/campaigns/panda_1_back-high.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml, data/real/mukca_pivot/campaigns/panda_1_right.yaml], candidate: {params: "all,scale"}}
-  - {label: right + scale if F test, train: data/real/mukca_pivot/campaigns/panda_1_right.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml, data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], candidate: {params: "all,scale"}}
-  - {label: all but front + scale if F test, train: data/real/mukca_pivot/campaigns/panda_1_without_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml], candidate: {params: "all,scale"}}
-  - {label: all but back-high + scale if F test, train: data/real/mukca_pivot/campaigns/panda_1_without_back-high.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], candidate: {params: "all,scale"}}
-  - {label: all but right + scale if F test, train: data/real/mukca_pivot/campaigns/panda_1_without_right.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_right.yaml], candidate: {params: "all,scale"}}
+  # the joint scale only where the training campaign selects it (optcal.study.campaign_select): its
+  # nested F test (alpha 0.01) finds the extra terms significant AND the workspace risk (Mallows' Cp
+  # over joint configurations uniform in the limits) finds that they change the predictions by more
+  # than the prediction variance they add; chosen from the training data alone
+  - {label: front + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_back-high.yaml, data/real/mukca_pivot/campaigns/panda_1_right.yaml], candidate: {params: "all,scale"}}
+  - {label: back-high + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_back-high.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml, data/real/mukca_pivot/campaigns/panda_1_right.yaml], candidate: {params: "all,scale"}}
+  - {label: right + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_right.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml, data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], candidate: {params: "all,scale"}}
+  - {label: all but front + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_without_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml], candidate: {params: "all,scale"}}
+  - {label: all but back-high + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_without_back-high.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], candidate: {params: "all,scale"}}
+  - {label: all but right + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_without_right.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_right.yaml], candidate: {params: "all,scale"}}
   # in-sample floor: every placement in the fit, judged on each (no held-out figure of this model can
   # be expected below what it reaches on its own training placements)
   - {label: all (in-sample floor), train: data/real/mukca_pivot/campaigns/panda_1_all.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_front.yaml, data/real/mukca_pivot/campaigns/panda_1_back-high.yaml, data/real/mukca_pivot/campaigns/panda_1_right.yaml]}

@@ -129,7 +129,7 @@ def test_candidate_field(tmp_path):
     root = Path(__file__).resolve().parents[2] / "problems"
     doc = yaml.safe_load((root / "mukca_iiwa_pivot.yaml").read_text())
     spec = parse_campaign_study(doc, root / "mukca_iiwa_pivot.yaml")
-    fit = next(f for f in spec.fits if f["label"] == "all but front + scale if F test")
+    fit = next(f for f in spec.fits if f["label"] == "all but front + scale if selected")
     assert fit["candidate"] == {"params": "all,scale", "alpha": 0.01} and spec.fits[0]["candidate"] is None
     bad = dict(doc, fits=[dict(doc["fits"][0], candidate={"params": "all,scale", "alpha": 0})])
     with pytest.raises(ProblemError, match=r"fits\[0\]\.candidate\.alpha"):

@@ -61,3 +61,83 @@ def test_campaign_study_writes_its_report(tmp_path, capsys):
     report = (tmp_path / "out" / "report.md").read_text()
     assert "test consistency" in report and "0.347" in report
     assert (tmp_path / "out" / "figures" / "campaign.png").stat().st_size > 1000
+
+
+def _spec(name):
+    from optcal.study.campaign_file import parse_campaign_study
+    path = PROBLEMS / name
+    return parse_campaign_study(yaml.safe_load(path.read_text()), path)
+
+
+def test_published_split_is_identified_by_its_nominal_figure():
+    """MUKCa's README split (train front, test side_right + window = the shipped right + back-high):
+    the nominal test figure it prints (7.79 mm) is that of these test placements, of no other."""
+    spec = _spec("mukca_panda_published_split.yaml")
+    fit = spec.fits[0]
+    assert fit["train"].name == "panda_1_front.yaml"
+    assert sorted(t.name for t in fit["test"]) == ["panda_1_back-high.yaml", "panda_1_right.yaml"]
+    urdf, chain = ROBOTS["panda_1"]
+    robot = load_robot(FOLDER / urdf, chain=chain)
+    layout = ParameterLayout.for_robot(robot, tool=True)
+    nominal = {p: pivot_consistency(layout, np.zeros(layout.n), load_campaign(CAMPAIGNS / f"panda_1_{p}.yaml",
+                                                                             robot))["mean"]
+               for p in ("front", "right", "back-high")}
+    published = spec.published["nominal_test"]
+    close = [train for train in nominal
+             if abs(np.mean([v for p, v in nominal.items() if p != train]) - published) < 0.02 * published]
+    assert close == ["front"], nominal
+
+
+@pytest.fixture(scope="module")
+def scale_choice():
+    """The joint-scale candidate on one placement (back-high) and on two (all but front)."""
+    from optcal.model.joint_terms import wanted_terms, with_joint_terms
+    from optcal.study.campaign_select import choose_model
+    urdf, chain = ROBOTS["panda_1"]
+    robot = load_robot(FOLDER / urdf, chain=chain)
+    small = ParameterLayout.for_robot(robot, tool=True)
+    big = ParameterLayout.for_robot(with_joint_terms(robot, wanted_terms("all,scale")), tool=True).select(
+        "all,scale", None)
+    out = {}
+    for name in ("back-high", "without_front"):
+        path = CAMPAIGNS / f"panda_1_{name}.yaml"
+        problem = CampaignProblem(small, load_campaign(path, robot))
+        res = fit_campaign(problem, options={"max_iter": 300})
+        out[name] = (problem, res, *choose_model(problem, res, big, load_campaign(path, big.robot), {}, 0.01, 300))
+    return out
+
+
+def test_selection_does_not_extrapolate_a_scale_one_placement_cannot_determine(scale_choice):
+    """Back-high alone: the F test finds the joint scale significant (p < 0.01) but it adds more
+    prediction variance over the workspace than it changes (it then transfers at 3.7 mm against
+    1.4): not kept. Two placements determine it: kept."""
+    problem, res, chosen, _, test = scale_choice["back-high"]
+    risk = test["workspace"]
+    assert test["f_kept"] and test["p"] < 0.01
+    assert risk["sd_big"] > 2 * risk["sd_small"] and 2 * (risk["sd_big"] ** 2 - risk["sd_small"] ** 2) > risk["change"] ** 2
+    assert not risk["kept"] and not test["kept"] and chosen is problem
+    problem, res, chosen, chosen_res, test = scale_choice["without_front"]
+    assert test["f_kept"] and test["workspace"]["kept"] and test["kept"]
+    assert chosen is not problem and chosen.n_x == problem.n_x + 7 and chosen_res.converged
+
+
+def test_workspace_variance_is_the_linearized_tool_point_variance(scale_choice):
+    """tool_predictions' covariance trace = J_p Cov J_p^T with J_p by central differences (joint
+    scale columns included)."""
+    from optcal.kinematics import kinematics_for
+    from optcal.kinematics.sampling import uniform_poses
+    from optcal.study.campaign_select import tool_predictions
+    problem, res = scale_choice["without_front"][2:4]
+    layout = problem.layout
+    Q = uniform_poses(layout.robot, 5, seed=4, margin=0.1)
+    P, V = tool_predictions(problem, res, Q)
+    kin, dp = kinematics_for(layout), res.z[: layout.n]
+    own = [i for i, k in enumerate(problem.kept) if k < layout.n]
+    J = np.empty((len(Q), 3, len(own)))
+    for j, i in enumerate(own):
+        e = np.zeros(layout.n)
+        e[problem.kept[i]] = 1e-6
+        J[:, :, j] = (kin.positions(Q, layout.expand(dp + e)) - kin.positions(Q, layout.expand(dp - e))) / 2e-6
+    want = np.einsum("kia,ab,kib->k", J, res.uncertainty.cov[np.ix_(own, own)], J)
+    assert np.allclose(P, kin.positions(Q, layout.expand(dp)))
+    assert np.allclose(V, want, rtol=1e-5) and np.all(want > 0)

@@ -4,7 +4,12 @@ tool placement: a pivot block per socket (the joint rows of raw/<robot>/<placeme
 with a q1..q7 header) and the known 50 mm socket distance; and one per robot and pair of
 placements (<robot>_without_<placement>.yaml: the two other placements, their four sockets and
 two distances), to calibrate on two placements and judge on the third; and <robot>_all.yaml, every
-placement (the in-sample floor: what the model class reaches on these placements at best)."""
+placement (the in-sample floor: what the model class reaches on these placements at best).
+
+MUKCa's published split (its README: trained on front, tested on side_right and window) needs no
+campaign of its own: side_right and window are the shipped right and back-high under their older
+names (byte for byte, SOURCE.txt "published split"), so problems/mukca_panda_published_split.yaml
+trains on panda_1_front.yaml and tests on panda_1_right.yaml and panda_1_back-high.yaml."""
 import csv
 from collections import defaultdict
 from pathlib import Path
