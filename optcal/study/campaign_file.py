@@ -18,8 +18,8 @@ A fit's ``params`` overrides the study's (joint terms such as ``scale`` allowed:
 them, :func:`optcal.model.joint_terms.with_joint_terms`); ``prior`` puts a zero-mean prior of
 those tolerances (robot length unit, radians, dimensionless) on the robot's errors
 (:mod:`optcal.measures.prior`; frames and nuisance free); ``candidate: {params, alpha}`` fits that
-model too and keeps it when the training data's nested F test does at level ``alpha`` (default
-0.01; :mod:`optcal.study.campaign_select`).
+model too and keeps it when the training data select it (:mod:`optcal.study.campaign_select`:
+its nested F test at level ``alpha``, default 0.01, and its workspace risk).
 
 Simulation: ``trials`` campaigns per design, simulated (:mod:`optcal.measures.simulate`) for a
 robot with random true errors (``true_errors``: standard deviations, robot length unit and
