@@ -21,6 +21,7 @@ solution (best iterate for a non-finite one, the far-above-noise check).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -116,7 +117,8 @@ class BatchRun:
 
 class OneRun(BatchRun):
     """:class:`BatchRun` of one problem over the solve's :class:`HistoryRecorder` (which holds the
-    start, its best iterate and the per-iteration records with step norms and validation errors)."""
+    start, its best iterate and the per-iteration records with step norms and validation errors).
+    Its masks, costs and step norms are scalars (:class:`OneProblem`)."""
 
     def __init__(self, recorder, x0):
         self.recorder = recorder
@@ -127,18 +129,18 @@ class OneRun(BatchRun):
         self.evaluated = None
 
     def stop(self, idx, where, status, reason, it, X=None, evaluated=None):
-        if not (len(where) and where[0]):
-            return ~where
+        if not where:
+            return True
         if evaluated is not None:
             self.evaluated = (evaluated[0][0], evaluated[1][0])
         self.status[0], self.reason[0], self.iterations[0] = status, reason, it
         if X is not None:
             self.x[0] = X[0]
-        return ~where
+        return False
 
     def record(self, idx, X, cost, steps=None):
         if len(idx):
-            self.recorder.record(X[0], cost[0], 0.0 if steps is None else steps[0])
+            self.recorder.record(X[0], cost, 0.0 if steps is None else steps)
 
     @property
     def best_x(self):
@@ -151,19 +153,46 @@ class OneRun(BatchRun):
 
 
 def running(keep, *arrays):
-    """``arrays`` restricted to the problems still running (``keep``; the arrays themselves when all
-    are; ``None`` stays ``None``)."""
+    """``arrays`` restricted to the problems of the mask ``keep`` (the arrays themselves when all
+    are kept; ``None`` stays ``None``). One problem's scalar mask: all, or none (empty arrays; its
+    scalars stay as they are, the iteration ends)."""
+    if not isinstance(keep, np.ndarray):
+        return arrays if keep else tuple(a[:0] if isinstance(a, np.ndarray) else a for a in arrays)
     return arrays if every(keep) else tuple(None if a is None else a[keep] for a in arrays)
 
 
 def some(mask) -> bool:
-    """``mask.any()`` (a stack of one: its entry, without a reduction's cost)."""
+    """``mask.any()`` (a stack of one: its entry, without a reduction's cost; a scalar: itself)."""
+    if not isinstance(mask, np.ndarray):
+        return bool(mask)
     return bool(mask[0]) if len(mask) == 1 else bool(mask.any())
 
 
 def every(mask) -> bool:
-    """``mask.all()`` (a stack of one: its entry)."""
+    """``mask.all()`` (a stack of one: its entry; a scalar: itself)."""
+    if not isinstance(mask, np.ndarray):
+        return bool(mask)
     return bool(mask[0]) if len(mask) == 1 else bool(mask.all())
+
+
+def no(mask):
+    """Logical not of a mask (``~mask``; a scalar: ``not mask``)."""
+    return ~mask if isinstance(mask, np.ndarray) else not mask
+
+
+def finite_values(v):
+    """``np.isfinite(v)`` of per-problem values (a scalar: :func:`math.isfinite`)."""
+    return np.isfinite(v) if isinstance(v, np.ndarray) else math.isfinite(v)
+
+
+def lesser(a, b):
+    """``np.minimum(a, b)`` of per-problem values (scalars: :func:`min`)."""
+    return np.minimum(a, b) if isinstance(a, np.ndarray) else min(a, b)
+
+
+def scaled(alpha, v):
+    """Each problem's row of ``v`` ``(k, n)`` times its ``alpha`` (``(k,)``, or one scalar)."""
+    return alpha[:, None] * v if isinstance(alpha, np.ndarray) else alpha * v
 
 
 def row_dot(a, b):
@@ -232,8 +261,38 @@ class ManyProblems:
 
     dots = staticmethod(row_dot)
     norms = staticmethod(norms)
-    finite = staticmethod(finite_rows)
     small_steps = staticmethod(small_steps)
+
+    @staticmethod
+    def finite(*arrays):
+        """``(K,)``: every entry of each problem's slice of each array is finite."""
+        ok = finite_rows(arrays[0])
+        for a in arrays[1:]:
+            ok &= finite_rows(a)
+        return ok
+
+    @staticmethod
+    def step_norms(step_z):
+        """Norms of the steps ``(k, n_z)`` in internal units, for the run's records (a stacked run
+        keeps none: None)."""
+        return None
+
+    def roundoffs(self, idx):
+        """Round-off sizes of the data residuals of the problems ``idx`` ``(k,)``."""
+        return self.roundoff[idx]
+
+    @staticmethod
+    def each(value, n: int):
+        """``value`` for each of ``n`` problems ``(n,)``."""
+        return np.full(n, value)
+
+    @staticmethod
+    def vector(v):
+        """Per-problem values as an array ``(k,)`` (already one)."""
+        return v
+
+    lanes = vector
+    """An array ``(k,)`` as per-problem values (itself)."""
 
     def costs(self, idx, X, r, checked=True):
         """``1/2 ||r_k||^2`` (``checked``: infinite where ``r_k`` is not finite)."""
@@ -249,8 +308,10 @@ class OneProblem:
     :class:`~optcal.solvers.space.ScaledSpace`, in scaled coordinates and blockwise-reduced rows
     where a Jacobian is evaluated, as :meth:`ScaledSpace.reduced_residual_and_jacobian`) and the
     reductions of a single solve (:func:`optcal.solvers.space.norm`, ``float(a @ b)``,
-    :func:`~optcal.solvers.space.all_finite`, :func:`~optcal.solvers.space.iteration_cost`), row
-    by row over the leading axes."""
+    :func:`~optcal.solvers.space.all_finite`, :func:`~optcal.solvers.space.iteration_cost`).
+    Its per-problem values are scalars (a reduction of a stack of one ``(1, n)``: a float or a bool,
+    and so are the masks and tests made of them: no array operation per scalar); a reduction
+    over more leading axes (the halvings of a line search) is an array of them."""
 
     many = False
     K = 1
@@ -263,7 +324,7 @@ class OneProblem:
         self.n_x = problem.n_x
         self.robust = problem.formulation.is_robust
         self.space = space
-        self.roundoff = np.array([problem.roundoff_residual_norm()])  # data only: no evaluation
+        self.roundoff = problem.roundoff_residual_norm()  # data only: no evaluation
 
     def x0(self):
         return self._x0[None].copy()
@@ -272,8 +333,11 @@ class OneProblem:
         return self.residual(None, self._x0[None], rw, jacobian=True)
 
     def residual(self, idx, X, rw=None, jacobian=False):
-        p = self.problem
-        return _one(p.residual_and_jacobian if jacobian else p.residual, X, rw, jacobian)
+        w = None if rw is None else rw[0]
+        if jacobian:
+            r, J = self.problem.residual_and_jacobian(X[0], w)
+            return r[None], J[None]
+        return self.problem.residual(X[0], w)[None]
 
     def weights(self, idx, X):
         return self.problem.robust_weights(X[0])[None]
@@ -291,45 +355,57 @@ class OneProblem:
         return self.residual_z(None, self.z0(), rw, jacobian=True)
 
     def residual_z(self, idx, Z, rw=None, jacobian=False):
-        space = self.space
-        return _one(space.reduced_residual_and_jacobian if jacobian else space.residual, Z, rw, jacobian)
+        w = None if rw is None else rw[0]
+        if jacobian:
+            r, J = self.space.reduced_residual_and_jacobian(Z[0], w)
+            return r[None], J[None]
+        return self.space.residual(Z[0], w)[None]
+
+    def step_norms(self, step_z):
+        return self.space.x_norm(step_z[0])
+
+    def roundoffs(self, idx):
+        return self.roundoff
+
+    @staticmethod
+    def each(value, n: int):
+        return value
+
+    @staticmethod
+    def vector(v):
+        return np.array([v])
+
+    @staticmethod
+    def lanes(a):
+        return a[0].item()
 
     @staticmethod
     def dots(a, b):
         if a.ndim == 2 and len(a) == 1:  # the usual case, without the general loop's cost
-            return np.array([float(a[0] @ b[0])])
+            return float(a[0] @ b[0])
         rows = a.reshape(-1, a.shape[-1]), b.reshape(-1, b.shape[-1])
         return np.array([float(u @ v) for u, v in zip(*rows)]).reshape(a.shape[:-1])
 
     @staticmethod
     def norms(a):
         if a.ndim == 2 and len(a) == 1:
-            return np.array([norm(a[0])])
+            return norm(a[0])
         return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
 
     @staticmethod
-    def finite(a):
-        if len(a) == 1:
-            return np.array([all_finite(a[0])])
-        return np.array([all_finite(u) for u in a], dtype=bool)
+    def finite(*arrays):
+        for a in arrays:
+            if not all_finite(a[0]):
+                return False
+        return True
 
     def costs(self, idx, X, r, checked=True):
-        if len(idx) == 1:
-            return np.array([iteration_cost(self.problem, X[0], r[0]) if not checked or all_finite(r[0]) else np.inf])
-        return np.array([iteration_cost(self.problem, X[k], r[k]) if not checked or all_finite(r[k]) else np.inf
-                         for k in range(len(idx))])
+        return float(iteration_cost(self.problem, X[0], r[0])) if not checked or all_finite(r[0]) else math.inf
 
     def small_steps(self, step, x, tol):
         if step.ndim == 2 and len(step) == 1:
-            return np.array([small_step(step[0], x[0], tol)])
+            return small_step(step[0], x[0], tol)
         return self.norms(step) <= tol * (self.norms(x) + tol)
-
-
-def _one(evaluate, V, rw, jacobian):
-    """``evaluate(V[0], weights)`` of one problem as a stack of one: ``r`` ``(1, m)`` (and ``J``
-    ``(1, m, n)`` with ``jacobian``)."""
-    out = evaluate(V[0], None if rw is None else rw[0])
-    return (out[0][None], out[1][None]) if jacobian else out[None]
 
 
 def finish_batch(fit: BatchFit, stacked) -> BatchFit:

@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import linalg
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, running, some
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, no, running, scaled, some
 from .min_norm import DEFAULT_RCOND, minimum_norm_step, rank_cap, step_rcond
 from .space import ScaledSpace, all_finite
 from .status import Status, parse_extra
@@ -111,7 +111,7 @@ def at_roundoff_floor(sp, idx, r_norm, slope):
     round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, computed
     once per problem): a line search along it can only compare noise, and no later step can change
     the cost measurably. Per problem ``idx`` of the stack ``sp`` (arrays ``(k,)``)."""
-    return -slope <= r_norm * (sp.roundoff[idx] + EPS * r_norm)
+    return -slope <= r_norm * (sp.roundoffs(idx) + EPS * r_norm)
 
 
 STEP_REASON = "relative step below tolerance"
@@ -170,9 +170,9 @@ class GaussNewtonSolver(Solver):
         for it in range(1, max_iter + 1):
             if not len(idx):
                 break
-            finite = sp.finite(r) & sp.finite(J)
+            finite = sp.finite(r, J)
             if not every(finite):
-                keep = run.stop(idx, ~finite, Status.DIVERGED, NONFINITE_REASON, it - 1, x)
+                keep = run.stop(idx, no(finite), Status.DIVERGED, NONFINITE_REASON, it - 1, x)
                 idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
                 if not len(idx):
                     break
@@ -194,47 +194,52 @@ class GaussNewtonSolver(Solver):
             last = floor | sp.small_steps(dz, z_full, tol)
             r_new, J_new = _full_steps(sp, idx, z_full, rw, last, r, J)
             alpha, r_new, ok, last, flat = _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw)
-            if some(flat):  # no decrease along a last step: round-off; the iterate is within it
-                flat_cost = sp.costs(idx[flat], x[flat], r[flat], checked=False) if robust else cost[flat]
-                run.record(idx[flat], x[flat], flat_cost, np.zeros(len(idx)))
-                if r_at_x is not None:
-                    r_at_x[idx[flat]] = r[flat]
-                keep = run.stop(idx, flat & floor, Status.CONVERGED, FLOOR_REASON, it, x, evaluated=(r, J))
-                keep &= run.stop(idx, flat & ~floor, Status.CONVERGED, STEP_REASON, it, x, evaluated=(r, J))
-            else:  # the usual case: no stop to test (each stop below is skipped when none applies)
-                keep = ~flat
-            failed = keep & ~ok
-            if some(failed):
-                at_floor = failed & sp.small_steps(dz, z, sqrt_tol)
-                keep &= run.stop(idx, at_floor, Status.CONVERGED, "no decrease along the step at the round-off floor",
-                                 it - 1, x)
-                keep &= run.stop(idx, failed & ~at_floor, Status.DIVERGED, "line search found no decrease", it - 1,
-                                 x)
-            idx, z, r_new, J_new, dz, r0, alpha, last, floor, rw = running(keep, idx, z, r_new, J_new, dz, r0, alpha,
-                                                                        last, floor, rw)
-            step = alpha[:, None] * dz
+            if not every(ok):  # (the usual case: every step taken, no stop to test)
+                if some(flat):  # no decrease along a last step: round-off; the iterate is within it
+                    idx_f, x_f, r_f, cost_f = running(flat, idx, x, r, cost)
+                    run.record(idx_f, x_f, sp.costs(idx_f, x_f, r_f, checked=False) if robust else cost_f)
+                    if r_at_x is not None:
+                        r_at_x[idx_f] = r_f
+                    keep = run.stop(idx, flat & floor, Status.CONVERGED, FLOOR_REASON, it, x, evaluated=(r, J))
+                    keep &= run.stop(idx, flat & no(floor), Status.CONVERGED, STEP_REASON, it, x, evaluated=(r, J))
+                else:
+                    keep = no(flat)
+                failed = keep & no(ok)
+                if some(failed):
+                    at_floor = failed & sp.small_steps(dz, z, sqrt_tol)
+                    keep &= run.stop(idx, at_floor, Status.CONVERGED,
+                                     "no decrease along the step at the round-off floor", it - 1, x)
+                    keep &= run.stop(idx, failed & no(at_floor), Status.DIVERGED, "line search found no decrease",
+                                     it - 1, x)
+                idx, z, r_new, J_new, dz, r0, alpha, last, floor, rw = running(keep, idx, z, r_new, J_new, dz, r0,
+                                                                            alpha, last, floor, rw)
+                if not len(idx):
+                    break
+            step = scaled(alpha, dz)
             z = z + step
             x = sp.x_of(z)
             r, J = r_new, J_new
             if robust and not every(last):  # IRLS weights at the new iterate (one problem)
                 rw = sp.weights(idx, x)
-            again = ~last & ((alpha != 1.0) | robust)  # the Jacobian at the accepted point
+            again = no(last) & ((alpha != 1.0) | robust)  # the Jacobian at the accepted point
             if some(again):
-                r_a, J_a = sp.residual_z(idx[again], z[again], _rows(rw, again), jacobian=True)
+                idx_a, z_a, rw_a = running(again, idx, z, rw)
+                r_a, J_a = sp.residual_z(idx_a, z_a, rw_a, jacobian=True)
                 r, J = _put(r, again, r_a), _put(J, again, J_a)
-            run.record(idx, x, sp.costs(idx, x, r, checked=False), None if sp.many else sp.norms(sp.x_of(step)))
+            run.record(idx, x, sp.costs(idx, x, r, checked=False), sp.step_norms(step))
             if r_at_x is not None:
                 r_at_x[idx] = r
             if some(last):
                 keep = run.stop(idx, last & floor & (alpha == 1.0), Status.CONVERGED, FLOOR_REASON, it, x)
                 keep &= run.stop(idx, keep & last, Status.CONVERGED, STEP_REASON, it, x)
             else:
-                keep = ~last
+                keep = no(last)
             keep &= run.stop(idx, keep & (sp.norms(r) <= tol * r0), Status.CONVERGED,
                              "residual below tol * initial residual (round-off level)", it, x, evaluated=(r, J))
             idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
-        run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
-                 max_iter, x)
+        if len(idx):
+            run.stop(idx, sp.each(True, len(idx)), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
+                     max_iter, x)
         return run, r_at_x, rank
 
 
@@ -244,10 +249,11 @@ def _rows(rw, where):
 
 
 def _put(target, where, values):
-    """``target`` with its rows ``where`` replaced by ``values``. A single problem's full-row
-    residual (a last step, a halving) and its blockwise-reduced one (:mod:`optcal.problem.reduction`)
-    differ in length: with one problem the rows are then ``values`` themselves."""
-    if target.shape[1:] != values.shape[1:]:
+    """``target`` with its rows ``where`` replaced by ``values``. With one problem (a scalar mask)
+    the rows are ``values`` themselves, and so they are when the shapes differ: a single problem's
+    full-row residual (a last step, a halving) and its blockwise-reduced one
+    (:mod:`optcal.problem.reduction`) differ in length."""
+    if isinstance(where, (bool, np.bool_)) or target.shape[1:] != values.shape[1:]:
         return values
     target[where] = values
     return target
@@ -257,7 +263,7 @@ def _full_steps(sp, idx, Z, rw, last, r, J):
     """Residuals at the full steps ``Z`` ``(k, n_z)``, with their Jacobians where the step is not a
     last one (a last one is evaluated for its residual only). Returns ``r_new``, ``J_new``."""
     if not sp.many:  # one problem: one evaluation
-        return (sp.residual_z(idx, Z, rw), None) if last[0] else sp.residual_z(idx, Z, rw, jacobian=True)
+        return (sp.residual_z(idx, Z, rw), None) if last else sp.residual_z(idx, Z, rw, jacobian=True)
     r_new, J_new = np.empty_like(r), np.empty_like(J)
     if (~last).any():
         r_a, J_a = sp.residual_z(idx[~last], Z[~last], _rows(rw, ~last), jacobian=True)
@@ -281,8 +287,8 @@ def _steps(sp, J, r, rcond, cap, rank):
     else:
         dz, rank = minimum_norm_step(J=J[0], r=r[0], rcond=rcond, rank=cap)
     if dz is None:
-        return np.zeros((1, J.shape[2])), np.ones(1, bool), np.zeros((1, J.shape[2])), rank
-    return dz[None], np.zeros(1, bool), (J[0].T @ r[0])[None], rank
+        return np.zeros((1, J.shape[2])), True, np.zeros((1, J.shape[2])), rank
+    return dz[None], False, (J[0].T @ r[0])[None], rank
 
 
 def stacked_gradients(J, r):
@@ -337,11 +343,14 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw):
         Residuals at the accepted points (rows replaced).
     ok, last, flat : ndarray of bool, shape ``(k,)``
         A length was accepted; it is a last step; the search ended on a failing last step.
+    (One problem, :class:`~optcal.solvers.batch.OneProblem`: ``alpha``, ``ok``, ``last`` and
+    ``flat`` are scalars, as its ``cost``, ``slope`` and ``last`` are.)
     """
-    alpha = np.ones(len(idx))
     c_new = 0.5 * sp.dots(r_new, r_new)
-    if not sp.many and math.isfinite(c_new[0]) and c_new[0] <= cost[0] + ARMIJO_C * slope[0]:
-        return alpha, r_new, np.ones(1, bool), last, np.zeros(1, bool)  # one problem, full step taken
+    if not sp.many and math.isfinite(c_new) and c_new <= cost + ARMIJO_C * slope:
+        return 1.0, r_new, True, last, False  # one problem, full step taken
+    alpha = np.ones(len(idx))
+    c_new, cost, slope, last = sp.vector(c_new), sp.vector(cost), sp.vector(slope), sp.vector(last)
     ok = np.isfinite(c_new) & (c_new <= cost + ARMIJO_C * alpha * slope)
     flat = ~ok & last
     bad = np.flatnonzero(~ok & ~last)
@@ -369,4 +378,4 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw):
                 flat[b] = True
         bad = bad[~found]
         tried, batch = tried + n, min(2 * batch, most)
-    return alpha, r_new, ok, last, flat
+    return sp.lanes(alpha), r_new, sp.lanes(ok), sp.lanes(last), sp.lanes(flat)

@@ -48,7 +48,7 @@ import numpy as np
 from ..linalg import lapack
 
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, running, some
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, finite_values, lesser, no, running, some
 from .status import Status, parse_extra
 
 GROWTH_LIMIT = 5
@@ -101,13 +101,15 @@ class PaperSolver(Solver):
         robust = sp.robust
         rw = sp.weights(idx, x) if robust else None
         r, J = sp.start(rw)
-        J_ok = np.repeat(sp.finite(J[:1]), K) if sp.shared_poses else sp.finite(J)
-        finite = sp.finite(r) & J_ok
+        if sp.shared_poses:  # one Jacobian for all
+            finite = sp.finite(r) & np.repeat(sp.finite(J[:1]), K)
+        else:
+            finite = sp.finite(r, J)
         J_unit = sp.start()[1] if robust else None  # nominal J, unit IRLS weights
         cost = sp.costs(idx, x, r)
         run = new_run(x, 0.5 * sp.dots(r, r))
         r_at_x = np.full_like(r, np.nan) if sp.many else None  # one problem: its run keeps what it needs
-        keep = run.stop(idx, ~finite, Status.DIVERGED, "non-finite residual or Jacobian", 0)
+        keep = run.stop(idx, no(finite), Status.DIVERGED, "non-finite residual or Jacobian", 0)
         idx, x, r, cost, rw = running(keep, idx, x, r, cost, rw)
         pinv = stacked_pinv if sp.many else _pinv_one
         J_plus = roundoff = None
@@ -115,16 +117,17 @@ class PaperSolver(Solver):
             if sp.shared_poses:  # one factorization, K right-hand sides
                 J_plus = np.broadcast_to(pinv(J[:1]), (len(idx), sp.n_x, J.shape[1]))
             else:
-                J = J if keep.all() else J[keep]
+                J = J if every(keep) else J[keep]
                 J_plus = pinv(J)
             roundoff = self._roundoff(sp, J_plus, idx)
-        cost0, best, growth = cost, cost.copy(), np.zeros(len(idx), dtype=int)
+        cost0 = best = cost  # rebound below, never changed in place
+        growth = sp.each(0, len(idx))
         for it in range(1, max_iter + 1):
             if not len(idx):
                 break
             if mode == "current":
                 if it > 1:
-                    keep = run.stop(idx, ~sp.finite(J), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
+                    keep = run.stop(idx, no(sp.finite(J)), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
                     idx, x, r, J, cost0, best, growth = running(keep, idx, x, r, J, cost0, best, growth)
                     if not len(idx):
                         break
@@ -136,7 +139,7 @@ class PaperSolver(Solver):
             dx = _step(J_plus, r) if sp.many else (J_plus[0] @ (-r[0]))[None]  # paper eq. 38, z = 0
             x = x + dx
             if robust:
-                rw = sp.weights(idx, x) if sp.finite(x).all() else rw
+                rw = sp.weights(idx, x) if every(sp.finite(x)) else rw
             if mode == "current":
                 r, J = sp.residual(idx, x, rw, jacobian=True)
             else:
@@ -146,26 +149,27 @@ class PaperSolver(Solver):
             run.record(idx, x, cost, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            keep = np.isfinite(cost)
+            keep = finite_values(cost)
             if not every(keep):
-                run.nonfinite[idx[~keep]] = True
-                keep = run.stop(idx, ~keep, Status.DIVERGED, "non-finite cost", it, x)
+                run.nonfinite[running(no(keep), idx)[0]] = True
+                keep = run.stop(idx, no(keep), Status.DIVERGED, "non-finite cost", it, x)
             # growth beyond round-off: relative 1e-4 plus a floor of 1e-14 of the initial cost
             growth = (growth + 1) * (cost > best * (1 + 1e-4) + 1e-14 * cost0)
-            best = np.minimum(best, cost)
+            best = lesser(best, cost)
             grew = keep & (growth >= GROWTH_LIMIT)
             if some(grew):
                 keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best_x[idx])
                 if r_at_x is not None:
-                    r_at_x[idx[grew]] = np.nan
+                    r_at_x[idx[grew]] = np.nan  # (many problems only)
             keep &= run.stop(idx, keep & sp.small_steps(dx, x, tol), Status.CONVERGED,
                              "relative step below tolerance", it, x)
             keep &= run.stop(idx, keep & (step <= roundoff), Status.CONVERGED,
                              "step at the round-off level of the residual", it, x)
             idx, x, r, J_plus, roundoff, cost0, best, growth, J, rw = running(
                 keep, idx, x, r, J_plus, roundoff, cost0, best, growth, J if mode == "current" else None, rw)
-        run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
-                 max_iter, x)
+        if len(idx):
+            run.stop(idx, sp.each(True, len(idx)), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
+                     max_iter, x)
         return run, r_at_x
 
     @staticmethod
@@ -173,7 +177,7 @@ class PaperSolver(Solver):
         """Steps below this size ``(k,)`` are round-off: ``ROUNDOFF_MARGIN ||J^+||_F`` times the
         residual's round-off size."""
         fro = sp.norms(J_plus[:1].reshape(1, -1)) if sp.shared_poses else sp.norms(J_plus.reshape(len(J_plus), -1))
-        return ROUNDOFF_MARGIN * fro * sp.roundoff[idx]
+        return ROUNDOFF_MARGIN * fro * sp.roundoffs(idx)
 
 
 def _pinv_one(J):
