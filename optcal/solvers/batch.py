@@ -22,6 +22,7 @@ solution (best iterate for a non-finite one, the far-above-noise check).
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 
@@ -110,6 +111,12 @@ class BatchRun:
                 self.x[k] = X[j]
         return ~where
 
+    def record_step(self, sp, idx, X, r, step_z):
+        """:meth:`record` of the iterates ``X`` of the problems ``idx`` of the stack ``sp``, reached
+        by the steps ``step_z`` (``sp``'s scaled coordinates) and with the residuals ``r`` there
+        (costs of :meth:`ManyProblems.costs`; a stacked run keeps no step norms)."""
+        self.record(idx, X, sp.costs(idx, X, r, checked=False))
+
     def fit(self, r_at_x) -> BatchFit:
         return BatchFit(self.x, self.status, self.reason, self.iterations, r_at_x, self.history, self.best_x,
                         self.best_cost, self.nonfinite)
@@ -141,6 +148,10 @@ class OneRun(BatchRun):
     def record(self, idx, X, cost, steps=None):
         if len(idx):
             self.recorder.record(X[0], cost, 0.0 if steps is None else steps)
+
+    def record_step(self, sp, idx, X, r, step_z):
+        """(the step's norm in internal units, :meth:`ScaledSpace.x_norm`, recorded with the cost)"""
+        self.recorder.record(X[0], iteration_cost(sp.problem, X[0], r[0]), sp.space.x_norm(step_z[0]))
 
     @property
     def best_x(self):
@@ -262,6 +273,9 @@ class ManyProblems:
     dots = staticmethod(row_dot)
     norms = staticmethod(norms)
     small_steps = staticmethod(small_steps)
+    some = staticmethod(some)
+    every = staticmethod(every)
+    no = staticmethod(np.logical_not)
 
     @staticmethod
     def finite(*arrays):
@@ -270,12 +284,6 @@ class ManyProblems:
         for a in arrays[1:]:
             ok &= finite_rows(a)
         return ok
-
-    @staticmethod
-    def step_norms(step_z):
-        """Norms of the steps ``(k, n_z)`` in internal units, for the run's records (a stacked run
-        keeps none: None)."""
-        return None
 
     def roundoffs(self, idx):
         """Round-off sizes of the data residuals of the problems ``idx`` ``(k,)``."""
@@ -361,9 +369,6 @@ class OneProblem:
             return r[None], J[None]
         return self.space.residual(Z[0], w)[None]
 
-    def step_norms(self, step_z):
-        return self.space.x_norm(step_z[0])
-
     def roundoffs(self, idx):
         return self.roundoff
 
@@ -392,12 +397,9 @@ class OneProblem:
             return norm(a[0])
         return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
 
-    @staticmethod
-    def finite(*arrays):
-        for a in arrays:
-            if not all_finite(a[0]):
-                return False
-        return True
+    finite = staticmethod(all_finite)  # of a stack of one: its problem's arrays
+    some = every = staticmethod(bool)  # of one scalar mask: itself
+    no = staticmethod(operator.not_)
 
     def costs(self, idx, X, r, checked=True):
         return float(iteration_cost(self.problem, X[0], r[0])) if not checked or all_finite(r[0]) else math.inf

@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import linalg
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, no, running, scaled, some
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, running, scaled
 from .min_norm import DEFAULT_RCOND, minimum_norm_step, rank_cap, step_rcond
 from .space import ScaledSpace, all_finite
 from .status import Status, parse_extra
@@ -56,7 +56,7 @@ NORMAL_EQUATIONS_RCOND = 1e-10  # LAPACK reciprocal condition of J^T J for the C
 FULL_RANK_RCOND = 1e-6          # LAPACK 1-norm reciprocal condition of R for the triangular path
 
 
-def truncated_svd_step(J, r, rcond: float):
+def truncated_svd_step(J, r, rcond: float, g=None):
     """Minimum-norm Gauss-Newton step on the numerically nonsingular part of ``J``.
 
     Three equivalent paths, from the cheapest, each taken only where it gives the same step:
@@ -76,6 +76,8 @@ def truncated_svd_step(J, r, rcond: float):
     r : ndarray, shape ``(m,)``
     rcond : float
         Relative singular-value cut-off.
+    g : ndarray, shape ``(n,)``, optional
+        ``J^T r`` when the caller has it.
 
     Returns
     -------
@@ -90,7 +92,7 @@ def truncated_svd_step(J, r, rcond: float):
         if info == 0:
             rc, info = lapack.dpocon(c, float(np.abs(A).sum(axis=0).max()))
             if info == 0 and rc > NORMAL_EQUATIONS_RCOND:
-                return -lapack.dpotrs(c, J.T @ r, lower=0)[0], n
+                return -lapack.dpotrs(c, J.T @ r if g is None else g, lower=0)[0], n
     if m > 2 * n:
         qtr, R = linalg.qr_multiply(J, r[None, :], mode="right")
         qtr = qtr.ravel()
@@ -171,13 +173,13 @@ class GaussNewtonSolver(Solver):
             if not len(idx):
                 break
             finite = sp.finite(r, J)
-            if not every(finite):
-                keep = run.stop(idx, no(finite), Status.DIVERGED, NONFINITE_REASON, it - 1, x)
+            if not sp.every(finite):
+                keep = run.stop(idx, sp.no(finite), Status.DIVERGED, NONFINITE_REASON, it - 1, x)
                 idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
                 if not len(idx):
                     break
             dz, singular, g, rank = _steps(sp, J, r, rcond, cap, rank)
-            if some(singular):
+            if sp.some(singular):
                 keep = run.stop(idx, singular, Status.SOLVER_FAILURE, SINGULAR_REASON, it - 1, x)
                 idx, z, x, r, J, dz, g, r0, rw = running(keep, idx, z, x, r, J, dz, g, r0, rw)
                 if not len(idx):
@@ -188,28 +190,28 @@ class GaussNewtonSolver(Solver):
             # when it is below the tolerance or at the round-off floor of the cost (its predicted
             # decrease is below the cost's round-off while it is below sqrt(tol) relative).
             floor = sp.small_steps(dz, z, sqrt_tol)
-            if some(floor):
+            if sp.some(floor):
                 floor = floor & at_roundoff_floor(sp, idx, sp.norms(r), slope)
             z_full = z + dz
             last = floor | sp.small_steps(dz, z_full, tol)
             r_new, J_new = _full_steps(sp, idx, z_full, rw, last, r, J)
             alpha, r_new, ok, last, flat = _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw)
-            if not every(ok):  # (the usual case: every step taken, no stop to test)
-                if some(flat):  # no decrease along a last step: round-off; the iterate is within it
+            if not sp.every(ok):  # (the usual case: every step taken, no stop to test)
+                if sp.some(flat):  # no decrease along a last step: round-off; the iterate is within it
                     idx_f, x_f, r_f, cost_f = running(flat, idx, x, r, cost)
                     run.record(idx_f, x_f, sp.costs(idx_f, x_f, r_f, checked=False) if robust else cost_f)
                     if r_at_x is not None:
                         r_at_x[idx_f] = r_f
                     keep = run.stop(idx, flat & floor, Status.CONVERGED, FLOOR_REASON, it, x, evaluated=(r, J))
-                    keep &= run.stop(idx, flat & no(floor), Status.CONVERGED, STEP_REASON, it, x, evaluated=(r, J))
+                    keep &= run.stop(idx, flat & sp.no(floor), Status.CONVERGED, STEP_REASON, it, x, evaluated=(r, J))
                 else:
-                    keep = no(flat)
-                failed = keep & no(ok)
-                if some(failed):
+                    keep = sp.no(flat)
+                failed = keep & sp.no(ok)
+                if sp.some(failed):
                     at_floor = failed & sp.small_steps(dz, z, sqrt_tol)
                     keep &= run.stop(idx, at_floor, Status.CONVERGED,
                                      "no decrease along the step at the round-off floor", it - 1, x)
-                    keep &= run.stop(idx, failed & no(at_floor), Status.DIVERGED, "line search found no decrease",
+                    keep &= run.stop(idx, failed & sp.no(at_floor), Status.DIVERGED, "line search found no decrease",
                                      it - 1, x)
                 idx, z, r_new, J_new, dz, r0, alpha, last, floor, rw = running(keep, idx, z, r_new, J_new, dz, r0,
                                                                             alpha, last, floor, rw)
@@ -219,24 +221,23 @@ class GaussNewtonSolver(Solver):
             z = z + step
             x = sp.x_of(z)
             r, J = r_new, J_new
-            if robust and not every(last):  # IRLS weights at the new iterate (one problem)
+            if robust and not sp.every(last):  # IRLS weights at the new iterate (one problem)
                 rw = sp.weights(idx, x)
-            again = no(last) & ((alpha != 1.0) | robust)  # the Jacobian at the accepted point
-            if some(again):
+            again = sp.no(last) & ((alpha != 1.0) | robust)  # the Jacobian at the accepted point
+            if sp.some(again):
                 idx_a, z_a, rw_a = running(again, idx, z, rw)
                 r_a, J_a = sp.residual_z(idx_a, z_a, rw_a, jacobian=True)
                 r, J = _put(r, again, r_a), _put(J, again, J_a)
-            run.record(idx, x, sp.costs(idx, x, r, checked=False), sp.step_norms(step))
+            run.record_step(sp, idx, x, r, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            if some(last):
+            exact = sp.norms(r) <= tol * r0  # an exact fit: the next step would be noise
+            if sp.some(last | exact):
                 keep = run.stop(idx, last & floor & (alpha == 1.0), Status.CONVERGED, FLOOR_REASON, it, x)
                 keep &= run.stop(idx, keep & last, Status.CONVERGED, STEP_REASON, it, x)
-            else:
-                keep = no(last)
-            keep &= run.stop(idx, keep & (sp.norms(r) <= tol * r0), Status.CONVERGED,
-                             "residual below tol * initial residual (round-off level)", it, x, evaluated=(r, J))
-            idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
+                keep &= run.stop(idx, keep & exact, Status.CONVERGED,
+                                 "residual below tol * initial residual (round-off level)", it, x, evaluated=(r, J))
+                idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
         if len(idx):
             run.stop(idx, sp.each(True, len(idx)), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
                      max_iter, x)
@@ -282,13 +283,15 @@ def _steps(sp, J, r, rcond, cap, rank):
         g = stacked_gradients(J, r)
         dz, singular = stacked_steps(J, r, rcond, np.ones(len(J), bool), g)
         return dz, singular, g, rank
+    J, r = J[0], r[0]
+    g = J.T @ r
     if cap is None:
-        dz, rank = truncated_svd_step(J[0], r[0], rcond)
+        dz, rank = truncated_svd_step(J, r, rcond, g)
     else:
-        dz, rank = minimum_norm_step(J=J[0], r=r[0], rcond=rcond, rank=cap)
+        dz, rank = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)
     if dz is None:
-        return np.zeros((1, J.shape[2])), True, np.zeros((1, J.shape[2])), rank
-    return dz[None], False, (J[0].T @ r[0])[None], rank
+        return np.zeros((1, J.shape[1])), True, np.zeros((1, J.shape[1])), rank
+    return dz[None], False, g[None], rank
 
 
 def stacked_gradients(J, r):

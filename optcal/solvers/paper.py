@@ -48,7 +48,7 @@ import numpy as np
 from ..linalg import lapack
 
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, finite_values, lesser, no, running, some
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, finite_values, lesser, running
 from .status import Status, parse_extra
 
 GROWTH_LIMIT = 5
@@ -109,7 +109,7 @@ class PaperSolver(Solver):
         cost = sp.costs(idx, x, r)
         run = new_run(x, 0.5 * sp.dots(r, r))
         r_at_x = np.full_like(r, np.nan) if sp.many else None  # one problem: its run keeps what it needs
-        keep = run.stop(idx, no(finite), Status.DIVERGED, "non-finite residual or Jacobian", 0)
+        keep = run.stop(idx, sp.no(finite), Status.DIVERGED, "non-finite residual or Jacobian", 0)
         idx, x, r, cost, rw = running(keep, idx, x, r, cost, rw)
         pinv = stacked_pinv if sp.many else _pinv_one
         J_plus = roundoff = None
@@ -117,7 +117,7 @@ class PaperSolver(Solver):
             if sp.shared_poses:  # one factorization, K right-hand sides
                 J_plus = np.broadcast_to(pinv(J[:1]), (len(idx), sp.n_x, J.shape[1]))
             else:
-                J = J if every(keep) else J[keep]
+                J = J if sp.every(keep) else J[keep]
                 J_plus = pinv(J)
             roundoff = self._roundoff(sp, J_plus, idx)
         cost0 = best = cost  # rebound below, never changed in place
@@ -127,7 +127,7 @@ class PaperSolver(Solver):
                 break
             if mode == "current":
                 if it > 1:
-                    keep = run.stop(idx, no(sp.finite(J)), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
+                    keep = run.stop(idx, sp.no(sp.finite(J)), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
                     idx, x, r, J, cost0, best, growth = running(keep, idx, x, r, J, cost0, best, growth)
                     if not len(idx):
                         break
@@ -139,7 +139,7 @@ class PaperSolver(Solver):
             dx = _step(J_plus, r) if sp.many else (J_plus[0] @ (-r[0]))[None]  # paper eq. 38, z = 0
             x = x + dx
             if robust:
-                rw = sp.weights(idx, x) if every(sp.finite(x)) else rw
+                rw = sp.weights(idx, x) if sp.every(sp.finite(x)) else rw
             if mode == "current":
                 r, J = sp.residual(idx, x, rw, jacobian=True)
             else:
@@ -150,14 +150,14 @@ class PaperSolver(Solver):
             if r_at_x is not None:
                 r_at_x[idx] = r
             keep = finite_values(cost)
-            if not every(keep):
-                run.nonfinite[running(no(keep), idx)[0]] = True
-                keep = run.stop(idx, no(keep), Status.DIVERGED, "non-finite cost", it, x)
+            if not sp.every(keep):
+                run.nonfinite[running(sp.no(keep), idx)[0]] = True
+                keep = run.stop(idx, sp.no(keep), Status.DIVERGED, "non-finite cost", it, x)
             # growth beyond round-off: relative 1e-4 plus a floor of 1e-14 of the initial cost
             growth = (growth + 1) * (cost > best * (1 + 1e-4) + 1e-14 * cost0)
             best = lesser(best, cost)
             grew = keep & (growth >= GROWTH_LIMIT)
-            if some(grew):
+            if sp.some(grew):
                 keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best_x[idx])
                 if r_at_x is not None:
                     r_at_x[idx[grew]] = np.nan  # (many problems only)
