@@ -201,11 +201,6 @@ def lesser(a, b):
     return np.minimum(a, b) if isinstance(a, np.ndarray) else min(a, b)
 
 
-def scaled(alpha, v):
-    """Each problem's row of ``v`` ``(k, n)`` times its ``alpha`` (``(k,)``, or one scalar)."""
-    return alpha[:, None] * v if isinstance(alpha, np.ndarray) else alpha * v
-
-
 def row_dot(a, b):
     """Dot products along the last axis (``(..., n) -> (...)``)."""
     return np.einsum("...j,...j->...", a, b)
@@ -272,10 +267,16 @@ class ManyProblems:
 
     dots = staticmethod(row_dot)
     norms = staticmethod(norms)
+    sqrt = staticmethod(np.sqrt)
     small_steps = staticmethod(small_steps)
     some = staticmethod(some)
     every = staticmethod(every)
     no = staticmethod(np.logical_not)
+
+    @staticmethod
+    def scaled(alpha, v):
+        """Each problem's row of ``v`` ``(k, n)`` times its ``alpha`` ``(k,)``."""
+        return alpha[:, None] * v
 
     @staticmethod
     def finite(*arrays):
@@ -398,8 +399,10 @@ class OneProblem:
         return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
 
     finite = staticmethod(all_finite)  # of a stack of one: its problem's arrays
+    sqrt = staticmethod(math.sqrt)  # (norm = sqrt of the dot product, as optcal.solvers.space.norm)
     some = every = staticmethod(bool)  # of one scalar mask: itself
     no = staticmethod(operator.not_)
+    scaled = staticmethod(operator.mul)  # its row times its scalar
 
     def costs(self, idx, X, r, checked=True):
         return float(iteration_cost(self.problem, X[0], r[0])) if not checked or all_finite(r[0]) else math.inf

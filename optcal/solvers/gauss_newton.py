@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import linalg
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, running, scaled
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, running
 from .min_norm import DEFAULT_RCOND, minimum_norm_step, rank_cap, step_rcond
 from .space import ScaledSpace, all_finite
 from .status import Status, parse_extra
@@ -165,9 +165,10 @@ class GaussNewtonSolver(Solver):
         r, J = sp.start_z(rw)
         cap = None if sp.many or not all_finite(J[0]) else rank_cap(sp.problem, J[0], rcond)
         x = sp.x_of(z)
-        run = new_run(x, 0.5 * sp.dots(r, r))
+        rr = sp.dots(r, r)  # ||r||^2 at the current iterates
+        run = new_run(x, 0.5 * rr)
         r_at_x = np.full_like(r, np.nan) if sp.many else None
-        r0 = sp.norms(r)
+        r0 = sp.sqrt(rr)
         rank = 0
         for it in range(1, max_iter + 1):
             if not len(idx):
@@ -175,25 +176,26 @@ class GaussNewtonSolver(Solver):
             finite = sp.finite(r, J)
             if not sp.every(finite):
                 keep = run.stop(idx, sp.no(finite), Status.DIVERGED, NONFINITE_REASON, it - 1, x)
-                idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
+                idx, z, x, r, J, r0, rw, rr = running(keep, idx, z, x, r, J, r0, rw, rr)
                 if not len(idx):
                     break
             dz, singular, g, rank = _steps(sp, J, r, rcond, cap, rank)
             if sp.some(singular):
                 keep = run.stop(idx, singular, Status.SOLVER_FAILURE, SINGULAR_REASON, it - 1, x)
-                idx, z, x, r, J, dz, g, r0, rw = running(keep, idx, z, x, r, J, dz, g, r0, rw)
+                idx, z, x, r, J, dz, g, r0, rw, rr = running(keep, idx, z, x, r, J, dz, g, r0, rw, rr)
                 if not len(idx):
                     break
-            cost = 0.5 * sp.dots(r, r)
+            cost = 0.5 * rr
             slope = sp.dots(g, dz)  # directional derivative of the cost, <= 0
             # The full step is the usual case. It is the last one, and needs no Jacobian after it,
             # when it is below the tolerance or at the round-off floor of the cost (its predicted
             # decrease is below the cost's round-off while it is below sqrt(tol) relative).
-            floor = sp.small_steps(dz, z, sqrt_tol)
+            dz_norm = sp.norms(dz)  # (the relative step tests of small_step, the step's norm once)
+            floor = dz_norm <= sqrt_tol * (sp.norms(z) + sqrt_tol)
             if sp.some(floor):
                 floor = floor & at_roundoff_floor(sp, idx, sp.norms(r), slope)
             z_full = z + dz
-            last = floor | sp.small_steps(dz, z_full, tol)
+            last = floor | (dz_norm <= tol * (sp.norms(z_full) + tol))
             r_new, J_new = _full_steps(sp, idx, z_full, rw, last, r, J)
             alpha, r_new, ok, last, flat = _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw)
             if not sp.every(ok):  # (the usual case: every step taken, no stop to test)
@@ -217,7 +219,7 @@ class GaussNewtonSolver(Solver):
                                                                             alpha, last, floor, rw)
                 if not len(idx):
                     break
-            step = scaled(alpha, dz)
+            step = sp.scaled(alpha, dz)
             z = z + step
             x = sp.x_of(z)
             r, J = r_new, J_new
@@ -231,13 +233,14 @@ class GaussNewtonSolver(Solver):
             run.record_step(sp, idx, x, r, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            exact = sp.norms(r) <= tol * r0  # an exact fit: the next step would be noise
+            rr = sp.dots(r, r)
+            exact = sp.sqrt(rr) <= tol * r0  # an exact fit: the next step would be noise
             if sp.some(last | exact):
                 keep = run.stop(idx, last & floor & (alpha == 1.0), Status.CONVERGED, FLOOR_REASON, it, x)
                 keep &= run.stop(idx, keep & last, Status.CONVERGED, STEP_REASON, it, x)
                 keep &= run.stop(idx, keep & exact, Status.CONVERGED,
                                  "residual below tol * initial residual (round-off level)", it, x, evaluated=(r, J))
-                idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
+                idx, z, x, r, J, r0, rw, rr = running(keep, idx, z, x, r, J, r0, rw, rr)
         if len(idx):
             run.stop(idx, sp.each(True, len(idx)), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
                      max_iter, x)

@@ -161,7 +161,7 @@ class PaperSolver(Solver):
                 keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best_x[idx])
                 if r_at_x is not None:
                     r_at_x[idx[grew]] = np.nan  # (many problems only)
-            keep &= run.stop(idx, keep & sp.small_steps(dx, x, tol), Status.CONVERGED,
+            keep &= run.stop(idx, keep & (step <= tol * (sp.norms(x) + tol)), Status.CONVERGED,  # small_step
                              "relative step below tolerance", it, x)
             keep &= run.stop(idx, keep & (step <= roundoff), Status.CONVERGED,
                              "step at the round-off level of the residual", it, x)
