@@ -111,6 +111,10 @@ class BatchRun:
                 self.x[k] = X[j]
         return ~where
 
+    def best(self, idx):
+        """The best recorded iterates of the problems ``idx`` ``(k, n_x)``."""
+        return self.best_x[idx]
+
     def record_step(self, sp, idx, X, r, step_z):
         """:meth:`record` of the iterates ``X`` of the problems ``idx`` of the stack ``sp``, reached
         by the steps ``step_z`` (``sp``'s scaled coordinates) and with the residuals ``r`` there
@@ -125,7 +129,8 @@ class BatchRun:
 class OneRun(BatchRun):
     """:class:`BatchRun` of one problem over the solve's :class:`HistoryRecorder` (which holds the
     start, its best iterate and the per-iteration records with step norms and validation errors).
-    Its masks, costs and step norms are scalars (:class:`OneProblem`)."""
+    Its iterates, masks, costs and step norms are those of :class:`OneProblem` (the problem's own
+    arrays, scalars)."""
 
     def __init__(self, recorder, x0):
         self.recorder = recorder
@@ -139,27 +144,26 @@ class OneRun(BatchRun):
         if not where:
             return True
         if evaluated is not None:
-            self.evaluated = (evaluated[0][0], evaluated[1][0])
+            self.evaluated = evaluated
         self.status[0], self.reason[0], self.iterations[0] = status, reason, it
         if X is not None:
-            self.x[0] = X[0]
+            self.x = X  # (the iteration makes new iterates, never changes one in place)
         return False
 
     def record(self, idx, X, cost, steps=None):
         if len(idx):
-            self.recorder.record(X[0], cost, 0.0 if steps is None else steps)
+            self.recorder.record(X, cost, 0.0 if steps is None else steps)
 
     def record_step(self, sp, idx, X, r, step_z):
         """(the step's norm in internal units, :meth:`ScaledSpace.x_norm`, recorded with the cost)"""
-        self.recorder.record(X[0], iteration_cost(sp.problem, X[0], r[0]), sp.space.x_norm(step_z[0]))
+        self.recorder.record(X, iteration_cost(sp.problem, X, r), sp.space.x_norm(step_z))
 
-    @property
-    def best_x(self):
-        return self.recorder.best_x[None]
+    def best(self, idx):
+        return self.recorder.best_x
 
     def solution(self, stats=None, evaluated=None) -> Solution:
         """The problem's :class:`Solution`."""
-        return Solution(self.x[0], self.status[0], self.reason[0], int(self.iterations[0]), stats or {},
+        return Solution(self.x, self.status[0], self.reason[0], int(self.iterations[0]), stats or {},
                         evaluated=evaluated)
 
 
@@ -312,15 +316,16 @@ class ManyProblems:
 
 
 class OneProblem:
-    """The stack of one :class:`~optcal.problem.CalibrationProblem` (``K = 1``) from ``x0``: its
-    own evaluations (robust weights included; with ``space``, a
+    """The stack of one :class:`~optcal.problem.CalibrationProblem` (``K = 1``) from ``x0``: the
+    problem's own arrays, without the stack's leading axis (``x`` ``(n_x,)``, ``r`` ``(m,)``, ``J``
+    ``(m, n_x)``), its own evaluations (robust weights included; with ``space``, a
     :class:`~optcal.solvers.space.ScaledSpace`, in scaled coordinates and blockwise-reduced rows
     where a Jacobian is evaluated, as :meth:`ScaledSpace.reduced_residual_and_jacobian`) and the
     reductions of a single solve (:func:`optcal.solvers.space.norm`, ``float(a @ b)``,
-    :func:`~optcal.solvers.space.all_finite`, :func:`~optcal.solvers.space.iteration_cost`).
-    Its per-problem values are scalars (a reduction of a stack of one ``(1, n)``: a float or a bool,
-    and so are the masks and tests made of them: no array operation per scalar); a reduction
-    over more leading axes (the halvings of a line search) is an array of them."""
+    :func:`~optcal.solvers.space.all_finite`, :func:`~optcal.solvers.space.iteration_cost`). Its
+    per-problem values are scalars (a float or a bool, and so are the masks and tests made of
+    them: no array operation per value); a reduction over leading axes (the halvings of a line
+    search, which stack their points) is an array of them."""
 
     many = False
     K = 1
@@ -334,41 +339,33 @@ class OneProblem:
         self.robust = problem.formulation.is_robust
         self.space = space
         self.roundoff = problem.roundoff_residual_norm()  # data only: no evaluation
+        if space is not None:
+            self.x_of = space.x  # scaled coordinates z of the space: x = N z
 
     def x0(self):
-        return self._x0[None].copy()
+        return self._x0.copy()
 
     def start(self, rw=None):
-        return self.residual(None, self._x0[None], rw, jacobian=True)
+        return self.residual(None, self._x0, rw, jacobian=True)
 
     def residual(self, idx, X, rw=None, jacobian=False):
-        w = None if rw is None else rw[0]
-        if jacobian:
-            r, J = self.problem.residual_and_jacobian(X[0], w)
-            return r[None], J[None]
-        return self.problem.residual(X[0], w)[None]
+        p = self.problem
+        return p.residual_and_jacobian(X, rw) if jacobian else p.residual(X, rw)
 
     def weights(self, idx, X):
-        return self.problem.robust_weights(X[0])[None]
+        return self.problem.robust_weights(X)
 
-    # scaled coordinates z of the space (x = N z)
     def z0(self):
-        return self.space.z(self._x0)[None]
-
-    def x_of(self, Z):
-        if len(Z) == 1:
-            return self.space.x(Z[0])[None]
-        return np.array([self.space.x(z) for z in Z]).reshape(len(Z), self.n_x)
+        return self.space.z(self._x0)
 
     def start_z(self, rw=None):
         return self.residual_z(None, self.z0(), rw, jacobian=True)
 
     def residual_z(self, idx, Z, rw=None, jacobian=False):
-        w = None if rw is None else rw[0]
-        if jacobian:
-            r, J = self.space.reduced_residual_and_jacobian(Z[0], w)
-            return r[None], J[None]
-        return self.space.residual(Z[0], w)[None]
+        if Z.ndim == 2:  # stacked points (halvings): their residuals stacked
+            return self.residual_z(idx, Z[0], None if rw is None else rw[0])[None]
+        space = self.space
+        return space.reduced_residual_and_jacobian(Z, rw) if jacobian else space.residual(Z, rw)
 
     def roundoffs(self, idx):
         return self.roundoff
@@ -387,29 +384,29 @@ class OneProblem:
 
     @staticmethod
     def dots(a, b):
-        if a.ndim == 2 and len(a) == 1:  # the usual case, without the general loop's cost
-            return float(a[0] @ b[0])
+        if a.ndim == 1:
+            return float(a @ b)
         rows = a.reshape(-1, a.shape[-1]), b.reshape(-1, b.shape[-1])
         return np.array([float(u @ v) for u, v in zip(*rows)]).reshape(a.shape[:-1])
 
     @staticmethod
     def norms(a):
-        if a.ndim == 2 and len(a) == 1:
-            return norm(a[0])
+        if a.ndim == 1:
+            return norm(a)
         return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
 
-    finite = staticmethod(all_finite)  # of a stack of one: its problem's arrays
+    finite = staticmethod(all_finite)
     sqrt = staticmethod(math.sqrt)  # (norm = sqrt of the dot product, as optcal.solvers.space.norm)
     some = every = staticmethod(bool)  # of one scalar mask: itself
     no = staticmethod(operator.not_)
-    scaled = staticmethod(operator.mul)  # its row times its scalar
+    scaled = staticmethod(operator.mul)  # its step times its scalar
 
     def costs(self, idx, X, r, checked=True):
-        return float(iteration_cost(self.problem, X[0], r[0])) if not checked or all_finite(r[0]) else math.inf
+        return float(iteration_cost(self.problem, X, r)) if not checked or all_finite(r) else math.inf
 
     def small_steps(self, step, x, tol):
-        if step.ndim == 2 and len(step) == 1:
-            return small_step(step[0], x[0], tol)
+        if step.ndim == 1:
+            return small_step(step, x, tol)
         return self.norms(step) <= tol * (self.norms(x) + tol)
 
 

@@ -136,7 +136,7 @@ class GaussNewtonSolver(Solver):
         rcond = step_rcond(problem, parse_extra(self.name, options.extra, self.OPTIONS)["rcond"])
         space = ScaledSpace(problem)
         x0 = self.start(problem, options)
-        run = OneRun(recorder, x0[None])
+        run = OneRun(recorder, x0)
         _, _, rank = self._iterate(OneProblem(problem, x0, space), lambda *start: run, options, rcond)
         evaluated = None  # the residual and Jacobian at a converged x, for make_result (no constraints)
         if run.evaluated is not None and not problem.formulation.is_robust:
@@ -163,7 +163,7 @@ class GaussNewtonSolver(Solver):
         robust = sp.robust
         rw = sp.weights(idx, sp.x_of(z)) if robust else None
         r, J = sp.start_z(rw)
-        cap = None if sp.many or not all_finite(J[0]) else rank_cap(sp.problem, J[0], rcond)
+        cap = None if sp.many or not all_finite(J) else rank_cap(sp.problem, J, rcond)
         x = sp.x_of(z)
         rr = sp.dots(r, r)  # ||r||^2 at the current iterates
         run = new_run(x, 0.5 * rr)
@@ -286,15 +286,14 @@ def _steps(sp, J, r, rcond, cap, rank):
         g = stacked_gradients(J, r)
         dz, singular = stacked_steps(J, r, rcond, np.ones(len(J), bool), g)
         return dz, singular, g, rank
-    J, r = J[0], r[0]
     g = J.T @ r
     if cap is None:
         dz, rank = truncated_svd_step(J, r, rcond, g)
     else:
         dz, rank = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)
     if dz is None:
-        return np.zeros((1, J.shape[1])), True, np.zeros((1, J.shape[1])), rank
-    return dz[None], False, g[None], rank
+        return np.zeros(J.shape[1]), True, np.zeros(J.shape[1]), rank
+    return dz, False, g, rank
 
 
 def stacked_gradients(J, r):
@@ -357,6 +356,8 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw):
         return 1.0, r_new, True, last, False  # one problem, full step taken
     alpha = np.ones(len(idx))
     c_new, cost, slope, last = sp.vector(c_new), sp.vector(cost), sp.vector(slope), sp.vector(last)
+    if not sp.many:  # one problem's arrays as a stack of one
+        z, dz, r_new, rw = z[None], dz[None], r_new[None], None if rw is None else rw[None]
     ok = np.isfinite(c_new) & (c_new <= cost + ARMIJO_C * alpha * slope)
     flat = ~ok & last
     bad = np.flatnonzero(~ok & ~last)
@@ -384,4 +385,4 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw):
                 flat[b] = True
         bad = bad[~found]
         tried, batch = tried + n, min(2 * batch, most)
-    return sp.lanes(alpha), r_new, sp.lanes(ok), sp.lanes(last), sp.lanes(flat)
+    return sp.lanes(alpha), r_new if sp.many else r_new[0], sp.lanes(ok), sp.lanes(last), sp.lanes(flat)

@@ -78,7 +78,7 @@ class PaperSolver(Solver):
     def _solve(self, problem, options, recorder):
         mode = parse_extra(self.name, options.extra, self.OPTIONS)["jacobian"]
         x0 = self.start(problem, options)
-        run = OneRun(recorder, x0[None])
+        run = OneRun(recorder, x0)
         self._iterate(OneProblem(problem, x0), lambda *start: run, options, mode)
         return run.solution()
 
@@ -111,7 +111,7 @@ class PaperSolver(Solver):
         r_at_x = np.full_like(r, np.nan) if sp.many else None  # one problem: its run keeps what it needs
         keep = run.stop(idx, sp.no(finite), Status.DIVERGED, "non-finite residual or Jacobian", 0)
         idx, x, r, cost, rw = running(keep, idx, x, r, cost, rw)
-        pinv = stacked_pinv if sp.many else _pinv_one
+        pinv = stacked_pinv if sp.many else np.linalg.pinv
         J_plus = roundoff = None
         if len(idx):  # paper eq. 37: the pseudo-inverse of the nominal Jacobian
             if sp.shared_poses:  # one factorization, K right-hand sides
@@ -134,9 +134,9 @@ class PaperSolver(Solver):
                 J_plus = pinv(J)
                 roundoff = self._roundoff(sp, J_plus, idx)
             elif robust and it > 1:  # the nominal J with the current IRLS row weights
-                J_plus = pinv(_reweighted(J_unit[0], rw[0], sp.problem)[None])
+                J_plus = pinv(_reweighted(J_unit, rw, sp.problem))  # (one problem)
                 roundoff = self._roundoff(sp, J_plus, idx)
-            dx = _step(J_plus, r) if sp.many else (J_plus[0] @ (-r[0]))[None]  # paper eq. 38, z = 0
+            dx = _step(J_plus, r) if sp.many else J_plus @ (-r)  # paper eq. 38, z = 0
             x = x + dx
             if robust:
                 rw = sp.weights(idx, x) if sp.every(sp.finite(x)) else rw
@@ -158,7 +158,7 @@ class PaperSolver(Solver):
             best = lesser(best, cost)
             grew = keep & (growth >= GROWTH_LIMIT)
             if sp.some(grew):
-                keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best_x[idx])
+                keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best(idx))
                 if r_at_x is not None:
                     r_at_x[idx[grew]] = np.nan  # (many problems only)
             keep &= run.stop(idx, keep & (step <= tol * (sp.norms(x) + tol)), Status.CONVERGED,  # small_step
@@ -176,13 +176,10 @@ class PaperSolver(Solver):
     def _roundoff(sp, J_plus, idx):
         """Steps below this size ``(k,)`` are round-off: ``ROUNDOFF_MARGIN ||J^+||_F`` times the
         residual's round-off size."""
-        fro = sp.norms(J_plus[:1].reshape(1, -1)) if sp.shared_poses else sp.norms(J_plus.reshape(len(J_plus), -1))
+        if sp.shared_poses:
+            return ROUNDOFF_MARGIN * sp.norms(J_plus[:1].reshape(1, -1)) * sp.roundoffs(idx)
+        fro = sp.norms(J_plus.reshape(*J_plus.shape[:-2], -1))  # each problem's J^+ as one vector
         return ROUNDOFF_MARGIN * fro * sp.roundoffs(idx)
-
-
-def _pinv_one(J):
-    """``numpy.linalg.pinv`` of the one Jacobian of a stack ``(1, m, n)``."""
-    return np.linalg.pinv(J[0])[None]
 
 
 def _step(J_plus, r):
