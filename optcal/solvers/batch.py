@@ -115,10 +115,11 @@ class BatchRun:
         """The best recorded iterates of the problems ``idx`` ``(k, n_x)``."""
         return self.best_x[idx]
 
-    def record_step(self, sp, idx, X, r, step_z):
+    def record_step(self, sp, idx, X, r, rr, step_z):
         """:meth:`record` of the iterates ``X`` of the problems ``idx`` of the stack ``sp``, reached
-        by the steps ``step_z`` (``sp``'s scaled coordinates) and with the residuals ``r`` there
-        (costs of :meth:`ManyProblems.costs`; a stacked run keeps no step norms)."""
+        by the steps ``step_z`` (``sp``'s scaled coordinates), with the residuals ``r`` there and
+        their ``||r||^2`` ``rr`` (costs of :meth:`ManyProblems.costs`; a stacked run keeps no step
+        norms)."""
         self.record(idx, X, sp.costs(idx, X, r, checked=False))
 
     def fit(self, r_at_x) -> BatchFit:
@@ -154,9 +155,11 @@ class OneRun(BatchRun):
         if len(idx):
             self.recorder.record(X, cost, 0.0 if steps is None else steps)
 
-    def record_step(self, sp, idx, X, r, step_z):
-        """(the step's norm in internal units, :meth:`ScaledSpace.x_norm`, recorded with the cost)"""
-        self.recorder.record(X, iteration_cost(sp.problem, X, r), sp.space.x_norm(step_z))
+    def record_step(self, sp, idx, X, r, rr, step_z):
+        """(the cost of :func:`~optcal.solvers.space.iteration_cost`, ``rr / 2`` for the linear loss,
+        and the step's norm in internal units, :meth:`ScaledSpace.x_norm`)"""
+        cost = iteration_cost(sp.problem, X, r) if sp.robust else 0.5 * rr
+        self.recorder.record(X, cost, sp.space.x_norm(step_z))
 
     def best(self, idx):
         return self.recorder.best_x
@@ -389,12 +392,7 @@ class OneProblem:
         rows = a.reshape(-1, a.shape[-1]), b.reshape(-1, b.shape[-1])
         return np.array([float(u @ v) for u, v in zip(*rows)]).reshape(a.shape[:-1])
 
-    @staticmethod
-    def norms(a):
-        if a.ndim == 1:
-            return norm(a)
-        return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
-
+    norms = staticmethod(norm)  # of its vectors
     finite = staticmethod(all_finite)
     sqrt = staticmethod(math.sqrt)  # (norm = sqrt of the dot product, as optcal.solvers.space.norm)
     some = every = staticmethod(bool)  # of one scalar mask: itself
@@ -407,7 +405,12 @@ class OneProblem:
     def small_steps(self, step, x, tol):
         if step.ndim == 1:
             return small_step(step, x, tol)
-        return self.norms(step) <= tol * (self.norms(x) + tol)
+        return _row_norms(step) <= tol * (_row_norms(x) + tol)
+
+
+def _row_norms(a):
+    """:func:`optcal.solvers.space.norm` of each vector along the last axis."""
+    return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
 
 
 def finish_batch(fit: BatchFit, stacked) -> BatchFit:

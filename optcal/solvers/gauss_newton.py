@@ -230,10 +230,10 @@ class GaussNewtonSolver(Solver):
                 idx_a, z_a, rw_a = running(again, idx, z, rw)
                 r_a, J_a = sp.residual_z(idx_a, z_a, rw_a, jacobian=True)
                 r, J = _put(r, again, r_a), _put(J, again, J_a)
-            run.record_step(sp, idx, x, r, step)
+            rr = sp.dots(r, r)
+            run.record_step(sp, idx, x, r, rr, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            rr = sp.dots(r, r)
             exact = sp.sqrt(rr) <= tol * r0  # an exact fit: the next step would be noise
             if sp.some(last | exact):
                 keep = run.stop(idx, last & floor & (alpha == 1.0), Status.CONVERGED, FLOOR_REASON, it, x)
