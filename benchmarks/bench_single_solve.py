@@ -15,9 +15,17 @@ run state, masks or history: its time is what the iteration cannot go below.
 ``--fingerprint PATH`` writes each case's ``x``, status, iterations and history costs, to compare
 two versions of the solvers bit for bit (``--compare PATH`` checks against such a file).
 
+``--against SRC`` (A/B on a loaded machine): runs this benchmark ``--rounds`` times on the
+checkout ``SRC`` (another version's source directory, e.g. ``git worktree add`` of an older
+commit) and on this one, alternately (the order reversed every round), each run a separate
+process importing its own ``optcal``; prints and writes, per case, the median over the rounds of
+each run's median solver and whole-solve times, the ratio this / ``SRC``, and whether every
+case of every run is bit for bit the same as ``SRC``'s first run.
+
 Prints a table and writes JSON (``benchmarks/results/single_solve.json``, ``--out`` to change).
 
-Usage: ``python benchmarks/bench_single_solve.py [--repeat 200] [--out PATH] [--fingerprint PATH] [--compare PATH]``
+Usage: ``python benchmarks/bench_single_solve.py [--repeat 200] [--out PATH] [--fingerprint PATH] [--compare PATH]
+[--against SRC [--rounds 6]]``
 """
 from __future__ import annotations
 
@@ -30,7 +38,9 @@ import argparse  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -108,13 +118,54 @@ def fingerprint(result) -> dict:
             "iterations": int(result.iterations), "history": [float(h.cost).hex() for h in result.history]}
 
 
+def against(src: Path, rounds: int, repeat: int, out: Path) -> int:
+    """The interleaved A/B of ``--against`` (see the module docstring)."""
+    trees = {"against": src.resolve(), "this": REPO}
+    runs = {name: [] for name in trees}
+    loads = []
+    with tempfile.TemporaryDirectory() as tmp:
+        ref = Path(tmp) / "reference.json"
+        for i in range(rounds):
+            for name in (list(trees) if i % 2 == 0 else list(trees)[::-1]):
+                path = Path(tmp) / f"{name}.json"
+                cmd = [sys.executable, __file__, "--repeat", str(repeat), "--out", str(path),
+                       "--compare" if ref.exists() else "--fingerprint", str(ref)]
+                env = dict(os.environ, PYTHONPATH=str(trees[name]))
+                subprocess.run(cmd, env=env, cwd=tmp, check=False, stdout=subprocess.DEVNULL)
+                doc = json.loads(path.read_text())
+                loads.append(doc["machine"]["load_1min"])
+                runs[name].append(doc)
+    same = all(d["bit_for_bit"] is None or all(d["bit_for_bit"].values()) for docs in runs.values() for d in docs)
+    rows = []
+    print(f"{rounds} rounds x {repeat} solves, load (1 min) {min(loads):.2f}-{max(loads):.2f}; "
+          f"ms, median of the runs' medians, {src.name} -> this checkout")
+    for j, row in enumerate(runs["this"][0]["rows"]):
+        med = {name: {k: statistics.median(d["rows"][j][k] for d in docs) for k in ("solver_ms", "solve_ms")}
+               for name, docs in runs.items()}
+        ratio = med["this"]["solver_ms"] / med["against"]["solver_ms"]
+        rows.append({"case": row["case"], **{f"{name}_{k}": v for name, m in med.items() for k, v in m.items()},
+                     "solver_this_over_against": ratio})
+        print(f"{row['case']:34s} solver {med['against']['solver_ms']:.3f} -> {med['this']['solver_ms']:.3f} "
+              f"({ratio:.3f})  whole solve {med['against']['solve_ms']:.3f} -> {med['this']['solve_ms']:.3f}")
+    print("bit for bit:", same)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"benchmark": "single_solve_ab", "against": str(src), "rounds": rounds,
+                               "repeat": repeat, "rows": rows, "bit_for_bit": same, "load_1min": loads}, indent=1))
+    print("wrote", out)
+    return 0 if same else 1
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=200)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--fingerprint", type=Path)
     ap.add_argument("--compare", type=Path)
+    ap.add_argument("--against", type=Path, help="another checkout's source directory: interleaved A/B")
+    ap.add_argument("--rounds", type=int, default=6, help="runs of each checkout with --against")
     args = ap.parse_args(argv)
+    if args.against:
+        return against(args.against, args.rounds, args.repeat, args.out)
     rows, prints = [], {}
     for label, name, problem in cases():
         solver = get_solver(name)

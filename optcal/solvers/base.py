@@ -44,7 +44,7 @@ Many problems at once: a back end that sets ``batch`` (the formulation kinds it 
 subset of :data:`optcal.problem.stacked.KINDS`) implements :meth:`Solver._solve_batch` on a
 :class:`~optcal.problem.stacked.StackedProblem` of ``K`` problems of one structure and returns a
 :class:`~optcal.solvers.batch.BatchFit`; callers ask :meth:`Solver.can_batch` and run
-:meth:`Solver.solve_batch` (checks, then :func:`~optcal.solvers.batch.finish_batch`, the
+:meth:`Solver.solve_batch` (checks, then :func:`finish_batch`, the
 epilogue of :meth:`solve` for ``K`` problems). ``paper`` (full, reduced) and ``gauss-newton``
 (reduced) declare it.
 
@@ -57,11 +57,13 @@ from __future__ import annotations
 
 import importlib.util
 import time
+from types import SimpleNamespace
 
 import numpy as np
 
 from ..errors import SolverError
-from .batch import BatchFit, finish_batch
+from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
+from .batch import BatchFit
 from .history import HistoryRecorder
 from .result import Result, Solution, make_result
 from .status import SolveOptions, Status, parse_extra, unavailable
@@ -193,3 +195,32 @@ class Solver:
 
     def _solve(self, problem, options: SolveOptions, recorder: HistoryRecorder) -> Solution:
         raise NotImplementedError
+
+
+def finish_batch(fit: BatchFit, stacked) -> BatchFit:
+    """What :meth:`Solver.solve` adds to a solution (:func:`optcal.solvers.result.make_result`): a
+    non-finite final iterate is replaced by the best recorded one (status ``diverged``); a
+    converged fit far above the noise becomes ``local_minimum``
+    (:func:`optcal.problem.noise.far_above_noise`). A stacked problem states no noise, so on position
+    data that test is "median position error above ``LENGTH_CEILING * L``": fits whose median
+    (computed for all at once, the same numbers) is at most that pass without the call. Returns ``fit``."""
+    layout, rows = stacked.layout, stacked.rows
+    shim = SimpleNamespace(noise=NoiseModel(), layout=layout)
+    converged = []
+    for k in range(len(fit.x)):
+        if fit.nonfinite[k] or not np.isfinite(fit.x[k].sum()):
+            fit.x[k] = fit.best_x[k] if np.isfinite(fit.best_cost[k]) else 0.0
+            fit.status[k] = Status.DIVERGED
+            fit.reason[k] = f"{fit.reason[k]}; non-finite iterate, best iterate returned"
+        elif fit.status[k] is Status.CONVERGED:
+            converged.append(k)
+    if not converged:
+        return fit
+    pos = np.linalg.norm(fit.r[converged].reshape(len(converged), -1, rows)[:, :, :3], axis=2)
+    clear = np.median(pos, axis=1) <= LENGTH_CEILING * layout.robot.characteristic_length()
+    for j in np.flatnonzero(~clear):
+        k = converged[j]
+        why = far_above_noise(shim, fit.x[k], (pos[j], None))
+        if why is not None:
+            fit.status[k], fit.reason[k] = Status.LOCAL_MINIMUM, f"{fit.reason[k]}; {why}"
+    return fit

@@ -1,12 +1,14 @@
 """K problems of one structure at once: the stack a solver iterates on, its state and its outcome.
 
-A back end's iteration is written once, over a *stack* of ``K`` problems (arrays ``(K, ...)``):
+A back end's iteration is written once, over a *stack* of ``K`` problems:
 :class:`ManyProblems` (a :class:`~optcal.problem.stacked.StackedProblem`, ``K`` trials of a
-study) or :class:`OneProblem` (one :class:`~optcal.problem.CalibrationProblem`, ``K = 1``: the
-single solve). A stack supplies the evaluations and the reductions (row norms, dot products,
-finiteness), each with the arithmetic its problem has always used, so a single solve and a
-stacked one run the same steps, stopping tests and statuses and each keeps its numbers bit for
-bit. The run state is :class:`BatchRun` (``K`` problems) or :class:`OneRun` (a
+study, arrays ``(K, ...)``, per-problem values and masks ``(K,)``) or :class:`OneProblem` (one
+:class:`~optcal.problem.CalibrationProblem`, ``K = 1``: the single solve, on the problem's own
+arrays with scalar values and masks). A stack supplies the evaluations, the reductions (row
+norms, dot products, finiteness) and the mask tests (``some``, ``every``, ``no``), each with the
+arithmetic its problem has always used, so a single solve and a stacked one run the same steps,
+stopping tests and statuses and each keeps its numbers bit for bit; the iteration combines
+masks with ``&`` and ``|`` only (``~`` of a Python bool is not its negation: ``sp.no``). The run state is :class:`BatchRun` (``K`` problems) or :class:`OneRun` (a
 :class:`~optcal.solvers.history.HistoryRecorder`).
 
 A back end that declares :attr:`optcal.solvers.base.Solver.batch` solves a
@@ -15,23 +17,20 @@ A back end that declares :attr:`optcal.solvers.base.Solver.batch` solves a
 call (``matmul`` / ``pinv`` over ``(K, ...)`` stacks, row-wise reductions, or a per-problem call),
 so a problem's numbers do not depend on which, or how many, other problems share its stack.
 :class:`BatchRun` keeps the running problems' outcomes and best iterates (what
-:class:`~optcal.solvers.history.HistoryRecorder` keeps for one), :class:`BatchFit` is the outcome,
-and :func:`finish_batch` applies what :func:`optcal.solvers.result.make_result` adds to a single
-solution (best iterate for a non-finite one, the far-above-noise check).
+:class:`~optcal.solvers.history.HistoryRecorder` keeps for one), :class:`BatchFit` is the outcome
+(:func:`optcal.solvers.base.finish_batch` adds what :func:`~optcal.solvers.result.make_result`
+adds to a single solution).
 """
 from __future__ import annotations
 
 import math
 import operator
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 
 import numpy as np
 
-from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
 from .result import Solution
 from .space import all_finite, iteration_cost, norm, small_step
-from .status import Status
 
 
 @dataclass
@@ -180,32 +179,13 @@ def running(keep, *arrays):
 
 
 def some(mask) -> bool:
-    """``mask.any()`` (a stack of one: its entry, without a reduction's cost; a scalar: itself)."""
-    if not isinstance(mask, np.ndarray):
-        return bool(mask)
+    """``mask.any()`` of a mask ``(k,)`` (of one entry: the entry, without a reduction's cost)."""
     return bool(mask[0]) if len(mask) == 1 else bool(mask.any())
 
 
 def every(mask) -> bool:
-    """``mask.all()`` (a stack of one: its entry; a scalar: itself)."""
-    if not isinstance(mask, np.ndarray):
-        return bool(mask)
+    """``mask.all()`` of a mask ``(k,)`` (of one entry: the entry)."""
     return bool(mask[0]) if len(mask) == 1 else bool(mask.all())
-
-
-def no(mask):
-    """Logical not of a mask (``~mask``; a scalar: ``not mask``)."""
-    return ~mask if isinstance(mask, np.ndarray) else not mask
-
-
-def finite_values(v):
-    """``np.isfinite(v)`` of per-problem values (a scalar: :func:`math.isfinite`)."""
-    return np.isfinite(v) if isinstance(v, np.ndarray) else math.isfinite(v)
-
-
-def lesser(a, b):
-    """``np.minimum(a, b)`` of per-problem values (scalars: :func:`min`)."""
-    return np.minimum(a, b) if isinstance(a, np.ndarray) else min(a, b)
 
 
 def row_dot(a, b):
@@ -279,6 +259,8 @@ class ManyProblems:
     some = staticmethod(some)
     every = staticmethod(every)
     no = staticmethod(np.logical_not)
+    finite_values = staticmethod(np.isfinite)  # of per-problem values
+    lesser = staticmethod(np.minimum)
 
     @staticmethod
     def scaled(alpha, v):
@@ -397,6 +379,8 @@ class OneProblem:
     sqrt = staticmethod(math.sqrt)  # (norm = sqrt of the dot product, as optcal.solvers.space.norm)
     some = every = staticmethod(bool)  # of one scalar mask: itself
     no = staticmethod(operator.not_)
+    finite_values = staticmethod(math.isfinite)
+    lesser = staticmethod(min)
     scaled = staticmethod(operator.mul)  # its step times its scalar
 
     def costs(self, idx, X, r, checked=True):
@@ -411,32 +395,3 @@ class OneProblem:
 def _row_norms(a):
     """:func:`optcal.solvers.space.norm` of each vector along the last axis."""
     return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
-
-
-def finish_batch(fit: BatchFit, stacked) -> BatchFit:
-    """What :meth:`Solver.solve` adds to a solution (:func:`optcal.solvers.result.make_result`): a
-    non-finite final iterate is replaced by the best recorded one (status ``diverged``); a
-    converged fit far above the noise becomes ``local_minimum``
-    (:func:`optcal.problem.noise.far_above_noise`). A stacked problem states no noise, so on position
-    data that test is "median position error above ``LENGTH_CEILING * L``": fits whose median
-    (computed for all at once, the same numbers) is at most that pass without the call. Returns ``fit``."""
-    layout, rows = stacked.layout, stacked.rows
-    shim = SimpleNamespace(noise=NoiseModel(), layout=layout)
-    converged = []
-    for k in range(len(fit.x)):
-        if fit.nonfinite[k] or not np.isfinite(fit.x[k].sum()):
-            fit.x[k] = fit.best_x[k] if np.isfinite(fit.best_cost[k]) else 0.0
-            fit.status[k] = Status.DIVERGED
-            fit.reason[k] = f"{fit.reason[k]}; non-finite iterate, best iterate returned"
-        elif fit.status[k] is Status.CONVERGED:
-            converged.append(k)
-    if not converged:
-        return fit
-    pos = np.linalg.norm(fit.r[converged].reshape(len(converged), -1, rows)[:, :, :3], axis=2)
-    clear = np.median(pos, axis=1) <= LENGTH_CEILING * layout.robot.characteristic_length()
-    for j in np.flatnonzero(~clear):
-        k = converged[j]
-        why = far_above_noise(shim, fit.x[k], (pos[j], None))
-        if why is not None:
-            fit.status[k], fit.reason[k] = Status.LOCAL_MINIMUM, f"{fit.reason[k]}; {why}"
-    return fit

@@ -48,7 +48,7 @@ import numpy as np
 from ..linalg import lapack
 
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, finite_values, lesser, running
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, running
 from .status import Status, parse_extra
 
 GROWTH_LIMIT = 5
@@ -149,13 +149,13 @@ class PaperSolver(Solver):
             run.record(idx, x, cost, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            keep = finite_values(cost)
+            keep = sp.finite_values(cost)
             if not sp.every(keep):
                 run.nonfinite[running(sp.no(keep), idx)[0]] = True
                 keep = run.stop(idx, sp.no(keep), Status.DIVERGED, "non-finite cost", it, x)
             # growth beyond round-off: relative 1e-4 plus a floor of 1e-14 of the initial cost
             growth = (growth + 1) * (cost > best * (1 + 1e-4) + 1e-14 * cost0)
-            best = lesser(best, cost)
+            best = sp.lesser(best, cost)
             grew = keep & (growth >= GROWTH_LIMIT)
             if sp.some(grew):
                 keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best(idx))
