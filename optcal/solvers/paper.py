@@ -48,7 +48,7 @@ import numpy as np
 from ..linalg import lapack
 
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, running, some
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, running
 from .status import Status, parse_extra
 
 GROWTH_LIMIT = 5
@@ -78,7 +78,7 @@ class PaperSolver(Solver):
     def _solve(self, problem, options, recorder):
         mode = parse_extra(self.name, options.extra, self.OPTIONS)["jacobian"]
         x0 = self.start(problem, options)
-        run = OneRun(recorder, x0[None])
+        run = OneRun(recorder, x0)
         self._iterate(OneProblem(problem, x0), lambda *start: run, options, mode)
         return run.solution()
 
@@ -101,42 +101,45 @@ class PaperSolver(Solver):
         robust = sp.robust
         rw = sp.weights(idx, x) if robust else None
         r, J = sp.start(rw)
-        J_ok = np.repeat(sp.finite(J[:1]), K) if sp.shared_poses else sp.finite(J)
-        finite = sp.finite(r) & J_ok
+        if sp.shared_poses:  # one Jacobian for all
+            finite = sp.finite(r) & np.repeat(sp.finite(J[:1]), K)
+        else:
+            finite = sp.finite(r, J)
         J_unit = sp.start()[1] if robust else None  # nominal J, unit IRLS weights
         cost = sp.costs(idx, x, r)
         run = new_run(x, 0.5 * sp.dots(r, r))
         r_at_x = np.full_like(r, np.nan) if sp.many else None  # one problem: its run keeps what it needs
-        keep = run.stop(idx, ~finite, Status.DIVERGED, "non-finite residual or Jacobian", 0)
+        keep = run.stop(idx, sp.no(finite), Status.DIVERGED, "non-finite residual or Jacobian", 0)
         idx, x, r, cost, rw = running(keep, idx, x, r, cost, rw)
-        pinv = stacked_pinv if sp.many else _pinv_one
+        pinv = stacked_pinv if sp.many else np.linalg.pinv
         J_plus = roundoff = None
         if len(idx):  # paper eq. 37: the pseudo-inverse of the nominal Jacobian
             if sp.shared_poses:  # one factorization, K right-hand sides
                 J_plus = np.broadcast_to(pinv(J[:1]), (len(idx), sp.n_x, J.shape[1]))
             else:
-                J = J if keep.all() else J[keep]
+                J = J if sp.every(keep) else J[keep]
                 J_plus = pinv(J)
             roundoff = self._roundoff(sp, J_plus, idx)
-        cost0, best, growth = cost, cost.copy(), np.zeros(len(idx), dtype=int)
+        cost0 = best = cost  # rebound below, never changed in place
+        growth = sp.each(0, len(idx))
         for it in range(1, max_iter + 1):
             if not len(idx):
                 break
             if mode == "current":
                 if it > 1:
-                    keep = run.stop(idx, ~sp.finite(J), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
+                    keep = run.stop(idx, sp.no(sp.finite(J)), Status.DIVERGED, "non-finite residual or Jacobian", it - 1)
                     idx, x, r, J, cost0, best, growth = running(keep, idx, x, r, J, cost0, best, growth)
                     if not len(idx):
                         break
                 J_plus = pinv(J)
                 roundoff = self._roundoff(sp, J_plus, idx)
             elif robust and it > 1:  # the nominal J with the current IRLS row weights
-                J_plus = pinv(_reweighted(J_unit[0], rw[0], sp.problem)[None])
+                J_plus = pinv(_reweighted(J_unit, rw, sp.problem))  # (one problem)
                 roundoff = self._roundoff(sp, J_plus, idx)
-            dx = _step(J_plus, r) if sp.many else (J_plus[0] @ (-r[0]))[None]  # paper eq. 38, z = 0
+            dx = _step(J_plus, r) if sp.many else J_plus @ (-r)  # paper eq. 38, z = 0
             x = x + dx
             if robust:
-                rw = sp.weights(idx, x) if sp.finite(x).all() else rw
+                rw = sp.weights(idx, x) if sp.every(sp.finite(x)) else rw
             if mode == "current":
                 r, J = sp.residual(idx, x, rw, jacobian=True)
             else:
@@ -146,39 +149,37 @@ class PaperSolver(Solver):
             run.record(idx, x, cost, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            keep = np.isfinite(cost)
-            if not every(keep):
-                run.nonfinite[idx[~keep]] = True
-                keep = run.stop(idx, ~keep, Status.DIVERGED, "non-finite cost", it, x)
+            keep = sp.finite_values(cost)
+            if not sp.every(keep):
+                run.nonfinite[running(sp.no(keep), idx)[0]] = True
+                keep = run.stop(idx, sp.no(keep), Status.DIVERGED, "non-finite cost", it, x)
             # growth beyond round-off: relative 1e-4 plus a floor of 1e-14 of the initial cost
             growth = (growth + 1) * (cost > best * (1 + 1e-4) + 1e-14 * cost0)
-            best = np.minimum(best, cost)
+            best = sp.lesser(best, cost)
             grew = keep & (growth >= GROWTH_LIMIT)
-            if some(grew):
-                keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best_x[idx])
+            if sp.some(grew):
+                keep &= run.stop(idx, grew, Status.DIVERGED, GREW_REASON, it, run.best(idx))
                 if r_at_x is not None:
-                    r_at_x[idx[grew]] = np.nan
-            keep &= run.stop(idx, keep & sp.small_steps(dx, x, tol), Status.CONVERGED,
+                    r_at_x[idx[grew]] = np.nan  # (many problems only)
+            keep &= run.stop(idx, keep & (step <= tol * (sp.norms(x) + tol)), Status.CONVERGED,  # small_step
                              "relative step below tolerance", it, x)
             keep &= run.stop(idx, keep & (step <= roundoff), Status.CONVERGED,
                              "step at the round-off level of the residual", it, x)
             idx, x, r, J_plus, roundoff, cost0, best, growth, J, rw = running(
                 keep, idx, x, r, J_plus, roundoff, cost0, best, growth, J if mode == "current" else None, rw)
-        run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
-                 max_iter, x)
+        if len(idx):
+            run.stop(idx, sp.each(True, len(idx)), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
+                     max_iter, x)
         return run, r_at_x
 
     @staticmethod
     def _roundoff(sp, J_plus, idx):
         """Steps below this size ``(k,)`` are round-off: ``ROUNDOFF_MARGIN ||J^+||_F`` times the
         residual's round-off size."""
-        fro = sp.norms(J_plus[:1].reshape(1, -1)) if sp.shared_poses else sp.norms(J_plus.reshape(len(J_plus), -1))
-        return ROUNDOFF_MARGIN * fro * sp.roundoff[idx]
-
-
-def _pinv_one(J):
-    """``numpy.linalg.pinv`` of the one Jacobian of a stack ``(1, m, n)``."""
-    return np.linalg.pinv(J[0])[None]
+        if sp.shared_poses:
+            return ROUNDOFF_MARGIN * sp.norms(J_plus[:1].reshape(1, -1)) * sp.roundoffs(idx)
+        fro = sp.norms(J_plus.reshape(*J_plus.shape[:-2], -1))  # each problem's J^+ as one vector
+        return ROUNDOFF_MARGIN * fro * sp.roundoffs(idx)
 
 
 def _step(J_plus, r):
