@@ -7,7 +7,11 @@
 # front, right and back-high (renamed later). The README's training command is
 # run_optimizer.py --data panda_1/front: trained on front, judged on side_right (right) and window
 # (back-high). The same figure here: test consistency = mean over the two test placements of the
-# mean distance of each row's ball centre to its socket's centroid.
+# mean distance of each row's ball centre to its socket's centroid (MUKCa's mean_absolute_error,
+# calibrate_fk/utils.py @bc36ad45; its "percentage of removed error" = test_removed_percent).
+# The shipped data do not give the published figures (docs/measurements.md, "MUKCa's published
+# split"): front's nominal is 10.34 mm, not 8.28, and these test placements cannot give 94.92 %
+# removed with a 0.347 mm mean (at least 95.35).
 # Run: optcal run problems/mukca_panda_published_split.yaml -o out/mukca_published
 name: mukca-panda-published-split
 kind: campaign
@@ -24,4 +28,4 @@ fits:
   - {label: the same + scale if selected, train: data/real/mukca_pivot/campaigns/panda_1_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_right.yaml, data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], candidate: {params: "all,scale"}}
   # the joint scale forced (not a choice from the training data: for comparison)
   - {label: the same + joint scale, train: data/real/mukca_pivot/campaigns/panda_1_front.yaml, test: [data/real/mukca_pivot/campaigns/panda_1_right.yaml, data/real/mukca_pivot/campaigns/panda_1_back-high.yaml], params: "all,scale"}
-published: {value: 0.000347, train: 0.000168, nominal_test: 0.00779, nominal_train: 0.00828, what: "MUKCa README @b8b4c584, Panda #1 test pivot consistency (train 0.168 mm): trained on front, tested on side_right and window (here right, back-high)"}
+published: {value: 0.000347, train: 0.000168, nominal_test: 0.00779, nominal_train: 0.00828, removed_percent_train: 97.97, removed_percent_test: 94.92, what: "MUKCa README @b8b4c584, Panda #1 test pivot consistency (train 0.168 mm): trained on front, tested on side_right and window (here right, back-high)"}

@@ -5,6 +5,14 @@ point ``p_i = f(q_i)`` should be its socket's centre. The **consistency** of a s
 distance of its rows' points to their centroid; the **socket distance** is the distance of two
 sockets' centroids (against the known length). A calibration is judged on placements it was not
 fitted on.
+
+This is MUKCa's own figure: ``evaluate_model``'s ``mean_absolute_error`` in
+``calibrate_fk/utils.py`` of platonics-delft/kinematics_calibration (read at commit bc36ad45): per
+placement the row-weighted mean, over both sockets, of the distance of each row's forward-kinematics
+ball centre to its socket's mean; its ``compute_improved_performance`` prints the plain mean of
+that over the placements of the train and of the test set, for the model of IPOPT's iterate 0
+(the URDF as given: "nominal") and of its last iterate (no parameter re-fitted on the test data).
+It also prints a "percentage of removed error": :func:`removed_percent`.
 """
 from __future__ import annotations
 
@@ -47,6 +55,21 @@ def pivot_consistency(layout, dp, campaign) -> dict:
             dist.append({"between": [a, c], "length": length, "measured": m, "error": m - length})
     return {"sockets": per, "mean": float(np.concatenate(all_d).mean()) if all_d else float("nan"),
             "distances": dist}
+
+
+def removed_percent(nominal, calibrated) -> float:
+    """MUKCa's "percentage of removed error" (``compute_improved_performance`` in
+    ``calibrate_fk/utils.py``, platonics-delft/kinematics_calibration @bc36ad45): the mean over
+    placements of ``100 (1 - calibrated / nominal)``, not the reduction of the means.
+
+    Parameters
+    ----------
+    nominal, calibrated : sequence of float, ``(K,)``
+        Each placement's consistency (:func:`pivot_consistency` ``"mean"``) for the nominal and
+        the calibrated robot.
+    """
+    nominal, calibrated = np.asarray(nominal, dtype=float), np.asarray(calibrated, dtype=float)
+    return float(np.mean(100.0 * (1.0 - calibrated / nominal))) if nominal.size else float("nan")
 
 
 def aligned_error(A, B, scale: bool = False) -> np.ndarray:

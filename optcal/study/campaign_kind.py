@@ -23,7 +23,7 @@ from ..io_atomic import write_json_atomic
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
 from ..measures.campaign import load_campaign
-from ..measures.consistency import aligned_error, pivot_consistency
+from ..measures.consistency import aligned_error, pivot_consistency, removed_percent
 from ..measures.fit import fit_campaign
 from ..measures.prior import campaign_problem
 from ..measures.problem import CampaignProblem
@@ -69,14 +69,18 @@ def _real_fit(spec, robot, layout, fit, index=0) -> dict:
         camp = load_campaign(path, robot)
         nom, cal = pivot_consistency(layout, np.zeros(layout.n), camp), pivot_consistency(layout, dp, camp)
         tests.append({"campaign": Path(path).name, "nominal": nom, "calibrated": cal})
-    own = pivot_consistency(layout, dp, train)
+    own, own_nominal = pivot_consistency(layout, dp, train), pivot_consistency(layout, np.zeros(layout.n), train)
     mean = lambda key: float(np.mean([t[key]["mean"] for t in tests])) if tests else None  # noqa: E731
     return {"label": fit["label"], "train": Path(fit["train"]).name,
             "params": fit["candidate"]["params"] if test and test["kept"] else fit.get("params") or spec.params,
             "prior": dict(prior), "candidate_test": test, "status": res.status.value,
             "iterations": res.iterations, "unknowns": problem.n_x, "gauges": res.gauges,
-            "train_consistency": own["mean"], "test": tests,
+            "train_consistency": own["mean"], "train_consistency_nominal": own_nominal["mean"], "test": tests,
             "test_consistency_nominal": mean("nominal"), "test_consistency": mean("calibrated"),
+            # MUKCa's second figure: the mean over placements of the per-placement reduction
+            "train_removed_percent": removed_percent([own_nominal["mean"]], [own["mean"]]),
+            "test_removed_percent": removed_percent([t["nominal"]["mean"] for t in tests],
+                                                    [t["calibrated"]["mean"] for t in tests]),
             "test_distance_error": [d["error"] for t in tests for d in t["calibrated"]["distances"]],
             "test_distance_error_nominal": [d["error"] for t in tests for d in t["nominal"]["distances"]]}
 

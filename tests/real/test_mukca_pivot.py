@@ -10,7 +10,7 @@ import yaml
 
 from optcal.cli import main
 from optcal.measures.campaign import load_campaign
-from optcal.measures.consistency import pivot_consistency
+from optcal.measures.consistency import pivot_consistency, removed_percent
 from optcal.measures.fit import fit_campaign
 from optcal.measures.problem import CampaignProblem
 from optcal.model import ParameterLayout, load_robot
@@ -86,6 +86,35 @@ def test_published_split_is_identified_by_its_nominal_figure():
     close = [train for train in nominal
              if abs(np.mean([v for p, v in nominal.items() if p != train]) - published) < 0.02 * published]
     assert close == ["front"], nominal
+
+
+def test_published_figures_are_not_all_those_of_the_shipped_data():
+    """MUKCa's README (@b8b4c584, from compute_improved_performance.py --model panda_1) prints, in
+    optcal's metric (the same as MUKCa's ``mean_absolute_error``): train 8.28 -> 0.168 mm, test
+    7.79 -> 0.347 mm, and a mean per-placement "percentage of removed error" of 94.92 on the test
+    set. On the shipped placements (the repository's data/panda_1 @ba76a9f7 under newer names),
+    nominal URDF: the test nominal figure is matched, the train one by no choice of placements, and
+    no calibration of right + back-high with a 0.347 mm mean removes as little as 94.92 %."""
+    spec = _spec("mukca_panda_published_split.yaml")
+    pub = spec.published
+    urdf, chain = ROBOTS["panda_1"]
+    robot = load_robot(FOLDER / urdf, chain=chain)
+    layout = ParameterLayout.for_robot(robot, tool=True)
+    nominal = {p: pivot_consistency(layout, np.zeros(layout.n), load_campaign(CAMPAIGNS / f"panda_1_{p}.yaml",
+                                                                             robot))["mean"]
+               for p in ("front", "right", "back-high")}
+    test = [nominal["right"], nominal["back-high"]]
+    assert np.mean(test) == pytest.approx(pub["nominal_test"], rel=0.02)
+    # the train figure: no non-empty set of shipped placements has that nominal mean
+    subsets = [[p for i, p in enumerate(nominal) if m >> i & 1] for m in range(1, 8)]
+    means = [np.mean([nominal[p] for p in sub]) for sub in subsets]
+    assert min(abs(m - pub["nominal_train"]) for m in means) > 0.02 * pub["nominal_train"], means
+    # MUKCa's train percentage (97.97) is 1 - 0.168 / 8.28: one training placement
+    assert removed_percent([pub["nominal_train"]], [pub["train"]]) == pytest.approx(pub["removed_percent_train"], abs=0.01)
+    # the least error removed with a 0.347 mm mean: all of it on the placement of smaller nominal
+    worst = [2 * pub["value"] if n == min(test) else 0.0 for n in test]
+    assert removed_percent(test, worst) > pub["removed_percent_test"]
+    assert removed_percent([2.0, 4.0], [0.5, 0.5]) == pytest.approx(100 * (1 - (0.25 + 0.125) / 2))
 
 
 @pytest.fixture(scope="module")
