@@ -69,40 +69,38 @@ def _spec(name):
     return parse_campaign_study(yaml.safe_load(path.read_text()), path)
 
 
-def test_published_split_is_identified_by_its_nominal_figure():
-    """MUKCa's README split (train front, test side_right + window = the shipped right + back-high):
-    the nominal test figure it prints (7.79 mm) is that of these test placements, of no other."""
-    spec = _spec("mukca_panda_published_split.yaml")
-    fit = spec.fits[0]
-    assert fit["train"].name == "panda_1_front.yaml"
-    assert sorted(t.name for t in fit["test"]) == ["panda_1_back-high.yaml", "panda_1_right.yaml"]
+@pytest.fixture(scope="module")
+def panda_nominal():
+    """Each shipped Panda #1 placement's consistency for the nominal URDF, ``{placement: m}``."""
     urdf, chain = ROBOTS["panda_1"]
     robot = load_robot(FOLDER / urdf, chain=chain)
     layout = ParameterLayout.for_robot(robot, tool=True)
-    nominal = {p: pivot_consistency(layout, np.zeros(layout.n), load_campaign(CAMPAIGNS / f"panda_1_{p}.yaml",
-                                                                             robot))["mean"]
-               for p in ("front", "right", "back-high")}
+    return {p: pivot_consistency(layout, np.zeros(layout.n), load_campaign(CAMPAIGNS / f"panda_1_{p}.yaml",
+                                                                          robot))["mean"]
+            for p in ("front", "right", "back-high")}
+
+
+def test_published_split_is_identified_by_its_nominal_figure(panda_nominal):
+    """MUKCa's README split (train front, test side_right + window = the shipped right + back-high):
+    the nominal test figure it prints (7.79 mm) is that of these test placements, of no other."""
+    spec, nominal = _spec("mukca_panda_published_split.yaml"), panda_nominal
+    fit = spec.fits[0]
+    assert fit["train"].name == "panda_1_front.yaml"
+    assert sorted(t.name for t in fit["test"]) == ["panda_1_back-high.yaml", "panda_1_right.yaml"]
     published = spec.published["nominal_test"]
     close = [train for train in nominal
              if abs(np.mean([v for p, v in nominal.items() if p != train]) - published) < 0.02 * published]
     assert close == ["front"], nominal
 
 
-def test_published_figures_are_not_all_those_of_the_shipped_data():
+def test_published_figures_are_not_all_those_of_the_shipped_data(panda_nominal):
     """MUKCa's README (@b8b4c584, from compute_improved_performance.py --model panda_1) prints, in
     optcal's metric (the same as MUKCa's ``mean_absolute_error``): train 8.28 -> 0.168 mm, test
     7.79 -> 0.347 mm, and a mean per-placement "percentage of removed error" of 94.92 on the test
     set. On the shipped placements (the repository's data/panda_1 @ba76a9f7 under newer names),
     nominal URDF: the test nominal figure is matched, the train one by no choice of placements, and
     no calibration of right + back-high with a 0.347 mm mean removes as little as 94.92 %."""
-    spec = _spec("mukca_panda_published_split.yaml")
-    pub = spec.published
-    urdf, chain = ROBOTS["panda_1"]
-    robot = load_robot(FOLDER / urdf, chain=chain)
-    layout = ParameterLayout.for_robot(robot, tool=True)
-    nominal = {p: pivot_consistency(layout, np.zeros(layout.n), load_campaign(CAMPAIGNS / f"panda_1_{p}.yaml",
-                                                                             robot))["mean"]
-               for p in ("front", "right", "back-high")}
+    pub, nominal = _spec("mukca_panda_published_split.yaml").published, panda_nominal
     test = [nominal["right"], nominal["back-high"]]
     assert np.mean(test) == pytest.approx(pub["nominal_test"], rel=0.02)
     # the train figure: no non-empty set of shipped placements has that nominal mean
