@@ -108,7 +108,8 @@ def test_published_figures_are_not_all_those_of_the_shipped_data(panda_nominal):
     means = [np.mean([nominal[p] for p in sub]) for sub in subsets]
     assert min(abs(m - pub["nominal_train"]) for m in means) > 0.02 * pub["nominal_train"], means
     # MUKCa's train percentage (97.97) is 1 - 0.168 / 8.28: one training placement
-    assert removed_percent([pub["nominal_train"]], [pub["train"]]) == pytest.approx(pub["removed_percent_train"], abs=0.01)
+    train = removed_percent([pub["nominal_train"]], [pub["train"]])
+    assert train == pytest.approx(pub["removed_percent_train"], abs=0.01)
     # the least error removed with a 0.347 mm mean: all of it on the placement of smaller nominal
     worst = [2 * pub["value"] if n == min(test) else 0.0 for n in test]
     assert removed_percent(test, worst) > pub["removed_percent_test"]
