@@ -11,7 +11,9 @@ Learning", 2nd ed., eq. 7.52, here blockwise). Under the noise model ``Sigma_v``
 
     ``Cov(e_(i)) = (I - H_ii)^-1 [D_i - H_ii D_i - D_i H_ii^T + J_i Cov(x) J_i^T] (I - H_ii)^-T``
 
-(the same linear algebra; ``G D G^T = Cov(x)``). On a real arm the leave-one-out errors exceed
+(the same linear algebra; ``G D G^T = Cov(x)``; for a regularized fit ``Cov(x)`` is its mean
+squared error :attr:`~optcal.problem.uncertainty.Uncertainty.mse`, since ``e_i`` holds
+``J_i`` times the shrinkage bias as well). On a real arm the leave-one-out errors exceed
 this: the rigid model leaves pose-dependent errors (joint compliance, gear and encoder errors,
 marker or camera distortion) that the fit partly absorbs and that a new pose shows in full. The
 model error ``tau`` (robot length unit per position component) is the isotropic variance added
@@ -106,7 +108,7 @@ def loo_position_errors(problem, x, unc) -> tuple:
     for a, b, r, J in problem.data_blocks(x):
         Z = ((J * c[None, :]) @ T).reshape(b - a, rows, -1)  # whitened rows on the determined directions
         H = np.einsum("pik,k,pjk->pij", Z, h, Z)
-        JcJ = np.einsum("pik,kl,pjl->pij", Z, unc.basis_covariance, Z)
+        JcJ = np.einsum("pik,kl,pjl->pij", Z, unc.basis_covariance + unc.basis_bias_covariance, Z)
         A = np.linalg.inv(eye[None] - H)
         HD = H @ D
         mid = D[None] - HD - HD.transpose(0, 2, 1) + JcJ

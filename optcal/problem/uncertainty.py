@@ -16,8 +16,15 @@ when the rows have one variance and ``G`` is the least-squares inverse. Per form
     ``G = N (N^T J^T J N)^+ N^T J^T``.
 ``regularized``
     Tikhonov: ``G = (J^T J + lam S^2)^-1 J^T``, so ``Cov = H^-1 J^T Sigma_v J H^-1`` with
-    ``H = J^T J + lam S^2`` - the spread of the regularized estimate under the noise (its bias
-    towards 0 is not part of it).
+    ``H = J^T J + lam S^2`` - the spread of the regularized estimate under the noise. Its error
+    also has the shrinkage bias ``b = -H^-1 lam S^2 x_true``; with the prior the penalty states,
+    ``x_true ~ N(0, s^2 / lam S^-2)`` (``s^2`` the rows' pooled noise variance: ``lam`` is the
+    ratio of the noise to the prior variance, as in a MAP fit), ``E[b b^T] = s^2 lam H^-1 S^2 H^-1``
+    (:attr:`Uncertainty.bias_cov`), and the mean squared error ``Cov + E[b b^T]``
+    (:attr:`Uncertainty.mse`; ``s^2 H^-1``, the posterior covariance, for one noise group) is what
+    a predicted error uses (Hastie, Tibshirani & Friedman, "The Elements of Statistical
+    Learning", 2nd ed., sections 3.4.1 and 7.3; Rasmussen & Williams, "Gaussian Processes for
+    Machine Learning", 2006, section 2.1.1).
 ``bounded``
     The parameters at an active bound are treated as fixed (no variance, named in
     :attr:`Uncertainty.fixed`); the others as ``regularized`` (``lam`` > 0) or ``full``.
@@ -97,6 +104,11 @@ class Uncertainty:
         Degrees of freedom ``nu`` of the Student t that the leave-one-out position errors follow
         (:func:`optcal.problem.model_error.estimate_tail_dof`; ``inf``: Gaussian, also until estimated).
         The 95 % ellipsoid of a predicted error uses its radius; the covariance is unchanged.
+    bias_cov : ndarray, shape ``(n_x, n_x)``
+        Expected ``b b^T`` of the estimator's bias (regularized: the shrinkage under the prior the
+        penalty states, module docstring; zero for unbiased estimators), internal units.
+    basis_bias_covariance : ndarray, shape ``(rank, rank)``
+        The same on :attr:`basis`.
     """
 
     method: str
@@ -116,6 +128,20 @@ class Uncertainty:
     row_covariance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     model_error: float = 0.0
     tail_dof: float = math.inf
+    bias_cov: np.ndarray = None
+    basis_bias_covariance: np.ndarray = None
+
+    def __post_init__(self):
+        if self.bias_cov is None:
+            object.__setattr__(self, "bias_cov", np.zeros_like(self.cov))
+        if self.basis_bias_covariance is None:
+            object.__setattr__(self, "basis_bias_covariance", np.zeros_like(self.basis_covariance))
+
+    @property
+    def mse(self) -> np.ndarray:
+        """``cov + bias_cov`` ``(n_x, n_x)``: the mean squared error of the estimate (= ``cov`` for
+        unbiased estimators), what a predicted error propagates."""
+        return self.cov + self.bias_cov
 
     def to_dict(self, robot, kept_names=(), kept_cov=None) -> dict:
         """JSON form (noise in the robot file's units; correlations of ``kept_cov`` by name)."""
@@ -236,6 +262,7 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
     T, inv, s, rest = determined_directions(stack, B, problem.analysis.rtol, rank_cap)
     k = T.shape[1]
     cov_z, cov = sandwich(T, inv, R_parts, c)
+    bias_z, bias = sandwich(T, inv, _prior_factor(problem, c, white, red), c)
     vl = problem.variable_layout
     factors = vl.file_factors()
     loose = [describe_direction(c * v, vl.names, factors) for v in rest.T]
@@ -248,7 +275,19 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
                        condition_number=float(s[0] / s[k - 1]) if k else math.inf, sigma=shown,
                        redundancy=red, source=source, not_determined=tuple(loose), fixed=fixed,
                        position_noise=noise, basis=T, inverse_hessian=inv, basis_covariance=cov_z,
-                       row_covariance=row_cov)
+                       row_covariance=row_cov, bias_cov=bias, basis_bias_covariance=bias_z)
+
+
+def _prior_factor(problem, c, white, red) -> list:
+    """``[sqrt(s^2 lam) diag(S c)]`` ``(n_x, n_x)``, the factor of ``s^2 lam S^2`` (column-scaled):
+    the bias part of the mean squared error (module docstring), ``s^2`` the pooled whitened row
+    variance ``sum_g s_g^2 R_g / sum_g R_g``; ``[]`` without regularization."""
+    if not problem.lam > 0:
+        return []
+    total = sum(red.values())
+    s2 = (sum(white[g] ** 2 * red[g] for g in white) / total if total > 0
+          else float(np.mean([w ** 2 for w in white.values()])))
+    return [np.diag(math.sqrt(s2 * problem.lam) * problem.regularization_scaling * c)]
 
 
 def with_model_error(unc: Uncertainty, model_error: float) -> Uncertainty:
@@ -264,7 +303,8 @@ def _method(problem, fixed) -> str:
         return "least squares on the constraints' null space N: N (N^T J^T J N)^+ N^T J^T Sigma J (...)^+"
     if kind == "full":
         return "minimum-norm least squares: J^+ Sigma J^+T on the identifiable subspace"
-    reg = (f"Tikhonov (lambda {lam:.3g}) sandwich (J^T J + lam S^2)^-1 J^T Sigma J (J^T J + lam S^2)^-1"
+    reg = (f"Tikhonov (lambda {lam:.3g}) sandwich (J^T J + lam S^2)^-1 J^T Sigma J (J^T J + lam S^2)^-1; "
+           "predictions add its shrinkage bias under the penalty's prior, s^2 lam H^-1 S^2 H^-1"
            if lam > 0 else "least squares J^+ Sigma J^+T on the identifiable subspace")
     if kind == "bounded":
         return f"{reg}, the {len(fixed)} parameters at an active bound held fixed"
@@ -340,12 +380,13 @@ def predicted_position_covariance(pred: PositionPredictor, unc: Uncertainty, Q, 
                                   noise: bool = True) -> np.ndarray:
     """Covariance ``(K, 3, 3)`` of the error of a position measured at joints ``Q`` ``(K, N)``
     against the calibrated model's prediction:
-    ``J_p Cov(x) J_p^T`` ``+`` the noise of one measurement (``noise``) ``+ model_error^2 I``
-    (robot length unit; ``J_p`` the position Jacobian at each pose, frames included;
+    ``J_p MSE(x) J_p^T`` ``+`` the noise of one measurement (``noise``) ``+ model_error^2 I``
+    (robot length unit; ``J_p`` the position Jacobian at each pose, frames included; ``MSE(x)``
+    :attr:`Uncertainty.mse`, the covariance plus a biased estimator's expected squared bias;
     ``model_error`` None: :attr:`Uncertainty.model_error`)."""
     model_error = unc.model_error if model_error is None else model_error
     _, Jp = pred.positions_and_jacobian(Q)
-    C = np.einsum("kia,ab,kjb->kij", Jp, unc.cov, Jp)
+    C = np.einsum("kia,ab,kjb->kij", Jp, unc.mse, Jp)
     if noise:
         C = C + unc.position_noise[None]
     if model_error:

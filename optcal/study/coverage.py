@@ -29,7 +29,7 @@ from ..problem.model_error import (ellipsoid_radius, estimate_model_error, estim
 from ..problem.prediction import CHI2_3_95
 from ..problem.uncertainty import parameter_uncertainty, predicted_position_covariance, predictor
 from ..problem.crossval import kfold_splits, loo_splits
-from .realdata_fit import START, fit_model, read_data, with_limit_margin
+from .realdata_fit import START, fit_model, for_joint_side, model_robot, read_data, with_limit_margin
 
 
 
