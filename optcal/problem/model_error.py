@@ -36,6 +36,20 @@ leave-one-out ``z`` by maximum likelihood (``inf``, the Gaussian, when no finite
 likely); :func:`ellipsoid_radius` is the 95 % radius of that distribution, ``3 (nu - 2) / nu
 F_{3,nu}(0.95)`` (``chi2_3(0.95) = 7.815`` for ``nu = inf``, at most 9.9). The covariance, hence the
 mean NEES, is unchanged.
+
+**Estimated scale.** The noise and ``tau`` are estimated from the fit's residuals, ``d`` degrees of
+freedom (the redundancy, ``rows - rank``,
+:attr:`~optcal.problem.uncertainty.Uncertainty.residual_dof`), so a new error's covariance is known
+up to a common scale ``u = (d - 2) / chi2_d`` (mean 1): the error is a Student t of ``d`` degrees
+of freedom, whose covariance is ``d / (d - 2)`` times the plug-in one
+(:attr:`~optcal.problem.uncertainty.Uncertainty.scale_factor`, in every predicted covariance) and
+whose 95 % ellipsoid is ``e^T C^-1 e <= 3 (d - 2) / d F_{3,d}(0.95)`` in that covariance - the
+prediction region of linear regression with an estimated variance (Seber & Lee, "Linear
+Regression Analysis", 2nd ed., 2003, section 5.3). With the pose-to-pose tails as well
+(``z = u w chi2_3``, ``w`` the t's scale, independent), :func:`ellipsoid_radius` integrates over
+``u``. ``tau`` solves its equation with the plug-in covariance; the tails ``nu`` are fitted to
+the leave-one-out ``z`` of the plug-in covariance (their common scale is the same draw of ``u``
+for all of them).
 """
 from __future__ import annotations
 
@@ -196,13 +210,36 @@ def estimate_tail_dof(errors, covariances, model_error: float = 0.0) -> float:
     return float("inf") if gauss >= loglik[k] or k == len(nu) - 1 else float(nu[k])
 
 
-def ellipsoid_radius(nu: float, level: float = 0.95) -> float:
-    """``r`` with ``P(e^T C^-1 e <= r) = level`` for a 3-d Student t of covariance ``C`` and ``nu``
-    degrees of freedom: ``3 (nu - 2) / nu F_{3,nu}^-1(level)`` (``chi2_3^-1(level)`` for ``nu = inf``)."""
-    if not np.isfinite(nu) and level == 0.95:
-        return CHI2_3_95
-    import scipy.stats  # 0.3 s of import: only for a finite nu (heavy tails) or another level
+SCALE_NODES = 400
+"""Equal-probability nodes of the estimated scale's distribution in :func:`ellipsoid_radius`."""
 
+
+def ellipsoid_radius(nu: float, level: float = 0.95, scale_dof: float = math.inf) -> float:
+    """``r`` with ``P(e^T C^-1 e <= r) = level`` for a 3-d error of covariance ``C`` that is the
+    product of a Student t's pose-to-pose scale (``nu`` degrees of freedom; ``inf``: Gaussian) and
+    a common scale estimated with ``scale_dof`` degrees of freedom (module docstring, "Estimated
+    scale"; ``inf``: known). ``3 (nu - 2) / nu F_{3,nu}^-1(level)`` for a known scale
+    (``chi2_3^-1(level)`` for ``nu = inf``), ``3 (d - 2) / d F_{3,d}^-1(level)`` for a Gaussian of
+    estimated scale; both finite: by :data:`SCALE_NODES` equal-probability nodes of the scale."""
+    if not np.isfinite(nu) and not np.isfinite(scale_dof) and level == 0.95:
+        return CHI2_3_95
+    import scipy.stats  # 0.3 s of import: only for a finite nu or scale_dof, or another level
+
+    if not np.isfinite(scale_dof) or scale_dof <= 2:
+        return _t_radius(nu, level, scipy.stats)
+    d = float(scale_dof)
     if not np.isfinite(nu):
-        return float(scipy.stats.chi2.ppf(level, 3))
-    return float(3.0 * (nu - 2.0) / nu * scipy.stats.f.ppf(level, 3, nu))
+        return float(3.0 * (d - 2.0) / d * scipy.stats.f.ppf(level, 3, d))
+    u = (d - 2.0) / scipy.stats.chi2.ppf((np.arange(SCALE_NODES) + 0.5) / SCALE_NODES, d)  # mean-1 scales
+
+    def excess(log_r):  # P(z <= r) - level, z = u w chi2_3 with w the t's scale
+        return level - float(np.mean(scipy.stats.f.cdf(np.exp(log_r) / u * nu / (3.0 * (nu - 2.0)), 3, nu)))
+
+    lo = math.log(_t_radius(nu, level, scipy.stats))
+    return float(math.exp(_decreasing_root(excess, lo, lo + 3.0, 1e-7)))
+
+
+def _t_radius(nu, level, stats) -> float:
+    if not np.isfinite(nu):
+        return float(stats.chi2.ppf(level, 3))
+    return float(3.0 * (nu - 2.0) / nu * stats.f.ppf(level, 3, nu))

@@ -109,6 +109,9 @@ class Uncertainty:
         penalty states, module docstring; zero for unbiased estimators), internal units.
     basis_bias_covariance : ndarray, shape ``(rank, rank)``
         The same on :attr:`basis`.
+    residual_dof : float
+        Degrees of freedom of the residuals the noise (and the model error) are estimated from:
+        the sum of the redundancy numbers (``rows - rank``); ``inf`` until known.
     """
 
     method: str
@@ -130,6 +133,7 @@ class Uncertainty:
     tail_dof: float = math.inf
     bias_cov: np.ndarray = None
     basis_bias_covariance: np.ndarray = None
+    residual_dof: float = math.inf
 
     def __post_init__(self):
         if self.bias_cov is None:
@@ -143,6 +147,21 @@ class Uncertainty:
         unbiased estimators), what a predicted error propagates."""
         return self.cov + self.bias_cov
 
+    @property
+    def scale_dof(self) -> float:
+        """Degrees of freedom of the predicted covariance's estimated scale: :attr:`residual_dof`
+        when the noise or a model error is estimated from the residuals, ``inf`` (known) for a
+        stated noise alone (:mod:`optcal.problem.model_error`, "Estimated scale")."""
+        return self.residual_dof if self.source != "stated" or self.model_error > 0 else math.inf
+
+    @property
+    def scale_factor(self) -> float:
+        """``d / (d - 2)`` for ``d = scale_dof > 2`` (1 otherwise): the predictive covariance of an
+        error whose covariance is known up to a scale estimated with ``d`` degrees of freedom is
+        this multiple of the plug-in covariance (the multivariate t's covariance)."""
+        d = self.scale_dof
+        return d / (d - 2.0) if math.isfinite(d) and d > 2 else 1.0
+
     def to_dict(self, robot, kept_names=(), kept_cov=None) -> dict:
         """JSON form (noise in the robot file's units; correlations of ``kept_cov`` by name)."""
         sig = {k: (v * robot.angle_factor if k == "rotation" else v) for k, v in self.sigma.items()}
@@ -151,6 +170,7 @@ class Uncertainty:
                "redundancy": {k: _fin(v) for k, v in self.redundancy.items()},
                "not_determined": list(self.not_determined), "fixed": list(self.fixed),
                "model_error": _fin(self.model_error), "tail_dof": _fin(self.tail_dof),
+               "scale_dof": _fin(self.scale_dof),
                "units": {"position": robot.length_unit, "rotation": robot.angle_unit}}
         if kept_cov is not None:
             out["correlations"] = [{"a": a, "b": b, "r": r} for a, b, r in correlations(kept_names, kept_cov)]
@@ -168,12 +188,19 @@ def _feasible_basis(problem, x, c) -> tuple:
     if problem.has_constraints:
         return linalg.null_space(problem.constraint_matrix * c[None, :]), ()
     if problem.kind == "bounded" and problem.has_bounds:
-        tol = BOUND_RTOL * np.maximum(1.0, np.maximum(np.abs(problem.lower), np.abs(problem.upper)))
+        lo, hi = np.asarray(problem.lower, dtype=float), np.asarray(problem.upper, dtype=float)
         x = np.asarray(x, dtype=float)
-        active = (np.abs(x - problem.lower) <= tol) | (np.abs(problem.upper - x) <= tol)
+        active = _at(x, lo) | _at(x, hi)  # an infinite bound (an unbounded variable) is never active
         names = problem.variable_layout.names
         return np.eye(n)[:, ~active], tuple(names[i] for i in np.flatnonzero(active))
     return np.eye(n), ()
+
+
+def _at(x, bound) -> np.ndarray:
+    """``x`` within ``BOUND_RTOL * max(|bound|, 1)`` of a finite ``bound`` (elementwise bool)."""
+    finite = np.isfinite(bound)
+    b = np.where(finite, bound, 0.0)
+    return finite & (np.abs(x - b) <= BOUND_RTOL * np.maximum(1.0, np.abs(b)))
 
 
 def describe_direction(v, names, factors, top: int = 4) -> str:
@@ -275,7 +302,8 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
                        condition_number=float(s[0] / s[k - 1]) if k else math.inf, sigma=shown,
                        redundancy=red, source=source, not_determined=tuple(loose), fixed=fixed,
                        position_noise=noise, basis=T, inverse_hessian=inv, basis_covariance=cov_z,
-                       row_covariance=row_cov, bias_cov=bias, basis_bias_covariance=bias_z)
+                       row_covariance=row_cov, bias_cov=bias, basis_bias_covariance=bias_z,
+                       residual_dof=float(sum(red.values())))
 
 
 def _prior_factor(problem, c, white, red) -> list:
@@ -383,7 +411,8 @@ def predicted_position_covariance(pred: PositionPredictor, unc: Uncertainty, Q, 
     ``J_p MSE(x) J_p^T`` ``+`` the noise of one measurement (``noise``) ``+ model_error^2 I``
     (robot length unit; ``J_p`` the position Jacobian at each pose, frames included; ``MSE(x)``
     :attr:`Uncertainty.mse`, the covariance plus a biased estimator's expected squared bias;
-    ``model_error`` None: :attr:`Uncertainty.model_error`)."""
+    ``model_error`` None: :attr:`Uncertainty.model_error`), all times
+    :attr:`Uncertainty.scale_factor` (the scale of all three is estimated from the residuals)."""
     model_error = unc.model_error if model_error is None else model_error
     _, Jp = pred.positions_and_jacobian(Q)
     C = np.einsum("kia,ab,kjb->kij", Jp, unc.mse, Jp)
@@ -391,4 +420,5 @@ def predicted_position_covariance(pred: PositionPredictor, unc: Uncertainty, Q, 
         C = C + unc.position_noise[None]
     if model_error:
         C = C + float(model_error) ** 2 * np.eye(3)[None]
+    C = C * dataclasses.replace(unc, model_error=float(model_error)).scale_factor
     return 0.5 * (C + C.transpose(0, 2, 1))

@@ -27,7 +27,7 @@ from ..problem import CalibrationProblem, NoiseModel
 from ..problem.model_error import (ellipsoid_radius, estimate_model_error, estimate_tail_dof, loo_position_errors,
                                    nees)
 from ..problem.prediction import CHI2_3_95
-from ..problem.uncertainty import parameter_uncertainty, predicted_position_covariance, predictor
+from ..problem.uncertainty import parameter_uncertainty, predicted_position_covariance, predictor, with_model_error
 from ..problem.crossval import kfold_splits, loo_splits
 from .realdata_fit import START, fit_model, for_joint_side, model_robot, read_data, with_limit_margin
 
@@ -93,8 +93,9 @@ def _predict(problem, x, Q) -> tuple:
     loo = loo_position_errors(problem, x, unc)
     tau = estimate_model_error(*loo)
     pred = predictor(problem, x)
+    scale_dof = with_model_error(unc, tau).scale_dof
     return (predicted_position_covariance(pred, unc, Q, 0.0), predicted_position_covariance(pred, unc, Q, tau),
-            tau, ellipsoid_radius(estimate_tail_dof(*loo, tau)))
+            tau, ellipsoid_radius(estimate_tail_dof(*loo, tau), scale_dof=scale_dof))
 
 
 def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None,)) -> dict:

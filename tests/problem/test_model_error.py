@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from optcal.problem.model_error import ellipsoid_radius, estimate_tail_dof, nees
+from optcal.problem.model_error import CHI2_3_95, ellipsoid_radius, estimate_tail_dof, nees
 
 
 def t_errors(rng, n, nu, scale=2.0):
@@ -76,3 +76,18 @@ def test_model_error_of_another_form_per_row():
     t = estimate_model_error(e, C, shapes=M)
     assert np.mean(nees(e, C + t ** 2 * M)) == pytest.approx(3.0, rel=1e-4)
     assert estimate_model_error(e, C, shapes=np.zeros((200, 3, 3))) == 0.0
+
+
+def test_radius_of_an_estimated_scale_is_the_quantile_of_the_scale_mixture():
+    """``z = u w chi2_3`` (``u = (d - 2) / chi2_d`` common scale, ``w = (nu - 2) / chi2_nu`` per
+    pose): the radius is its 95 % quantile (Monte Carlo), the classical ``3 (d - 2) / d F_{3,d}``
+    for Gaussian tails, and tends to the known-scale radius as ``d`` grows."""
+    rng = np.random.default_rng(4)
+    n, d, nu = 400_000, 30.0, 10.0
+    z = (d - 2) / rng.chisquare(d, n) * (nu - 2) / rng.chisquare(nu, n) * rng.chisquare(3, n)
+    got = ellipsoid_radius(nu, scale_dof=d)
+    assert got == pytest.approx(np.quantile(z, 0.95), rel=0.01)
+    assert ellipsoid_radius(np.inf, scale_dof=d) == pytest.approx(3 * (d - 2) / d * scipy.stats.f.ppf(0.95, 3, d))
+    assert ellipsoid_radius(nu) < got and ellipsoid_radius(nu, scale_dof=1e7) == pytest.approx(ellipsoid_radius(nu),
+                                                                                               rel=1e-4)
+    assert ellipsoid_radius(np.inf, scale_dof=np.inf) == CHI2_3_95

@@ -45,8 +45,11 @@ def test_gaussian_errors_keep_the_chi_square_radius(paper_robot):
     loo = loo_position_errors(problem, result.x, unc)
     assert unc.tail_dof == estimate_tail_dof(*loo, estimate_model_error(*loo)) == np.inf
     s = pred.summary()
-    assert s["tail_dof"] is None and s["radius_95"] == CHI2_3_95 == pytest.approx(7.815, abs=1e-3)
-    assert s["inside_95"] == int(np.sum(pred.nees <= 7.815)) and 0.92 <= s["coverage"] <= 0.98
+    # 360 rows: the estimated scale's degrees of freedom widen the chi-square radius a little
+    assert s["scale_dof"] == unc.scale_dof == pytest.approx(problem.n_data - unc.rank, rel=1e-6)
+    assert s["tail_dof"] is None and s["radius_95"] == ellipsoid_radius(np.inf, scale_dof=unc.scale_dof)
+    assert CHI2_3_95 < s["radius_95"] < CHI2_3_95 + 0.05
+    assert s["inside_95"] == int(np.sum(pred.nees <= s["radius_95"])) and 0.92 <= s["coverage"] <= 0.98
     assert unc.to_dict(problem.layout.robot)["tail_dof"] is None
     for seed in range(1, 6):  # other Gaussian samples: the Gaussian, or a t indistinguishable from it
         nu = _fit_and_predict(paper_robot, np.inf, seed)[1].uncertainty.tail_dof
@@ -58,7 +61,8 @@ def test_heavy_tailed_errors_widen_the_ellipsoid_and_restore_the_coverage(paper_
     nu = result.uncertainty.tail_dof
     assert 3.0 < nu < 8.0 and result.uncertainty.to_dict(problem.layout.robot)["tail_dof"] == nu
     s, z = pred.summary(), pred.nees
-    assert s["tail_dof"] == nu and s["radius_95"] == ellipsoid_radius(nu) > 9.0
+    assert s["tail_dof"] == nu and s["radius_95"] == ellipsoid_radius(nu, scale_dof=s["scale_dof"]) > 9.0
+    assert s["radius_95"] > ellipsoid_radius(nu)
     assert s["inside_95"] == int(np.sum(z <= s["radius_95"])) > int(np.sum(z <= CHI2_3_95))
     assert 0.93 <= s["coverage"] <= 0.97 and np.mean(z <= CHI2_3_95) < 0.93
 
@@ -67,6 +71,6 @@ def test_summary_of_a_prediction_without_tails_is_gaussian():
     e = np.array([[1.0, 0.0, 0.0], [0.0, 3.0, 0.0]])
     pred = HeldOutPrediction(e, np.tile(np.eye(3), (2, 1, 1)))
     assert pred.summary() == {"n": 2, "inside_95": 1, "coverage": 0.5, "mean_nees_per_dof": 10.0 / 6.0,
-                              "radius_95": CHI2_3_95, "tail_dof": None}
+                              "radius_95": CHI2_3_95, "tail_dof": None, "scale_dof": None}
     wide = HeldOutPrediction(e, np.tile(np.eye(3), (2, 1, 1)), tail_dof=5.0).summary()
     assert wide["radius_95"] > 9.0 and wide["inside_95"] == 2 and wide["tail_dof"] == 5.0

@@ -135,12 +135,15 @@ def test_predicted_covariance_matches_a_finite_difference_propagation(paper_robo
     Jfd = np.stack([(problem.predict_positions(result.x + h * e, Qn) - problem.predict_positions(result.x - h * e, Qn))
                     / (2 * h) for e in np.eye(problem.n_x)], axis=-1)
     unc = result.uncertainty
-    expected = Jfd @ unc.cov @ Jfd.transpose(0, 2, 1)
+    d = unc.residual_dof  # estimated noise: the predictive covariance is d / (d - 2) times the plug-in one
+    assert d == pytest.approx(problem.n_data - unc.rank, rel=1e-6) and unc.scale_factor == pytest.approx(d / (d - 2))
+    expected = Jfd @ unc.cov @ Jfd.transpose(0, 2, 1) * d / (d - 2)
     part = result.predicted_position_covariance(Qn, model_error=0.0, noise=False)
     assert part.shape == (5, 3, 3)
     assert np.allclose(part, expected, rtol=1e-4, atol=1e-6 * np.abs(expected).max())
     got = result.predicted_position_covariance(Qn)
-    assert np.allclose(got, part + unc.position_noise + unc.model_error ** 2 * np.eye(3), rtol=1e-12)
+    plug_in = part / unc.scale_factor + unc.position_noise + unc.model_error ** 2 * np.eye(3)
+    assert np.allclose(got, plug_in * unc.scale_factor, rtol=1e-12)
     assert np.allclose(unc.position_noise, unc.sigma["position"] ** 2 * np.eye(3))
 
 
