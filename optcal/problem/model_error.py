@@ -38,7 +38,7 @@ F_{3,nu}(0.95)`` (``chi2_3(0.95) = 7.815`` for ``nu = inf``, at most 9.9). The c
 mean NEES, is unchanged.
 
 **Estimated scale.** The noise and ``tau`` are estimated from the fit's residuals, ``d`` degrees of
-freedom (the redundancy, ``rows - rank``,
+freedom (the position rows' redundancy number, ``rows - rank`` for position data,
 :attr:`~optcal.problem.uncertainty.Uncertainty.residual_dof`), so a new error's covariance is known
 up to a common scale ``u = (d - 2) / chi2_d`` (mean 1): the error is a Student t of ``d`` degrees
 of freedom, whose covariance is ``d / (d - 2)`` times the plug-in one
@@ -122,7 +122,7 @@ def loo_position_errors(problem, x, unc) -> tuple:
     for a, b, r, J in problem.data_blocks(x):
         Z = ((J * c[None, :]) @ T).reshape(b - a, rows, -1)  # whitened rows on the determined directions
         H = np.einsum("pik,k,pjk->pij", Z, h, Z)
-        JcJ = np.einsum("pik,kl,pjl->pij", Z, unc.basis_covariance + unc.basis_bias_covariance, Z)
+        JcJ = np.einsum("pik,kl,pjl->pij", Z, unc.basis_mse, Z)
         A = np.linalg.inv(eye[None] - H)
         HD = H @ D
         mid = D[None] - HD - HD.transpose(0, 2, 1) + JcJ

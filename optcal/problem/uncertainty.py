@@ -47,15 +47,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import linalg
 from .backends import make_backend
+from .estimator_parts import describe_direction, determined_directions, feasible_basis, sandwich
 from .row_noise import group_covariances, group_sigmas, noise_factors, position_noise, row_groups
 
 CORRELATION_LIMIT = 0.9
 """Correlations of identified values above this (in absolute value) are listed by name."""
 
-BOUND_RTOL = 1e-6
-"""A variable within ``BOUND_RTOL * max(|bound|, 1)`` of a bound is at it (active)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,14 +102,15 @@ class Uncertainty:
         Degrees of freedom ``nu`` of the Student t that the leave-one-out position errors follow
         (:func:`optcal.problem.model_error.estimate_tail_dof`; ``inf``: Gaussian, also until estimated).
         The 95 % ellipsoid of a predicted error uses its radius; the covariance is unchanged.
-    bias_cov : ndarray, shape ``(n_x, n_x)``
+    bias_cov : ndarray, shape ``(n_x, n_x)``, or None
         Expected ``b b^T`` of the estimator's bias (regularized: the shrinkage under the prior the
-        penalty states, module docstring; zero for unbiased estimators), internal units.
-    basis_bias_covariance : ndarray, shape ``(rank, rank)``
+        penalty states, module docstring; zero or None for unbiased estimators), internal units.
+    basis_bias_covariance : ndarray, shape ``(rank, rank)``, or None
         The same on :attr:`basis`.
     residual_dof : float
-        Degrees of freedom of the residuals the noise (and the model error) are estimated from:
-        the sum of the redundancy numbers (``rows - rank``); ``inf`` until known.
+        Degrees of freedom of the residuals the position noise (and the model error) are
+        estimated from: the position rows' redundancy number (all rows' for rows whitened by file
+        covariances: ``rows - rank``); ``inf`` until known.
     """
 
     method: str
@@ -135,17 +134,17 @@ class Uncertainty:
     basis_bias_covariance: np.ndarray = None
     residual_dof: float = math.inf
 
-    def __post_init__(self):
-        if self.bias_cov is None:
-            object.__setattr__(self, "bias_cov", np.zeros_like(self.cov))
-        if self.basis_bias_covariance is None:
-            object.__setattr__(self, "basis_bias_covariance", np.zeros_like(self.basis_covariance))
-
     @property
     def mse(self) -> np.ndarray:
         """``cov + bias_cov`` ``(n_x, n_x)``: the mean squared error of the estimate (= ``cov`` for
         unbiased estimators), what a predicted error propagates."""
-        return self.cov + self.bias_cov
+        return self.cov if self.bias_cov is None else self.cov + self.bias_cov
+
+    @property
+    def basis_mse(self) -> np.ndarray:
+        """:attr:`mse` on :attr:`basis` ``(rank, rank)``."""
+        b = self.basis_bias_covariance
+        return self.basis_covariance if b is None else self.basis_covariance + b
 
     @property
     def scale_dof(self) -> float:
@@ -181,83 +180,6 @@ def _fin(v):
     return None if v is None or not math.isfinite(v) else float(v)
 
 
-def _feasible_basis(problem, x, c) -> tuple:
-    """``(B, fixed names)``: orthonormal feasible directions ``(n_x, m)`` in column-scaled
-    coordinates (null space of the constraints; the variables not at an active bound)."""
-    n = problem.n_x
-    if problem.has_constraints:
-        return linalg.null_space(problem.constraint_matrix * c[None, :]), ()
-    if problem.kind == "bounded" and problem.has_bounds:
-        lo, hi = np.asarray(problem.lower, dtype=float), np.asarray(problem.upper, dtype=float)
-        x = np.asarray(x, dtype=float)
-        active = _at(x, lo) | _at(x, hi)  # an infinite bound (an unbounded variable) is never active
-        names = problem.variable_layout.names
-        return np.eye(n)[:, ~active], tuple(names[i] for i in np.flatnonzero(active))
-    return np.eye(n), ()
-
-
-def _at(x, bound) -> np.ndarray:
-    """``x`` within ``BOUND_RTOL * max(|bound|, 1)`` of a finite ``bound`` (elementwise bool)."""
-    finite = np.isfinite(bound)
-    b = np.where(finite, bound, 0.0)
-    return finite & (np.abs(x - b) <= BOUND_RTOL * np.maximum(1.0, np.abs(b)))
-
-
-def describe_direction(v, names, factors, top: int = 4) -> str:
-    """``'+0.71 d2 -0.71 d3'``: the largest components of direction ``v`` ``(n,)`` (file units,
-    normalized), ``top`` at most."""
-    w = np.asarray(v, dtype=float) * factors
-    w = w / (np.linalg.norm(w) or 1.0)
-    idx = [i for i in np.argsort(-np.abs(w))[:top] if abs(w[i]) >= 0.05]
-    if w[idx[0]] < 0:
-        w = -w
-    return " ".join(f"{w[i]:+.2f} {names[i]}" for i in idx)
-
-
-def determined_directions(stack, B, rtol: float, rank_cap=None) -> tuple:
-    """The directions a stacked, column-scaled factor determines.
-
-    Parameters
-    ----------
-    stack : ndarray, shape ``(k, m)``
-        ``K B``: the estimator's stacked factor on the feasible directions.
-    B : ndarray, shape ``(n_x, m)``
-        Orthonormal feasible directions (column-scaled coordinates).
-    rtol : float
-        Singular values above ``rtol * s_max`` count.
-    rank_cap : int, optional
-        At most this many directions (the redundancy analysis' rank).
-
-    Returns
-    -------
-    T : ndarray, shape ``(n_x, r)``
-        Determined directions (orthonormal).
-    inv : ndarray, shape ``(r,)``
-        ``diag((T^T K^T K T)^-1) = s^-2``.
-    s : ndarray
-        Singular values of ``stack`` (all).
-    rest : ndarray, shape ``(n_x, m - r)``
-        The feasible directions not determined.
-    """
-    if B.shape[1]:
-        _, s, Vt = np.linalg.svd(stack, full_matrices=True)
-    else:
-        s, Vt = np.zeros(0), np.zeros((0, 0))
-    k = int(np.sum(s > rtol * s[0])) if s.size and s[0] > 0 else 0
-    if rank_cap is not None:
-        k = min(k, int(rank_cap))
-    return B @ Vt[:k].T, 1.0 / s[:k] ** 2, s, B @ Vt[k:].T
-
-
-def sandwich(T, inv, parts, c) -> tuple:
-    """``(Cov(z) (r, r), Cov(x) (n_x, n_x))`` of the estimator on ``T`` ``(n_x, r)``: ``H^-1 M H^-1``
-    with ``M = sum_g (R_g T)^T (R_g T)`` over the noise groups' factors ``R_g`` (``Sigma_g = L_g
-    L_g^T`` folded in), ``H^-1 = diag(inv)``, mapped back by the column scales ``c`` ``(n_x,)``."""
-    M = sum(P.T @ P for P in (Rg @ T for Rg in parts)) if len(parts) else np.zeros((T.shape[1],) * 2)
-    cov_z = inv[:, None] * M * inv[None, :]
-    return cov_z, c[:, None] * (T @ cov_z @ T.T) * c[None, :]
-
-
 def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
     """The covariance of the solution ``x`` of ``problem`` (module docstring).
 
@@ -279,7 +201,7 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
     white, shown, red, source = group_sigmas(problem, x, groups)
     shape = group_covariances(groups, white)
     R_total, R_parts = noise_factors(problem, x, c, groups, shape, data_jacobian)
-    B, fixed = _feasible_basis(problem, x, c)
+    B, fixed = feasible_basis(problem, x, c)
     if not np.all(np.isfinite(R_total)):  # a non-finite Jacobian: nothing determined
         B = B[:, :0]
     stack = R_total @ B
@@ -303,7 +225,7 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
                        redundancy=red, source=source, not_determined=tuple(loose), fixed=fixed,
                        position_noise=noise, basis=T, inverse_hessian=inv, basis_covariance=cov_z,
                        row_covariance=row_cov, bias_cov=bias, basis_bias_covariance=bias_z,
-                       residual_dof=float(sum(red.values())))
+                       residual_dof=float(red.get("position", sum(red.values()))))
 
 
 def _prior_factor(problem, c, white, red) -> list:

@@ -102,7 +102,12 @@ def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None
     """``{sigma: (e (n, 3), C plain (n, 3, 3), C with model error (n, 3, 3), tau per fold, radius
     (n,))}`` of a cross-validation (``radius``: the 95 % radius of ``e^T C^-1 e`` with the t tails
     of the fold's fit); each ``sigma`` of ``sigmas``: the position noise stated instead of
-    estimated (None: estimated), all from the same fits."""
+    estimated (None: estimated), all from the same fits. Each fold is fitted as
+    :func:`optcal.study.realdata.evaluate_model` fits the model: with the joint terms it asks for
+    (:func:`~optcal.study.realdata_fit.model_robot`) and, on link-side readings, its compliances
+    held at 0 (:func:`~optcal.study.realdata_fit.for_joint_side`)."""
+    robot = model_robot(robot, model, spec)
+    model = for_joint_side(model, spec.joint_side)
     n = data.n_poses
     out = {sg: (np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), [], np.zeros(n)) for sg in sigmas}
     Q, Y = np.asarray(data.q), np.asarray(data.positions)

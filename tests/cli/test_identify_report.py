@@ -60,10 +60,12 @@ def test_validation_rows_are_the_held_out_errors_with_their_predicted_covariance
     assert np.all(np.trace(C, axis1=1, axis2=2) >= 3 * sigma ** 2)
     cov = doc["validation"]["coverage"]
     z = [r["nees"] for r in rows]
-    # the 95 % radius of the fit's own tails (docs/uncertainty.md): 7.815 for the Gaussian (tail_dof null)
-    nu = doc["uncertainty"]["tail_dof"]
-    assert cov["tail_dof"] == nu and cov["radius_95"] == ellipsoid_radius(np.inf if nu is None else nu)
-    assert 7.8 < cov["radius_95"] < 9.9
+    # the 95 % radius of the fit's own tails and estimated scale (docs/uncertainty.md): 7.815 for
+    # the Gaussian of a known scale (tail_dof and scale_dof null)
+    nu, d = doc["uncertainty"]["tail_dof"], doc["uncertainty"]["scale_dof"]
+    assert cov["tail_dof"] == nu and cov["scale_dof"] == d and d > 2
+    assert cov["radius_95"] == ellipsoid_radius(np.inf if nu is None else nu, scale_dof=d)
+    assert 7.8 < cov["radius_95"] < 12.0
     assert cov["inside_95"] == sum(v <= cov["radius_95"] for v in z) and 0.3 < cov["mean_nees_per_dof"] < 3.0
     assert doc["uncertainty"]["correlations"] and doc["condition_number"] < 1e6
 
