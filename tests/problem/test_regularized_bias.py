@@ -70,3 +70,21 @@ def test_unbiased_formulations_have_no_bias_term(paper_robot):
     problem = CalibrationProblem(layout, MeasurementSet(Q, P + 0.01), "position", "reduced", backend="numpy")
     unc = parameter_uncertainty(problem, get_solver("gauss-newton").solve(problem, {}).x)
     assert not np.any(unc.bias_cov) and np.array_equal(unc.mse, unc.cov)
+
+
+def test_bounded_fit_holds_only_variables_at_a_finite_bound(paper_robot):
+    """Unbounded variables (the frames: infinite bounds) are never at an active bound; the joint
+    errors pushed to their bound are held fixed, the frames keep their variance (they were all
+    counted at a bound before, and the predictions lacked their uncertainty)."""
+    layout = ParameterLayout.for_robot(paper_robot, base=True, tool=True)
+    dp = np.random.default_rng(1).normal(0, 1, layout.n) * np.where(layout.angle_mask, 1e-3, 0.3)
+    Q = uniform_poses(paper_robot, 40, seed=4)
+    P = kinematics_for(layout).positions(Q, layout.expand(dp))
+    bounds = {n: 0.1 for n, f in zip(layout.names, layout.frame_mask) if not f}
+    problem = CalibrationProblem(layout, MeasurementSet(Q, P + np.random.default_rng(2).normal(0, SIGMA, P.shape)),
+                                 "position", Formulation("bounded", bounds=bounds), backend="numpy")
+    unc = get_solver("clarabel").solve(problem, {}).uncertainty
+    frames = [n for n, f in zip(problem.variable_layout.names, problem.variable_layout.frame_mask) if f]
+    assert unc.fixed and not set(unc.fixed) & set(frames)
+    k = [problem.variable_layout.index(n) for n in frames]
+    assert np.sum(np.diag(unc.cov)[k] > 0) >= 9  # all but the tool orientation, which positions do not see
