@@ -32,9 +32,16 @@ error is independent with covariance ``tau_d^2 d_i^2 I``, ``d_i`` the joint-spac
 deviation from the centroid then has ``(1 - 2/K) S_i + sum_j S_j / K^2`` of it, and ``tau_d``
 (length per radian) is scaled by the same placements left out, each fold against its own
 training rows.
+
+**Correlated** (``'correlated, REML'``, :mod:`optcal.study.campaign_gp`): a model error that is a
+Gaussian process in the joint angles, its variance and length scale estimated with the noise by
+restricted maximum likelihood from the training residuals (their correlation between nearby
+configurations); the deviation covariance of a held-out socket follows from it exactly, with the
+part of it the fit absorbed into the parameters.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +54,7 @@ from ..measures.prior import campaign_problem
 from ..measures.uncertainty import pivot_loo_errors
 from ..model.robot_file import load_robot
 from ..problem.model_error import estimate_model_error, nees
+from .campaign_gp import CorrelatedModelError
 from .campaign_kind import _layout as study_layout, fit_layout
 
 LEVEL = 0.95
@@ -62,6 +70,16 @@ def deviation_and_covariance(result, Q, model_error: float = 0.0) -> tuple:
     C = np.einsum("kia,ab,kjb->kij", Jd, unc.cov, Jd)
     C = C + (1.0 - 1.0 / K) * (unc.position_noise + model_error ** 2 * np.eye(3))[None]
     return e, 0.5 * (C + C.transpose(0, 2, 1))
+
+
+CORRELATED = "+ model error (correlated, REML)"
+"""Prediction label of the joint-space Gaussian process model error (:mod:`.campaign_gp`)."""
+
+
+def _stated(block) -> float:
+    """The block's stated sigma (length unit): 1 / its rows' median weight."""
+    w = np.asarray(block.weights, dtype=float)
+    return float(1.0 / np.median(w[w > 0]))
 
 
 def _seen(block):
@@ -148,14 +166,16 @@ def held_out_socket_errors(layout, campaign, iterations: int = 300, prior=None, 
 def campaign_coverage(layout, train, tests, iterations: int = 300, prior=None) -> list[dict]:
     """Coverage rows of a calibration on campaign file ``train`` judged on the campaign files
     ``tests``: one row without the model-error term, one with it from the training rows'
-    leave-one-out errors, one from the training placements (or sockets) left out, uniform, and one
-    of the distance form scaled by the same folds (module docstring).
+    leave-one-out errors, one from the training placements (or sockets) left out, uniform, one
+    of the distance form scaled by the same folds, and one of the correlated model error
+    (module docstring).
 
     Returns
     -------
     list of dict
         ``{"train", "status", "prediction", "n", "coverage", "nees", "mean_deviation",
         "consistency", "rms", "predicted_rms", "sigma", "model_error", "error_form"}`` (length unit,
+        ``error_form`` ``'correlated'`` adds ``length_scale`` (radians) and ``noise_factor``;
         ``model_error`` per radian for ``error_form`` ``'distance'``;
         ``mean_deviation`` and ``rms`` of ``|e|``, ``consistency`` MUKCa's pivot consistency of the
         held-out rows by :func:`optcal.measures.consistency.pivot_consistency` (the same figure, a
@@ -181,11 +201,16 @@ def campaign_coverage(layout, train, tests, iterations: int = 300, prior=None) -
     seen_rows = [_seen(b) for b in blocks]
     base = [deviation_and_covariance(res, Q) for Q in seen_rows]  # the same for every prediction below
     e = np.concatenate([p[0] for p in base])
+    gp = CorrelatedModelError(problem, res)
+    pred = res.predictor[0]
+    correlated = np.concatenate([gp.deviation_covariance(pred.positions_and_jacobian(Q)[1], Q, _stated(b))
+                                 for b, Q in zip(blocks, seen_rows)])
     rows = []
     for label, form, me in (("parameters + noise", "uniform", 0.0), ("+ model error (rows)", "uniform", tau),
-                            *((f"+ model error ({k})", f, scales[k]) for k, f in ERROR_MODELS.items())):
-        C = np.concatenate([C + me ** 2 * deviation_error_forms(Q, Q_train, form)
-                            for (_, C), Q in zip(base, seen_rows)])
+                            *((f"+ model error ({k})", f, scales[k]) for k, f in ERROR_MODELS.items()),
+                            (CORRELATED, "correlated", gp.tau)):
+        C = correlated if form == "correlated" else np.concatenate(
+            [C + me ** 2 * deviation_error_forms(Q, Q_train, form) for (_, C), Q in zip(base, seen_rows)])
         q = nees(e, C)
         rows.append({"train": Path(train).name, "status": res.status.value, "prediction": label, "n": int(len(e)),
                      "coverage": float(np.mean(q <= limit)), "nees": float(np.mean(q) / 3.0),
@@ -193,6 +218,8 @@ def campaign_coverage(layout, train, tests, iterations: int = 300, prior=None) -
                      "rms": float(np.sqrt(np.mean(np.sum(e ** 2, axis=1)))),
                      "predicted_rms": float(np.sqrt(np.mean(np.trace(C, axis1=1, axis2=2)))),
                      "sigma": float(np.sqrt(res.uncertainty.position_noise[0, 0])), "model_error": float(me),
+                     **({"length_scale": gp.hyper["ell"] if math.isfinite(gp.hyper["ell"]) else None, "noise_factor": math.sqrt(gp.hyper["phi2"])}
+                        if form == "correlated" else {}),
                      "error_form": form})
     return rows
 
