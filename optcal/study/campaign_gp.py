@@ -10,7 +10,8 @@ independent per axis (Kennedy & O'Hagan, "Bayesian calibration of computer model
 correlation between rows of nearby configurations (MUKCa: 0.1-0.5 between nearest configurations,
 docs/uncertainty.md), which independent noise does not have. ``(phi^2, tau^2, ell)`` (``phi^2``:
 the variance factor of the rows' stated noise) are estimated by restricted maximum likelihood
-(REML, Patterson & Thompson 1971) from the training campaign's residuals alone: with ``N`` an
+(REML, Patterson & Thompson 1971) from the training campaign's residuals alone (kept when a 5 %
+likelihood-ratio test rejects independent noise alone, :data:`LR_CRITICAL`): with ``N`` an
 orthonormal basis of the residual space of the linearized fit (``N^T J = 0``),
 
     ``N^T v ~ N(0, N^T (phi^2 I + tau^2 K_ell) N)``
@@ -34,6 +35,12 @@ import numpy as np
 ELL_MIN = 0.05
 """Smallest length scale ``ell`` (radians) the likelihood is maximized over; the largest is the
 training rows' joint-space diameter (a longer one is a trend the data cannot tell from a constant)."""
+
+
+LR_CRITICAL = 5.991464547107979
+"""The process is kept when twice its log-likelihood gain over independent noise exceeds this,
+``chi2_2(0.95)`` (``scipy.stats.chi2.ppf(0.95, 2)``: two more parameters, a 5 % likelihood-ratio
+test)."""
 
 
 def _kernel(Qa, Qb, ell: float) -> np.ndarray:
@@ -114,7 +121,7 @@ def fit_hyperparameters(v, Jc, Q, rows, w) -> dict:
     best = min((minimize(nll, np.array(t0), method="Nelder-Mead", options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 600})
                 for t0 in starts), key=lambda r: r.fun)
     noise_only = 0.5 * m * (math.log(base) + 1.0)
-    if noise_only <= best.fun:  # independent noise alone is as likely: no model error
+    if 2.0 * (noise_only - best.fun) <= LR_CRITICAL:  # independent noise alone is not rejected: no model error
         return {"phi2": base, "tau2": 0.0, "ell": math.inf, "loglik": -noise_only}
     phi2, tau2, ell = (math.exp(t) for t in best.x)
     return {"phi2": phi2, "tau2": tau2, "ell": ell, "loglik": -float(best.fun)}

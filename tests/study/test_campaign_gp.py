@@ -1,0 +1,64 @@
+"""The joint-space Gaussian process model error of campaign coverage (optcal.study.campaign_gp),
+on simulated pivot campaigns of known truth: independent seating noise alone shows no process,
+a smooth error field added to the tool point is found, with a length scale of the field's."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from optcal.kinematics import kinematics_for
+from optcal.measures.campaign import load_campaign
+from optcal.measures.fit import fit_campaign
+from optcal.measures.problem import CampaignProblem
+from optcal.measures.simulate import simulate_campaign
+from optcal.model.layout import ParameterLayout
+from optcal.study.campaign_gp import CorrelatedModelError
+
+RECIPES = [{"type": "pivot", "point": "s0", "rows": 25}, {"type": "pivot", "point": "s1", "rows": 25},
+           {"type": "distance", "between": ["s0", "s1"], "sigma": 1e-2}]
+
+
+def _moved(kin, p, Q, n, h=1e-7):
+    """Joints putting the tool point at ``p(Q) + n`` (first order: ``dQ = J_q^+ n``)."""
+    out = Q.copy()
+    for i, q in enumerate(Q):
+        J = np.stack([(kin.positions((q + h * e)[None], p)[0] - kin.positions((q - h * e)[None], p)[0]) / (2 * h)
+                      for e in np.eye(len(q))], axis=1)
+        out[i] = q + np.linalg.pinv(J) @ n[i]
+    return out
+
+
+@pytest.fixture(scope="module")
+def simulated(paper_robot, tmp_path_factory):
+    layout = ParameterLayout.for_robot(paper_robot, base=False, tool=False)
+    dp = np.random.default_rng(3).normal(0, 1, layout.n) * np.where(layout.angle_mask, 1e-3, 0.5)
+    return layout, dp, simulate_campaign(layout, dp, RECIPES, tmp_path_factory.mktemp("gp"), seed=4)[0]
+
+
+def _fit(paper_robot, simulated, field: float):
+    layout, dp, path = simulated
+    rng = np.random.default_rng(3)
+    kin, p_true = kinematics_for(layout), layout.expand(dp)
+    B, phase = rng.normal(0, 1.0, (3, paper_robot.n_joints)), rng.uniform(0, 2 * np.pi, 3)
+    camp = load_campaign(path, paper_robot)
+    sigma = 1.0 / float(camp.blocks[0].weights.flat[0])  # the pivot blocks' stated sigma
+    for b in camp.blocks:
+        if b.type.name == "pivot":  # seating noise, and a smooth error field of the joints (length ~1 rad)
+            f = field * sigma * np.sin(b.Q @ B.T + phase)
+            b.Q[:] = _moved(kin, p_true, b.Q, sigma * rng.normal(size=(len(b.Q), 3)) + f)
+    problem = CampaignProblem(layout, camp)
+    return CorrelatedModelError(problem, fit_campaign(problem)), sigma
+
+
+@pytest.mark.slow  # a simulated campaign and two REML fits: 5-8 s on the shared machine
+def test_independent_noise_shows_no_process(paper_robot, simulated):
+    gp, sigma = _fit(paper_robot, simulated, 0.0)
+    assert gp.tau < 0.5 * sigma
+    assert 0.7 < np.sqrt(gp.hyper["phi2"]) < 1.4  # the stated noise recovered
+
+
+@pytest.mark.slow
+def test_smooth_error_field_is_found(paper_robot, simulated):
+    gp, sigma = _fit(paper_robot, simulated, 4.0)
+    assert gp.tau > 1.5 * sigma and 0.2 < gp.hyper["ell"] < 3.0
+    assert np.sqrt(gp.hyper["phi2"]) < 2.0  # the field is not taken for noise
