@@ -12,10 +12,17 @@ the fraction of held-out poses inside the predicted 95 % ellipsoid (calibrated: 
 * ``+ model error``: either, plus ``tau^2 I`` with ``tau`` from the fit's linearized leave-one-out
   residuals on its training poses (:mod:`optcal.problem.model_error`);
 * ``+ model error, t tails``: the same covariance, inside the 95 % ellipsoid of the Student t whose
-  degrees of freedom the fit estimates from the same leave-one-out residuals (``radius`` column:
-  the median 95 % limit of ``e^T C^-1 e``, 7.815 for the Gaussian).
+  degrees of freedom the fit estimates from the same leave-one-out residuals, with the scale the
+  residuals estimate (``radius`` column: the median 95 % limit of ``e^T C^-1 e``, 7.815 for the
+  Gaussian of a known scale).
 
-Prints the table and writes it as JSON (docs/uncertainty.md quotes it).
+Every covariance is the estimator's mean squared error (a regularized fit's shrinkage bias
+included) times ``d / (d - 2)`` for a scale estimated with ``d`` degrees of freedom
+(docs/uncertainty.md, sections 1-2). Prints the table and writes it as JSON (docs/uncertainty.md
+quotes it). The table of docs/uncertainty.md section 3:
+
+    OMP_NUM_THREADS=1 python benchmarks/bench_coverage.py problems/ur10e_camera.yaml problems/tiago_mocap.yaml \
+        benchmarks/coverage_problems/tiago_pro_0805.yaml benchmarks/coverage_problems/tiago_pro_0701.yaml
 
     python benchmarks/bench_coverage.py [PROBLEM.yaml ...] [--sigma 0.0005] [--models reduced,...]
                                         [--out benchmarks/results/coverage.json]
