@@ -8,7 +8,9 @@ sample), :func:`optcal.study.campaign_coverage.study_coverage`: each held-out ro
 tool-point deviation from its socket's centroid against its predicted covariance, the fraction
 inside the 95 % ellipsoid and the mean ``e^T C^-1 e / 3``, without and with the model-error terms
 (training rows left out; training placements, or sockets, left out: a uniform ``tau``, and one
-growing with the joint-space distance from the training rows, ``tau`` in mm per radian).
+growing with the joint-space distance from the training rows, ``tau`` in mm per radian; and a
+Gaussian process in the joint angles fitted to the training residuals by REML,
+:mod:`optcal.study.campaign_gp`).
 Prints the table and writes it as JSON (docs/uncertainty.md quotes it).
 
     python benchmarks/bench_campaign_coverage.py [STUDY.yaml ...] [--fits front,right]

@@ -14,18 +14,10 @@ from optcal.measures.simulate import simulate_campaign
 from optcal.model.layout import ParameterLayout
 from optcal.study.campaign_gp import CorrelatedModelError
 
+from ..measures.test_campaign_uncertainty import _seat_noise
+
 RECIPES = [{"type": "pivot", "point": "s0", "rows": 25}, {"type": "pivot", "point": "s1", "rows": 25},
            {"type": "distance", "between": ["s0", "s1"], "sigma": 1e-2}]
-
-
-def _moved(kin, p, Q, n, h=1e-7):
-    """Joints putting the tool point at ``p(Q) + n`` (first order: ``dQ = J_q^+ n``)."""
-    out = Q.copy()
-    for i, q in enumerate(Q):
-        J = np.stack([(kin.positions((q + h * e)[None], p)[0] - kin.positions((q - h * e)[None], p)[0]) / (2 * h)
-                      for e in np.eye(len(q))], axis=1)
-        out[i] = q + np.linalg.pinv(J) @ n[i]
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +37,7 @@ def _fit(paper_robot, simulated, field: float):
     for b in camp.blocks:
         if b.type.name == "pivot":  # seating noise, and a smooth error field of the joints (length ~1 rad)
             f = field * sigma * np.sin(b.Q @ B.T + phase)
-            b.Q[:] = _moved(kin, p_true, b.Q, sigma * rng.normal(size=(len(b.Q), 3)) + f)
+            b.Q[:] = _seat_noise(kin, p_true, b.Q, sigma * rng.normal(size=(len(b.Q), 3)) + f)
     problem = CampaignProblem(layout, camp)
     return CorrelatedModelError(problem, fit_campaign(problem)), sigma
 
