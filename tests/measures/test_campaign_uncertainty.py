@@ -98,7 +98,7 @@ def test_predicted_tool_covariance_is_the_propagated_parameter_covariance(monte_
 def test_mukca_coverage_of_one_placement():
     path = ROOT / "problems" / "mukca_panda_pivot.yaml"
     spec = parse_campaign_study(yaml.safe_load(path.read_text()), path)
-    plain, with_tau, held, far = study_coverage(spec, ["front"])
+    plain, with_tau, held, far, correlated = study_coverage(spec, ["front"])
     assert plain["status"] == "converged" and plain["n"] == with_tau["n"] == 120
     # the deviations are MUKCa's pivot consistency (mean distance to the socket's centroid)
     assert plain["mean_deviation"] == pytest.approx(plain["consistency"], rel=1e-9)
@@ -119,6 +119,11 @@ def test_mukca_coverage_of_one_placement():
     # same folds: the far placements get more of it, NEES/3 falls further (3.2 against 3.6)
     assert far["prediction"] == "+ model error (placements, distance)" and far["error_form"] == "distance"
     assert far["model_error"] > 0 and far["nees"] < held["nees"] and far["n"] == held["n"]
+    # the joint-space Gaussian process fitted to the training residuals (optcal.study.campaign_gp):
+    # found (0.13 mm, length scale ~0.6 rad), it lowers NEES/3 (3.2 against 4.2), not to 1
+    assert correlated["prediction"] == "+ model error (correlated, REML)" and correlated["error_form"] == "correlated"
+    assert correlated["model_error"] > 0 and 0.1 < correlated["length_scale"] < 5.0
+    assert 1.5 < correlated["nees"] < plain["nees"] and correlated["n"] == plain["n"]
 
 
 def test_deviation_error_forms_are_the_centred_covariance_of_a_row_independent_error():
