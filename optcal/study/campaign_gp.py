@@ -145,11 +145,19 @@ class CorrelatedModelError:
         c = np.asarray(problem.column_scales, dtype=float)
         robot = np.flatnonzero(problem.kept < problem.layout.n)  # the predictor's variables, in order
         self.G = (c[:, None] * (T @ (inv[:, None] * (T.T @ Jc.T))))[robot]  # (n_robot, n) whitened rows -> x
-        n = len(v)
-        h = self.hyper
-        K_tt = _embedded(_kernel(Q, Q, h["ell"]), rows, w, n) if h["tau2"] > 0 else np.zeros((n, n))
-        self.param_cov = self.G @ (h["phi2"] * np.eye(n) + h["tau2"] * K_tt) @ self.G.T
-        self.Q, self.rows, self.w, self.n = Q, rows, w, n
+        self.Q, self.rows, self.w, self.n = Q, rows, w, len(v)
+        self.param_cov = self.parameter_covariance()
+
+    def training_covariance(self) -> np.ndarray:
+        """``Sigma_t + K_tt`` ``(n, n)``: the whitened training rows' error covariance under the model."""
+        h, n = self.hyper, self.n
+        K_tt = _embedded(_kernel(self.Q, self.Q, h["ell"]), self.rows, self.w, n) if h["tau2"] > 0 else 0.0
+        return h["phi2"] * np.eye(n) + h["tau2"] * K_tt
+
+    def parameter_covariance(self) -> np.ndarray:
+        """``G (Sigma_t + K_tt) G^T`` ``(n_robot, n_robot)``: the robot errors' covariance, the model
+        error the fit absorbed included."""
+        return self.G @ self.training_covariance() @ self.G.T
 
     @property
     def tau(self) -> float:
