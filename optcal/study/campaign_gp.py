@@ -89,7 +89,29 @@ def _embedded(K, rows, w, n) -> np.ndarray:
 
 
 def fit_hyperparameters(v, Jc, Q, rows, w) -> dict:
-    """``{phi2, tau2, ell, loglik}`` by REML (module docstring); ``tau2 = 0`` when no pivot rows."""
+    """The process' hyper-parameters by REML (module docstring).
+
+    Parameters
+    ----------
+    v : ndarray, shape ``(n,)``
+        Whitened residual rows of the training fit.
+    Jc : ndarray, shape ``(n, n_x)``
+        Their column-scaled Jacobian.
+    Q : ndarray, shape ``(p, N)``
+        Joints of the pivot observations.
+    rows : ndarray of int, shape ``(p, 3)``
+        Their rows in ``v``.
+    w : ndarray, shape ``(p, 3)``
+        Their whitening weights.
+
+    Returns
+    -------
+    dict
+        ``{phi2, tau2, ell, loglik}``: the noise's variance factor, the process' variance (length
+        unit squared) and length scale (radians; ``inf`` without a process), the restricted
+        log-likelihood; ``tau2 = 0`` when independent noise is not rejected (:data:`LR_CRITICAL`)
+        or there are too few rows.
+    """
     from scipy.optimize import minimize
 
     n = len(v)
