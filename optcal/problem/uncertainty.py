@@ -16,8 +16,15 @@ when the rows have one variance and ``G`` is the least-squares inverse. Per form
     ``G = N (N^T J^T J N)^+ N^T J^T``.
 ``regularized``
     Tikhonov: ``G = (J^T J + lam S^2)^-1 J^T``, so ``Cov = H^-1 J^T Sigma_v J H^-1`` with
-    ``H = J^T J + lam S^2`` - the spread of the regularized estimate under the noise (its bias
-    towards 0 is not part of it).
+    ``H = J^T J + lam S^2`` - the spread of the regularized estimate under the noise. Its error
+    also has the shrinkage bias ``b = -H^-1 lam S^2 x_true``; with the prior the penalty states,
+    ``x_true ~ N(0, s^2 / lam S^-2)`` (``s^2`` the rows' pooled noise variance: ``lam`` is the
+    ratio of the noise to the prior variance, as in a MAP fit), ``E[b b^T] = s^2 lam H^-1 S^2 H^-1``
+    (:attr:`Uncertainty.bias_cov`), and the mean squared error ``Cov + E[b b^T]``
+    (:attr:`Uncertainty.mse`; ``s^2 H^-1``, the posterior covariance, for one noise group) is what
+    a predicted error uses (Hastie, Tibshirani & Friedman, "The Elements of Statistical
+    Learning", 2nd ed., sections 3.4.1 and 7.3; Rasmussen & Williams, "Gaussian Processes for
+    Machine Learning", 2006, section 2.1.1).
 ``bounded``
     The parameters at an active bound are treated as fixed (no variance, named in
     :attr:`Uncertainty.fixed`); the others as ``regularized`` (``lam`` > 0) or ``full``.
@@ -40,15 +47,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import linalg
 from .backends import make_backend
+from .estimator_parts import describe_direction, determined_directions, feasible_basis, sandwich
 from .row_noise import group_covariances, group_sigmas, noise_factors, position_noise, row_groups
 
 CORRELATION_LIMIT = 0.9
 """Correlations of identified values above this (in absolute value) are listed by name."""
 
-BOUND_RTOL = 1e-6
-"""A variable within ``BOUND_RTOL * max(|bound|, 1)`` of a bound is at it (active)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +102,15 @@ class Uncertainty:
         Degrees of freedom ``nu`` of the Student t that the leave-one-out position errors follow
         (:func:`optcal.problem.model_error.estimate_tail_dof`; ``inf``: Gaussian, also until estimated).
         The 95 % ellipsoid of a predicted error uses its radius; the covariance is unchanged.
+    bias_cov : ndarray, shape ``(n_x, n_x)``, or None
+        Expected ``b b^T`` of the estimator's bias (regularized: the shrinkage under the prior the
+        penalty states, module docstring; zero or None for unbiased estimators), internal units.
+    basis_bias_covariance : ndarray, shape ``(rank, rank)``, or None
+        The same on :attr:`basis`.
+    residual_dof : float
+        Degrees of freedom of the residuals the position noise (and the model error) are
+        estimated from: the position rows' redundancy number (all rows' for rows whitened by file
+        covariances: ``rows - rank``); ``inf`` until known.
     """
 
     method: str
@@ -116,6 +130,36 @@ class Uncertainty:
     row_covariance: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     model_error: float = 0.0
     tail_dof: float = math.inf
+    bias_cov: np.ndarray = None
+    basis_bias_covariance: np.ndarray = None
+    residual_dof: float = math.inf
+
+    @property
+    def mse(self) -> np.ndarray:
+        """``cov + bias_cov`` ``(n_x, n_x)``: the mean squared error of the estimate (= ``cov`` for
+        unbiased estimators), what a predicted error propagates."""
+        return self.cov if self.bias_cov is None else self.cov + self.bias_cov
+
+    @property
+    def basis_mse(self) -> np.ndarray:
+        """:attr:`mse` on :attr:`basis` ``(rank, rank)``."""
+        b = self.basis_bias_covariance
+        return self.basis_covariance if b is None else self.basis_covariance + b
+
+    @property
+    def scale_dof(self) -> float:
+        """Degrees of freedom of the predicted covariance's estimated scale: :attr:`residual_dof`
+        when the noise or a model error is estimated from the residuals, ``inf`` (known) for a
+        stated noise alone (:mod:`optcal.problem.model_error`, "Estimated scale")."""
+        return self.residual_dof if self.source != "stated" or self.model_error > 0 else math.inf
+
+    @property
+    def scale_factor(self) -> float:
+        """``d / (d - 2)`` for ``d = scale_dof > 2`` (1 otherwise): the predictive covariance of an
+        error whose covariance is known up to a scale estimated with ``d`` degrees of freedom is
+        this multiple of the plug-in covariance (the multivariate t's covariance)."""
+        d = self.scale_dof
+        return d / (d - 2.0) if math.isfinite(d) and d > 2 else 1.0
 
     def to_dict(self, robot, kept_names=(), kept_cov=None) -> dict:
         """JSON form (noise in the robot file's units; correlations of ``kept_cov`` by name)."""
@@ -125,6 +169,7 @@ class Uncertainty:
                "redundancy": {k: _fin(v) for k, v in self.redundancy.items()},
                "not_determined": list(self.not_determined), "fixed": list(self.fixed),
                "model_error": _fin(self.model_error), "tail_dof": _fin(self.tail_dof),
+               "scale_dof": _fin(self.scale_dof),
                "units": {"position": robot.length_unit, "rotation": robot.angle_unit}}
         if kept_cov is not None:
             out["correlations"] = [{"a": a, "b": b, "r": r} for a, b, r in correlations(kept_names, kept_cov)]
@@ -133,76 +178,6 @@ class Uncertainty:
 
 def _fin(v):
     return None if v is None or not math.isfinite(v) else float(v)
-
-
-def _feasible_basis(problem, x, c) -> tuple:
-    """``(B, fixed names)``: orthonormal feasible directions ``(n_x, m)`` in column-scaled
-    coordinates (null space of the constraints; the variables not at an active bound)."""
-    n = problem.n_x
-    if problem.has_constraints:
-        return linalg.null_space(problem.constraint_matrix * c[None, :]), ()
-    if problem.kind == "bounded" and problem.has_bounds:
-        tol = BOUND_RTOL * np.maximum(1.0, np.maximum(np.abs(problem.lower), np.abs(problem.upper)))
-        x = np.asarray(x, dtype=float)
-        active = (np.abs(x - problem.lower) <= tol) | (np.abs(problem.upper - x) <= tol)
-        names = problem.variable_layout.names
-        return np.eye(n)[:, ~active], tuple(names[i] for i in np.flatnonzero(active))
-    return np.eye(n), ()
-
-
-def describe_direction(v, names, factors, top: int = 4) -> str:
-    """``'+0.71 d2 -0.71 d3'``: the largest components of direction ``v`` ``(n,)`` (file units,
-    normalized), ``top`` at most."""
-    w = np.asarray(v, dtype=float) * factors
-    w = w / (np.linalg.norm(w) or 1.0)
-    idx = [i for i in np.argsort(-np.abs(w))[:top] if abs(w[i]) >= 0.05]
-    if w[idx[0]] < 0:
-        w = -w
-    return " ".join(f"{w[i]:+.2f} {names[i]}" for i in idx)
-
-
-def determined_directions(stack, B, rtol: float, rank_cap=None) -> tuple:
-    """The directions a stacked, column-scaled factor determines.
-
-    Parameters
-    ----------
-    stack : ndarray, shape ``(k, m)``
-        ``K B``: the estimator's stacked factor on the feasible directions.
-    B : ndarray, shape ``(n_x, m)``
-        Orthonormal feasible directions (column-scaled coordinates).
-    rtol : float
-        Singular values above ``rtol * s_max`` count.
-    rank_cap : int, optional
-        At most this many directions (the redundancy analysis' rank).
-
-    Returns
-    -------
-    T : ndarray, shape ``(n_x, r)``
-        Determined directions (orthonormal).
-    inv : ndarray, shape ``(r,)``
-        ``diag((T^T K^T K T)^-1) = s^-2``.
-    s : ndarray
-        Singular values of ``stack`` (all).
-    rest : ndarray, shape ``(n_x, m - r)``
-        The feasible directions not determined.
-    """
-    if B.shape[1]:
-        _, s, Vt = np.linalg.svd(stack, full_matrices=True)
-    else:
-        s, Vt = np.zeros(0), np.zeros((0, 0))
-    k = int(np.sum(s > rtol * s[0])) if s.size and s[0] > 0 else 0
-    if rank_cap is not None:
-        k = min(k, int(rank_cap))
-    return B @ Vt[:k].T, 1.0 / s[:k] ** 2, s, B @ Vt[k:].T
-
-
-def sandwich(T, inv, parts, c) -> tuple:
-    """``(Cov(z) (r, r), Cov(x) (n_x, n_x))`` of the estimator on ``T`` ``(n_x, r)``: ``H^-1 M H^-1``
-    with ``M = sum_g (R_g T)^T (R_g T)`` over the noise groups' factors ``R_g`` (``Sigma_g = L_g
-    L_g^T`` folded in), ``H^-1 = diag(inv)``, mapped back by the column scales ``c`` ``(n_x,)``."""
-    M = sum(P.T @ P for P in (Rg @ T for Rg in parts)) if len(parts) else np.zeros((T.shape[1],) * 2)
-    cov_z = inv[:, None] * M * inv[None, :]
-    return cov_z, c[:, None] * (T @ cov_z @ T.T) * c[None, :]
 
 
 def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
@@ -226,7 +201,7 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
     white, shown, red, source = group_sigmas(problem, x, groups)
     shape = group_covariances(groups, white)
     R_total, R_parts = noise_factors(problem, x, c, groups, shape, data_jacobian)
-    B, fixed = _feasible_basis(problem, x, c)
+    B, fixed = feasible_basis(problem, x, c)
     if not np.all(np.isfinite(R_total)):  # a non-finite Jacobian: nothing determined
         B = B[:, :0]
     stack = R_total @ B
@@ -236,6 +211,7 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
     T, inv, s, rest = determined_directions(stack, B, problem.analysis.rtol, rank_cap)
     k = T.shape[1]
     cov_z, cov = sandwich(T, inv, R_parts, c)
+    bias_z, bias = sandwich(T, inv, _prior_factor(problem, c, white, red), c)
     vl = problem.variable_layout
     factors = vl.file_factors()
     loose = [describe_direction(c * v, vl.names, factors) for v in rest.T]
@@ -248,7 +224,20 @@ def parameter_uncertainty(problem, x, data_jacobian=None) -> Uncertainty:
                        condition_number=float(s[0] / s[k - 1]) if k else math.inf, sigma=shown,
                        redundancy=red, source=source, not_determined=tuple(loose), fixed=fixed,
                        position_noise=noise, basis=T, inverse_hessian=inv, basis_covariance=cov_z,
-                       row_covariance=row_cov)
+                       row_covariance=row_cov, bias_cov=bias, basis_bias_covariance=bias_z,
+                       residual_dof=float(red.get("position", sum(red.values()))))
+
+
+def _prior_factor(problem, c, white, red) -> list:
+    """``[sqrt(s^2 lam) diag(S c)]`` ``(n_x, n_x)``, the factor of ``s^2 lam S^2`` (column-scaled):
+    the bias part of the mean squared error (module docstring), ``s^2`` the pooled whitened row
+    variance ``sum_g s_g^2 R_g / sum_g R_g``; ``[]`` without regularization."""
+    if not problem.lam > 0:
+        return []
+    total = sum(red.values())
+    s2 = (sum(white[g] ** 2 * red[g] for g in white) / total if total > 0
+          else float(np.mean([w ** 2 for w in white.values()])))
+    return [np.diag(math.sqrt(s2 * problem.lam) * problem.regularization_scaling * c)]
 
 
 def with_model_error(unc: Uncertainty, model_error: float) -> Uncertainty:
@@ -264,7 +253,8 @@ def _method(problem, fixed) -> str:
         return "least squares on the constraints' null space N: N (N^T J^T J N)^+ N^T J^T Sigma J (...)^+"
     if kind == "full":
         return "minimum-norm least squares: J^+ Sigma J^+T on the identifiable subspace"
-    reg = (f"Tikhonov (lambda {lam:.3g}) sandwich (J^T J + lam S^2)^-1 J^T Sigma J (J^T J + lam S^2)^-1"
+    reg = (f"Tikhonov (lambda {lam:.3g}) sandwich (J^T J + lam S^2)^-1 J^T Sigma J (J^T J + lam S^2)^-1; "
+           "predictions add its shrinkage bias under the penalty's prior, s^2 lam H^-1 S^2 H^-1"
            if lam > 0 else "least squares J^+ Sigma J^+T on the identifiable subspace")
     if kind == "bounded":
         return f"{reg}, the {len(fixed)} parameters at an active bound held fixed"
@@ -340,14 +330,17 @@ def predicted_position_covariance(pred: PositionPredictor, unc: Uncertainty, Q, 
                                   noise: bool = True) -> np.ndarray:
     """Covariance ``(K, 3, 3)`` of the error of a position measured at joints ``Q`` ``(K, N)``
     against the calibrated model's prediction:
-    ``J_p Cov(x) J_p^T`` ``+`` the noise of one measurement (``noise``) ``+ model_error^2 I``
-    (robot length unit; ``J_p`` the position Jacobian at each pose, frames included;
-    ``model_error`` None: :attr:`Uncertainty.model_error`)."""
+    ``J_p MSE(x) J_p^T`` ``+`` the noise of one measurement (``noise``) ``+ model_error^2 I``
+    (robot length unit; ``J_p`` the position Jacobian at each pose, frames included; ``MSE(x)``
+    :attr:`Uncertainty.mse`, the covariance plus a biased estimator's expected squared bias;
+    ``model_error`` None: :attr:`Uncertainty.model_error`), all times
+    :attr:`Uncertainty.scale_factor` (the scale of all three is estimated from the residuals)."""
     model_error = unc.model_error if model_error is None else model_error
     _, Jp = pred.positions_and_jacobian(Q)
-    C = np.einsum("kia,ab,kjb->kij", Jp, unc.cov, Jp)
+    C = np.einsum("kia,ab,kjb->kij", Jp, unc.mse, Jp)
     if noise:
         C = C + unc.position_noise[None]
     if model_error:
         C = C + float(model_error) ** 2 * np.eye(3)[None]
+    C = C * dataclasses.replace(unc, model_error=float(model_error)).scale_factor
     return 0.5 * (C + C.transpose(0, 2, 1))
