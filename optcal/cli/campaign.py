@@ -23,7 +23,7 @@ from ..data import read_measurements_csv
 from ..errors import ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
 from ..measurement_types.position import block_from_measurements
-from ..measurement_types.registry import measure_type
+from ..measurement_types.registry import measure_type, rotation_rows
 from ..measures.campaign import Campaign, is_campaign_path, load_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
 from ..measures.problem import CampaignProblem
@@ -114,7 +114,7 @@ def run_identify(args, read=None) -> int:
     if scale_from_data:
         problem, scale = _problem_with_scale(args, robot, formulation, campaign, solver, max_iter)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
-    elif read is not None and args.measure == "pose":  # --sessions: the rotation weight of one file
+    elif read is not None and rotation_rows(args.measure):  # --sessions: the rotation weight of one file
         problem, result, components = fit_sessions(lambda c: campaign_problem(args, robot, formulation, c), campaign,
                                                    noise_from_args(args, robot), robot.characteristic_length(),
                                                    solver, {"max_iter": max_iter})

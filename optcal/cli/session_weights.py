@@ -37,7 +37,7 @@ def _row_groups(problem) -> tuple[np.ndarray, np.ndarray]:
     for b in problem.campaign.blocks:
         rows = b.weights.shape[1]
         mask = np.zeros(rows, dtype=bool)
-        if b.type.name == "pose":
+        if b.type.has_rotation:
             mask[3:] = True
         rot.append(np.tile(mask, len(b.weights)))
         seen.append(b.weights.reshape(-1) > 0)
@@ -73,7 +73,7 @@ def _reweighted(campaign, factor: float):
     """The campaign with every pose block's rotation rows weighted ``factor`` times as much."""
     blocks = []
     for b in campaign.blocks:
-        if b.type.name == "pose":
+        if b.type.has_rotation:
             w = b.weights.copy()
             w[:, 3:] *= factor
             b = dataclasses.replace(b, weights=w)
@@ -110,7 +110,7 @@ def fit_sessions(build, campaign, noise, L: float, solver: str, options: dict):
     """
     problem = build(campaign)
     result = fit_campaign(problem, solver, options)
-    if noise.rotation_scale is not None or not any(b.type.name == "pose" for b in campaign.blocks):
+    if noise.rotation_scale is not None or not any(b.type.has_rotation for b in campaign.blocks):
         return problem, result, None
     sigma = 1.0 if noise.position is None else noise.position
     ell = L if noise.rotation is None else sigma / noise.rotation

@@ -97,16 +97,14 @@ class MeasurementSet:
     def has_rotations(self) -> bool:
         return self.rotations is not None
 
-    def targets(self, measure: str) -> np.ndarray:
-        """Measured values in the layout of :meth:`RobotKinematics.residuals`.
+    def pose_targets(self) -> np.ndarray:
+        """Measured poses in the layout of :meth:`RobotKinematics.residuals` for 'pose' (the
+        position type's targets are :attr:`positions`).
 
         Returns
         -------
-        ndarray, shape ``(M, 3)`` for 'position', ``(M, 12)`` for 'pose' (position, then
-        ``R_meas`` column-major).
+        ndarray, shape ``(M, 12)``: position, then ``R_meas`` column-major.
         """
-        if measure == "position":
-            return np.asarray(self.positions)
         if self.rotations is None:
             raise DataError(f"measurement set '{self.source}': pose identification needs "
                             f"orientations (rx,ry,rz or qw,qx,qy,qz columns)")

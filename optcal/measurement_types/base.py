@@ -25,7 +25,14 @@ observations (rows of its file; a ``distance`` block has one). A type declares
   :class:`optcal.measures.campaign.SpecCheck`); ``structure(spec)`` / ``spec_of(key)``: what its
   residual expression depends on (the cache key of the generated code) and a spec of that shape;
   ``point_rows``: its rows are points in the base frame (3 per point); ``refers``: the field
-  naming entities that blocks before it define (a distance's ``between``); ``why_rows``.
+  naming entities that blocks before it define (a distance's ``between``); ``why_rows``;
+* what callers ask instead of its name: ``has_rotation``, its observations carry rotation rows
+  (a pose's, radians, after the 3 rows of the tool point; a measurement set's ``rotations``);
+  ``tool_reading``, its data are the tool point ``y[0:3]`` (and, with ``has_rotation``, the tool
+  rotation ``y[3:12]``, column-major) in the measurement frame, as a CSV gives them (the session
+  frames start in closed form on these blocks); ``sees_orientation``, one observation sees the
+  measurement frame's orientation (a pose's rotation, a markers block's points on the tool), so
+  a session of such blocks needs no three non-collinear points.
 
 Nothing outside a type's module branches on its name: adding a type is a module defining a
 :class:`MeasureType` subclass and one line in :data:`optcal.measurement_types.registry.TYPES`
@@ -137,6 +144,9 @@ class MeasureType:
     fields = ()  # optional fields besides 'type', 'file', 'mapping', 'sigma', 'unit', 'missing', 'session'
     missing_allowed = False
     point_rows = False  # rows are points in the base frame, 3 per point (a world rotation turns them)
+    has_rotation = False  # rotation rows (radians, weighted by the rotation scale) after 3 point rows: a pose
+    tool_reading = False  # data = the tool point y[0:3] (and its rotation y[3:12]) in the measurement frame
+    sees_orientation = False  # one observation sees the measurement frame's orientation (pose, markers)
     refers = None  # the field naming entities defined by blocks before it (a distance's 'between')
     why_rows = ""  # why a block needs min_rows rows (the message's tail)
 

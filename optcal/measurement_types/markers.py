@@ -23,6 +23,7 @@ class MarkersType(MeasureType):
     required = ("file", "markers")
     missing_allowed = True
     point_rows = True
+    sees_orientation = True  # several points on the tool per row
 
     def check(self, spec, at):
         ms = spec["markers"]

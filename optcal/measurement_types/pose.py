@@ -26,6 +26,7 @@ class PoseType(PositionType):
     missing_allowed = True
     point_rows = False  # its rotation rows are no point
     has_rotation = True
+    sees_orientation = True
     rotation_rows = slice(3, 6)
 
     def rows(self, spec) -> int:
@@ -40,8 +41,8 @@ class PoseType(PositionType):
 
     def targets(self, ms) -> np.ndarray:
         """``[p (3), vec(R) column-major (9)]`` per observation of a measurement set, ``(M, 12)``
-        (:meth:`optcal.data.MeasurementSet.targets`)."""
-        return ms.targets(self.name)
+        (:meth:`optcal.data.MeasurementSet.pose_targets`)."""
+        return ms.pose_targets()
 
     def row_scale(self, rotation_scale: float) -> np.ndarray:
         return np.array([1.0, 1.0, 1.0, rotation_scale, rotation_scale, rotation_scale])

@@ -18,7 +18,7 @@ class PositionType(MeasureType):
     fields = ("joints", "mapping")
     missing_allowed = True
     point_rows = True
-    has_rotation = False
+    tool_reading = True
     rotation_rows = slice(3, 3)  # none
 
     def rows(self, spec) -> int:
@@ -38,7 +38,7 @@ class PositionType(MeasureType):
     # ---- a measurement set (a CSV) as one block ----------------------------------------------
     def targets(self, ms) -> np.ndarray:
         """Observation data ``(M, y_width)`` of a :class:`~optcal.data.MeasurementSet`."""
-        return ms.targets(self.name)
+        return np.asarray(ms.positions)
 
     def row_scale(self, rotation_scale: float) -> np.ndarray:
         """Whitening of one observation's rows without covariances, ``(rows,)``: 1 per length row
@@ -52,8 +52,8 @@ def block_from_measurements(mt, index: int, path, ms, session, noise, robot, joi
     (rotation rows: ``1/sigma_rotation``, else ``L/sigma``) times the root of the per-row
     weights; ``session`` None: the first session; ``joint_side`` (``motor`` | ``link``) the
     block's ``joint_side`` field when given."""
-    if mt.name == "pose" and ms.rotations is None:
-        raise ProblemError(f"{where('measurement file', path)}: --measure pose, but the file has no orientation "
+    if mt.has_rotation and ms.rotations is None:
+        raise ProblemError(f"{where('measurement file', path)}: --measure {mt.name}, but the file has no orientation "
                            f"columns (rx, ry, rz or qw, qx, qy, qz, or a mapping's orientation)")
     sigma = 1.0 if noise.position is None else noise.position
     sr = getattr(noise, "rotation", None)

@@ -29,7 +29,7 @@ _instances: dict = {}
 def rotation_rows(name: str) -> bool:
     """Whether observations of type ``name`` carry rotation rows (a pose), without a string branch
     in the caller."""
-    return bool(getattr(measure_type(name), "has_rotation", False))
+    return measure_type(name).has_rotation
 
 
 def measure_type(name: str) -> MeasureType:

@@ -214,7 +214,7 @@ def _check_sessions(layout, campaign, plan) -> None:
             raise ProblemError(f"{block_where(campaign, blocks[0])}: session '{name}' has no frame to find: its "
                                f"{kinds} blocks see the tool only relative to their unknown points and planes "
                                f"(a session needs a position, pose or markers block)")
-        if any(b.type.name in ("pose", "markers") for b in blocks):
+        if any(b.type.sees_orientation for b in blocks):
             continue
         P = np.vstack([b.Y[np.all(b.weights[:, :3] > 0, axis=1), :3] for b in blocks])
         sv = np.linalg.svd(P - P.mean(axis=0), compute_uv=False) if len(P) else np.zeros(0)
@@ -253,11 +253,11 @@ def start_frames(problem, z) -> list:
     frame_idx = np.flatnonzero(layout.frame_mask)
     starts = []
     for s in range(len(plan.names)):
-        blocks = [b for b in plan.blocks_of(problem.campaign, s) if b.type.name in ("position", "pose")]
+        blocks = [b for b in plan.blocks_of(problem.campaign, s) if b.type.tool_reading]
         if not blocks or not frame_idx.size:
             starts.append(None)
             continue
-        pose = all(b.type.name == "pose" for b in blocks)
+        pose = all(b.type.has_rotation for b in blocks)
         Q, P, R = [], [], []
         for b in blocks:
             seen = np.all(b.weights > 0, axis=1) if pose else np.all(b.weights[:, :3] > 0, axis=1)
@@ -267,7 +267,7 @@ def start_frames(problem, z) -> list:
                 R.append(b.Y[seen, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1))
         ms = MeasurementSet(np.vstack(Q), np.vstack(P), np.vstack(R) if pose else None,
                             source=f"session {plan.names[s]}")
-        fs = frame_start(layout, ms, "pose" if pose else "position")
+        fs = frame_start(layout, ms, next(b.type.name for b in blocks if b.type.has_rotation == pose))
         z[plan.columns[s][frame_idx]] = fs.dp[frame_idx]
         starts.append(fs if fs.method != "nominal" else None)
     return starts
@@ -298,7 +298,7 @@ def _errors(problem, raw, s) -> tuple[np.ndarray, np.ndarray]:
         if t != s or b.type.name not in WORLD_TYPES:
             continue
         seen = b.weights > 0
-        if b.type.name == "pose":
+        if b.type.has_rotation:
             ok = seen[:, :3].all(axis=1)
             pos.append(np.linalg.norm(r[ok, :3], axis=1))
             rot.append(np.linalg.norm(r[seen[:, 3:].all(axis=1), 3:6], axis=1))

@@ -25,6 +25,7 @@ import yaml
 
 from ..kinematics import kinematics_for
 from ..kinematics.sampling import uniform_poses
+from ..measurement_types.registry import measure_type
 
 
 def _header(robot, extra):
@@ -135,6 +136,7 @@ def simulate_campaign(layout, dp_true, recipes, folder, *, noise: float = 0.0, s
                 truth[f"plane_{rec['plane']}_normal"] = nrm.tolist()
                 truth[f"plane_{rec['plane']}_offset"] = d
         elif t in ("position", "pose", "markers"):
+            rotation = measure_type(t).has_rotation  # a pose: rotation vector columns, exact
             Q = poses[rng.choice(len(poses), n, replace=False)]
             T = kin.fk(Q, p_true)
             if t == "markers":
@@ -146,13 +148,13 @@ def simulate_campaign(layout, dp_true, recipes, folder, *, noise: float = 0.0, s
                 block["markers"] = list(ms)
             else:
                 vals, cols = T[:, :3, 3], ["x", "y", "z"]
-                if t == "pose":
+                if rotation:
                     from scipy.spatial.transform import Rotation
 
                     vals = np.hstack([vals, Rotation.from_matrix(T[:, :3, :3]).as_rotvec()])
                     cols += ["rx", "ry", "rz"]
-            vals = vals + noise * rng.normal(size=vals.shape) * (np.arange(vals.shape[1]) < (3 if t == "pose" else
-                                                                                         vals.shape[1]))
+            noisy = 3 if rotation else vals.shape[1]
+            vals = vals + noise * rng.normal(size=vals.shape) * (np.arange(vals.shape[1]) < noisy)
             miss = float(rec.get("missing", 0.0))
             if miss > 0:
                 vals[rng.random(vals.shape) < miss] = np.nan

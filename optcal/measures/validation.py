@@ -53,7 +53,7 @@ def residual_rows(problem, x) -> tuple[list, list]:
     out, o = [], 0
     for b, r in zip(problem.campaign.blocks, problem.raw_residuals(x)):
         seen = b.weights > 0
-        part = r[:, :3] if b.type.name == "pose" else r
+        part = r[:, :3] if b.type.has_rotation else r
         err = np.linalg.norm(np.where(seen[:, : part.shape[1]], part, 0.0), axis=1)
         for i in range(b.n_obs):
             cells = [repr(float(v)) if s else "" for v, s in zip(r[i], seen[i])] + [""] * (width - b.rows)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..problem.noise import per_pose_errors
+from ..measurement_types.registry import rotation_rows
 from ..problem.prediction import tails_text
 from ..io_atomic import write_text_atomic
 from ..output_set import OutputSet
@@ -180,7 +181,7 @@ def render_calibration_report(problem, result, data_name, validation, prediction
     """``report.md`` of one calibration (module docstring; ``units`` of the residuals and noise,
     ``punits`` of the parameters)."""
     robot = problem.layout.robot
-    rot = problem.measure == "pose"
+    rot = rotation_rows(problem.measure)
     before, after = per_pose_errors(problem, problem.x0), per_pose_errors(problem, result.x)
     lines = [f"# Calibration of {robot.name} from `{data_name}`", "",
              f"- {problem.n_poses} poses, {problem.measure} data; formulation "

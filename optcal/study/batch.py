@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import OptcalError
 from ..jsonable import to_jsonable
+from ..measurement_types.registry import rotation_rows
 from ..problem.stacked import ENGINES, KINDS, StackedKinematics, StackedProblem
 from ..solvers import SolveOptions
 from ..solvers.base import Solver
@@ -40,7 +41,7 @@ from .trial import (_check_finite_data, _mark_non_finite, _simulate, _solve_entr
 def batched_entries(spec) -> tuple:
     """Labels of the grid entries of ``spec`` that :func:`run_batched` solves stacked (see the
     module docstring); empty when the study's set-up does not allow batching."""
-    if (spec.measured is not None or spec.measure != "position" or spec.backend not in ENGINES or spec.base
+    if (spec.measured is not None or rotation_rows(spec.measure) or spec.backend not in ENGINES or spec.base
             or spec.tool or spec.analysis != "study" or spec.calibration_layout is not spec.layout):
         return ()
     return tuple(e.label for e in spec.grid

@@ -137,6 +137,7 @@ from ..analysis.numeric import identifiability
 from ..errors import OptcalError, ProblemError
 from ..io_atomic import write_json_atomic
 from ..kinematics import kinematics_for, scaled_jacobian
+from ..measurement_types.registry import rotation_rows
 from ..model import ParameterLayout, load_robot, save_robot
 from ..problem.frame_start import problem_start
 from ..problem.crossval import cross_validate, kfold_splits, loo_splits, paired_difference, pose_errors
@@ -202,7 +203,7 @@ def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec, 
                                                    spec.iterations, spec.seed, start),
                               lambda f, Q: f.predict(Q), data, splits)
         out = held.summary(1.0, 1.0)
-        if measure == "position":  # positions do not see the tool orientation: no rotation figures
+        if not rotation_rows(measure):  # positions do not see the tool orientation: no rotation figures
             out["rotation"] = None
         lam = tuple(m.lam for m in held.models) if isinstance(model.lam, dict) else None
         return _held_out(out, lam, held.position)
@@ -215,7 +216,7 @@ def evaluate_model(robot, model: ModelSpec, measure, data, spec: RealStudySpec, 
     return ModelResult(
         label=model.label, measure=measure, parameters=model.parameters, formulation=_describe(model, fit),
         solver=model.solver, status=res.status, n_x=int(fit.problem.n_x), rotation_scale=fit.rotation_scale,
-        lam=fit.lam, in_sample_position=_stats(e), in_sample_rotation=_stats(a) if measure == "pose" else None,
+        lam=fit.lam, in_sample_position=_stats(e), in_sample_rotation=_stats(a) if rotation_rows(measure) else None,
         loo=cv(loo_splits(data.n_poses)) if spec.loo else None,
         kfold=cv(kfold_splits(data.n_poses, spec.kfold, spec.seed)) if spec.kfold else None,
         estimates=frozen_map(est), std=frozen_map(std), determined=tuple(determined),
@@ -296,7 +297,7 @@ def run_parsed_real_study(spec: RealStudySpec, problem_path, outdir, progress: b
     nominal = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
     data = read_data(spec, nominal)
     robot = nominal
-    if "pose" in spec.measures and data.rotations is None:
+    if any(rotation_rows(m) for m in spec.measures) and data.rotations is None:
         raise ProblemError(f"{KIND} '{problem_path}', field 'measures': pose fits need orientations in "
                            f"the data ('{spec.data_path}')")
     starts = {m: problem_start(model_layout(robot, "frames"), data, m, START[spec.initial_frames])

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..analysis.joint_terms import without_weak_terms
 from ..data.csv_io import ColumnMapping, load_mapping, read_measurements_csv
+from ..measurement_types.registry import rotation_rows
 from ..model import ParameterLayout, load_robot
 from ..model.joint_terms import wanted_terms, with_joint_terms
 from ..model.layout import is_angle
@@ -171,7 +172,7 @@ def fit_model(robot, model: ModelSpec, measure: str, data, rotation_scale, itera
     :class:`~optcal.problem.CalibrationProblem`) are chosen on ``data`` alone (inner k-fold CV
     for a lambda grid)."""
     ell = None
-    if measure == "pose":
+    if rotation_rows(measure):
         ell = (auto_rotation_scale(robot, data, iterations, start) if rotation_scale == "auto"
                else float(rotation_scale))
     lam = model.lam

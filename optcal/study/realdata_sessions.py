@@ -38,6 +38,7 @@ import numpy as np
 
 from ..errors import ProblemError
 from ..kinematics import kinematics_for
+from ..measurement_types.registry import rotation_rows
 from ..transforms import frame_matrix, rotation_angle
 from ..model import ParameterLayout
 from ..model.joint_terms import on_joint_side
@@ -105,7 +106,7 @@ def robot_poses(robot, Q) -> np.ndarray:
 
 
 def _usable(session: Session, measure: str) -> bool:
-    return measure == "position" or session.data.rotations is not None
+    return not rotation_rows(measure) or session.data.rotations is not None
 
 
 def cross_session(robot, model: ModelSpec, measure: str, sessions, spec: RealStudySpec, first_fit=None) -> list[dict]:

@@ -19,6 +19,7 @@ from ..checks import Checks, show, text
 from ..errors import DataError, ModelError, ProblemError
 from ..io_yaml import safe_load_yaml
 from ..limits import MAX_LIST, MAX_SEED, MAX_TRIALS
+from ..measurement_types.registry import measure_type
 from ..analysis.numeric import estimated_unknowns
 from ..model import ParameterLayout, load_robot
 from ..problem.backends import BACKENDS, resolve_backend
@@ -82,7 +83,7 @@ def _check_pose_counts(ctx, layout, measure, count, cases, measured, grid) -> No
     """Every calibration set must give at least as many equations as the unknowns each grid
     formulation estimates from the data (as identify: :func:`optcal.analysis.numeric.estimated_unknowns`,
     the identifiable combinations, or the free frame parameters of regularized and bounded)."""
-    rows = 3 if measure == "position" else 6
+    rows = measure_type(measure).rows({})
     field_counts = [("calibration.count", count)] if not measured else []
     field_counts += [("sweep.calibration_poses", c.calibration_poses) for c in cases if c.calibration_poses]
     short = [(fieldname, k) for fieldname, k in field_counts if k * rows < layout.n]

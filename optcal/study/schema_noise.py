@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from ..checks import join
+from ..measurement_types.registry import rotation_rows
 from ..model.layout import is_angle, split_name
 from .spec import Distribution, NoiseModel, TrueErrors
 
@@ -110,7 +111,7 @@ def parse_noise(ctx, data, robot, measure) -> NoiseModel:
         position = _distribution(ctx, data["measurement"], "noise.measurement", 3, np.ones(3),
                                  units=_length_units(robot))
     if data.get("rotation") is not None:
-        if measure != "pose":
+        if not rotation_rows(measure):
             ctx.fail("noise.rotation", "rotation noise needs 'measure: pose'")
         rotation = _distribution(ctx, data["rotation"], "noise.rotation", 3, np.ones(3), units=ANGLE_UNITS)
     return NoiseModel(joint, position, rotation)

@@ -9,6 +9,7 @@ from ..data.csv_io import ColumnMapping, load_mapping, read_measurements_csv
 from ..data.poses_csv import read_poses_csv
 from ..errors import DataError, ProblemError
 from ..limits import MAX_CANDIDATES, MAX_POSES, MAX_SEED
+from ..measurement_types.registry import rotation_rows
 from .spec import Measured, PoseSource
 
 SAMPLERS = ("uniform", "csv", "design")
@@ -72,7 +73,7 @@ def parse_measured(ctx, data, robot, measure, fieldname="calibration.measurement
         raise ProblemError(str(exc).splitlines()[0]) from None
     rot = None if ms.rotations is None else tuple(tuple(float(v) for v in R.reshape(9))
                                                   for R in np.asarray(ms.rotations))
-    if measure == "pose" and rot is None:
+    if rotation_rows(measure) and rot is None:
         ctx.fail(f"{fieldname}.file", "pose identification needs orientation columns in the file")
     if len(ms.q) < 4:
         ctx.fail(f"{fieldname}.file", f"{len(ms.q)} measurements: too few to calibrate and validate")

@@ -33,6 +33,7 @@ from ..data.simulation import measure_robot
 from ..errors import ProblemError
 from ..kinematics.sampling import uniform_poses
 from ..kinematics import kinematics_for
+from ..measurement_types.registry import rotation_rows
 from ..transforms import rotation_angle
 from .spec import STREAMS, PoseSource, StudySpec
 
@@ -137,11 +138,11 @@ def simulate_trial(spec: StudySpec, trial: int, case=None) -> TrialData:
     p_true = layout.expand(dp_true)
     noise = spec.noise if case is None or case.noise_scale == 1.0 else spec.noise.scaled(case.noise_scale)
     Q_cal = calibration_joints(spec, trial, case)
-    cal = measure_robot(spec.robot, p_true, Q_cal, rotations=spec.measure == "pose", joint_noise=noise.joint,
+    cal = measure_robot(spec.robot, p_true, Q_cal, rotations=rotation_rows(spec.measure), joint_noise=noise.joint,
                         position_noise=noise.position, rotation_noise=noise.rotation, rng_joint=trial_rng(spec, "joint_noise", trial),
                         rng_meas=trial_rng(spec, "measurement_noise", trial))
     Q_val = _poses_for(spec, spec.validation, "validation", trial)
-    val = measure_robot(spec.robot, p_true, Q_val, rotations=spec.measure == "pose", source="validation")
+    val = measure_robot(spec.robot, p_true, Q_val, rotations=rotation_rows(spec.measure), source="validation")
     return TrialData(trial, dp_true, cal, val)
 
 

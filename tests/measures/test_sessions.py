@@ -21,6 +21,7 @@ from optcal.kinematics.vectorized import fk
 from optcal.measures.campaign import load_campaign
 from optcal.measures.fit import fit_campaign
 from optcal.measures.problem import CampaignProblem
+from optcal.measurement_types.registry import measure_type
 from optcal.measures.sessions import plan_sessions, session_report
 from optcal.model import load_robot
 from optcal.model.layout import ParameterLayout, kinematic_slices
@@ -169,7 +170,7 @@ def test_session_frame_jacobian_matches_finite_differences(position_fit):
 def test_blocks_without_session_join_the_first_named(paper_robot):
     layout = ParameterLayout.for_robot(paper_robot, base=True)
     Y = np.random.default_rng(0).normal(size=(5, 3))
-    blk = lambda spec: SimpleNamespace(spec=spec, type=SimpleNamespace(name="position"), Y=Y,  # noqa: E731
+    blk = lambda spec: SimpleNamespace(spec=spec, type=measure_type("position"), Y=Y,  # noqa: E731
                                        weights=np.ones((5, 3)), entities=[], source="x.csv", index=0)
     campaign = SimpleNamespace(blocks=[blk({}), blk({"session": "day2"}), blk({"session": "day3"})],
                                kind="campaign file", path="c.yaml")
