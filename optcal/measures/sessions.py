@@ -258,6 +258,7 @@ def start_frames(problem, z) -> list:
             starts.append(None)
             continue
         pose = all(b.type.has_rotation for b in blocks)
+        kind = next(b.type for b in blocks if b.type.has_rotation == pose)  # a pose type if every block is one
         Q, P, R = [], [], []
         for b in blocks:
             seen = np.all(b.weights > 0, axis=1) if pose else np.all(b.weights[:, :3] > 0, axis=1)
@@ -267,7 +268,7 @@ def start_frames(problem, z) -> list:
                 R.append(b.Y[seen, 3:12].reshape(-1, 3, 3).transpose(0, 2, 1))
         ms = MeasurementSet(np.vstack(Q), np.vstack(P), np.vstack(R) if pose else None,
                             source=f"session {plan.names[s]}")
-        fs = frame_start(layout, ms, next(b.type.name for b in blocks if b.type.has_rotation == pose))
+        fs = frame_start(layout, ms, kind.name)
         z[plan.columns[s][frame_idx]] = fs.dp[frame_idx]
         starts.append(fs if fs.method != "nominal" else None)
     return starts
