@@ -184,5 +184,6 @@ class MeasureType:
         return 1
 
     def read(self, reader, spec, checks, robot):
-        """``(Q (M, N), Y (M, y_width), mask (M, rows))`` of the block (mask False: missing)."""
+        """``(Q (M, N), Y (M, y_width), mask (M, rows))`` of the block (mask False: missing; ``Y``
+        may hold NaN there: the campaign loader sets every non-finite cell to 0, weight 0)."""
         raise NotImplementedError

@@ -69,4 +69,4 @@ class MarkersType(MeasureType):
         Q = table.joints(robot, spec.get("joints"))
         cols = [f"{c}_{m}" for m in spec["markers"] for c in "xyz"]
         Y = table.columns(cols) * table.length_factor(robot, spec.get("unit"))
-        return Q, np.nan_to_num(Y), np.isfinite(Y)
+        return Q, Y, np.isfinite(Y)

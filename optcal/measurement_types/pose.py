@@ -81,6 +81,6 @@ class PoseType(PositionType):
         else:
             raise DataError(f"{table.where(column='rx')}: missing column (a pose block needs rx, ry, rz "
                             f"or qw, qx, qy, qz)")
-        Y = np.hstack([np.nan_to_num(pos), R.transpose(0, 2, 1).reshape(-1, 9)])  # R column-major
+        Y = np.hstack([pos, R.transpose(0, 2, 1).reshape(-1, 9)])  # R column-major
         mask = np.hstack([np.isfinite(pos), np.repeat(seen[:, None], 3, axis=1)])
         return Q, Y, mask

@@ -174,6 +174,7 @@ def _read_block(path, i, spec, robot, default_sigma, campaign) -> Block:
     else:
         table, source = None, str(path)
     Q, Y, mask = mt.read(table, spec, robot)
+    Y = np.where(np.isfinite(Y), Y, 0.0)  # a missing cell (weight 0 below) must not reach a residual as NaN
     if Q is None:
         Q = np.zeros((len(Y), robot.n_joints))
     if len(Q) < mt.min_rows(spec):
