@@ -1,6 +1,6 @@
 """A block's residual and AD Jacobian over its rows, on the blockwise generated-C path.
 
-The type's one residual expression ``r(T(q, p), nu, y)`` (:mod:`optcal.measures.base`) is composed
+The type's one residual expression ``r(T(q, p), nu, y)`` (:mod:`optcal.measurement_types.base`) is composed
 with the robot's symbolic forward kinematics at ``p = p0 + E x`` (``E`` selects the layout's
 kinematic-vector ``columns``) and differentiated by CasADi with respect to ``(x, nu)`` only (the
 whole-rows evaluation: only the entries that are variables, :meth:`BlockEvaluator.kept`).
@@ -25,30 +25,14 @@ from ..kinematics.blockmap import SmallCall, block_call, default_engine
 from ..kinematics.hoist import hoisted, joint_features
 from ..kinematics.symbolic import symbolic_fk
 from ..model.layout import kinematic_vector
+from ..measurement_types.registry import measure_type
 from ..problem.reduction import normal_reduction
-from .registry import measure_type
 
 
 def structure(spec) -> tuple:
-    """Hashable key of what a block's residual expression depends on (type and shape)."""
-    name = spec["type"]
-    if name == "markers":
-        return (name, len(spec["markers"]))
-    if name == "plane":
-        return (name, "known" in spec)
-    return (name,)
-
-
-def _spec_of(key) -> dict:
-    if key[0] == "markers":
-        return {"type": "markers", "markers": [f"m{j}" for j in range(key[1])]}
-    if key[0] == "plane":
-        return {"type": "plane", **({"known": {}} if key[1] else {"plane": "p"})}
-    if key[0] == "pivot":
-        return {"type": "pivot", "point": "c"}
-    if key[0] == "distance":
-        return {"type": "distance", "between": ["a", "b"], "length": 1.0}
-    return {"type": key[0]}
+    """Hashable key of what a block's residual expression depends on (type and shape: the type's
+    :meth:`~optcal.measurement_types.base.MeasureType.structure`)."""
+    return measure_type(spec["type"]).structure(spec)
 
 
 @lru_cache(maxsize=128)
@@ -56,8 +40,8 @@ def observation_function(robot, base: bool, tool: bool, columns: tuple, key: tup
                          jacobian: bool = True, wrt: tuple | None = None):
     """Per-observation CasADi Function of a block structure ``key`` (see the module docstring);
     its Jacobian with respect to the entries ``wrt`` of ``w`` only (default all)."""
-    spec = _spec_of(key)
     mt = measure_type(key[0])
+    spec = mt.spec_of(key)
     n_x = len(columns)
     w = ca.SX.sym("w", n_x + n_nu)
     x, nu = w[:n_x], w[n_x:]

@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from .. import linalg
 from ..blockqr import BlockQR
 from ..linalg import lapack
 from ..problem.uncertainty import (PositionPredictor, Uncertainty, describe_direction,
@@ -110,8 +111,8 @@ def _determined(problem, x, c) -> tuple:
     A small campaign's remembered evaluation gives them without a pass over the rows
     (:class:`~optcal.measures.evaluate.StackedRows`: the ``J^T J`` and each block's ``J_b^T J_b``
     the solver's last iteration formed, ``T`` and ``s`` from the eigenvectors and eigenvalues of
-    the column-scaled ``J^T J``) when the solver could factor that Gram (no prior, ``J^T J`` well
-    conditioned, :func:`optcal.problem.reduction.normal_reduction`) and the determined part has a
+    the column-scaled ``J^T J``) when the solver could factor that Gram (no prior, no constraints,
+    ``J^T J`` well conditioned, :func:`optcal.problem.reduction.normal_reduction`) and the determined part has a
     condition number of at most :data:`GRAM_CONDITION` (the Gram's round-off, ``~cond^2 eps``,
     stays below 1e-8); otherwise the rows are factored by blockwise QR, block by block (the
     accuracy of ``J`` itself).
@@ -119,7 +120,7 @@ def _determined(problem, x, c) -> tuple:
     n = problem.n_x
     cap = problem.gauges.rank if problem.kind == "full" else n
     stack = getattr(problem, "_stack", None)
-    if stack is not None and problem.lam == 0:
+    if stack is not None and problem.lam == 0 and not problem.has_constraints:
         z = problem.full(x)
         if stack.reduction(z) is not None:  # the solver's test: J^T J well conditioned
             lam, V, info = lapack.dsyevd(c[:, None] * stack.normal_equations(z)[0] * c[None, :], lower=1)
@@ -141,7 +142,8 @@ def _determined(problem, x, c) -> tuple:
         total.add(p.R)
     if problem.lam > 0:  # prior rows (optcal.measures.prior): in H, not in the noise (the regularized sandwich)
         total.add(np.diag(math.sqrt(problem.lam) * np.asarray(problem.regularization_scaling) * c))
-    B = np.eye(n) if np.all(np.isfinite(total.R)) else np.zeros((n, 0))
+    B = linalg.null_space(problem.constraint_matrix * c[None, :]) if problem.has_constraints else np.eye(n)
+    B = B if np.all(np.isfinite(total.R)) else B[:, :0]  # a non-finite Jacobian: nothing determined
     T, inv, s, rest = determined_directions(total.R @ B, B, problem.rtol, cap)
     return T, inv, s, rest, [(p.R @ T).T @ (p.R @ T) for p in parts], vv
 

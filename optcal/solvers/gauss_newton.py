@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import linalg
 from .base import Solver
-from .batch import BatchRun, ManyProblems, OneProblem, OneRun, every, running, some
+from .batch import BatchRun, ManyProblems, OneProblem, OneRun, running
 from .min_norm import DEFAULT_RCOND, minimum_norm_step, rank_cap, step_rcond
 from .space import ScaledSpace, all_finite
 from .status import Status, parse_extra
@@ -56,7 +56,7 @@ NORMAL_EQUATIONS_RCOND = 1e-10  # LAPACK reciprocal condition of J^T J for the C
 FULL_RANK_RCOND = 1e-6          # LAPACK 1-norm reciprocal condition of R for the triangular path
 
 
-def truncated_svd_step(J, r, rcond: float):
+def truncated_svd_step(J, r, rcond: float, g=None):
     """Minimum-norm Gauss-Newton step on the numerically nonsingular part of ``J``.
 
     Three equivalent paths, from the cheapest, each taken only where it gives the same step:
@@ -76,6 +76,8 @@ def truncated_svd_step(J, r, rcond: float):
     r : ndarray, shape ``(m,)``
     rcond : float
         Relative singular-value cut-off.
+    g : ndarray, shape ``(n,)``, optional
+        ``J^T r`` when the caller has it.
 
     Returns
     -------
@@ -90,7 +92,7 @@ def truncated_svd_step(J, r, rcond: float):
         if info == 0:
             rc, info = lapack.dpocon(c, float(np.abs(A).sum(axis=0).max()))
             if info == 0 and rc > NORMAL_EQUATIONS_RCOND:
-                return -lapack.dpotrs(c, J.T @ r, lower=0)[0], n
+                return -lapack.dpotrs(c, J.T @ r if g is None else g, lower=0)[0], n
     if m > 2 * n:
         qtr, R = linalg.qr_multiply(J, r[None, :], mode="right")
         qtr = qtr.ravel()
@@ -111,7 +113,7 @@ def at_roundoff_floor(sp, idx, r_norm, slope):
     round-off size of the data residual (:meth:`CalibrationProblem.roundoff_residual_norm`, computed
     once per problem): a line search along it can only compare noise, and no later step can change
     the cost measurably. Per problem ``idx`` of the stack ``sp`` (arrays ``(k,)``)."""
-    return -slope <= r_norm * (sp.roundoff[idx] + EPS * r_norm)
+    return -slope <= r_norm * (sp.roundoffs(idx) + EPS * r_norm)
 
 
 STEP_REASON = "relative step below tolerance"
@@ -134,7 +136,7 @@ class GaussNewtonSolver(Solver):
         rcond = step_rcond(problem, parse_extra(self.name, options.extra, self.OPTIONS)["rcond"])
         space = ScaledSpace(problem)
         x0 = self.start(problem, options)
-        run = OneRun(recorder, x0[None])
+        run = OneRun(recorder, x0)
         _, _, rank = self._iterate(OneProblem(problem, x0, space), lambda *start: run, options, rcond)
         evaluated = None  # the residual and Jacobian at a converged x, for make_result (no constraints)
         if run.evaluated is not None and not problem.formulation.is_robust:
@@ -161,80 +163,87 @@ class GaussNewtonSolver(Solver):
         robust = sp.robust
         rw = sp.weights(idx, sp.x_of(z)) if robust else None
         r, J = sp.start_z(rw)
-        cap = None if sp.many or not all_finite(J[0]) else rank_cap(sp.problem, J[0], rcond)
+        cap = None if sp.many or not all_finite(J) else rank_cap(sp.problem, J, rcond)
         x = sp.x_of(z)
-        run = new_run(x, 0.5 * sp.dots(r, r))
+        rr = sp.dots(r, r)  # ||r||^2 at the current iterates
+        run = new_run(x, 0.5 * rr)
         r_at_x = np.full_like(r, np.nan) if sp.many else None
-        r0 = sp.norms(r)
+        r0 = sp.sqrt(rr)
         rank = 0
         for it in range(1, max_iter + 1):
             if not len(idx):
                 break
-            finite = sp.finite(r) & sp.finite(J)
-            if not every(finite):
-                keep = run.stop(idx, ~finite, Status.DIVERGED, NONFINITE_REASON, it - 1, x)
-                idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
+            finite = sp.finite(r, J)
+            if not sp.every(finite):
+                keep = run.stop(idx, sp.no(finite), Status.DIVERGED, NONFINITE_REASON, it - 1, x)
+                idx, z, x, r, J, r0, rw, rr = running(keep, idx, z, x, r, J, r0, rw, rr)
                 if not len(idx):
                     break
             dz, singular, g, rank = _steps(sp, J, r, rcond, cap, rank)
-            if some(singular):
+            if sp.some(singular):
                 keep = run.stop(idx, singular, Status.SOLVER_FAILURE, SINGULAR_REASON, it - 1, x)
-                idx, z, x, r, J, dz, g, r0, rw = running(keep, idx, z, x, r, J, dz, g, r0, rw)
+                idx, z, x, r, J, dz, g, r0, rw, rr = running(keep, idx, z, x, r, J, dz, g, r0, rw, rr)
                 if not len(idx):
                     break
-            cost = 0.5 * sp.dots(r, r)
+            cost = 0.5 * rr
             slope = sp.dots(g, dz)  # directional derivative of the cost, <= 0
             # The full step is the usual case. It is the last one, and needs no Jacobian after it,
             # when it is below the tolerance or at the round-off floor of the cost (its predicted
             # decrease is below the cost's round-off while it is below sqrt(tol) relative).
-            floor = sp.small_steps(dz, z, sqrt_tol)
-            if some(floor):
+            dz_norm = sp.norms(dz)  # (the relative step tests of small_step, the step's norm once)
+            floor = dz_norm <= sqrt_tol * (sp.norms(z) + sqrt_tol)
+            if sp.some(floor):
                 floor = floor & at_roundoff_floor(sp, idx, sp.norms(r), slope)
             z_full = z + dz
-            last = floor | sp.small_steps(dz, z_full, tol)
+            last = floor | (dz_norm <= tol * (sp.norms(z_full) + tol))
             r_new, J_new = _full_steps(sp, idx, z_full, rw, last, r, J)
             alpha, r_new, ok, last, flat = _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw)
-            if some(flat):  # no decrease along a last step: round-off; the iterate is within it
-                flat_cost = sp.costs(idx[flat], x[flat], r[flat], checked=False) if robust else cost[flat]
-                run.record(idx[flat], x[flat], flat_cost, np.zeros(len(idx)))
-                if r_at_x is not None:
-                    r_at_x[idx[flat]] = r[flat]
-                keep = run.stop(idx, flat & floor, Status.CONVERGED, FLOOR_REASON, it, x, evaluated=(r, J))
-                keep &= run.stop(idx, flat & ~floor, Status.CONVERGED, STEP_REASON, it, x, evaluated=(r, J))
-            else:  # the usual case: no stop to test (each stop below is skipped when none applies)
-                keep = ~flat
-            failed = keep & ~ok
-            if some(failed):
-                at_floor = failed & sp.small_steps(dz, z, sqrt_tol)
-                keep &= run.stop(idx, at_floor, Status.CONVERGED, "no decrease along the step at the round-off floor",
-                                 it - 1, x)
-                keep &= run.stop(idx, failed & ~at_floor, Status.DIVERGED, "line search found no decrease", it - 1,
-                                 x)
-            idx, z, r_new, J_new, dz, r0, alpha, last, floor, rw = running(keep, idx, z, r_new, J_new, dz, r0, alpha,
-                                                                        last, floor, rw)
-            step = alpha[:, None] * dz
+            if not sp.every(ok):  # (the usual case: every step taken, no stop to test)
+                if sp.some(flat):  # no decrease along a last step: round-off; the iterate is within it
+                    idx_f, x_f, r_f, cost_f = running(flat, idx, x, r, cost)
+                    run.record(idx_f, x_f, sp.costs(idx_f, x_f, r_f, checked=False) if robust else cost_f)
+                    if r_at_x is not None:
+                        r_at_x[idx_f] = r_f
+                    keep = run.stop(idx, flat & floor, Status.CONVERGED, FLOOR_REASON, it, x, evaluated=(r, J))
+                    keep &= run.stop(idx, flat & sp.no(floor), Status.CONVERGED, STEP_REASON, it, x, evaluated=(r, J))
+                else:
+                    keep = sp.no(flat)
+                failed = keep & sp.no(ok)
+                if sp.some(failed):
+                    at_floor = failed & sp.small_steps(dz, z, sqrt_tol)
+                    keep &= run.stop(idx, at_floor, Status.CONVERGED,
+                                     "no decrease along the step at the round-off floor", it - 1, x)
+                    keep &= run.stop(idx, failed & sp.no(at_floor), Status.DIVERGED, "line search found no decrease",
+                                     it - 1, x)
+                idx, z, r_new, J_new, dz, r0, alpha, last, floor, rw = running(keep, idx, z, r_new, J_new, dz, r0,
+                                                                            alpha, last, floor, rw)
+                if not len(idx):
+                    break
+            step = sp.scaled(alpha, dz)
             z = z + step
             x = sp.x_of(z)
             r, J = r_new, J_new
-            if robust and not every(last):  # IRLS weights at the new iterate (one problem)
+            if robust and not sp.every(last):  # IRLS weights at the new iterate (one problem)
                 rw = sp.weights(idx, x)
-            again = ~last & ((alpha != 1.0) | robust)  # the Jacobian at the accepted point
-            if some(again):
-                r_a, J_a = sp.residual_z(idx[again], z[again], _rows(rw, again), jacobian=True)
+            again = sp.no(last) & ((alpha != 1.0) | robust)  # the Jacobian at the accepted point
+            if sp.some(again):
+                idx_a, z_a, rw_a = running(again, idx, z, rw)
+                r_a, J_a = sp.residual_z(idx_a, z_a, rw_a, jacobian=True)
                 r, J = _put(r, again, r_a), _put(J, again, J_a)
-            run.record(idx, x, sp.costs(idx, x, r, checked=False), None if sp.many else sp.norms(sp.x_of(step)))
+            rr = sp.dots(r, r)
+            run.record_step(sp, idx, x, r, rr, step)
             if r_at_x is not None:
                 r_at_x[idx] = r
-            if some(last):
+            exact = sp.sqrt(rr) <= tol * r0  # an exact fit: the next step would be noise
+            if sp.some(last | exact):
                 keep = run.stop(idx, last & floor & (alpha == 1.0), Status.CONVERGED, FLOOR_REASON, it, x)
                 keep &= run.stop(idx, keep & last, Status.CONVERGED, STEP_REASON, it, x)
-            else:
-                keep = ~last
-            keep &= run.stop(idx, keep & (sp.norms(r) <= tol * r0), Status.CONVERGED,
-                             "residual below tol * initial residual (round-off level)", it, x, evaluated=(r, J))
-            idx, z, x, r, J, r0, rw = running(keep, idx, z, x, r, J, r0, rw)
-        run.stop(idx, np.ones(len(idx), bool), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
-                 max_iter, x)
+                keep &= run.stop(idx, keep & exact, Status.CONVERGED,
+                                 "residual below tol * initial residual (round-off level)", it, x, evaluated=(r, J))
+                idx, z, x, r, J, r0, rw, rr = running(keep, idx, z, x, r, J, r0, rw, rr)
+        if len(idx):
+            run.stop(idx, sp.each(True, len(idx)), Status.MAX_ITERATIONS, f"{options.max_iter} iterations reached",
+                     max_iter, x)
         return run, r_at_x, rank
 
 
@@ -244,10 +253,11 @@ def _rows(rw, where):
 
 
 def _put(target, where, values):
-    """``target`` with its rows ``where`` replaced by ``values``. A single problem's full-row
-    residual (a last step, a halving) and its blockwise-reduced one (:mod:`optcal.problem.reduction`)
-    differ in length: with one problem the rows are then ``values`` themselves."""
-    if target.shape[1:] != values.shape[1:]:
+    """``target`` with its rows ``where`` replaced by ``values``. With one problem (a scalar mask)
+    the rows are ``values`` themselves, and so they are when the shapes differ: a single problem's
+    full-row residual (a last step, a halving) and its blockwise-reduced one
+    (:mod:`optcal.problem.reduction`) differ in length."""
+    if isinstance(where, (bool, np.bool_)) or target.shape[1:] != values.shape[1:]:
         return values
     target[where] = values
     return target
@@ -257,7 +267,7 @@ def _full_steps(sp, idx, Z, rw, last, r, J):
     """Residuals at the full steps ``Z`` ``(k, n_z)``, with their Jacobians where the step is not a
     last one (a last one is evaluated for its residual only). Returns ``r_new``, ``J_new``."""
     if not sp.many:  # one problem: one evaluation
-        return (sp.residual_z(idx, Z, rw), None) if last[0] else sp.residual_z(idx, Z, rw, jacobian=True)
+        return (sp.residual_z(idx, Z, rw), None) if last else sp.residual_z(idx, Z, rw, jacobian=True)
     r_new, J_new = np.empty_like(r), np.empty_like(J)
     if (~last).any():
         r_a, J_a = sp.residual_z(idx[~last], Z[~last], _rows(rw, ~last), jacobian=True)
@@ -276,13 +286,14 @@ def _steps(sp, J, r, rcond, cap, rank):
         g = stacked_gradients(J, r)
         dz, singular = stacked_steps(J, r, rcond, np.ones(len(J), bool), g)
         return dz, singular, g, rank
+    g = J.T @ r
     if cap is None:
-        dz, rank = truncated_svd_step(J[0], r[0], rcond)
+        dz, rank = truncated_svd_step(J, r, rcond, g)
     else:
-        dz, rank = minimum_norm_step(J=J[0], r=r[0], rcond=rcond, rank=cap)
+        dz, rank = minimum_norm_step(J=J, r=r, rcond=rcond, rank=cap)
     if dz is None:
-        return np.zeros((1, J.shape[2])), np.ones(1, bool), np.zeros((1, J.shape[2])), rank
-    return dz[None], np.zeros(1, bool), (J[0].T @ r[0])[None], rank
+        return np.zeros(J.shape[1]), True, np.zeros(J.shape[1]), rank
+    return dz, False, g, rank
 
 
 def stacked_gradients(J, r):
@@ -337,11 +348,16 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw):
         Residuals at the accepted points (rows replaced).
     ok, last, flat : ndarray of bool, shape ``(k,)``
         A length was accepted; it is a last step; the search ended on a failing last step.
+    (One problem, :class:`~optcal.solvers.batch.OneProblem`: ``alpha``, ``ok``, ``last`` and
+    ``flat`` are scalars, as its ``cost``, ``slope`` and ``last`` are.)
     """
-    alpha = np.ones(len(idx))
     c_new = 0.5 * sp.dots(r_new, r_new)
-    if not sp.many and math.isfinite(c_new[0]) and c_new[0] <= cost[0] + ARMIJO_C * slope[0]:
-        return alpha, r_new, np.ones(1, bool), last, np.zeros(1, bool)  # one problem, full step taken
+    if not sp.many and math.isfinite(c_new) and c_new <= cost + ARMIJO_C * slope:
+        return 1.0, r_new, True, last, False  # one problem, full step taken
+    alpha = np.ones(len(idx))
+    c_new, cost, slope, last = sp.vector(c_new), sp.vector(cost), sp.vector(slope), sp.vector(last)
+    if not sp.many:  # one problem's arrays as a stack of one
+        z, dz, r_new, rw = z[None], dz[None], r_new[None], None if rw is None else rw[None]
     ok = np.isfinite(c_new) & (c_new <= cost + ARMIJO_C * alpha * slope)
     flat = ~ok & last
     bad = np.flatnonzero(~ok & ~last)
@@ -369,4 +385,4 @@ def _backtrack(sp, idx, z, dz, cost, slope, r_new, last, tol, rw):
                 flat[b] = True
         bad = bad[~found]
         tried, batch = tried + n, min(2 * batch, most)
-    return alpha, r_new, ok, last, flat
+    return sp.lanes(alpha), r_new if sp.many else r_new[0], sp.lanes(ok), sp.lanes(last), sp.lanes(flat)

@@ -27,9 +27,9 @@ from ..problem import CalibrationProblem, NoiseModel
 from ..problem.model_error import (ellipsoid_radius, estimate_model_error, estimate_tail_dof, loo_position_errors,
                                    nees)
 from ..problem.prediction import CHI2_3_95
-from ..problem.uncertainty import parameter_uncertainty, predicted_position_covariance, predictor
+from ..problem.uncertainty import parameter_uncertainty, predicted_position_covariance, predictor, with_model_error
 from ..problem.crossval import kfold_splits, loo_splits
-from .realdata_fit import START, fit_model, read_data, with_limit_margin
+from .realdata_fit import START, fit_model, for_joint_side, model_robot, read_data, with_limit_margin
 
 
 
@@ -93,15 +93,21 @@ def _predict(problem, x, Q) -> tuple:
     loo = loo_position_errors(problem, x, unc)
     tau = estimate_model_error(*loo)
     pred = predictor(problem, x)
+    scale_dof = with_model_error(unc, tau).scale_dof
     return (predicted_position_covariance(pred, unc, Q, 0.0), predicted_position_covariance(pred, unc, Q, tau),
-            tau, ellipsoid_radius(estimate_tail_dof(*loo, tau)))
+            tau, ellipsoid_radius(estimate_tail_dof(*loo, tau), scale_dof=scale_dof))
 
 
 def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None,)) -> dict:
     """``{sigma: (e (n, 3), C plain (n, 3, 3), C with model error (n, 3, 3), tau per fold, radius
     (n,))}`` of a cross-validation (``radius``: the 95 % radius of ``e^T C^-1 e`` with the t tails
     of the fold's fit); each ``sigma`` of ``sigmas``: the position noise stated instead of
-    estimated (None: estimated), all from the same fits."""
+    estimated (None: estimated), all from the same fits. Each fold is fitted as
+    :func:`optcal.study.realdata.evaluate_model` fits the model: with the joint terms it asks for
+    (:func:`~optcal.study.realdata_fit.model_robot`) and, on link-side readings, its compliances
+    held at 0 (:func:`~optcal.study.realdata_fit.for_joint_side`)."""
+    robot = model_robot(robot, model, spec)
+    model = for_joint_side(model, spec.joint_side)
     n = data.n_poses
     out = {sg: (np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), [], np.zeros(n)) for sg in sigmas}
     Q, Y = np.asarray(data.q), np.asarray(data.positions)

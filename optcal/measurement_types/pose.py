@@ -24,7 +24,9 @@ class PoseType(PositionType):
     name = "pose"
     fields = ("joints", "sigma_rotation", "mapping")
     missing_allowed = True
+    point_rows = False  # its rotation rows are no point
     has_rotation = True
+    sees_orientation = True
     rotation_rows = slice(3, 6)
 
     def rows(self, spec) -> int:
@@ -39,8 +41,8 @@ class PoseType(PositionType):
 
     def targets(self, ms) -> np.ndarray:
         """``[p (3), vec(R) column-major (9)]`` per observation of a measurement set, ``(M, 12)``
-        (:meth:`optcal.data.MeasurementSet.targets`)."""
-        return ms.targets(self.name)
+        (:meth:`optcal.data.MeasurementSet.pose_targets`)."""
+        return ms.pose_targets()
 
     def row_scale(self, rotation_scale: float) -> np.ndarray:
         return np.array([1.0, 1.0, 1.0, rotation_scale, rotation_scale, rotation_scale])
@@ -79,6 +81,6 @@ class PoseType(PositionType):
         else:
             raise DataError(f"{table.where(column='rx')}: missing column (a pose block needs rx, ry, rz "
                             f"or qw, qx, qy, qz)")
-        Y = np.hstack([np.nan_to_num(pos), R.transpose(0, 2, 1).reshape(-1, 9)])  # R column-major
+        Y = np.hstack([pos, R.transpose(0, 2, 1).reshape(-1, 9)])  # R column-major
         mask = np.hstack([np.isfinite(pos), np.repeat(seen[:, None], 3, axis=1)])
         return Q, Y, mask
