@@ -266,9 +266,10 @@ class BlockCall:
 class BoundBlocks:
     """A :class:`BlockCall` bound to fixed per-pose inputs (a calibration problem's joint values
     and measurements). Up to :data:`OWN_BUFFERS` blocks, every block has its own FunctionBuffer,
-    pointed at its slice of the inputs once, here (an evaluation then only copies the shared
-    inputs and runs); beyond that, one FunctionBuffer per block size, pointed at each block's slice
-    in turn (one buffer per block cost 2.6 s at 10^6 poses). The short last block reads a padded
+    pointed once, here, at its slice of the inputs and of one array per output (an evaluation
+    only copies the shared inputs and runs; :meth:`views` reads all outputs in place); beyond
+    that, one FunctionBuffer per block size, pointed at each block's slice in turn (one buffer
+    per block cost 2.6 s at 10^6 poses). The short last block reads a padded
     copy. All blocks share one array per shared input. Not thread-safe: use one per thread.
     """
 
@@ -291,10 +292,14 @@ class BoundBlocks:
             self._buffers = {}
         self._blocks = []
         self._pinned = []  # the input slices the buffers point at
+        if own and "flat" not in self._buffers:  # own buffers write into one array per output
+            self._buffers["flat"] = [np.empty(k * (blocks[-1][0] + blocks[-1][2] if blocks else 0)) for k in self._nnz]
+        flat = self._buffers.get("flat")
         for start, stop, block in blocks:
             key = (start if own else 0, block)
             if key not in self._buffers:
-                self._buffers[key] = self._buffer(block)
+                self._buffers[key] = self._buffer(block, None if flat is None else
+                                                  [f[start * k: (start + block) * k] for f, k in zip(flat, self._nnz)])
             views = []
             for i, a in fixed.items():
                 k = nnz_in[i]
@@ -317,12 +322,12 @@ class BoundBlocks:
         except Exception:  # interpreter shutdown, or built only partly
             pass
 
-    def _buffer(self, block):
+    def _buffer(self, block, outs=None):
         call = self.call
         buf, run = mapped(call.fun, block, call.shared, call.engine).buffer()
         for i, a in self.shared.items():
             buf.set_arg(i, memoryview(a))
-        outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs]
+        outs = [np.empty(call.nnz_out[o] * block) for o in call.outputs] if outs is None else outs
         for j, o in enumerate(call.outputs):
             buf.set_res(o, memoryview(outs[j]))
         return buf, run, outs
@@ -346,6 +351,18 @@ class BoundBlocks:
             self._run(buf, run, views)
             yield start, stop, outs
 
+    def views(self, shared_values: dict) -> list[np.ndarray]:
+        """Flat outputs for all poses, views valid until the next evaluation when every block has
+        its own buffer (else new arrays); ``shared_values`` None: :attr:`shared` as it is."""
+        flat = self._buffers.get("flat")
+        if flat is None:
+            return self(shared_values if shared_values is not None else self.shared)
+        if shared_values is not None:
+            self._set_shared(shared_values)
+        for _, _, buf, run, views, _ in self._blocks:
+            self._run(buf, run, views)
+        return [f[: k * self.m] for f, k in zip(flat, self._nnz)]
+
     def __call__(self, shared_values: dict) -> list[np.ndarray]:
         """Flat outputs for all poses (new arrays)."""
         self._set_shared(shared_values)
@@ -364,13 +381,13 @@ class BoundBlocks:
 class SmallCall:
     """Evaluate a one-input, one-output Function on numpy arrays through a FunctionBuffer (no DM
     conversion: a few microseconds). The returned array is reused by the next call. Not
-    thread-safe: use one per thread."""
+    thread-safe: use one per thread. ``out``: the array it writes into (``nnz_out(0)`` floats)."""
 
-    def __init__(self, fun):
+    def __init__(self, fun, out=None):
         self.fun = fun
         self._buf, self._run = fun.buffer()
         self._in = np.zeros(fun.nnz_in(0))
-        self._out = np.zeros(fun.nnz_out(0))
+        self._out = np.zeros(fun.nnz_out(0)) if out is None else out  # e.g. a BoundBlocks' shared input
         self._buf.set_arg(0, memoryview(self._in))
         self._buf.set_res(0, memoryview(self._out))
 

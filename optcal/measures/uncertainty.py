@@ -10,7 +10,8 @@ block's rows share a measurement type and a stated sigma). At the solution ``x``
 ``1/sigma_b``) in column-scaled coordinates and ``T`` its determined directions:
 
 * redundancy numbers ``r_i = 1 - h_ii``, ``h_ii = ||(J T diag(s^-1))_i||^2`` (the hat matrix'
-  diagonal), summed over block ``b``'s seen rows to ``R_b`` (``sum_b R_b = n_rows - rank``);
+  diagonal), summed over block ``b``'s seen rows to ``R_b = n_seen_b - tr(diag(s^-2) T^T J_b^T
+  J_b T)`` (a missing reading's row is zero; ``sum_b R_b = n_rows - rank``);
 * the variance component of block ``b``, ``s_b^2 = ||v_b||^2 / R_b`` (``v_b`` its whitened
   residual rows; Foerstner, as :mod:`optcal.problem.variance_components`): the block's
   a-posteriori noise is ``s_b sigma_b`` (reported per block in the length unit);
@@ -33,12 +34,16 @@ import numpy as np
 
 from .. import linalg
 from ..blockqr import BlockQR
+from ..linalg import lapack
 from ..problem.uncertainty import (PositionPredictor, Uncertainty, describe_direction,
-                                   determined_directions, sandwich)
+                                   determined_directions)
 
 POINT_TYPES = ("pivot", "position")
 """Block types whose rows measure the tool point (their noise is the prediction's noise)."""
 
+GRAM_CONDITION = 1e4
+"""Largest condition number of the determined part for which the covariance is taken from the
+normal equations the solver formed (:func:`_determined`); above it, from a QR of the rows."""
 MIN_REDUNDANCY = 0.5
 """A block with less redundancy than this keeps its stated sigma (``s_b = 1``): its residual
 tells nothing of its noise (a single known distance among unknown points: R_b ~ 0.002)."""
@@ -72,32 +77,15 @@ def campaign_uncertainty(problem, x) -> Uncertainty:
         variables (robot errors and nuisance).
     """
     x = np.asarray(x, dtype=float)
-    n, c = problem.n_x, np.asarray(problem.column_scales, dtype=float)
-    chunks = [(lo, hi, r, J * c[None, :]) for lo, hi, r, J in problem.data_blocks(x)]
+    c = np.asarray(problem.column_scales, dtype=float)
     blocks = problem.campaign.blocks
-    total, parts = BlockQR(n), [BlockQR(n) for _ in blocks]
-    for lo, _, _, Js in chunks:
-        parts[problem.block_of_rows(lo)].add(Js)
-    for p in parts:  # [J_1; J_2; ...] and [R_1; R_2; ...] have the same R^T R
-        total.add(p.R)
-    if problem.lam > 0:  # prior rows (optcal.measures.prior): in H, not in the noise (the regularized sandwich)
-        total.add(np.diag(math.sqrt(problem.lam) * np.asarray(problem.regularization_scaling) * c))
-    B = linalg.null_space(problem.constraint_matrix * c[None, :]) if problem.has_constraints else np.eye(n)
-    if not np.all(np.isfinite(total.R)):
-        B = B[:, :0]
-    cap = problem.gauges.rank if problem.kind == "full" else n
-    T, inv, s, rest = determined_directions(total.R @ B, B, problem.rtol, cap)
+    T, inv, s, rest, M, vv = _determined(problem, x, c)
     k = T.shape[1]
-    red, vv = np.zeros(len(blocks)), np.zeros(len(blocks))
-    for lo, hi, r, Js in chunks:
-        b = problem.block_of_rows(lo)
-        a0 = problem.block_row_start(b)
-        seen = blocks[b].weights.reshape(-1)[lo - a0: hi - a0] > 0
-        h = np.einsum("ik,k->i", (Js @ T) ** 2, inv)
-        red[b] += float(np.sum((1.0 - h)[seen]))
-        vv[b] += float(r @ r)
+    seen = np.array([np.count_nonzero(b.weights > 0) for b in blocks], dtype=float)
+    red = seen - np.array([float(Mb.diagonal() @ inv) for Mb in M])  # sum_i h_ii = tr(J_b H^-1 J_b^T)
     s2 = np.where(red > MIN_REDUNDANCY, vv / np.maximum(red, MIN_REDUNDANCY), 1.0)
-    cov_z, cov = sandwich(T, inv, [math.sqrt(v) * p.R for v, p in zip(s2, parts)], c)
+    cov_z = inv[:, None] * sum(v * Mb for v, Mb in zip(s2, M)) * inv[None, :] if M else np.zeros((k, k))
+    cov = c[:, None] * (T @ cov_z @ T.T) * c[None, :]
     names = problem.variable_names
     factors = _file_factors(problem)
     sigma = {_block_label(b): math.sqrt(v) * _stated_sigma(b) for b, v in zip(blocks, s2)}
@@ -113,6 +101,51 @@ def campaign_uncertainty(problem, x) -> Uncertainty:
                        redundancy=redundancy, source="estimated", not_determined=tuple(loose),
                        position_noise=noise2 * np.eye(3), basis=T, inverse_hessian=inv,
                        basis_covariance=cov_z)
+
+
+def _determined(problem, x, c) -> tuple:
+    """:func:`~optcal.problem.uncertainty.determined_directions` ``T, inv, s, rest`` of the
+    column-scaled whitened rows at ``x``, with ``M_b = (J_b T)^T (J_b T)`` ``(k, k)`` and
+    ``||r_b||^2`` ``(n_blocks,)`` per block.
+
+    A small campaign's remembered evaluation gives them without a pass over the rows
+    (:class:`~optcal.measures.evaluate.StackedRows`: the ``J^T J`` and each block's ``J_b^T J_b``
+    the solver's last iteration formed, ``T`` and ``s`` from the eigenvectors and eigenvalues of
+    the column-scaled ``J^T J``) when the solver could factor that Gram (no prior, no constraints,
+    ``J^T J`` well conditioned, :func:`optcal.problem.reduction.normal_reduction`) and the determined part has a
+    condition number of at most :data:`GRAM_CONDITION` (the Gram's round-off, ``~cond^2 eps``,
+    stays below 1e-8); otherwise the rows are factored by blockwise QR, block by block (the
+    accuracy of ``J`` itself).
+    """
+    n = problem.n_x
+    cap = problem.gauges.rank if problem.kind == "full" else n
+    stack = getattr(problem, "_stack", None)
+    if stack is not None and problem.lam == 0 and not problem.has_constraints:
+        z = problem.full(x)
+        if stack.reduction(z) is not None:  # the solver's test: J^T J well conditioned
+            lam, V, info = lapack.dsyevd(c[:, None] * stack.normal_equations(z)[0] * c[None, :], lower=1)
+            s, V = np.sqrt(np.maximum(lam[::-1], 0.0)), V[:, ::-1]  # singular values, descending
+            k = min(int(np.count_nonzero(s > problem.rtol * s[0])), cap)
+            if info == 0 and k and s[0] <= GRAM_CONDITION * s[k - 1]:
+                T, r = V[:, :k], stack(z, jacobian=False)[0]
+                Tx = c[:, None] * T  # J_b T = (J_b / c) (c T): the Grams are in x
+                M = [Tx[v].T @ G @ Tx[v] for v, G in stack.block_grams(z)]
+                return (T, 1.0 / s[:k] ** 2, s, V[:, k:], M,
+                        np.array([float(r[lo:hi] @ r[lo:hi]) for lo, hi in stack.spans]))
+    blocks = problem.campaign.blocks
+    total, parts, vv = BlockQR(n), [BlockQR(n) for _ in blocks], np.zeros(len(blocks))
+    for lo, _, r, J in problem.data_blocks(x):
+        b = problem.block_of_rows(lo)
+        parts[b].add(J * c[None, :])
+        vv[b] += float(r @ r)
+    for p in parts:  # [J_1; J_2; ...] and [R_1; R_2; ...] have the same R^T R
+        total.add(p.R)
+    if problem.lam > 0:  # prior rows (optcal.measures.prior): in H, not in the noise (the regularized sandwich)
+        total.add(np.diag(math.sqrt(problem.lam) * np.asarray(problem.regularization_scaling) * c))
+    B = linalg.null_space(problem.constraint_matrix * c[None, :]) if problem.has_constraints else np.eye(n)
+    B = B if np.all(np.isfinite(total.R)) else B[:, :0]  # a non-finite Jacobian: nothing determined
+    T, inv, s, rest = determined_directions(total.R @ B, B, problem.rtol, cap)
+    return T, inv, s, rest, [(p.R @ T).T @ (p.R @ T) for p in parts], vv
 
 
 def _file_factors(problem) -> np.ndarray:
