@@ -29,6 +29,7 @@ from ..model.layout import ParameterLayout, kinematic_names, kinematic_slices, k
 from ..model.robot import URDF, Robot
 from .blockmap import block_call
 from .joint_origin import sx_chain
+from .kernel_cache import cached_functions
 from .sx_transforms import sx_frame, sx_link
 
 MEASURES = ("position", "pose")
@@ -109,33 +110,51 @@ class RobotKinematics:
         self.n_q = robot.n_joints
         self.names = kinematic_names(robot)
         self.n_kin = len(self.names)
-        q = ca.SX.sym("q", self.n_q)
-        p = ca.SX.sym("p", self.n_kin)
-        T = symbolic_fk(robot, q, p, base=base, tool=tool)
-        self._sx = (q, p, T, ca.jacobian(T[:3, 3], p))
         self.residual_functions = _Residuals(self)
 
     def __reduce__(self):  # rebuilt where unpickled (CasADi's SX expressions do not pickle)
         return (kinematics_for, (self.robot, self.base, self.tool))
 
+    @cached_property
+    def _sx(self) -> tuple:
+        """``(q, p, T, dpos/dp)``: the symbols, the SX forward kinematics and its position Jacobian
+        (built on first use: the Functions below usually come from the kernel cache)."""
+        q = ca.SX.sym("q", self.n_q)
+        p = ca.SX.sym("p", self.n_kin)
+        T = symbolic_fk(self.robot, q, p, base=self.base, tool=self.tool)
+        return q, p, T, ca.jacobian(T[:3, 3], p)
+
+    def _kernel(self, name: str, build) -> ca.Function:
+        """The Function ``name`` built by ``build()``, through the kernel cache
+        (:mod:`optcal.kinematics.kernel_cache`: a later process reads it instead of building it)."""
+        args = (self.robot, self.base, self.tool, name)
+        return cached_functions("kinematics", args, lambda: {name: build()})[name]
+
     # ---- the Functions, each built on first use (a position fit never builds the pose ones) ----
     @cached_property
     def fk_function(self) -> ca.Function:
-        q, p, T, _ = self._sx
-        return ca.Function("T_base_tool", [q, p], [ca.densify(T)], ["q", "p"], ["T_base_tool"], CSE)
+        def build():
+            q, p, T, _ = self._sx
+            return ca.Function("T_base_tool", [q, p], [ca.densify(T)], ["q", "p"], ["T_base_tool"], CSE)
+        return self._kernel("T_base_tool", build)
 
     @cached_property
     def jac_function(self) -> ca.Function:
-        q, p, T, J_pos = self._sx
-        R = T[:3, :3]
-        J_R = ca.jacobian(ca.vec(R), p)  # d vec(R) / dp, column-major: rows 3c..3c+2 = column c
-        J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
-        return ca.Function("J_pose", [q, p], [ca.densify(ca.vertcat(J_pos, J_rot))], ["q", "p"], ["J_pose"], CSE)
+        def build():
+            q, p, T, J_pos = self._sx
+            R = T[:3, :3]
+            J_R = ca.jacobian(ca.vec(R), p)  # d vec(R) / dp, column-major: rows 3c..3c+2 = column c
+            J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
+            return ca.Function("J_pose", [q, p], [ca.densify(ca.vertcat(J_pos, J_rot))], ["q", "p"], ["J_pose"],
+                               CSE)
+        return self._kernel("J_pose", build)
 
     @cached_property
     def pos_jac_function(self) -> ca.Function:
-        q, p, _, J_pos = self._sx
-        return ca.Function("J_position", [q, p], [ca.densify(J_pos)], ["q", "p"], ["J_position"], CSE)
+        def build():
+            q, p, _, J_pos = self._sx
+            return ca.Function("J_position", [q, p], [ca.densify(J_pos)], ["q", "p"], ["J_position"], CSE)
+        return self._kernel("J_position", build)
 
     def _residual_function(self, measure: str) -> ca.Function:
         q, p, T, _ = self._sx

@@ -34,7 +34,8 @@ import numpy as np
 from ..kinematics import kinematics_for
 from ..kinematics.blockmap import SmallCall, block_call, default_engine, fallback_warning
 from ..kinematics.codegen import compiled
-from ..kinematics.hoist import hoisted, joint_features
+from ..kinematics.hoist import Hoisted, hoisted, joint_features
+from ..kinematics.kernel_cache import cached_functions
 from ..kinematics.vectorized import fk_and_jacobian
 from ..measures.registry import measure_type, rotation_rows
 from ..model.layout import kinematic_vector
@@ -79,13 +80,18 @@ def pose_residual_function(robot, base: bool, tool: bool, measure: str, columns:
     ``jacobian=False`` only ``r``. With ``transposed`` the Jacobian output is ``dr_dx^T``
     ``(n_x, rows)``: CasADi stores it column-major, so ``M`` mapped poses are the C-order
     ``(M * rows, n_x)`` stacked Jacobian itself (no transposing copy). Built once per structure
-    (cached).
+    (cached; across processes in the kernel cache, :mod:`optcal.kinematics.kernel_cache`).
     """
+    args = (robot, base, tool, measure, tuple(columns), jacobian, transposed, measure_type(measure).y_width({}))
+    return cached_functions("pose_residual", args, lambda: {"f": _pose_residual(*args)}, (__name__,))["f"]
+
+
+def _pose_residual(robot, base, tool, measure, columns, jacobian, transposed, ydim):
     kin = kinematics_for(robot, base=base, tool=tool)
     n_x = len(columns)
     x = ca.SX.sym("x", n_x)
     q = ca.SX.sym("q", robot.n_joints)
-    y = ca.SX.sym("y", measure_type(measure).y_width({}))
+    y = ca.SX.sym("y", ydim)
     E = np.zeros((kin.n_kin, n_x))
     E[list(columns), np.arange(n_x)] = 1.0
     p = ca.DM(kinematic_vector(robot)) + ca.mtimes(ca.DM(E), x)
@@ -102,8 +108,16 @@ def pose_residual_function(robot, base: bool, tool: bool, measure: str, columns:
 @lru_cache(maxsize=64)
 def hoisted_pose_function(robot, base: bool, tool: bool, measure: str, columns: tuple, jacobian: bool):
     """:func:`pose_residual_function` (Jacobian transposed) rewritten without pose-independent
-    work (:func:`optcal.kinematics.hoist.hoisted`), or None when it cannot be. Cached."""
-    return hoisted(pose_residual_function(robot, base, tool, measure, columns, jacobian, transposed=jacobian))
+    work (:func:`optcal.kinematics.hoist.hoisted`), or None when it cannot be. Cached (across
+    processes in the kernel cache: a later process reads ``g`` and ``pre`` without building
+    the residual)."""
+    def build():
+        h = hoisted(pose_residual_function(robot, base, tool, measure, columns, jacobian, transposed=jacobian))
+        return {} if h is None else {"g": h.g, "pre": h.pre}
+
+    args = (robot, base, tool, measure, tuple(columns), jacobian, measure_type(measure).y_width({}))
+    funs = cached_functions("hoisted_residual", args, build, (__name__,))
+    return Hoisted(funs["g"], funs["pre"]) if funs else None
 
 
 @lru_cache(maxsize=4)

@@ -81,4 +81,5 @@ def test_hoisted_kernels_carry_their_identity_into_the_maps(tmp_path, monkeypatc
     assert codegen.identity(h.g) is not None and codegen.identity(h.g) == codegen.identity(hoist.hoisted(f).g)
     m8, m4 = blockmap.mapped(h.g, 8, (0,), "vm"), blockmap.mapped(h.g, 4, (0,), "vm")  # the VM maps compiled() gets
     assert None not in (codegen.identity(m8), codegen.identity(m4)) and codegen.identity(m8) != codegen.identity(m4)
-    assert codegen.identity(blockmap.mapped(f, 8, (0,), "vm")) is None  # no identity given: none derived
+    assert codegen.identity(f) is not None  # from the kernel cache (optcal.kinematics.kernel_cache)
+    assert codegen.identity(blockmap.mapped(_fun(), 8, (0,), "vm")) is None  # no identity given: none derived
