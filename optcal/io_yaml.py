@@ -22,8 +22,28 @@ reads ``... line N: malformed YAML (<parser's problem>)``.
 from __future__ import annotations
 
 import re
+import sys
 
-import yaml
+PYYAML_NON_PRINTABLE = "[^\x09\x0A\x0D\x20-\x7E\x85\xA0-\uD7FF\uE000-\uFFFD\U00010000-\U0010ffff]"
+"""The character class PyYAML's reader compiles at import (``yaml.reader.Reader.NON_PRINTABLE``)."""
+NON_PRINTABLE = "[\x00-\x08\x0B\x0C\x0E-\x1F\x7F-\x84\x86-\x9F\uD800-\uDFFF\uFFFE\uFFFF]"
+"""The same characters, spelled as the ranges the printable ones leave out."""
+
+
+def _seed_pyyaml_pattern() -> None:
+    """Start-up: Python's ``re`` takes 13 ms to compile :data:`PYYAML_NON_PRINTABLE` (a class
+    reaching U+10FFFF), a twentieth of ``optcal identify``; :data:`NON_PRINTABLE`, which matches
+    the same characters (a test checks every code point), compiles in 1 ms. It is put in ``re``'s
+    cache under PyYAML's pattern before ``yaml`` is imported, so the import finds it compiled. A
+    Python whose ``re`` keeps no such cache compiles PyYAML's pattern itself (nothing else changes)."""
+    cache = getattr(re, "_cache", None)
+    if isinstance(cache, dict) and "yaml" not in sys.modules:
+        cache.setdefault((str, PYYAML_NON_PRINTABLE, 0), re.compile(NON_PRINTABLE))
+
+
+_seed_pyyaml_pattern()
+
+import yaml  # noqa: E402 (after the seed)
 
 from .errors import ModelError, ProblemError
 from .io_read import read_text

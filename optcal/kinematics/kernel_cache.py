@@ -27,13 +27,13 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import numbers
 import os
 import sys
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from ..io_atomic import write_text_atomic
 from .codegen import cache_dir, set_identity
@@ -55,7 +55,7 @@ def canonical(value) -> str:
         return "(" + ",".join(canonical(v) for v in value) + ")"
     if isinstance(value, bool) or value is None:
         return repr(value)
-    if isinstance(value, numbers.Integral):
+    if isinstance(value, (int, np.integer)):
         return repr(int(value))
     if isinstance(value, float):
         return value.hex()

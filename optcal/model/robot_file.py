@@ -11,14 +11,13 @@ import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
-import yaml
 
 from .. import checks
 from ..checks import MAX_ABS as CHECK_MAX_ABS, Checks, join
 from ..errors import ModelError, OptcalWarning, where
 from ..io_atomic import write_text_atomic
 from ..io_read import read_text
-from ..io_yaml import reads_as_string, safe_load_yaml
+from ..io_yaml import reads_as_string, safe_load_yaml, yaml  # its yaml: imported after a start-up seed
 from ..lazy import lazy_module
 from .robot import ANGLE_UNITS, CONVENTIONS, JOINT_TYPES, LENGTH_UNITS, URDF, Frame, Joint, Robot
 

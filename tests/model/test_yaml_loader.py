@@ -193,3 +193,22 @@ def test_libyaml_events_read_as_the_python_parser():
         want = yaml.load(text, Loader=PythonLoader)
         got = _load(text)
         assert got == want and repr(got) == repr(want)
+
+
+def test_the_seeded_non_printable_pattern_matches_pyyamls_on_every_code_point():
+    """The start-up seed of optcal.io_yaml (a cheap spelling of PyYAML's NON_PRINTABLE class) matches
+    exactly the characters PyYAML's own pattern does, and is the one PyYAML's reader uses."""
+    import re
+    import subprocess
+    import sys
+
+    from optcal.io_yaml import NON_PRINTABLE, PYYAML_NON_PRINTABLE
+
+    text = "".join(map(chr, range(0x110000)))
+    theirs = re.compile(PYYAML_NON_PRINTABLE, re.UNICODE)  # another cache key: compiled from PyYAML's text
+    assert theirs.pattern == PYYAML_NON_PRINTABLE
+    ours = [m.start() for m in re.compile(NON_PRINTABLE).finditer(text)]
+    assert ours == [m.start() for m in theirs.finditer(text)] and len(ours) > 2000
+    code = ("import optcal.io_yaml, yaml, sys; "
+            "sys.exit(yaml.reader.Reader.NON_PRINTABLE.pattern != optcal.io_yaml.NON_PRINTABLE)")
+    assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0  # PyYAML's pattern unchanged
