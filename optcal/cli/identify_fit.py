@@ -22,16 +22,20 @@ included.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 from ..checks import option, option_integer, option_number
 from ..errors import ProblemError
 from ..problem import CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units
-from ..problem.lambda_choice import (CV_FOLDS, CV_GRID, CV_RULE, cross_validated_lambda, prior_scaling,
-                                     residual_variance)
+from ..lazy import lazy_module
 from ..solvers.policy import DEFAULT_LAMBDA, solve_with_defaults
 from ..problem.robust import data_loss_scale
-from ..problem.crossval import cross_validate, kfold_splits, loo_splits
+
+if TYPE_CHECKING:
+    from ..problem import crossval, lambda_choice
+else:  # a lambda chosen on the data and --cv only (start-up of a plain identify)
+    crossval, lambda_choice = lazy_module("optcal.problem.crossval"), lazy_module("optcal.problem.lambda_choice")
 
 SCALE_ROUNDS = 5
 """Robust fits at most, re-estimating the loss scale from each one's residuals."""
@@ -191,7 +195,7 @@ def _lambda(settings, ms, formulation, notes):
     """``formulation`` with lambda chosen on ``ms`` (``cv``) or the MAP prior (``--prior``)."""
     options = {**settings.options, "validation": None}
     if settings.prior is not None:
-        scaling = prior_scaling(settings.layout, *settings.prior)
+        scaling = lambda_choice.prior_scaling(settings.layout, *settings.prior)
         sigma = settings.noise.position
         if sigma is None:
             frames = settings.layout.select("frames") if settings.layout.calibrates_base or \
@@ -202,7 +206,7 @@ def _lambda(settings, ms, formulation, notes):
             plain = Formulation("full")
             fr = CalibrationProblem(frames, ms, settings.measure, plain, noise=settings.noise)
             result, fr, _ = solve_with_defaults(fr, None, options)
-            lam, source = residual_variance(fr, result.x), "residual variance of the frames-only fit"
+            lam, source = lambda_choice.residual_variance(fr, result.x), "residual variance of the frames-only fit"
         else:
             lam, source = sigma * sigma, "stated --sigma-position squared"
         if notes is not None:
@@ -214,14 +218,14 @@ def _lambda(settings, ms, formulation, notes):
     frames = _frames_only(settings)
 
     def fit_lam(train, v):
-        if v == CV_GRID[-1] and frames is not None:  # the strongest prior: the frames-only fit itself
+        if v == lambda_choice.CV_GRID[-1] and frames is not None:  # the strongest prior: the frames-only fit itself
             return _solve(frames, train, frames.formulation, options)
         return _solve(settings, train, dataclasses.replace(formulation, lam=v), options)
 
-    lam, scores = cross_validated_lambda(fit_lam, _predict, ms)
+    lam, scores = lambda_choice.cross_validated_lambda(fit_lam, _predict, ms)
     if notes is not None:
-        notes["json"]["lambda_cv"] = {"lambda": lam, "folds": min(CV_FOLDS, ms.n_poses),
-                                      "rule": CV_RULE,
+        notes["json"]["lambda_cv"] = {"lambda": lam, "folds": min(lambda_choice.CV_FOLDS, ms.n_poses),
+                                      "rule": lambda_choice.CV_RULE,
                                       "scores": scores}
     return dataclasses.replace(formulation, lam=lam)
 
@@ -245,7 +249,7 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
     if formulation.kind == "regularized":
         formulation = _lambda(settings, ms, formulation, notes)
         frames = _frames_only(settings)
-        if settings.lam_spec == "cv" and formulation.lam == CV_GRID[-1] and frames is not None:
+        if settings.lam_spec == "cv" and formulation.lam == lambda_choice.CV_GRID[-1] and frames is not None:
             # the frames-only end of the grid chosen: the joint errors stay at the prior's mean (0), the
             # fit is the frames-only fit (the calibrated file holds the nominal joints)
             if notes is not None:
@@ -258,9 +262,9 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
 def cv_splits(text: str, n: int):
     """``--cv loo`` (leave-one-out) or ``--cv K`` (K-fold, seed 0)."""
     if text == "loo":
-        return "loo", loo_splits(n)
+        return "loo", crossval.loo_splits(n)
     k = option_integer(text, "--cv", lo=2, hi=max(n, 2))
-    return f"{k}-fold", kfold_splits(n, k, 0)
+    return f"{k}-fold", crossval.kfold_splits(n, k, 0)
 
 
 def cross_validation(settings: FitSettings, ms, text: str) -> dict:
@@ -268,7 +272,7 @@ def cross_validation(settings: FitSettings, ms, text: str) -> dict:
     (:func:`optcal.problem.crossval.cross_validate`), in robot units."""
     method, splits = cv_splits(text, ms.n_poses)
     quiet = dataclasses.replace(settings, options={**settings.options, "validation": None})
-    held = cross_validate(lambda train: fit(quiet, train), _predict, ms, splits)
+    held = crossval.cross_validate(lambda train: fit(quiet, train), _predict, ms, splits)
     robot = settings.layout.robot
     statuses = [m[0].status.value for m in held.models]
     return {"method": method, **held.summary(1.0, robot.angle_factor),

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -186,7 +185,8 @@ def _from_index(index: Path | None, fun: ca.Function) -> ca.Function | None:
         return None
     try:
         name = index.read_text(encoding="ascii").strip()
-        if not re.fullmatch(re.escape(fun.name()) + r"_[0-9a-f]{16}\.so", name):
+        key = name[len(fun.name()) + 1:-3]  # NAME_KEY.so, KEY 16 hex digits (no regex: start-up)
+        if name != f"{fun.name()}_{key}.so" or len(key) != 16 or key.strip("0123456789abcdef"):
             return None
         lib = index.parent / name
         if not library_ok(lib):

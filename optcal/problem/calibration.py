@@ -58,6 +58,7 @@ A problem is never mutated by solving it; it holds no per-solve state.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -65,6 +66,7 @@ from .. import linalg
 from ..analysis.numeric import check_keep, identifiability
 from ..errors import ProblemError
 from ..kinematics import MEASURES, kinematics_for
+from ..lazy import lazy_module
 from ..measures.registry import measure_type
 from .backends import BACKENDS, make_backend, resolve_backend
 from .casadi_model import build_casadi_model
@@ -72,10 +74,14 @@ from .formulation import Formulation
 from .formulation_terms import (LeastSquaresRows, bounds, equality_constraints, measurement_location,
                                 regularization_scaling, whitening)
 from .frame_start import problem_start, start_variables
-from .lambda_choice import choose_lambda
 from .noise import NoiseModel
 from .reduction import compressed_residual_and_jacobian
 from .robust import irls_weights, robust_cost
+
+if TYPE_CHECKING:
+    from . import lambda_choice as _lambda_choice
+else:  # a lambda chosen on the data only (start-up of a plain solve)
+    _lambda_choice = lazy_module("optcal.problem.lambda_choice")
 
 
 class CalibrationProblem(LeastSquaresRows):
@@ -177,7 +183,7 @@ class CalibrationProblem(LeastSquaresRows):
         self.lam_method = formulation.lambda_method
         if self.lam_method is not None:
             self.lam = 0.0
-            self.lambda_choice = choose_lambda(self.with_lambda(0.0), self.lam_method)
+            self.lambda_choice = _lambda_choice.choose_lambda(self.with_lambda(0.0), self.lam_method)
             lam = float(self.lambda_choice)
             if not (np.isfinite(lam) and lam >= 0):
                 raise ProblemError(f"formulation {formulation.kind}: the {self.lam_method} choice gave "

@@ -152,7 +152,7 @@ def test_robust_weights_downweight_outliers(case):
 
 
 def test_lambda_choice_hook_is_called(case, monkeypatch):
-    from optcal.problem import calibration
+    from optcal.problem import lambda_choice
 
     calls = []
 
@@ -160,7 +160,7 @@ def test_lambda_choice_hook_is_called(case, monkeypatch):
         calls.append((problem.lam, method, problem.kind))
         return 1e-4
 
-    monkeypatch.setattr(calibration, "choose_lambda", choose_lambda)
+    monkeypatch.setattr(lambda_choice, "choose_lambda", choose_lambda)
     p = case.problem(Formulation("regularized", lam="gcv"))
     assert calls == [(0.0, "gcv", "regularized")] and p.lam == 1e-4 and p.n_rows == p.n_data + p.n_x
 
