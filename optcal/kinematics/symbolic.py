@@ -101,7 +101,12 @@ class RobotKinematics:
     residual_functions : Mapping
         ``{'position' | 'pose': casadi.Function}`` returning ``(r, dr_dp)``.
 
-    Each Function is built on first use (building one costs milliseconds of a command's start-up).
+    Each Function is built on first use (building one costs milliseconds of a command's start-up);
+    ``fk_function``, ``jac_function`` and ``pos_jac_function`` are read from the kernel cache
+    (:mod:`optcal.kinematics.kernel_cache`) when an earlier process built them, and the symbolic
+    graph is then never built. ``residual_functions`` are built (they are composed into other
+    Functions, :func:`optcal.problem.backends.pose_residual_function`, whose own results are
+    cached).
     """
 
     def __init__(self, robot: Robot, base: bool = False, tool: bool = False):
