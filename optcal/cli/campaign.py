@@ -22,11 +22,11 @@ from ..checks import option, option_integer
 from ..data import read_measurements_csv
 from ..errors import ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
+from ..measurement_types.position import block_from_measurements
+from ..measurement_types.registry import measure_type
 from ..measures.campaign import Campaign, is_campaign_path, load_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
-from ..measures.position import block_from_measurements
 from ..measures.problem import CampaignProblem
-from ..measures.registry import measure_type
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
 from ..model import ParameterLayout
@@ -51,9 +51,9 @@ def campaign_formulation(args, layout):
     """The :class:`~optcal.problem.Formulation` of the options for a campaign (as for CSV data:
     :func:`optcal.cli.identify_fit.settings_from_args`), and whether the loss scale comes from the data."""
     lam = args.lam
-    if args.formulation == "regularized" and lam in (None, "cv"):
-        if lam == "cv":
-            raise ProblemError(f"{option('--lambda')}: cv folds the rows of one measurement file; a campaign "
+    if args.formulation == "regularized" and lam in (None, "cv", "evidence"):
+        if lam is not None:
+            raise ProblemError(f"{option('--lambda')}: {lam} works on the rows of one measurement file; a campaign "
                                f"takes a number, gcv (the default) or lcurve")
         lam = CAMPAIGN_DEFAULT_LAMBDA
     settings = settings_from_args(argparse.Namespace(**{**vars(args), "lam": lam}), layout, None, None, {}, None)

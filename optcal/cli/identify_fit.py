@@ -5,11 +5,13 @@ defaults of :mod:`optcal.solvers.policy`:
 
 * a robust loss without ``--loss-scale`` takes its scale from the data
   (:func:`optcal.problem.robust.data_loss_scale`, re-estimated from each robust fit);
-* ``--lambda cv`` (the default of ``regularized``, :data:`optcal.solvers.policy.DEFAULT_LAMBDA`)
-  chooses lambda by k-fold cross-validation on the data (the paired one-standard-error rule, the
-  frames-only fit unless the chosen lambda beats it at the 5 % level)
-  (:func:`optcal.problem.lambda_choice.cross_validated_lambda`); ``gcv`` / ``lcurve`` / a number
-  as before;
+* ``--lambda evidence`` (the default of ``regularized``, :data:`optcal.solvers.policy.DEFAULT_LAMBDA`)
+  takes the lambda of maximum marginal likelihood of the model linearized at the closed-form start,
+  the frames-only fit unless the likelihood ratio test of "no joint errors" rejects at 5 %
+  (:mod:`optcal.problem.lambda_evidence`); ``--lambda cv`` chooses it by k-fold cross-validation
+  on the data (the paired one-standard-error rule, the frames-only fit unless the chosen lambda
+  beats it at the 5 % level) (:func:`optcal.problem.lambda_choice.cross_validated_lambda`);
+  ``gcv`` / ``lcurve`` / a number as before;
 * ``--prior length=S,angle=A`` is the MAP fit of stated tolerances: ``S = 1 / tolerance`` per
   joint parameter and ``lam = sigma^2``, the stated ``--sigma-position`` or the residual variance
   of a frames-only fit (the real-data study's ``prior`` model, :mod:`optcal.study.realdata_fit`);
@@ -33,13 +35,14 @@ from ..solvers.policy import DEFAULT_LAMBDA, solve_with_defaults
 from ..problem.robust import data_loss_scale
 
 if TYPE_CHECKING:
-    from ..problem import crossval, lambda_choice
-else:  # a lambda chosen on the data and --cv only (start-up of a plain identify)
+    from ..problem import crossval, lambda_choice, lambda_evidence
+else:  # a lambda chosen on the data, --cv: only then (start-up; lambda_evidence loads scipy.stats)
     crossval, lambda_choice = lazy_module("optcal.problem.crossval"), lazy_module("optcal.problem.lambda_choice")
+    lambda_evidence = lazy_module("optcal.problem.lambda_evidence")
 
 SCALE_ROUNDS = 5
 """Robust fits at most, re-estimating the loss scale from each one's residuals."""
-LAMBDA_WORDS = ("gcv", "lcurve", "cv")
+LAMBDA_WORDS = ("gcv", "lcurve", "cv", "evidence")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -127,6 +130,9 @@ def settings_from_args(args, layout, noise, solver, options, keep) -> FitSetting
     lam_spec = args.lam
     if lam_spec is not None and lam_spec not in LAMBDA_WORDS:
         lam_spec = option_number(lam_spec, "--lambda", lo=0.0)
+    if lam_spec in ("cv", "evidence") and kind != "regularized":
+        raise ProblemError(f"{option('--lambda')}: {lam_spec} chooses the weight of --formulation regularized only; "
+                           f"give {kind} a number")
     if kind == "regularized" and lam_spec is None and prior is None:
         lam_spec = DEFAULT_LAMBDA
     if args.loss_scale is not None and args.loss == "linear":
@@ -192,7 +198,7 @@ def _predict(fitted, Q):
 
 
 def _lambda(settings, ms, formulation, notes):
-    """``formulation`` with lambda chosen on ``ms`` (``cv``) or the MAP prior (``--prior``)."""
+    """``formulation`` with lambda chosen on ``ms`` (``evidence``, ``cv``) or the MAP prior (``--prior``)."""
     options = {**settings.options, "validation": None}
     if settings.prior is not None:
         scaling = lambda_choice.prior_scaling(settings.layout, *settings.prior)
@@ -213,6 +219,8 @@ def _lambda(settings, ms, formulation, notes):
             notes["json"]["prior"] = {"length": settings.prior[0], "angle": settings.prior[1], "lambda": lam,
                                       "lambda_source": source}
         return dataclasses.replace(formulation, lam=lam, scaling=scaling)
+    if settings.lam_spec == "evidence":
+        return _evidence(settings, ms, formulation, notes)
     if settings.lam_spec != "cv":
         return formulation
     frames = _frames_only(settings)
@@ -227,6 +235,20 @@ def _lambda(settings, ms, formulation, notes):
         notes["json"]["lambda_cv"] = {"lambda": lam, "folds": min(lambda_choice.CV_FOLDS, ms.n_poses),
                                       "rule": lambda_choice.CV_RULE,
                                       "scores": scores}
+    return dataclasses.replace(formulation, lam=lam)
+
+
+def _evidence(settings, ms, formulation, notes):
+    """``formulation`` with the lambda of maximum marginal likelihood (``lam = inf``: frames only),
+    :func:`optcal.problem.lambda_evidence.choose_lambda_evidence` at the closed-form start."""
+    problem = CalibrationProblem(settings.layout, ms, settings.measure, dataclasses.replace(formulation, lam=0.0),
+                                 noise=settings.noise)
+    choice = lambda_evidence.choose_lambda_evidence(problem)
+    # frames only: the strongest weight of the cv grid stands for lam = inf (fit() then fits the frames alone)
+    lam = lambda_choice.CV_GRID[-1] if choice["frames_only"] else choice["lam"]
+    if notes is not None:
+        notes["json"]["lambda_evidence"] = {**{k: None if v == float("inf") else v for k, v in choice.items()},
+                                            "rule": lambda_evidence.EVIDENCE_RULE}
     return dataclasses.replace(formulation, lam=lam)
 
 
@@ -249,12 +271,15 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
     if formulation.kind == "regularized":
         formulation = _lambda(settings, ms, formulation, notes)
         frames = _frames_only(settings)
-        if settings.lam_spec == "cv" and formulation.lam == lambda_choice.CV_GRID[-1] and frames is not None:
-            # the frames-only end of the grid chosen: the joint errors stay at the prior's mean (0), the
-            # fit is the frames-only fit (the calibrated file holds the nominal joints)
+        if (settings.lam_spec in ("cv", "evidence") and formulation.lam == lambda_choice.CV_GRID[-1]
+                and frames is not None):
+            # the frames-only end chosen: the joint errors stay at the prior's mean (0), the fit is the
+            # frames-only fit (the calibrated file holds the nominal joints)
             if notes is not None:
-                notes["notes"].append("--lambda cv: no lambda beats the frames-only fit on held-out poses; "
-                                      "the joint errors stay at 0 (the frames-only fit)")
+                why = ("no lambda beats the frames-only fit on held-out poses" if settings.lam_spec == "cv" else
+                       "the likelihood ratio test does not reject 'no joint errors' at 5 %")
+                notes["notes"].append(f"--lambda {settings.lam_spec}: {why}; the joint errors stay at 0 (the "
+                                      f"frames-only fit)")
             return _solve(frames, ms, frames.formulation)
     return _solve(settings, ms, formulation)
 

@@ -38,7 +38,7 @@ from .. import linalg
 from ..analysis.basis import _greedy_basis, preference_order
 from ..transforms import frame_matrix, matrix_to_rpy
 from ..model.kinematic_params import offset_names, parameter_table
-from .plane import normal_of
+from ..measurement_types.plane import normal_of
 from .sessions import frame_sets, is_session_frame
 
 STEP = 1e-6
@@ -171,14 +171,14 @@ AXES = ("x", "y", "z")
 def orbit_directions(problem, r) -> np.ndarray:
     """How the whitened residual ``r`` ``(n_data,)`` moves along the gauge orbits, ``(n_data, 4)``:
     ``r`` itself (the length scale: ``r -> (1 + s) r``) and ``omega x r`` on every point triple
-    of the blocks whose rows are points in the base frame (position, pivot, markers) for the
+    of the blocks whose rows are points in the base frame (a type's ``point_rows``) for the
     three axes (a rotation of the world: ``||r||`` is unchanged); scalar rows (plane, distance)
     are invariant under rotations."""
     out = np.zeros((len(r), 4))
     out[:, 0] = r
     a = 0
     for b, rows in zip(problem.campaign.blocks, problem.block_rows):
-        if b.type.name in ("position", "pivot", "markers"):
+        if b.type.point_rows:
             R = r[a:a + rows].reshape(-1, 3)
             for k in range(3):
                 out[a:a + rows, k + 1] = np.cross(np.eye(3)[k], R).reshape(-1)

@@ -37,7 +37,7 @@ from ..kinematics.codegen import compiled
 from ..kinematics.hoist import Hoisted, hoisted, joint_features
 from ..kinematics.kernel_cache import cached_functions
 from ..kinematics.vectorized import fk_and_jacobian
-from ..measures.registry import measure_type, rotation_rows
+from ..measurement_types.registry import measure_type, rotation_rows
 from ..model.layout import kinematic_vector
 from ..model.robot import has_joint_terms
 

@@ -15,8 +15,8 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
 
   ``f`` position (3 rows) or pose (3 position rows + 3 rotation rows
   ``vee(skew(R_meas^T R))``, radians, end frame): the measurement data are one ``position`` or
-  ``pose`` block of a campaign, whose type (:attr:`measure_type`, :mod:`optcal.measures.position`,
-  :mod:`optcal.measures.pose`) gives the rows per pose, the observation data ``y`` and the
+  ``pose`` block of a campaign, whose type (:attr:`measure_type`, :mod:`optcal.measurement_types.position`,
+  :mod:`optcal.measurement_types.pose`) gives the rows per pose, the observation data ``y`` and the
   per-row weighting. ``W_i`` weights pose ``i``:
 
   - without covariances, ``W_i = sqrt(w_i) diag(1, 1, 1[, ell, ell, ell])`` with ``w_i`` the
@@ -30,24 +30,21 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
   default 1).
 * **objective** ``1/2 ||r||^2`` = ``1/2 ||r_data||^2 + 1/2 lam ||S_x x||^2``; with a robust loss
   :meth:`cost` is ``sum_i rho(||r_i||) + 1/2 lam ||S_x x||^2``.
-* **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'`` VM,
-  ``'casadi-c'`` generated C) or the numpy closed form (``backend='numpy'``, same values to
-  round-off); ``'auto'`` (default) takes the fastest available. Evaluation runs in fixed-size
-  pose blocks; :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise
-  (:mod:`optcal.problem.reduction`: normal equations or QR).
-* **start** :attr:`x0` ``(n_x,)``: the nominal robot, with the base/tool frames (when calibrated)
-  at their closed-form estimate (:mod:`optcal.problem.frame_start`, :attr:`frame_start`): the
-  frames' errors are the start frame minus the file's frame, joint errors 0;
-* **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none; a single bound acts on
-  the robot's error parameters only, the base/tool frames are free unless bounded by name);
-* **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an
-  orthonormal basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without
-  constraint support optimize over ``x = N z``);
+* **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'`` VM, ``'casadi-c'``
+  generated C) or the numpy closed form (``backend='numpy'``, same values to round-off); ``'auto'``
+  (default) takes the fastest available. Evaluation runs in fixed-size pose blocks;
+  :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise (:mod:`optcal.problem.reduction`).
+* **start** :attr:`x0` ``(n_x,)``: the nominal robot, with the base/tool frames (when calibrated) at
+  their closed-form estimate (:mod:`optcal.problem.frame_start`, :attr:`frame_start`): the frames'
+  errors are the start frame minus the file's frame, joint errors 0;
+* **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none; a single bound acts on the
+  robot's error parameters only, the base/tool frames are free unless bounded by name);
+* **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an orthonormal
+  basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without constraints use ``x = N z``);
 * **regularization** :attr:`lam` and :attr:`regularization_scaling` ``S_x`` ``(n_x,)`` (0 for the
   base/tool frame parameters unless the formulation's ``scaling`` names them); with
-  ``Formulation(lam='gcv'|'lcurve')`` the value comes from
-  ``optcal.problem.lambda_choice.choose_lambda(problem_with_lam_0, method)`` (its return value,
-  anything ``float()`` accepts, is kept as :attr:`lambda_choice`);
+  ``Formulation(lam='gcv'|'lcurve')`` the value comes from ``optcal.problem.lambda_choice.choose_lambda(
+  problem_with_lam_0, method)`` (anything ``float()`` accepts, kept as :attr:`lambda_choice`);
 * the **symbolic model** :meth:`casadi_model` (:mod:`optcal.problem.casadi_model`) with its data
   :meth:`casadi_parameters`, cached by :attr:`structure_key` across problems.
 
@@ -58,7 +55,6 @@ A problem is never mutated by solving it; it holds no per-solve state.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -67,7 +63,7 @@ from ..analysis.numeric import check_keep, identifiability
 from ..errors import ProblemError
 from ..kinematics import MEASURES, kinematics_for
 from ..lazy import lazy_module
-from ..measures.registry import measure_type
+from ..measurement_types.registry import measure_type
 from .backends import BACKENDS, make_backend, resolve_backend
 from .casadi_model import build_casadi_model
 from .formulation import Formulation
@@ -78,10 +74,7 @@ from .noise import NoiseModel
 from .reduction import compressed_residual_and_jacobian
 from .robust import irls_weights, robust_cost
 
-if TYPE_CHECKING:
-    from . import lambda_choice as _lambda_choice
-else:  # a lambda chosen on the data only (start-up of a plain solve)
-    _lambda_choice = lazy_module("optcal.problem.lambda_choice")
+_lambda_choice = lazy_module("optcal.problem.lambda_choice")  # loaded for a lambda chosen on the data only
 
 
 class CalibrationProblem(LeastSquaresRows):

@@ -69,6 +69,8 @@ def other_placement(paper_robot, tmp_path_factory):
 
 @pytest.mark.parametrize("options", [["--formulation", "regularized", "--lambda", "1e-9"],
                                      ["--formulation", "full", "--solver", "scipy"],
+                                     ["--formulation", "constrained", "--solver", "gauss-newton"],
+                                     ["--formulation", "constrained", "--solver", "sqp"],
                                      ["--formulation", "bounded", "--bound", "2", "--solver", "ipopt"],
                                      ["--loss", "cauchy", "--loss-scale", "0.01"]])
 def test_identify_campaign_takes_the_formulations_solvers_and_losses(campaign, tmp_path, capsys, options):
@@ -101,7 +103,8 @@ def test_identify_campaign_residuals_and_validation(campaign, other_placement, t
 
 @pytest.mark.parametrize("options, words", [
     (["--formulation", "bounded", "--bound", "1", "--solver", "paper"], "solver 'paper' does not support the bounded"),
-    (["--formulation", "regularized", "--lambda", "cv"], "option --lambda: cv folds the rows"),
+    (["--formulation", "regularized", "--lambda", "cv"], "option --lambda: cv works on the rows"),
+    (["--formulation", "regularized", "--lambda", "evidence"], "option --lambda: evidence works on the rows"),
     (["--loss", "huber", "--solver", "ipopt"], "does not support the robust loss huber")])
 def test_campaign_option_errors_are_one_line(campaign, tmp_path, capsys, options, words):
     path, _ = campaign
