@@ -94,7 +94,8 @@ def _compiler_works() -> bool:
         return False
     x = ca.SX.sym("x")
     try:
-        probe = compiled(ca.Function("optcal_probe", [x], [2 * x]), timeout=min(PROBE_TIMEOUT_S, compile_timeout()))
+        probe = set_identity(ca.Function("optcal_probe", [x], [2 * x]), "optcal_probe: x -> 2 x")  # found in the index
+        probe = compiled(probe, timeout=min(PROBE_TIMEOUT_S, compile_timeout()))
         if float(probe(1.5)) == 3.0:
             return True
         raise SolverError("the test kernel gives a wrong value")

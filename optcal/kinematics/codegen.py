@@ -40,6 +40,7 @@ import signal
 import subprocess
 import tempfile
 import warnings
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -78,10 +79,17 @@ def compile_timeout() -> float:
 
 def compiler() -> str | None:
     """The C compiler to use (``$CC``, else cc/gcc/clang on PATH), or None."""
+    path = os.environ.get("PATH")
     for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cand and shutil.which(cand):
+        if cand and _which(cand, path):
             return cand
     return None
+
+
+@lru_cache(maxsize=16)
+def _which(command: str, path: str | None) -> str | None:
+    """``shutil.which(command)`` on ``path``, once per process and ``$PATH`` (a PATH scan per kernel)."""
+    return shutil.which(command, path=path)
 
 
 def _sidecar(lib: Path) -> Path:
