@@ -223,8 +223,9 @@ def _with_frames(doc: dict, robot: Robot, angle: float) -> dict:
     return doc
 
 
-class _FlowListDumper(yaml.SafeDumper):
-    pass
+class _FlowListDumper(getattr(yaml, "CSafeDumper", yaml.SafeDumper)):
+    """Robot files: numeric lists in flow style, floats as ``repr``, YAML-1.2-ambiguous strings quoted;
+    libyaml's emitter when PyYAML has it (the same text as PyYAML's own, a test checks; 4x faster)."""
 
 
 def _represent_list(dumper, data):

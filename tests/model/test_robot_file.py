@@ -12,7 +12,7 @@ from optcal.cli import main
 from optcal.errors import ModelError, OptcalWarning
 from optcal.model import ParameterLayout, dump_robot, load_robot, save_robot
 
-from ..conftest import ROBOTS, robot_files
+from ..conftest import REPO, ROBOTS, robot_files
 
 GOOD = """name: t
 convention: dh
@@ -140,3 +140,24 @@ def test_cli_info_json(capsys):
     assert info["n_parameters"] == 24 and info["robot"] == "zhang2022-6r"
     # at q = 0 the paper robot's tool point (eq. 4 product) lies in the x-z plane
     assert abs(info["fk"]["zero"]["xyz"][1]) < 1e-9
+
+
+def test_robot_files_are_written_as_pyyamls_own_emitter_writes_them():
+    """dump_robot uses libyaml's emitter when PyYAML has it; the text is the Python emitter's,
+    for every catalog robot, a URDF chain and names that need quoting or escapes."""
+    from optcal.model import robot_file
+
+    class PythonEmitter(yaml.SafeDumper):
+        pass
+
+    for kind, fn in ((list, robot_file._represent_list), (str, robot_file._represent_str),
+                     (float, robot_file._represent_float)):
+        PythonEmitter.add_representer(kind, fn)
+    paper = load_robot(ROBOTS / "zhang2022_6r.yaml")
+    robots = [load_robot(p) for p in sorted(ROBOTS.glob("*.yaml"))]
+    robots += [load_robot(REPO / "tests" / "bad_inputs" / "good" / "two_joint.urdf")]
+    robots += [paper.replace(name=n) for n in ("ü 'x' #1: a", "x" * 150, "1e3", "yes", "a\tb", "", "🤖", " lead")]
+    for robot in robots:
+        doc = robot_file.robot_to_dict(robot)
+        want = yaml.dump(doc, Dumper=PythonEmitter, sort_keys=False, width=100)
+        assert robot_file.dump_robot(robot) == want, robot.name
