@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import ast
 import atexit
+import gc
 import importlib
 import importlib.util
 import os
@@ -202,7 +203,9 @@ def _run_command(args, rollbacks: list) -> int:
     try:
         check_command_output(args, folder=args.command == "run")  # before any work; run's -o is a folder
         rollbacks.append(OutputRollback(_output_files(args)))
-        code = int(COMMANDS[args.command].run_function()(args) or 0)
+        run = COMMANDS[args.command].run_function()
+        _end_start_up()
+        code = int(run(args) or 0)
         sys.stdout.flush()  # a full stdout fails here, not silently at exit
         return code
     except OptcalError as exc:
@@ -254,7 +257,26 @@ def _quick_exit(code: int) -> None:
     os._exit(code)
 
 
+_START_UP: list = []
+"""Not empty while :func:`run_main` keeps the garbage collector off (:func:`_end_start_up`)."""
+
+
+def _end_start_up() -> None:
+    """The command's modules are loaded: collection back on, after :func:`run_main` kept it off
+    while they loaded (numpy, CasADi and optcal's modules make some 70 collections, 4-5 % of
+    ``optcal identify``); what they hold is frozen (``gc.freeze``: module-level objects live as
+    long as the process, later collections do not scan them). Nothing for ``main`` called from
+    Python, which leaves the collector alone."""
+    if _START_UP:
+        _START_UP.clear()
+        gc.freeze()
+        gc.enable()
+
+
 def run_main():  # pragma: no cover - console script shim (tests/cli/test_quick_exit.py runs it)
+    if gc.isenabled():  # no collection while the command's modules load (_end_start_up)
+        gc.disable()
+        _START_UP.append(True)
     code = main()
     _quick_exit(code)
     sys.exit(code)

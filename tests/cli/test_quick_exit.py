@@ -53,3 +53,27 @@ def test_quick_exit_skips_the_teardown_only_when_nothing_else_runs(tmp_path, mon
         stop.set()
         worker.join()
     assert calls == []
+
+
+def test_the_command_runs_with_the_collector_on_and_the_start_up_frozen(tmp_path):
+    """run_main keeps the garbage collector off while the command's modules load, and turns it on
+    (the loaded objects frozen) before the command runs; main() called from Python leaves it alone."""
+    probe = ("import gc, sys\n"
+             "import optcal.cli.info as info\n"
+             "run = info.run\n"
+             "def seen(args):\n"
+             "    print('collector', gc.isenabled(), gc.get_freeze_count() > 0, file=sys.stderr)\n"
+             "    return run(args)\n"
+             "info.run = seen\n"
+             "from optcal.cli import run_main\n"
+             "run_main()\n")
+    done = subprocess.run([sys.executable, "-c", probe, "info", str(ROBOTS / "zhang2022_6r.yaml")], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0 and "collector True True" in done.stderr, done.stderr
+    import gc
+
+    from optcal.cli import main
+
+    frozen = gc.get_freeze_count()
+    assert main(["info", str(ROBOTS / "zhang2022_6r.yaml"), "--json"]) == 0
+    assert gc.isenabled() and gc.get_freeze_count() == frozen
