@@ -11,7 +11,8 @@ folder (:func:`optcal.kinematics.codegen.cache_dir`) instead:
   per-pose residual), the builder's arguments as a canonical text (:func:`canonical`: every
   compared field of the robot's dataclasses, floats exactly), the source code of the modules that
   build them (:data:`SOURCES` and the caller's own, read once per process) and CasADi's version.
-  Arguments that have no canonical text are not cached (built every time).
+  Arguments that have no canonical text, or sources that cannot be read (an installation
+  without them), are not cached (built every time).
 * **An entry** ``KIND_KEY.kernel`` holds one header line (format, the full key, the SHA-256 of
   the rest) and the Functions' CasADi serializations (JSON). An entry that does not match its
   header (cut short by a full disk, damaged, another key with the same prefix) or does not
@@ -127,10 +128,9 @@ def cached_functions(kind: str, args: tuple, build, modules: tuple[str, ...] = (
         Modules, besides :data:`SOURCES`, whose code the builder runs (part of the key).
     """
     try:
-        text = canonical(args)
-    except TypeError:
+        key = hashlib.sha256("\n".join((kind, canonical(args), sources_digest(tuple(modules)))).encode()).hexdigest()
+    except (TypeError, OSError, AttributeError):  # no canonical text, or sources not readable: not cached
         return build()
-    key = hashlib.sha256("\n".join((kind, text, sources_digest(tuple(modules)))).encode()).hexdigest()
     path = entry_path(kind, key)
     funs = _read(path, key)
     if funs is None:

@@ -102,6 +102,19 @@ def test_the_key_covers_the_building_code(tmp_path, monkeypatch):
     assert calls == [1] and len(list(tmp_path.glob("probe_*.kernel"))) == 2
 
 
+def test_uncacheable_arguments_or_unreadable_sources_are_built_every_time(tmp_path, monkeypatch):
+    monkeypatch.setenv("OPTCAL_CACHE", str(tmp_path))
+    calls = []
+    kernel_cache.cached_functions("probe", (np.zeros(2),), lambda: calls.append(1) or _build())
+
+    def unreadable(name):
+        raise OSError("no source")
+
+    monkeypatch.setattr(kernel_cache, "_digest", unreadable)
+    funs = kernel_cache.cached_functions("probe", ("d",), lambda: calls.append(1) or _build())
+    assert calls == [1, 1] and not list(tmp_path.glob("*.kernel")) and codegen.identity(funs["f"]) is None
+
+
 def test_kinematics_read_from_the_cache_build_no_symbolic_graph(robot, tmp_path, monkeypatch):
     monkeypatch.setenv("OPTCAL_CACHE", str(tmp_path))
     monkeypatch.setattr(blockmap, "_engine", ["vm"])  # no compile into the fresh cache
