@@ -128,6 +128,22 @@ def test_kinematics_read_from_the_cache_build_no_symbolic_graph(robot, tmp_path,
     assert all(np.array_equal(a, b) for a, b in zip(want, got))
 
 
+def test_a_read_residual_kernel_generates_the_code_of_the_built_one(robot, tmp_path, monkeypatch):
+    """The hoisted per-pose residual read from the cache is the built one: the same generated C (so
+    the same compiled library) and the same values."""
+    monkeypatch.setenv("OPTCAL_CACHE", str(tmp_path))
+    cols = tuple(ParameterLayout.for_robot(robot).columns)
+    backends.pose_residual_function.cache_clear()
+    backends.hoisted_pose_function.cache_clear()
+    built = backends.hoisted_pose_function(robot, False, False, "position", cols, True)
+    backends.pose_residual_function.cache_clear()
+    backends.hoisted_pose_function.cache_clear()
+    monkeypatch.setattr(backends, "hoisted", lambda f: pytest.fail("rewritten although cached"))
+    read = backends.hoisted_pose_function(robot, False, False, "position", cols, True)
+    assert read is not built and _code(read.g) == _code(built.g) and _code(read.pre) == _code(built.pre)
+    assert codegen.identity(read.g) == codegen.identity(built.g) is not None
+
+
 def _optcal_code_run_by(fn) -> set:
     """The optcal source files whose functions run during ``fn()`` (traced; not what a module's
     import runs: its body, class bodies)."""
