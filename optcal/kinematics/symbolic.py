@@ -18,15 +18,16 @@ numpy arrays. No CasADi Function is built inside an evaluation.
 """
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
-from functools import cached_property, lru_cache
-from threading import Lock
+from functools import lru_cache
+from threading import Lock, RLock
 
 import casadi as ca
 import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_slices, kinematic_vector
-from ..model.robot import URDF, Robot
+from ..model.robot import TERM_FIELDS, URDF, Joint, Robot
 from .blockmap import block_call
 from .joint_origin import sx_chain
 from .kernel_cache import cached_functions
@@ -35,6 +36,27 @@ from .sx_transforms import sx_frame, sx_link
 MEASURES = ("position", "pose")
 CSE = {"cse": True}
 """Options of every Function: common subexpressions eliminated once, at build time."""
+
+
+class built_once:
+    """A cached property built by one thread only: ``functools.cached_property`` without its
+    lock (Python 3.12 dropped it) would let two threads (a threaded Dask worker, ``DaskExecutor(
+    processes=False)``) build the same CasADi Function twice. The instance's ``_lock`` guards the
+    build; once built the value is a plain instance attribute (no lock on reads)."""
+
+    def __init__(self, build):
+        self.build, self.name, self.__doc__ = build, build.__name__, build.__doc__
+
+    def __set_name__(self, owner, name):
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        with obj._lock:
+            if self.name not in obj.__dict__:
+                obj.__dict__[self.name] = self.build(obj)
+        return obj.__dict__[self.name]
 
 
 def rows_per_pose(measure: str) -> int:
@@ -82,6 +104,14 @@ def vee_skew(M):
     return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
 
 
+def _pose_jacobian(q, p, T, J_pos) -> list:
+    """``[J_pose]`` (6, n_kin): the position rows, then the end-frame small rotation from AD of ``R``."""
+    R = T[:3, :3]
+    J_R = ca.jacobian(ca.vec(R), p)  # d vec(R) / dp, column-major: rows 3c..3c+2 = column c
+    J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
+    return [ca.densify(ca.vertcat(J_pos, J_rot))]
+
+
 class RobotKinematics:
     """Compiled (CasADi VM) kinematics of one robot.
 
@@ -102,11 +132,8 @@ class RobotKinematics:
         ``{'position' | 'pose': casadi.Function}`` returning ``(r, dr_dp)``.
 
     Each Function is built on first use (building one costs milliseconds of a command's start-up);
-    ``fk_function``, ``jac_function`` and ``pos_jac_function`` are read from the kernel cache
-    (:mod:`optcal.kinematics.kernel_cache`) when an earlier process built them, and the symbolic
-    graph is then never built. ``residual_functions`` are built (they are composed into other
-    Functions, :func:`optcal.problem.backends.pose_residual_function`, whose own results are
-    cached).
+    the first three are read from the kernel cache when an earlier process built them (no graph is
+    built then); ``residual_functions`` are built (composed into cached ones, :mod:`.kernel_cache`).
     """
 
     def __init__(self, robot: Robot, base: bool = False, tool: bool = False):
@@ -115,51 +142,40 @@ class RobotKinematics:
         self.n_q = robot.n_joints
         self.names = kinematic_names(robot)
         self.n_kin = len(self.names)
+        self._lock = RLock()  # one build of each Function (built_once), also across threads
         self.residual_functions = _Residuals(self)
 
     def __reduce__(self):  # rebuilt where unpickled (CasADi's SX expressions do not pickle)
         return (kinematics_for, (self.robot, self.base, self.tool))
 
-    @cached_property
+    @built_once
     def _sx(self) -> tuple:
-        """``(q, p, T, dpos/dp)``: the symbols, the SX forward kinematics and its position Jacobian
-        (built on first use: the Functions below usually come from the kernel cache)."""
+        """``(q, p, T, dpos/dp)``: the symbols, the SX forward kinematics and its position Jacobian."""
         q = ca.SX.sym("q", self.n_q)
         p = ca.SX.sym("p", self.n_kin)
         T = symbolic_fk(self.robot, q, p, base=self.base, tool=self.tool)
         return q, p, T, ca.jacobian(T[:3, 3], p)
 
-    def _kernel(self, name: str, build) -> ca.Function:
-        """The Function ``name`` built by ``build()``, through the kernel cache
-        (:mod:`optcal.kinematics.kernel_cache`: a later process reads it instead of building it)."""
-        args = (self.robot, self.base, self.tool, name)
-        return cached_functions("kinematics", args, lambda: {name: build()})[name]
+    def _kernel(self, name: str, outputs) -> ca.Function:
+        """The Function ``name(q, p) -> outputs(q, p, T, dpos/dp)``, through the kernel cache
+        (:mod:`optcal.kinematics.kernel_cache`: a later process reads it, building no graph)."""
+        def build():
+            q, p = self._sx[:2]
+            return {name: ca.Function(name, [q, p], outputs(*self._sx), ["q", "p"], [name], CSE)}
+        return cached_functions("kinematics", (self.robot, self.base, self.tool, name), build)[name]
 
     # ---- the Functions, each built on first use (a position fit never builds the pose ones) ----
-    @cached_property
+    @built_once
     def fk_function(self) -> ca.Function:
-        def build():
-            q, p, T, _ = self._sx
-            return ca.Function("T_base_tool", [q, p], [ca.densify(T)], ["q", "p"], ["T_base_tool"], CSE)
-        return self._kernel("T_base_tool", build)
+        return self._kernel("T_base_tool", lambda q, p, T, J_pos: [ca.densify(T)])
 
-    @cached_property
+    @built_once
     def jac_function(self) -> ca.Function:
-        def build():
-            q, p, T, J_pos = self._sx
-            R = T[:3, :3]
-            J_R = ca.jacobian(ca.vec(R), p)  # d vec(R) / dp, column-major: rows 3c..3c+2 = column c
-            J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
-            return ca.Function("J_pose", [q, p], [ca.densify(ca.vertcat(J_pos, J_rot))], ["q", "p"], ["J_pose"],
-                               CSE)
-        return self._kernel("J_pose", build)
+        return self._kernel("J_pose", _pose_jacobian)
 
-    @cached_property
+    @built_once
     def pos_jac_function(self) -> ca.Function:
-        def build():
-            q, p, _, J_pos = self._sx
-            return ca.Function("J_position", [q, p], [ca.densify(J_pos)], ["q", "p"], ["J_position"], CSE)
-        return self._kernel("J_position", build)
+        return self._kernel("J_position", lambda q, p, T, J_pos: [ca.densify(J_pos)])
 
     def _residual_function(self, measure: str) -> ca.Function:
         q, p, T, _ = self._sx
@@ -284,12 +300,12 @@ class _Residuals(Mapping):
     """``{'position' | 'pose': casadi.Function}`` of a :class:`RobotKinematics`, each built on first use."""
 
     def __init__(self, kin: RobotKinematics):
-        self._kin, self._built, self._lock = kin, {}, Lock()
+        self._kin, self._built = kin, {}
 
     def __getitem__(self, measure: str) -> ca.Function:
         if measure not in MEASURES:
             raise KeyError(measure)
-        with self._lock:
+        with self._kin._lock:
             if measure not in self._built:
                 self._built[measure] = self._kin._residual_function(measure)
             return self._built[measure]
@@ -308,13 +324,47 @@ def _residuals_of(kin: RobotKinematics) -> _Residuals:
     return kin.residual_functions
 
 
+_BUILDING = Lock()
+
+
+def structure_of(robot: Robot, base: bool, tool: bool) -> Robot:
+    """``robot`` with every value its kinematics take as a parameter (``p``) set to 0: the key of
+    :func:`kinematics_for`'s cache, and the robot the kinematics are built from.
+
+    What stays is what a :class:`RobotKinematics` builds in: the convention, the joints' types,
+    names and optional fields (``beta``, scale, coupling, compliance: present or not), URDF axes
+    and gravity loads, and the base (tool) frame when it is not symbolic (``base=False``). The
+    joint values, the joint limits (unused by kinematics) and the symbolic frames are zeroed, so
+    robots that differ only there (the nominal and a calibrated robot, one robot's sessions) share
+    one set of compiled Functions.
+    """
+    return robot.replace(joints=tuple(_zeroed(j) for j in robot.joints),
+                         base=None if base else robot.base, tool=None if tool else robot.tool)
+
+
+def _zeroed(joint):
+    """A joint with its kinematic values (and limits) 0, its optional fields kept present or absent."""
+    if isinstance(joint, Joint):  # DH / MDH
+        return dataclasses.replace(joint, d=0.0, theta=0.0, a=0.0, alpha=0.0, limits=(0.0, 0.0),
+                                   beta=None if joint.beta is None else 0.0)
+    terms = {f: 0.0 for f in TERM_FIELDS if getattr(joint, f) is not None}
+    return dataclasses.replace(joint, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), offset=0.0, limits=(0.0, 0.0),
+                               **terms)
+
+
 @lru_cache(maxsize=64)
 def _cached(robot: Robot, base: bool, tool: bool) -> RobotKinematics:
-    return RobotKinematics(robot, base, tool)
+    return _by_structure(structure_of(robot, base, tool), base, tool)
+
+
+@lru_cache(maxsize=64)
+def _by_structure(structure: Robot, base: bool, tool: bool) -> RobotKinematics:
+    return RobotKinematics(structure, base, tool)
 
 
 def kinematics_for(robot_or_layout, base: bool | None = None, tool: bool | None = None) -> RobotKinematics:
-    """The :class:`RobotKinematics` for a robot (or a layout's robot and frames), built once.
+    """The :class:`RobotKinematics` for a robot (or a layout's robot and frames), built once per
+    structure (:func:`structure_of`: robots that differ only in values ``p`` carries share it).
 
     Parameters
     ----------
@@ -327,7 +377,8 @@ def kinematics_for(robot_or_layout, base: bool | None = None, tool: bool | None 
         tool = robot_or_layout.calibrates_tool if tool is None else tool
     else:
         robot = robot_or_layout
-    return _cached(robot, bool(base), bool(tool))
+    with _BUILDING:  # lru_cache alone lets two threads build the same kinematics at once
+        return _cached(robot, bool(base), bool(tool))
 
 
 def scaled_jacobian(J: np.ndarray, layout: ParameterLayout, measure: str) -> np.ndarray:

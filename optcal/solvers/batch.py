@@ -1,12 +1,14 @@
 """K problems of one structure at once: the stack a solver iterates on, its state and its outcome.
 
-A back end's iteration is written once, over a *stack* of ``K`` problems (arrays ``(K, ...)``):
+A back end's iteration is written once, over a *stack* of ``K`` problems:
 :class:`ManyProblems` (a :class:`~optcal.problem.stacked.StackedProblem`, ``K`` trials of a
-study) or :class:`OneProblem` (one :class:`~optcal.problem.CalibrationProblem`, ``K = 1``: the
-single solve). A stack supplies the evaluations and the reductions (row norms, dot products,
-finiteness), each with the arithmetic its problem has always used, so a single solve and a
-stacked one run the same steps, stopping tests and statuses and each keeps its numbers bit for
-bit. The run state is :class:`BatchRun` (``K`` problems) or :class:`OneRun` (a
+study, arrays ``(K, ...)``, per-problem values and masks ``(K,)``) or :class:`OneProblem` (one
+:class:`~optcal.problem.CalibrationProblem`, ``K = 1``: the single solve, on the problem's own
+arrays with scalar values and masks). A stack supplies the evaluations, the reductions (row
+norms, dot products, finiteness) and the mask tests (``some``, ``every``, ``no``), each with the
+arithmetic its problem has always used, so a single solve and a stacked one run the same steps,
+stopping tests and statuses and each keeps its numbers bit for bit; the iteration combines
+masks with ``&`` and ``|`` only (``~`` of a Python bool is not its negation: ``sp.no``). The run state is :class:`BatchRun` (``K`` problems) or :class:`OneRun` (a
 :class:`~optcal.solvers.history.HistoryRecorder`).
 
 A back end that declares :attr:`optcal.solvers.base.Solver.batch` solves a
@@ -15,21 +17,20 @@ A back end that declares :attr:`optcal.solvers.base.Solver.batch` solves a
 call (``matmul`` / ``pinv`` over ``(K, ...)`` stacks, row-wise reductions, or a per-problem call),
 so a problem's numbers do not depend on which, or how many, other problems share its stack.
 :class:`BatchRun` keeps the running problems' outcomes and best iterates (what
-:class:`~optcal.solvers.history.HistoryRecorder` keeps for one), :class:`BatchFit` is the outcome,
-and :func:`finish_batch` applies what :func:`optcal.solvers.result.make_result` adds to a single
-solution (best iterate for a non-finite one, the far-above-noise check).
+:class:`~optcal.solvers.history.HistoryRecorder` keeps for one), :class:`BatchFit` is the outcome
+(:func:`optcal.solvers.base.finish_batch` adds what :func:`~optcal.solvers.result.make_result`
+adds to a single solution).
 """
 from __future__ import annotations
 
+import math
+import operator
 from dataclasses import dataclass, field
-from types import SimpleNamespace
 
 import numpy as np
 
-from ..problem.noise import LENGTH_CEILING, NoiseModel, far_above_noise
 from .result import Solution
 from .space import all_finite, iteration_cost, norm, small_step
-from .status import Status
 
 
 @dataclass
@@ -109,6 +110,17 @@ class BatchRun:
                 self.x[k] = X[j]
         return ~where
 
+    def best(self, idx):
+        """The best recorded iterates of the problems ``idx`` ``(k, n_x)``."""
+        return self.best_x[idx]
+
+    def record_step(self, sp, idx, X, r, rr, step_z):
+        """:meth:`record` of the iterates ``X`` of the problems ``idx`` of the stack ``sp``, reached
+        by the steps ``step_z`` (``sp``'s scaled coordinates), with the residuals ``r`` there and
+        their ``||r||^2`` ``rr`` (costs of :meth:`ManyProblems.costs`; a stacked run keeps no step
+        norms)."""
+        self.record(idx, X, sp.costs(idx, X, r, checked=False))
+
     def fit(self, r_at_x) -> BatchFit:
         return BatchFit(self.x, self.status, self.reason, self.iterations, r_at_x, self.history, self.best_x,
                         self.best_cost, self.nonfinite)
@@ -116,7 +128,9 @@ class BatchRun:
 
 class OneRun(BatchRun):
     """:class:`BatchRun` of one problem over the solve's :class:`HistoryRecorder` (which holds the
-    start, its best iterate and the per-iteration records with step norms and validation errors)."""
+    start, its best iterate and the per-iteration records with step norms and validation errors).
+    Its iterates, masks, costs and step norms are those of :class:`OneProblem` (the problem's own
+    arrays, scalars)."""
 
     def __init__(self, recorder, x0):
         self.recorder = recorder
@@ -127,42 +141,50 @@ class OneRun(BatchRun):
         self.evaluated = None
 
     def stop(self, idx, where, status, reason, it, X=None, evaluated=None):
-        if not (len(where) and where[0]):
-            return ~where
+        if not where:
+            return True
         if evaluated is not None:
-            self.evaluated = (evaluated[0][0], evaluated[1][0])
+            self.evaluated = evaluated
         self.status[0], self.reason[0], self.iterations[0] = status, reason, it
         if X is not None:
-            self.x[0] = X[0]
-        return ~where
+            self.x = X  # (the iteration makes new iterates, never changes one in place)
+        return False
 
     def record(self, idx, X, cost, steps=None):
         if len(idx):
-            self.recorder.record(X[0], cost[0], 0.0 if steps is None else steps[0])
+            self.recorder.record(X, cost, 0.0 if steps is None else steps)
 
-    @property
-    def best_x(self):
-        return self.recorder.best_x[None]
+    def record_step(self, sp, idx, X, r, rr, step_z):
+        """(the cost of :func:`~optcal.solvers.space.iteration_cost`, ``rr / 2`` for the linear loss,
+        and the step's norm in internal units, :meth:`ScaledSpace.x_norm`)"""
+        cost = iteration_cost(sp.problem, X, r) if sp.robust else 0.5 * rr
+        self.recorder.record(X, cost, sp.space.x_norm(step_z))
+
+    def best(self, idx):
+        return self.recorder.best_x
 
     def solution(self, stats=None, evaluated=None) -> Solution:
         """The problem's :class:`Solution`."""
-        return Solution(self.x[0], self.status[0], self.reason[0], int(self.iterations[0]), stats or {},
+        return Solution(self.x, self.status[0], self.reason[0], int(self.iterations[0]), stats or {},
                         evaluated=evaluated)
 
 
 def running(keep, *arrays):
-    """``arrays`` restricted to the problems still running (``keep``; the arrays themselves when all
-    are; ``None`` stays ``None``)."""
+    """``arrays`` restricted to the problems of the mask ``keep`` (the arrays themselves when all
+    are kept; ``None`` stays ``None``). One problem's scalar mask: all, or none (empty arrays; its
+    scalars stay as they are, the iteration ends)."""
+    if not isinstance(keep, np.ndarray):
+        return arrays if keep else tuple(a[:0] if isinstance(a, np.ndarray) else a for a in arrays)
     return arrays if every(keep) else tuple(None if a is None else a[keep] for a in arrays)
 
 
 def some(mask) -> bool:
-    """``mask.any()`` (a stack of one: its entry, without a reduction's cost)."""
+    """``mask.any()`` of a mask ``(k,)`` (of one entry: the entry, without a reduction's cost)."""
     return bool(mask[0]) if len(mask) == 1 else bool(mask.any())
 
 
 def every(mask) -> bool:
-    """``mask.all()`` (a stack of one: its entry)."""
+    """``mask.all()`` of a mask ``(k,)`` (of one entry: the entry)."""
     return bool(mask[0]) if len(mask) == 1 else bool(mask.all())
 
 
@@ -232,8 +254,43 @@ class ManyProblems:
 
     dots = staticmethod(row_dot)
     norms = staticmethod(norms)
-    finite = staticmethod(finite_rows)
+    sqrt = staticmethod(np.sqrt)
     small_steps = staticmethod(small_steps)
+    some = staticmethod(some)
+    every = staticmethod(every)
+    no = staticmethod(np.logical_not)
+    finite_values = staticmethod(np.isfinite)  # of per-problem values
+    lesser = staticmethod(np.minimum)
+
+    @staticmethod
+    def scaled(alpha, v):
+        """Each problem's row of ``v`` ``(k, n)`` times its ``alpha`` ``(k,)``."""
+        return alpha[:, None] * v
+
+    @staticmethod
+    def finite(*arrays):
+        """``(K,)``: every entry of each problem's slice of each array is finite."""
+        ok = finite_rows(arrays[0])
+        for a in arrays[1:]:
+            ok &= finite_rows(a)
+        return ok
+
+    def roundoffs(self, idx):
+        """Round-off sizes of the data residuals of the problems ``idx`` ``(k,)``."""
+        return self.roundoff[idx]
+
+    @staticmethod
+    def each(value, n: int):
+        """``value`` for each of ``n`` problems ``(n,)``."""
+        return np.full(n, value)
+
+    @staticmethod
+    def vector(v):
+        """Per-problem values as an array ``(k,)`` (already one)."""
+        return v
+
+    lanes = vector
+    """An array ``(k,)`` as per-problem values (itself)."""
 
     def costs(self, idx, X, r, checked=True):
         """``1/2 ||r_k||^2`` (``checked``: infinite where ``r_k`` is not finite)."""
@@ -244,13 +301,16 @@ class ManyProblems:
 
 
 class OneProblem:
-    """The stack of one :class:`~optcal.problem.CalibrationProblem` (``K = 1``) from ``x0``: its
-    own evaluations (robust weights included; with ``space``, a
+    """The stack of one :class:`~optcal.problem.CalibrationProblem` (``K = 1``) from ``x0``: the
+    problem's own arrays, without the stack's leading axis (``x`` ``(n_x,)``, ``r`` ``(m,)``, ``J``
+    ``(m, n_x)``), its own evaluations (robust weights included; with ``space``, a
     :class:`~optcal.solvers.space.ScaledSpace`, in scaled coordinates and blockwise-reduced rows
     where a Jacobian is evaluated, as :meth:`ScaledSpace.reduced_residual_and_jacobian`) and the
     reductions of a single solve (:func:`optcal.solvers.space.norm`, ``float(a @ b)``,
-    :func:`~optcal.solvers.space.all_finite`, :func:`~optcal.solvers.space.iteration_cost`), row
-    by row over the leading axes."""
+    :func:`~optcal.solvers.space.all_finite`, :func:`~optcal.solvers.space.iteration_cost`). Its
+    per-problem values are scalars (a float or a bool, and so are the masks and tests made of
+    them: no array operation per value); a reduction over leading axes (the halvings of a line
+    search, which stack their points) is an array of them."""
 
     many = False
     K = 1
@@ -263,99 +323,75 @@ class OneProblem:
         self.n_x = problem.n_x
         self.robust = problem.formulation.is_robust
         self.space = space
-        self.roundoff = np.array([problem.roundoff_residual_norm()])  # data only: no evaluation
+        self.roundoff = problem.roundoff_residual_norm()  # data only: no evaluation
+        if space is not None:
+            self.x_of = space.x  # scaled coordinates z of the space: x = N z
 
     def x0(self):
-        return self._x0[None].copy()
+        return self._x0.copy()
 
     def start(self, rw=None):
-        return self.residual(None, self._x0[None], rw, jacobian=True)
+        return self.residual(None, self._x0, rw, jacobian=True)
 
     def residual(self, idx, X, rw=None, jacobian=False):
         p = self.problem
-        return _one(p.residual_and_jacobian if jacobian else p.residual, X, rw, jacobian)
+        return p.residual_and_jacobian(X, rw) if jacobian else p.residual(X, rw)
 
     def weights(self, idx, X):
-        return self.problem.robust_weights(X[0])[None]
+        return self.problem.robust_weights(X)
 
-    # scaled coordinates z of the space (x = N z)
     def z0(self):
-        return self.space.z(self._x0)[None]
-
-    def x_of(self, Z):
-        if len(Z) == 1:
-            return self.space.x(Z[0])[None]
-        return np.array([self.space.x(z) for z in Z]).reshape(len(Z), self.n_x)
+        return self.space.z(self._x0)
 
     def start_z(self, rw=None):
         return self.residual_z(None, self.z0(), rw, jacobian=True)
 
     def residual_z(self, idx, Z, rw=None, jacobian=False):
+        if Z.ndim == 2:  # stacked points (halvings): their residuals stacked
+            return self.residual_z(idx, Z[0], None if rw is None else rw[0])[None]
         space = self.space
-        return _one(space.reduced_residual_and_jacobian if jacobian else space.residual, Z, rw, jacobian)
+        return space.reduced_residual_and_jacobian(Z, rw) if jacobian else space.residual(Z, rw)
+
+    def roundoffs(self, idx):
+        return self.roundoff
+
+    @staticmethod
+    def each(value, n: int):
+        return value
+
+    @staticmethod
+    def vector(v):
+        return np.array([v])
+
+    @staticmethod
+    def lanes(a):
+        return a[0].item()
 
     @staticmethod
     def dots(a, b):
-        if a.ndim == 2 and len(a) == 1:  # the usual case, without the general loop's cost
-            return np.array([float(a[0] @ b[0])])
+        if a.ndim == 1:
+            return float(a @ b)
         rows = a.reshape(-1, a.shape[-1]), b.reshape(-1, b.shape[-1])
         return np.array([float(u @ v) for u, v in zip(*rows)]).reshape(a.shape[:-1])
 
-    @staticmethod
-    def norms(a):
-        if a.ndim == 2 and len(a) == 1:
-            return np.array([norm(a[0])])
-        return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
-
-    @staticmethod
-    def finite(a):
-        if len(a) == 1:
-            return np.array([all_finite(a[0])])
-        return np.array([all_finite(u) for u in a], dtype=bool)
+    norms = staticmethod(norm)  # of its vectors
+    finite = staticmethod(all_finite)
+    sqrt = staticmethod(math.sqrt)  # (norm = sqrt of the dot product, as optcal.solvers.space.norm)
+    some = every = staticmethod(bool)  # of one scalar mask: itself
+    no = staticmethod(operator.not_)
+    finite_values = staticmethod(math.isfinite)
+    lesser = staticmethod(min)
+    scaled = staticmethod(operator.mul)  # its step times its scalar
 
     def costs(self, idx, X, r, checked=True):
-        if len(idx) == 1:
-            return np.array([iteration_cost(self.problem, X[0], r[0]) if not checked or all_finite(r[0]) else np.inf])
-        return np.array([iteration_cost(self.problem, X[k], r[k]) if not checked or all_finite(r[k]) else np.inf
-                         for k in range(len(idx))])
+        return float(iteration_cost(self.problem, X, r)) if not checked or all_finite(r) else math.inf
 
     def small_steps(self, step, x, tol):
-        if step.ndim == 2 and len(step) == 1:
-            return np.array([small_step(step[0], x[0], tol)])
-        return self.norms(step) <= tol * (self.norms(x) + tol)
+        if step.ndim == 1:
+            return small_step(step, x, tol)
+        return _row_norms(step) <= tol * (_row_norms(x) + tol)
 
 
-def _one(evaluate, V, rw, jacobian):
-    """``evaluate(V[0], weights)`` of one problem as a stack of one: ``r`` ``(1, m)`` (and ``J``
-    ``(1, m, n)`` with ``jacobian``)."""
-    out = evaluate(V[0], None if rw is None else rw[0])
-    return (out[0][None], out[1][None]) if jacobian else out[None]
-
-
-def finish_batch(fit: BatchFit, stacked) -> BatchFit:
-    """What :meth:`Solver.solve` adds to a solution (:func:`optcal.solvers.result.make_result`): a
-    non-finite final iterate is replaced by the best recorded one (status ``diverged``); a
-    converged fit far above the noise becomes ``local_minimum``
-    (:func:`optcal.problem.noise.far_above_noise`). A stacked problem states no noise, so on position
-    data that test is "median position error above ``LENGTH_CEILING * L``": fits whose median
-    (computed for all at once, the same numbers) is at most that pass without the call. Returns ``fit``."""
-    layout, rows = stacked.layout, stacked.rows
-    shim = SimpleNamespace(noise=NoiseModel(), layout=layout)
-    converged = []
-    for k in range(len(fit.x)):
-        if fit.nonfinite[k] or not np.isfinite(fit.x[k].sum()):
-            fit.x[k] = fit.best_x[k] if np.isfinite(fit.best_cost[k]) else 0.0
-            fit.status[k] = Status.DIVERGED
-            fit.reason[k] = f"{fit.reason[k]}; non-finite iterate, best iterate returned"
-        elif fit.status[k] is Status.CONVERGED:
-            converged.append(k)
-    if not converged:
-        return fit
-    pos = np.linalg.norm(fit.r[converged].reshape(len(converged), -1, rows)[:, :, :3], axis=2)
-    clear = np.median(pos, axis=1) <= LENGTH_CEILING * layout.robot.characteristic_length()
-    for j in np.flatnonzero(~clear):
-        k = converged[j]
-        why = far_above_noise(shim, fit.x[k], (pos[j], None))
-        if why is not None:
-            fit.status[k], fit.reason[k] = Status.LOCAL_MINIMUM, f"{fit.reason[k]}; {why}"
-    return fit
+def _row_norms(a):
+    """:func:`optcal.solvers.space.norm` of each vector along the last axis."""
+    return np.array([norm(u) for u in a.reshape(-1, a.shape[-1])]).reshape(a.shape[:-1])
