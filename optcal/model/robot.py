@@ -18,6 +18,9 @@ CONVENTIONS = ("dh", "mdh")
 URDF = "urdf"
 """Convention of a joint-origin robot (URDF joint model, :mod:`optcal.model.urdf_robot`)."""
 JOINT_TYPES = ("revolute", "prismatic")
+TERM_FIELDS = ("compliance", "scale", "coupling")
+"""Optional joint-term fields of a joint-origin joint after its origin fields (present = parameter
+exists; see :mod:`optcal.kinematics.joint_terms`); here, not in the URDF reader, for start-up."""
 STANDARD_GRAVITY = (0.0, 0.0, -9.81)
 """Gravity in the chain's root frame, m/s^2 (pinocchio's default; :mod:`optcal.model.urdf_inertia`)."""
 DH_FIELDS = ("d", "theta", "a", "alpha", "beta")

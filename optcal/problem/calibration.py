@@ -30,24 +30,21 @@ Given a layout (the free error parameters ``dp``, shape ``(n,)``), measurements 
   default 1).
 * **objective** ``1/2 ||r||^2`` = ``1/2 ||r_data||^2 + 1/2 lam ||S_x x||^2``; with a robust loss
   :meth:`cost` is ``sum_i rho(||r_i||) + 1/2 lam ||S_x x||^2``.
-* **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'`` VM,
-  ``'casadi-c'`` generated C) or the numpy closed form (``backend='numpy'``, same values to
-  round-off); ``'auto'`` (default) takes the fastest available. Evaluation runs in fixed-size
-  pose blocks; :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise
-  (:mod:`optcal.problem.reduction`: normal equations or QR).
-* **start** :attr:`x0` ``(n_x,)``: the nominal robot, with the base/tool frames (when calibrated)
-  at their closed-form estimate (:mod:`optcal.problem.frame_start`, :attr:`frame_start`): the
-  frames' errors are the start frame minus the file's frame, joint errors 0;
-* **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none; a single bound acts on
-  the robot's error parameters only, the base/tool frames are free unless bounded by name);
-* **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an
-  orthonormal basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without
-  constraint support optimize over ``x = N z``);
+* **Jacobian** ``J = dr/dx`` ``(n_rows, n_x)`` from CasADi AD (``backend='casadi'`` VM, ``'casadi-c'``
+  generated C) or the numpy closed form (``backend='numpy'``, same values to round-off); ``'auto'``
+  (default) takes the fastest available. Evaluation runs in fixed-size pose blocks;
+  :meth:`reduced_residual_and_jacobian` reduces the data rows blockwise (:mod:`optcal.problem.reduction`).
+* **start** :attr:`x0` ``(n_x,)``: the nominal robot, with the base/tool frames (when calibrated) at
+  their closed-form estimate (:mod:`optcal.problem.frame_start`, :attr:`frame_start`): the frames'
+  errors are the start frame minus the file's frame, joint errors 0;
+* **bounds** :attr:`lower`, :attr:`upper` ``(n_x,)`` (``+-inf`` where none; a single bound acts on the
+  robot's error parameters only, the base/tool frames are free unless bounded by name);
+* **linear equality constraints** ``C x = 0``: :attr:`constraint_matrix` ``(k, n_x)`` and an orthonormal
+  basis of its null space :attr:`nullspace` ``(n_x, n_z)`` (solvers without constraints use ``x = N z``);
 * **regularization** :attr:`lam` and :attr:`regularization_scaling` ``S_x`` ``(n_x,)`` (0 for the
   base/tool frame parameters unless the formulation's ``scaling`` names them); with
-  ``Formulation(lam='gcv'|'lcurve')`` the value comes from
-  ``optcal.problem.lambda_choice.choose_lambda(problem_with_lam_0, method)`` (its return value,
-  anything ``float()`` accepts, is kept as :attr:`lambda_choice`);
+  ``Formulation(lam='gcv'|'lcurve')`` the value comes from ``optcal.problem.lambda_choice.choose_lambda(
+  problem_with_lam_0, method)`` (anything ``float()`` accepts, kept as :attr:`lambda_choice`);
 * the **symbolic model** :meth:`casadi_model` (:mod:`optcal.problem.casadi_model`) with its data
   :meth:`casadi_parameters`, cached by :attr:`structure_key` across problems.
 
@@ -65,6 +62,7 @@ from .. import linalg
 from ..analysis.numeric import check_keep, identifiability
 from ..errors import ProblemError
 from ..kinematics import MEASURES, kinematics_for
+from ..lazy import lazy_module
 from ..measurement_types.registry import measure_type
 from .backends import BACKENDS, make_backend, resolve_backend
 from .casadi_model import build_casadi_model
@@ -72,10 +70,11 @@ from .formulation import Formulation
 from .formulation_terms import (LeastSquaresRows, bounds, equality_constraints, measurement_location,
                                 regularization_scaling, whitening)
 from .frame_start import problem_start, start_variables
-from .lambda_choice import choose_lambda
 from .noise import NoiseModel
 from .reduction import compressed_residual_and_jacobian
 from .robust import irls_weights, robust_cost
+
+_lambda_choice = lazy_module("optcal.problem.lambda_choice")  # loaded for a lambda chosen on the data only
 
 
 class CalibrationProblem(LeastSquaresRows):
@@ -177,7 +176,7 @@ class CalibrationProblem(LeastSquaresRows):
         self.lam_method = formulation.lambda_method
         if self.lam_method is not None:
             self.lam = 0.0
-            self.lambda_choice = choose_lambda(self.with_lambda(0.0), self.lam_method)
+            self.lambda_choice = _lambda_choice.choose_lambda(self.with_lambda(0.0), self.lam_method)
             lam = float(self.lambda_choice)
             if not (np.isfinite(lam) and lam >= 0):
                 raise ProblemError(f"formulation {formulation.kind}: the {self.lam_method} choice gave "
