@@ -14,7 +14,13 @@ the fraction of held-out poses inside the predicted 95 % ellipsoid (calibrated: 
 * ``+ model error, t tails``: the same covariance, inside the 95 % ellipsoid of the Student t whose
   degrees of freedom the fit estimates from the same leave-one-out residuals, with the scale the
   residuals estimate (``radius`` column: the median 95 % limit of ``e^T C^-1 e``, 7.815 for the
-  Gaussian of a known scale).
+  Gaussian of a known scale);
+* ``+ camera noise (LR test), t tails``: where a fold's likelihood-ratio test on its training
+  leave-one-out errors selects it, the noise of a sensor at the frame's origin (depth and lateral
+  standard deviations growing with the distance, :func:`optcal.problem.row_noise.fit_camera_noise`)
+  instead of the isotropic noise and model error (``camera`` column: folds that selected it).
+
+``binom p``: the exact two-sided binomial test of the rows inside against 0.95.
 
 Every covariance is the estimator's mean squared error (a regularized fit's shrinkage bias
 included) times ``d / (d - 2)`` for a scale estimated with ``d`` degrees of freedom
@@ -60,13 +66,14 @@ def main() -> None:
     for path in args.problems:
         spec = parse_real_study(yaml.safe_load(path.read_text()), path)
         rows += coverage_rows(spec, models, sigmas=(None,) + ((args.sigma,) if args.sigma is not None else ()))
-    head = f"{'data':16s} {'model':14s} {'measure':8s} {'scheme':7s} {'prediction':45s} {'n':>4s} " \
-           f"{'coverage':>8s} {'NEES/3':>7s} {'RMS mm':>7s} {'pred mm':>7s} {'tau mm':>7s} {'radius':>6s}"
+    head = f"{'data':16s} {'model':14s} {'measure':8s} {'scheme':7s} {'prediction':52s} {'n':>4s} " \
+           f"{'coverage':>8s} {'binom p':>7s} {'NEES/3':>7s} {'RMS mm':>7s} {'pred mm':>7s} {'tau mm':>7s} {'radius':>6s} " \
+           f"{'camera':>6s}"
     print(head)
     for r in rows:
-        print(f"{r.data:16s} {r.model:14s} {r.measure:8s} {r.scheme:7s} {r.prediction:45s} {r.n:4d} "
-              f"{r.coverage:8.3f} {r.nees:7.3f} {r.rms * 1e3:7.3f} {r.predicted_rms * 1e3:7.3f} "
-              f"{r.model_error * 1e3:7.3f} {r.radius:6.2f}")
+        print(f"{r.data:16s} {r.model:14s} {r.measure:8s} {r.scheme:7s} {r.prediction:52s} {r.n:4d} "
+              f"{r.coverage:8.3f} {r.binomial_p:7.3f} {r.nees:7.3f} {r.rms * 1e3:7.3f} {r.predicted_rms * 1e3:7.3f} "
+              f"{r.model_error * 1e3:7.3f} {r.radius:6.2f} {r.camera_folds:6d}")
     print(f"{time.perf_counter() - t0:.1f} s")
     write_json_atomic(args.out, {"optcal": __version__, "python": platform.python_version(),
                                  "problems": [str(p) for p in args.problems], "sigma": args.sigma,

@@ -14,10 +14,18 @@ held-out error ``e`` (model minus measured position):
 * ``+ model error, t tails``: the same covariance, with the 95 % ellipsoid of the Student t whose
   degrees of freedom the fit estimated from its own leave-one-out errors
   (:func:`optcal.problem.model_error.estimate_tail_dof`, :func:`~optcal.problem.model_error.ellipsoid_radius`):
-  ``e^T C^-1 e <= r_nu`` (``r_inf = chi2_3(0.95)``), the pose-to-pose spread of the error's size.
+  ``e^T C^-1 e <= r_nu`` (``r_inf = chi2_3(0.95)``), the pose-to-pose spread of the error's size;
+* ``+ camera noise (LR test), t tails``: in the folds whose likelihood-ratio test on the training
+  poses' leave-one-out errors rejects isotropic noise (:func:`optcal.problem.row_noise.fit_camera_noise`:
+  depth and lateral noise growing with the distance from the sensor, the positions read as in the
+  sensor's frame), the noise and model error ``sigma^2 I + tau^2 I`` replaced by the fitted
+  camera covariance; the other folds as the row above;
+* ``binomial_p``: the two-sided exact binomial test of the rows inside against 0.95 (with 23
+  poses a calibrated prediction has 21 or 22 inside, the 0.90-0.98 band, with probability 0.59).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +35,7 @@ from ..problem import CalibrationProblem, NoiseModel
 from ..problem.model_error import (ellipsoid_radius, estimate_model_error, estimate_tail_dof, loo_position_errors,
                                    nees)
 from ..problem.prediction import CHI2_3_95
+from ..problem.row_noise import fit_camera_noise
 from ..problem.uncertainty import parameter_uncertainty, predicted_position_covariance, predictor, with_model_error
 from ..problem.crossval import kfold_splits, loo_splits
 from .realdata_fit import START, fit_model, for_joint_side, model_robot, read_data, with_limit_margin
@@ -59,6 +68,10 @@ class CoverageRow:
         Median over the folds of the estimated ``tau`` (robot length unit).
     radius : float
         Median over the held-out poses of the 95 % radius of ``e^T C^-1 e`` (7.815 but with t tails).
+    binomial_p : float
+        Two-sided exact binomial p-value of ``round(coverage n)`` inside against 0.95 (:func:`binomial_p`).
+    camera_folds : int
+        Folds whose training fit selected the camera noise (``+ camera noise`` rows; else 0).
     """
 
     data: str
@@ -73,6 +86,8 @@ class CoverageRow:
     predicted_rms: float
     model_error: float
     radius: float = CHI2_3_95
+    binomial_p: float = 1.0
+    camera_folds: int = 0
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -86,22 +101,38 @@ def with_stated_noise(problem, sigma_position: float):
                               start=problem.frame_start)
 
 
-def _predict(problem, x, Q) -> tuple:
-    """``(C plain, C with model error, tau, 95 % radius of the t tails)`` at joints ``Q`` from
-    ``problem`` at ``x``."""
+def binomial_p(k: int, n: int, p: float = 0.95) -> float:
+    """Two-sided exact binomial test of ``k`` successes in ``n`` against ``p``: the probability of
+    the outcomes no more likely than ``k``."""
+    pmf = [math.comb(n, j) * p ** j * (1.0 - p) ** (n - j) for j in range(n + 1)]
+    return float(min(1.0, sum(v for v in pmf if v <= pmf[k] * (1.0 + 1e-9))))
+
+
+def _predict(problem, x, Q, positions) -> tuple:
+    """``(C plain, C with model error, C with the camera noise if the test selects it, selected, tau,
+    95 % radius of the t tails)`` at joints ``Q`` from ``problem`` at ``x`` (``positions`` ``(m,
+    3)``: the training poses' measured positions, the sensor frame)."""
     unc = parameter_uncertainty(problem, x)
     loo = loo_position_errors(problem, x, unc)
     tau = estimate_model_error(*loo)
     pred = predictor(problem, x)
-    scale_dof = with_model_error(unc, tau).scale_dof
-    return (predicted_position_covariance(pred, unc, Q, 0.0), predicted_position_covariance(pred, unc, Q, tau),
-            tau, ellipsoid_radius(estimate_tail_dof(*loo, tau), scale_dof=scale_dof))
+    me = with_model_error(unc, tau)
+    c1 = predicted_position_covariance(pred, unc, Q, tau)
+    cam = fit_camera_noise(loo[0], loo[1] - unc.position_noise[None], positions)
+    if cam.selected:
+        c2 = (predicted_position_covariance(pred, unc, Q, 0.0, noise=False)
+              + me.scale_factor * cam.covariances(problem.predict_positions(x, Q)))
+    else:
+        c2 = c1
+    return (predicted_position_covariance(pred, unc, Q, 0.0), c1, c2, cam.selected, tau,
+            ellipsoid_radius(estimate_tail_dof(*loo, tau), scale_dof=me.scale_dof))
 
 
 def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None,)) -> dict:
-    """``{sigma: (e (n, 3), C plain (n, 3, 3), C with model error (n, 3, 3), tau per fold, radius
-    (n,))}`` of a cross-validation (``radius``: the 95 % radius of ``e^T C^-1 e`` with the t tails
-    of the fold's fit); each ``sigma`` of ``sigmas``: the position noise stated instead of
+    """``{sigma: (e (n, 3), C plain (n, 3, 3), C with model error (n, 3, 3), C with the camera noise
+    where selected (n, 3, 3), camera selected per fold, tau per fold, radius (n,))}`` of a
+    cross-validation (``radius``: the 95 % radius of ``e^T C^-1 e`` with the t tails of the fold's
+    fit); each ``sigma`` of ``sigmas``: the position noise stated instead of
     estimated (None: estimated), all from the same fits. Each fold is fitted as
     :func:`optcal.study.realdata.evaluate_model` fits the model: with the joint terms it asks for
     (:func:`~optcal.study.realdata_fit.model_robot`) and, on link-side readings, its compliances
@@ -109,27 +140,32 @@ def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None
     robot = model_robot(robot, model, spec)
     model = for_joint_side(model, spec.joint_side)
     n = data.n_poses
-    out = {sg: (np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), [], np.zeros(n)) for sg in sigmas}
+    out = {sg: (np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)), [], [], np.zeros(n))
+           for sg in sigmas}
     Q, Y = np.asarray(data.q), np.asarray(data.positions)
     for s in splits:
         fit = fit_model(robot, model, measure, data.subset(s.train), spec.rotation_scale, spec.iterations,
                         spec.seed, START[spec.initial_frames])
         x = fit.result.x
-        for sg, (e, c0, c1, taus, radius) in out.items():
+        for sg, (e, c0, c1, c2, chosen, taus, radius) in out.items():
             problem = fit.problem if sg is None else with_stated_noise(fit.problem, sg)
             e[s.test] = problem.predict_positions(x, Q[s.test]) - Y[s.test]
-            c0[s.test], c1[s.test], tau, radius[s.test] = _predict(problem, x, Q[s.test])
+            c0[s.test], c1[s.test], c2[s.test], sel, tau, radius[s.test] = _predict(problem, x, Q[s.test],
+                                                                                  Y[s.train])
             taus.append(tau)
-    return {sg: (e, c0, c1, np.asarray(taus), radius) for sg, (e, c0, c1, taus, radius) in out.items()}
+            chosen.append(sel)
+    return {sg: (e, c0, c1, c2, np.asarray(chosen), np.asarray(taus), radius)
+            for sg, (e, c0, c1, c2, chosen, taus, radius) in out.items()}
 
 
-def _row(spec, model, measure, scheme, label, e, C, taus, radius=CHI2_3_95) -> CoverageRow:
+def _row(spec, model, measure, scheme, label, e, C, taus, radius=CHI2_3_95, camera_folds=0) -> CoverageRow:
     z = nees(e, C)
     radius = np.broadcast_to(np.asarray(radius, dtype=float), z.shape)
-    return CoverageRow(spec.name, model.label, measure, scheme, label, len(e), float(np.mean(z <= radius)),
+    inside = int(np.sum(z <= radius))
+    return CoverageRow(spec.name, model.label, measure, scheme, label, len(e), inside / len(e),
                        float(np.mean(z) / 3.0), float(np.sqrt(np.mean(np.sum(e ** 2, axis=1)))),
                        float(np.sqrt(np.mean(np.trace(C, axis1=1, axis2=2)))), float(np.median(taus)),
-                       float(np.median(radius)))
+                       float(np.median(radius)), binomial_p(inside, len(e)), int(camera_folds))
 
 
 def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,)) -> list:
@@ -159,10 +195,12 @@ def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,)) 
                 splits = (loo_splits(data.n_poses) if scheme == "loo"
                           else kfold_splits(data.n_poses, int(scheme.split("-")[0]), spec.seed))
                 got = held_out_predictions(robot, model, measure, data, splits, spec, sigmas)
-                for sg, (e, c0, c1, taus, radius) in got.items():
+                for sg, (e, c0, c1, c2, picked, taus, radius) in got.items():
                     noise = "estimated noise" if sg is None else f"stated noise {sg:g}"
                     rows.append(_row(spec, model, measure, scheme, noise, e, c0, taus))
                     rows.append(_row(spec, model, measure, scheme, f"{noise} + model error", e, c1, taus))
                     rows.append(_row(spec, model, measure, scheme, f"{noise} + model error, t tails", e, c1, taus,
                                      radius))
+                    rows.append(_row(spec, model, measure, scheme, f"{noise} + camera noise (LR test), t tails", e,
+                                     c2, taus, radius, int(np.sum(picked))))
     return rows
