@@ -31,7 +31,12 @@ quotes it). The table of docs/uncertainty.md section 3:
         benchmarks/coverage_problems/tiago_pro_0805.yaml benchmarks/coverage_problems/tiago_pro_0701.yaml
 
     python benchmarks/bench_coverage.py [PROBLEM.yaml ...] [--sigma 0.0005] [--models reduced,...]
-                                        [--out benchmarks/results/coverage.json]
+                                        [--out benchmarks/results/coverage.json] [--rows MODEL]
+
+``--rows MODEL`` prints instead, per held-out row of MODEL (LOO and 5-fold, each measure), its
+error in the sensor's frame (distance, along the line of sight, lateral per axis), predicted
+standard deviation and ``e^T C^-1 e`` (with model error), the rows docs/uncertainty.md section 3
+diagnoses.
 """
 from __future__ import annotations
 
@@ -44,7 +49,10 @@ import yaml
 
 from optcal import __version__
 from optcal.io_atomic import write_json_atomic
-from optcal.study.coverage import coverage_rows
+from optcal.model import load_robot
+from optcal.problem.crossval import kfold_splits, loo_splits
+from optcal.study.coverage import camera_frame_rows, coverage_rows, held_out_predictions
+from optcal.study.realdata_fit import read_data, with_limit_margin
 from optcal.study.realdata_file import parse_real_study
 from optcal.threads import limit_threads
 
@@ -59,8 +67,13 @@ def main() -> None:
                     help="also measure with this stated position noise (robot length unit)")
     ap.add_argument("--models", default=None, help="model labels, comma-separated (default: all least squares)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "coverage.json")
+    ap.add_argument("--rows", default=None, metavar="MODEL", help="print the per-row diagnosis of MODEL instead")
     args = ap.parse_args()
     limit_threads(1)
+    if args.rows:
+        for path in args.problems:
+            print_rows(parse_real_study(yaml.safe_load(path.read_text()), path), args.rows)
+        return
     models = args.models.split(",") if args.models else None
     rows, t0 = [], time.perf_counter()
     for path in args.problems:
@@ -79,6 +92,21 @@ def main() -> None:
                                  "problems": [str(p) for p in args.problems], "sigma": args.sigma,
                                  "rows": [r.to_dict() for r in rows]})
     print(f"wrote {args.out}")
+
+
+def print_rows(spec, label: str) -> None:
+    """The per-row diagnosis of model ``label`` of ``spec`` (``--rows``)."""
+    robot = with_limit_margin(load_robot(spec.robot_path, spec.chain), spec.limit_margin)
+    data = read_data(spec, robot)
+    model = next(m for m in spec.models if m.label == label)
+    for measure in spec.measures:
+        for scheme, splits in (("loo", loo_splits(data.n_poses)), ("5-fold", kfold_splits(data.n_poses, 5, spec.seed))):
+            e, _, c1, _, _, _, radius = held_out_predictions(robot, model, measure, data, splits, spec)[None]
+            print(f"{spec.name} {label} {measure} {scheme}: row, distance m, e_los mm, e_lateral mm/axis, "
+                  f"predicted sd mm, nees, inside")
+            for r in camera_frame_rows(e, c1, radius, data.positions):
+                print(f"  {r['row']:3d} {r['distance']:6.3f} {r['e_los'] * 1e3:+7.2f} {r['e_lateral'] * 1e3:6.2f} "
+                      f"{r['predicted_sd'] * 1e3:6.2f} {r['nees']:6.2f} {'in' if r['inside'] else 'OUT'}")
 
 
 if __name__ == "__main__":

@@ -168,6 +168,22 @@ def _row(spec, model, measure, scheme, label, e, C, taus, radius=CHI2_3_95, came
                        float(np.median(radius)), binomial_p(inside, len(e)), int(camera_folds))
 
 
+def camera_frame_rows(e, C, radius, positions) -> list:
+    """Per held-out row, its error in the sensor's frame: ``[{row (1-based), distance, e_los,
+    e_lateral, predicted_sd, nees, inside}]`` (``e`` ``(n, 3)`` and ``C`` ``(n, 3, 3)`` of
+    :func:`held_out_predictions`, ``radius`` ``(n,)``, ``positions`` ``(n, 3)`` measured;
+    ``e_los`` the component along the line of sight ``p / |p|``, ``e_lateral`` the norm of the rest
+    over ``sqrt 2`` (per axis), ``predicted_sd`` ``sqrt(tr C / 3)``; lengths in the robot unit)."""
+    P = np.asarray(positions, dtype=float)
+    d = np.linalg.norm(P, axis=1)
+    el = np.sum(e * P, axis=1) / d
+    lat = np.sqrt(np.maximum(np.sum(e ** 2, axis=1) - el ** 2, 0.0) / 2.0)
+    z = nees(e, C)
+    return [{"row": i + 1, "distance": float(d[i]), "e_los": float(el[i]), "e_lateral": float(lat[i]),
+             "predicted_sd": float(np.sqrt(np.trace(C[i]) / 3.0)), "nees": float(z[i]), "inside": bool(z[i] <= radius[i])}
+            for i in range(len(e))]
+
+
 def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,)) -> list:
     """The coverage table of a parsed real-data problem file ``spec`` (:class:`RealStudySpec`).
 
