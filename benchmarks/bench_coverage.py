@@ -18,7 +18,9 @@ the fraction of held-out poses inside the predicted 95 % ellipsoid (calibrated: 
 * ``+ camera noise (LR test), t tails``: where a fold's likelihood-ratio test on its training
   leave-one-out errors selects it, the noise of a sensor at the frame's origin (depth and lateral
   standard deviations growing with the distance, :func:`optcal.problem.row_noise.fit_camera_noise`)
-  instead of the isotropic noise and model error (``camera`` column: folds that selected it).
+  instead of the isotropic noise and model error (``camera`` column: folds that selected it), for
+  the data sets named by ``--camera`` (default ``ur10e-camera``; a motion-capture frame's origin is
+  no sensor's position).
 
 ``binom p``: the exact two-sided binomial test of the rows inside against 0.95.
 
@@ -67,6 +69,8 @@ def main() -> None:
                     help="also measure with this stated position noise (robot length unit)")
     ap.add_argument("--models", default=None, help="model labels, comma-separated (default: all least squares)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "coverage.json")
+    ap.add_argument("--camera", default="ur10e-camera",
+                    help="data set names (comma-separated) whose positions are in a camera's frame")
     ap.add_argument("--rows", default=None, metavar="MODEL", help="print the per-row diagnosis of MODEL instead")
     args = ap.parse_args()
     limit_threads(1)
@@ -78,9 +82,11 @@ def main() -> None:
     rows, t0 = [], time.perf_counter()
     for path in args.problems:
         spec = parse_real_study(yaml.safe_load(path.read_text()), path)
-        rows += coverage_rows(spec, models, sigmas=(None,) + ((args.sigma,) if args.sigma is not None else ()))
+        rows += coverage_rows(spec, models, sigmas=(None,) + ((args.sigma,) if args.sigma is not None else ()),
+                              camera=spec.name in args.camera.split(","))
     head = f"{'data':16s} {'model':14s} {'measure':8s} {'scheme':7s} {'prediction':52s} {'n':>4s} " \
-           f"{'coverage':>8s} {'binom p':>7s} {'NEES/3':>7s} {'RMS mm':>7s} {'pred mm':>7s} {'tau mm':>7s} {'radius':>6s} " \
+           f"{'coverage':>8s} {'binom p':>7s} {'NEES/3':>7s} {'RMS mm':>7s} {'pred mm':>7s} {'tau mm':>7s} " \
+           f"{'radius':>6s} " \
            f"{'camera':>6s}"
     print(head)
     for r in rows:

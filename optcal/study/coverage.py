@@ -108,27 +108,28 @@ def binomial_p(k: int, n: int, p: float = 0.95) -> float:
     return float(min(1.0, sum(v for v in pmf if v <= pmf[k] * (1.0 + 1e-9))))
 
 
-def _predict(problem, x, Q, positions) -> tuple:
+def _predict(problem, x, Q, positions=None) -> tuple:
     """``(C plain, C with model error, C with the camera noise if the test selects it, selected, tau,
     95 % radius of the t tails)`` at joints ``Q`` from ``problem`` at ``x`` (``positions`` ``(m,
-    3)``: the training poses' measured positions, the sensor frame)."""
+    3)``: the training poses' measured positions in the camera's frame; None: no camera model)."""
     unc = parameter_uncertainty(problem, x)
     loo = loo_position_errors(problem, x, unc)
     tau = estimate_model_error(*loo)
     pred = predictor(problem, x)
     me = with_model_error(unc, tau)
     c1 = predicted_position_covariance(pred, unc, Q, tau)
-    cam = fit_camera_noise(loo[0], loo[1] - unc.position_noise[None], positions)
-    if cam.selected:
+    cam = None if positions is None or len(positions) != len(loo[0]) else \
+        fit_camera_noise(loo[0], loo[1] - unc.position_noise[None], positions)
+    if cam is not None and cam.selected:
         c2 = (predicted_position_covariance(pred, unc, Q, 0.0, noise=False)
               + me.scale_factor * cam.covariances(problem.predict_positions(x, Q)))
     else:
         c2 = c1
-    return (predicted_position_covariance(pred, unc, Q, 0.0), c1, c2, cam.selected, tau,
+    return (predicted_position_covariance(pred, unc, Q, 0.0), c1, c2, cam is not None and cam.selected, tau,
             ellipsoid_radius(estimate_tail_dof(*loo, tau), scale_dof=me.scale_dof))
 
 
-def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None,)) -> dict:
+def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None,), camera=False) -> dict:
     """``{sigma: (e (n, 3), C plain (n, 3, 3), C with model error (n, 3, 3), C with the camera noise
     where selected (n, 3, 3), camera selected per fold, tau per fold, radius (n,))}`` of a
     cross-validation (``radius``: the 95 % radius of ``e^T C^-1 e`` with the t tails of the fold's
@@ -136,7 +137,9 @@ def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None
     estimated (None: estimated), all from the same fits. Each fold is fitted as
     :func:`optcal.study.realdata.evaluate_model` fits the model: with the joint terms it asks for
     (:func:`~optcal.study.realdata_fit.model_robot`) and, on link-side readings, its compliances
-    held at 0 (:func:`~optcal.study.realdata_fit.for_joint_side`)."""
+    held at 0 (:func:`~optcal.study.realdata_fit.for_joint_side`). ``camera``: the measured
+    positions are in a camera's frame (the camera noise is tried, else ``C with the camera
+    noise`` is ``C with model error``)."""
     robot = model_robot(robot, model, spec)
     model = for_joint_side(model, spec.joint_side)
     n = data.n_poses
@@ -151,7 +154,7 @@ def held_out_predictions(robot, model, measure, data, splits, spec, sigmas=(None
             problem = fit.problem if sg is None else with_stated_noise(fit.problem, sg)
             e[s.test] = problem.predict_positions(x, Q[s.test]) - Y[s.test]
             c0[s.test], c1[s.test], c2[s.test], sel, tau, radius[s.test] = _predict(problem, x, Q[s.test],
-                                                                                  Y[s.train])
+                                                                                  Y[s.train] if camera else None)
             taus.append(tau)
             chosen.append(sel)
     return {sg: (e, c0, c1, c2, np.asarray(chosen), np.asarray(taus), radius)
@@ -180,11 +183,12 @@ def camera_frame_rows(e, C, radius, positions) -> list:
     lat = np.sqrt(np.maximum(np.sum(e ** 2, axis=1) - el ** 2, 0.0) / 2.0)
     z = nees(e, C)
     return [{"row": i + 1, "distance": float(d[i]), "e_los": float(el[i]), "e_lateral": float(lat[i]),
-             "predicted_sd": float(np.sqrt(np.trace(C[i]) / 3.0)), "nees": float(z[i]), "inside": bool(z[i] <= radius[i])}
+             "predicted_sd": float(np.sqrt(np.trace(C[i]) / 3.0)), "nees": float(z[i]),
+             "inside": bool(z[i] <= radius[i])}
             for i in range(len(e))]
 
 
-def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,)) -> list:
+def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,), camera=False) -> list:
     """The coverage table of a parsed real-data problem file ``spec`` (:class:`RealStudySpec`).
 
     Parameters
@@ -196,6 +200,8 @@ def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,)) 
     sigmas : sequence of float or None
         Position noise (robot length unit) stated instead of estimated from the residuals; None:
         estimated. Every entry is measured on the same fits.
+    camera : bool
+        The positions are in a camera's frame: add the rows ``+ camera noise (LR test), t tails``.
 
     Returns
     -------
@@ -210,13 +216,14 @@ def coverage_rows(spec, models=None, schemes=("loo", "5-fold"), sigmas=(None,)) 
             for scheme in schemes:
                 splits = (loo_splits(data.n_poses) if scheme == "loo"
                           else kfold_splits(data.n_poses, int(scheme.split("-")[0]), spec.seed))
-                got = held_out_predictions(robot, model, measure, data, splits, spec, sigmas)
+                got = held_out_predictions(robot, model, measure, data, splits, spec, sigmas, camera)
                 for sg, (e, c0, c1, c2, picked, taus, radius) in got.items():
                     noise = "estimated noise" if sg is None else f"stated noise {sg:g}"
                     rows.append(_row(spec, model, measure, scheme, noise, e, c0, taus))
                     rows.append(_row(spec, model, measure, scheme, f"{noise} + model error", e, c1, taus))
                     rows.append(_row(spec, model, measure, scheme, f"{noise} + model error, t tails", e, c1, taus,
                                      radius))
-                    rows.append(_row(spec, model, measure, scheme, f"{noise} + camera noise (LR test), t tails", e,
-                                     c2, taus, radius, int(np.sum(picked))))
+                    if camera:
+                        rows.append(_row(spec, model, measure, scheme, f"{noise} + camera noise (LR test), t tails",
+                                         e, c2, taus, radius, int(np.sum(picked))))
     return rows
