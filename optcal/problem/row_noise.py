@@ -5,6 +5,10 @@ variance-component estimate ``s_g^2 = ||v_g||^2 / R_g`` of
 :func:`optcal.problem.variance_components.group_variances` (``R_g`` the groups' redundancy
 numbers), or the stated sigma where the problem's :class:`~optcal.problem.noise.NoiseModel` has
 one; rows whitened by file covariances share one a-posteriori variance factor.
+
+:func:`fit_camera_noise`: the per-row noise of a camera at the frame's origin (depth and lateral
+standard deviations growing with the distance), fitted to leave-one-out errors and tested against
+isotropic noise by the likelihood ratio (docs/uncertainty.md section 3a).
 """
 from __future__ import annotations
 
