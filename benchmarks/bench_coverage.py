@@ -37,7 +37,8 @@ quotes it). The table of docs/uncertainty.md section 3:
 
 ``--rows MODEL`` prints instead, per held-out row of MODEL (LOO and 5-fold, each measure), its
 error in the sensor's frame (distance, along the line of sight, lateral per axis), predicted
-standard deviation and ``e^T C^-1 e`` (with model error), the rows docs/uncertainty.md section 3
+standard deviation and ``e^T C^-1 e`` (with model error), and the outlier test of the fit to all
+poses (:func:`optcal.problem.model_error.loo_outlier_test`), the rows docs/uncertainty.md section 3a
 diagnoses.
 """
 from __future__ import annotations
@@ -47,14 +48,17 @@ import platform
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from optcal import __version__
 from optcal.io_atomic import write_json_atomic
 from optcal.model import load_robot
 from optcal.problem.crossval import kfold_splits, loo_splits
+from optcal.problem.model_error import estimate_model_error, loo_outlier_test, loo_position_errors
+from optcal.problem.uncertainty import parameter_uncertainty
 from optcal.study.coverage import camera_frame_rows, coverage_rows, held_out_predictions
-from optcal.study.realdata_fit import read_data, with_limit_margin
+from optcal.study.realdata_fit import START, fit_model, for_joint_side, model_robot, read_data, with_limit_margin
 from optcal.study.realdata_file import parse_real_study
 from optcal.threads import limit_threads
 
@@ -106,6 +110,13 @@ def print_rows(spec, label: str) -> None:
     data = read_data(spec, robot)
     model = next(m for m in spec.models if m.label == label)
     for measure in spec.measures:
+        fit = fit_model(model_robot(robot, model, spec), for_joint_side(model, spec.joint_side), measure, data,
+                        spec.rotation_scale, spec.iterations, spec.seed, START[spec.initial_frames])
+        unc = parameter_uncertainty(fit.problem, fit.result.x)
+        loo = loo_position_errors(fit.problem, fit.result.x, unc)
+        z, p, adj = loo_outlier_test(*loo, estimate_model_error(*loo))
+        print(f"{spec.name} {label} {measure}, fit to all poses, outlier test (LOO z, chi2_3, Bonferroni): "
+              + ", ".join(f"row {i + 1} z {z[i]:.1f} p {p[i]:.4f} adjusted {adj[i]:.2f}" for i in np.argsort(-z)[:3]))
         for scheme, splits in (("loo", loo_splits(data.n_poses)), ("5-fold", kfold_splits(data.n_poses, 5, spec.seed))):
             e, _, c1, _, _, _, radius = held_out_predictions(robot, model, measure, data, splits, spec)[None]
             print(f"{spec.name} {label} {measure} {scheme}: row, distance m, e_los mm, e_lateral mm/axis, "

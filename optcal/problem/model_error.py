@@ -243,3 +243,31 @@ def _t_radius(nu, level, stats) -> float:
     if not np.isfinite(nu):
         return float(stats.chi2.ppf(level, 3))
     return float(3.0 * (nu - 2.0) / nu * stats.f.ppf(level, 3, nu))
+
+
+def loo_outlier_test(errors, covariances, model_error: float = 0.0) -> tuple:
+    """Data snooping on the leave-one-out errors: is any pose's error beyond the noise model?
+
+    ``z_i = e_(i)^T (C_(i) + tau^2 I)^-1 e_(i)`` is chi-square with 3 degrees of freedom for a
+    pose that fits the model; ``p_i = P(chi2_3 > z_i)`` and its Bonferroni adjustment
+    ``min(1, K p_i)`` over the ``K`` poses (a pose is an outlier at level ``a`` when the adjusted
+    ``p_i < a``: the family-wise error of testing every pose).
+
+    Parameters
+    ----------
+    errors : array_like, shape ``(K, 3)``
+    covariances : array_like, shape ``(K, 3, 3)``
+        :func:`loo_position_errors`.
+    model_error : float
+        ``tau`` (:func:`estimate_model_error`).
+
+    Returns
+    -------
+    z, p, adjusted : ndarray, shape ``(K,)``
+    """
+    from .row_noise import chi2_3_sf
+
+    C = np.asarray(covariances, dtype=float) + float(model_error) ** 2 * np.eye(3)[None]
+    z = nees(np.asarray(errors, dtype=float), C)
+    p = np.array([chi2_3_sf(v) for v in z])
+    return z, p, np.minimum(1.0, len(z) * p)

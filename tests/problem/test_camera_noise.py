@@ -56,3 +56,16 @@ def test_isotropic_noise_is_kept():
 
 def test_chi2_3_tail():
     assert abs(chi2_3_sf(CHI2_3_95) - 0.05) < 1e-9 and chi2_3_sf(0.0) == 1.0
+
+
+def test_outlier_test_flags_a_gross_error_only():
+    from optcal.problem.model_error import loo_outlier_test
+    rng = np.random.default_rng(2)
+    C = np.repeat((2e-3) ** 2 * np.eye(3)[None], 30, axis=0)
+    E = _draw(rng, C)
+    z, p, adj = loo_outlier_test(E, C)
+    assert np.all(adj > 0.01)  # chi2_3 draws: the largest of 30 is not significant once adjusted
+    E[7] = [0.02, 0.0, 0.0]  # 10 sigma
+    z, p, adj = loo_outlier_test(E, C)
+    assert adj[7] < 1e-10 and np.argmax(z) == 7 and abs(z[7] - 100.0) < 1e-9
+    assert loo_outlier_test(E, C, model_error=0.02)[0][7] < 1.0  # a large model error explains it
