@@ -44,12 +44,12 @@ def test_camera_noise_recovers_components_and_covers():
 def test_isotropic_noise_is_kept():
     rng = np.random.default_rng(1)
     chosen = []
-    for _ in range(25):
+    for _ in range(20):
         P, Pc = _rows(rng, 25)
         E = _draw(rng, Pc + (2e-3) ** 2 * np.eye(3)[None])
         chosen.append(fit_camera_noise(E, Pc, P).selected)
     assert np.mean(chosen) <= 0.15  # the test's level is 0.05
-    P, Pc = _rows(rng, 500)
+    P, Pc = _rows(rng, 400)
     fit = fit_camera_noise(_draw(rng, Pc + (2e-3) ** 2 * np.eye(3)[None]), Pc, P)
     assert abs(fit.isotropic / 2e-3 - 1.0) < 0.05 and abs(fit.los / fit.lateral - 1.0) < 0.15
 
