@@ -15,11 +15,9 @@ from tqdm import tqdm
 
 from ..analysis.redundancy import analyze
 from ..checks import option_integer, option_number
-from ..errors import ProblemError, where
-from ..io_yaml import safe_load_yaml
 from ..limits import MAX_POSES, MAX_SEED
 from ..data import load_mapping, read_measurements_csv
-from ..measures.campaign import is_campaign_path
+from ..measures.campaign_path import data_is_campaign
 from ..model import ParameterLayout
 from ..model.kinematic_params import is_angle
 from ..problem.frame_start import problem_start
@@ -117,10 +115,7 @@ def _print_report(out: dict) -> None:
 
 
 def run(args) -> int:
-    if getattr(args, "data", None) is not None and str(args.data).lower().endswith((".yaml", ".yml")):
-        if not is_campaign_path(args.data):  # optcal analyze ROBOT CAMPAIGN.yaml
-            safe_load_yaml(args.data, "campaign file", ProblemError)  # unreadable, FIFO, device: one line
-            raise ProblemError(f"{where('campaign file', args.data)}: not a campaign file (a .yaml/.yml file with 'blocks:')")
+    if data_is_campaign(getattr(args, "data", None)):  # optcal analyze ROBOT CAMPAIGN.yaml
         return run_campaign(args)
     n_poses = option_integer(args.poses, "--poses", lo=1, hi=MAX_POSES)
     seed = option_integer(args.seed, "--seed", lo=0, hi=MAX_SEED)

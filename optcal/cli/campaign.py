@@ -17,15 +17,17 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from ..checks import option, option_integer
 from ..data import read_measurements_csv
-from ..errors import ProblemError, SolverError, where
+from ..errors import OptcalWarning, ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
 from ..measurement_types.position import block_from_measurements
 from ..measurement_types.registry import measure_type, rotation_rows
 from ..measures.campaign import Campaign, is_campaign_path, load_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
+from ..measures.gauges import no_redundancy
 from ..measures.problem import CampaignProblem
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
@@ -131,8 +133,11 @@ def run_identify(args, read=None) -> int:
                                 f"{header_note(problem)}", **urdf_options(args))
     if args.residuals:
         write_residuals(args.residuals, problem, result.x)
+    notes = [n for n in (no_redundancy(problem),) if n]
+    for note in notes:
+        warnings.warn(note, OptcalWarning, stacklevel=1)
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output) if wrote else None,
-           "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem),
+           "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem), "warnings": notes,
            "residuals_file": args.residuals, "down_weighted_rows": down_weighted_rows(problem, result.x)}
     if components is not None:
         out["noise"] = components.to_dict(robot)

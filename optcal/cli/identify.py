@@ -29,7 +29,7 @@ from ..errors import OptcalWarning, ProblemError
 from ..io_atomic import write_bytes_atomic, write_text_atomic
 from ..limits import MAX_ITERATIONS
 from ..lazy import lazy_module
-from ..measures.campaign_path import is_campaign_path
+from ..measures.campaign_path import data_is_campaign
 from ..model import ParameterLayout
 from ..problem.diagnostics import diagnose, solution_warning
 from ..report.units import shown, stats_text, units_by_kind
@@ -136,7 +136,7 @@ def run(args) -> int:
     if getattr(args, "joint_side", None) is not None:
         raise ProblemError(f"{option('--joint-side')}: needs --sessions (in a campaign file: 'joint_side:' on "
                            f"its blocks)")
-    if is_campaign_path(args.data):  # a campaign of several measurement blocks (optcal.cli.campaign)
+    if data_is_campaign(args.data):  # a campaign of several measurement blocks (optcal.cli.campaign)
         return campaign.run_identify(args)
     check_calibrated_output(args.output, args.robot)
     result, problem, robot, extras = identify(args)

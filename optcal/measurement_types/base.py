@@ -109,6 +109,9 @@ class Block:
         Keys of the campaign entities the block uses, in the order of ``nu``.
     sigma : float
         The block's stated (or campaign default) standard deviation, robot length unit.
+    origin : str
+        Where messages about the block point (``campaign file 'c.yaml', block 2 (plane)``); empty
+        for a block read from a measurement CSV (its ``source`` then).
     """
 
     type: object
@@ -120,6 +123,7 @@ class Block:
     weights: np.ndarray
     entities: list = field(default_factory=list)
     sigma: float = 1.0
+    origin: str = ""
 
     @property
     def n_obs(self) -> int:

@@ -7,16 +7,29 @@
   (dimensionless) and ``plane_<name>_offset`` (``d``, length unit), and the normal's sign and norm
   are no gauge. Start: SVD fit of the nominal tool points (``n0`` the singular vector of the
   smallest singular value, oriented so that ``d >= 0``). A block needs at least 4 rows (three
-  points only locate the plane).
+  points only locate the plane), and the nominal tool points of every row touching the plane
+  must span it: rows on one line, or all at one point (the same joint vector every time), leave
+  the plane's tilt about that line undetermined and are refused in one line naming the block
+  (:func:`span_defect`: the second singular value of the centred points below
+  :data:`SPAN_RTOL` times the first, or both below :data:`POINT_RTOL` times the points' distance
+  from the base origin).
 * known plane (``known: {normal: [nx, ny, nz], offset: d}``, base frame): no unknown; e.g.
-  one-coordinate probing against a datum face.
+  one-coordinate probing against a datum face. The plane is ``n . p = d`` as written: the normal
+  need not be unit, and normal and offset are divided together by ``|n|`` (``[0, 0, 2]`` with
+  offset 10 is the plane ``z = 5``, as ``[0, 0, 1]`` with offset 5).
 """
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
+from ..errors import ProblemError, where
 from .base import Entity, MeasureType
+
+SPAN_RTOL = 1e-6
+"""Rows on one line: the centred tool points' second singular value below this times the first."""
+POINT_RTOL = 1e-9
+"""Rows at one point: the points' RMS spread below this times their largest distance from the origin."""
 
 
 def plane_entity(name: str, frame=None) -> Entity:
@@ -39,6 +52,19 @@ def fit_plane(points):
     n = np.linalg.svd(points - c, full_matrices=False)[2][-1]
     d = float(n @ c)
     return (-n, -d) if d < 0 else (n, d)
+
+
+def span_defect(points) -> str | None:
+    """Why the tool points ``points`` ``(K, 3)`` do not determine a plane (None when they span one):
+    all at one point, or all on one line (see the module docstring for the tolerances)."""
+    c = points.mean(axis=0)
+    sv = np.linalg.svd(points - c, compute_uv=False) / np.sqrt(len(points))
+    scale = max(float(np.max(np.linalg.norm(points, axis=1))), 1e-300)
+    if sv[0] <= POINT_RTOL * scale:
+        return "at one point"
+    if sv[1] <= SPAN_RTOL * sv[0] or sv[1] <= POINT_RTOL * scale:
+        return "on one line"
+    return None
 
 
 def normal_of(value, frame) -> np.ndarray:
@@ -91,8 +117,23 @@ class PlaneType(MeasureType):
         return ca.dot(n, p) / ca.sqrt(ca.dot(n, n)) - nu[2]
 
     def start_parts(self, entity, parts):
-        """``(value (3,), frame (9,))``: tilts 0 and the SVD plane of the nominal tool points."""
-        n0, d = fit_plane(np.concatenate([T0[:, :3, 3] for _, T0 in parts]))
+        """``(value (3,), frame (9,))``: tilts 0 and the SVD plane of the nominal tool points.
+
+        Raises
+        ------
+        ProblemError
+            The points do not span a plane (:func:`span_defect`), naming the first block.
+        """
+        points = np.concatenate([T0[:, :3, 3] for _, T0 in parts])
+        why = span_defect(points)
+        if why is not None:
+            b = parts[0][0]
+            blocks = f"the {len(points)} rows of plane '{entity.name}'" + (
+                f" ({len(parts)} blocks)" if len(parts) > 1 else "")
+            raise ProblemError(f"{b.origin or where('measurement file', b.source)}, field 'file': {blocks} put the "
+                               f"tool point {why}: an unknown plane needs points that span it (touch it at 4 or more "
+                               f"places not on one line)")
+        n0, d = fit_plane(points)
         u, v = tangent_basis(n0)
         return np.array([0.0, 0.0, d]), np.concatenate([n0, u, v])
 
@@ -100,8 +141,8 @@ class PlaneType(MeasureType):
         Q = table.joints(robot, spec.get("joints"))
         if "known" in spec:
             n = np.asarray(spec["known"]["normal"], dtype=float)
-            n = n / np.linalg.norm(n)
-            d = float(spec["known"]["offset"]) * table.length_factor(robot, spec.get("unit"))
+            d = float(spec["known"]["offset"]) * table.length_factor(robot, spec.get("unit")) / np.linalg.norm(n)
+            n = n / np.linalg.norm(n)  # n . p = d as written: both divided by |n|
             Y = np.tile(np.concatenate([n, [d]]), (len(Q), 1))
         else:
             Y = np.zeros((len(Q), 9))  # the plane's frame, set once the start is known

@@ -196,7 +196,8 @@ def _read_block(path, i, spec, robot, default_sigma, campaign) -> Block:
                                f"({ent.kind}s of the blocks before it: {', '.join(known) or 'none'})")
         campaign.entities.setdefault(ent.key, ent)
         keys.append(ent.key)
-    return Block(mt, i, spec, source, np.asarray(Q, dtype=float), np.asarray(Y, dtype=float), w, keys, sigma)
+    return Block(mt, i, spec, source, np.asarray(Q, dtype=float), np.asarray(Y, dtype=float), w, keys, sigma,
+                 _block_where(path, i, mt.name))
 
 
 def _length_factor(spec, robot) -> float:

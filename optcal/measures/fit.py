@@ -78,16 +78,17 @@ class CampaignResult:
 def block_errors(problem, x) -> list:
     """Raw residual size of every block's seen observations at ``x``, ``[(Block, e (k,))]``:
     points (position, pivot, markers) the norm per observed point, pose the position part's norm
-    per row, scalars (distance, plane) the absolute value per row (length unit)."""
+    per row, scalars (distance, plane) the absolute value per row (length unit). A point with
+    missing cells counts with the norm of the cells it has (weight > 0); one with none is left out."""
     out = []
     for b, r in zip(problem.campaign.blocks, problem.raw_residuals(x)):
         seen = b.weights > 0
         if b.type.point_rows and seen.all():  # nothing missing: no masks
             e = np.linalg.norm(r.reshape(len(r), -1, 3), axis=2).reshape(-1)
         elif b.type.point_rows:
-            e = np.linalg.norm(np.where(seen, r, 0.0).reshape(len(r), -1, 3), axis=2)[seen.reshape(len(r), -1, 3).all(axis=2)]
+            e = np.linalg.norm(np.where(seen, r, 0.0).reshape(len(r), -1, 3), axis=2)[seen.reshape(len(r), -1, 3).any(axis=2)]
         elif getattr(b.type, "has_rotation", False):
-            e = np.linalg.norm(np.where(seen[:, :3], r[:, :3], 0.0), axis=1)
+            e = np.linalg.norm(np.where(seen[:, :3], r[:, :3], 0.0), axis=1)[seen[:, :3].any(axis=1)]
         else:
             e = np.abs(r[seen])
         out.append((b, e))

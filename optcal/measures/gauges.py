@@ -258,6 +258,27 @@ def _describe(problem, w, d, Js) -> str:
     return f"{names[d]}: redundant with a combination of the others"
 
 
+def no_redundancy(problem) -> str | None:
+    """A warning when ``problem``'s readings (residual rows of weight > 0) are no more than the
+    rank of its unknowns: the fit then reproduces any data exactly (residuals 0), so nothing in the
+    data checks it and no noise can be estimated; None otherwise."""
+    seen = int(sum(np.count_nonzero(b.weights) for b in problem.campaign.blocks))
+    rank = int(problem.gauges.rank)
+    if seen > rank:
+        return None
+    return (f"no redundancy: {seen} readings for {rank} identifiable unknowns, so the fit reproduces any data "
+            f"exactly (residuals 0) and nothing checks it; measure more rows than unknowns")
+
+
+def _add_gauge(named, gauge) -> list:
+    """``named`` with ``gauge``: a direction whose words an earlier gauge has joins it (one entry
+    per wording, e.g. one "plane offset vs tool length" however many null directions it spans)."""
+    for k, g in enumerate(named):
+        if g.words == gauge.words and g.robot_only == gauge.robot_only:
+            return named[:k] + [Gauge(g.words, np.hstack([g.vectors, gauge.vectors]), g.robot_only)] + named[k + 1:]
+    return named + [gauge]
+
+
 def campaign_gauges(problem, z, rtol: float = 1e-9) -> Gauges:
     """The gauges and kept entries of ``problem`` linearized at ``z`` (see the module docstring)."""
     r, J = problem.full_residual_and_jacobian(z)
@@ -299,6 +320,6 @@ def campaign_gauges(problem, z, rtol: float = 1e-9) -> Gauges:
             words = _describe(problem, u, dropped[j], Js_eff)
             robot_only = (all(n in problem.layout.names or is_session_frame(n) for n in big)
                           and not words.startswith("joint 1"))
-            named.append(Gauge(words, (w * s)[:, None], robot_only))
+            named = _add_gauge(named, Gauge(words, (w * s)[:, None], robot_only))
     return Gauges(tuple(named), np.asarray(kept, dtype=int), np.asarray(dropped, dtype=int), rank,
                   tuple(problem.names))

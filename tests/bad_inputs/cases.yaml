@@ -189,6 +189,13 @@ cases:
     campaigns/session_collinear.yaml: "session 'B' has 3 points, all on one line: its base frame cannot be found"
     campaigns/joint_side_unknown.yaml: "block 1 (position), field 'joint_side': expected motor or link (the side of the joint encoders), got 'encoder'"
     campaigns/joint_side_mixed.yaml: "block 2 (position), field 'joint_side': session 'A' has motor joints in an earlier block"
+    # an unknown plane its rows do not span; campaign files that cannot be read (identify as analyze)
+    campaigns/plane_on_a_line.yaml: "block 1 (plane), field 'file': the 6 rows of plane 'table' put the tool point on one line: an unknown plane needs points that span it"
+    campaigns/plane_one_point.yaml: "block 2 (plane), field 'file': the 6 rows of plane 'table' put the tool point at one point"
+    campaigns/duplicated_key.yaml: "line 3: malformed YAML (duplicated key 'point')"
+    campaigns/empty.yaml: "not a campaign file (an empty file"
+    campaigns/top_level_list.yaml: "not a campaign file (a top-level list"
+    campaigns/robot_given_as_data.yaml: "looks like a robot file, not a campaign file or a measurement CSV; are the arguments swapped?"
   sessions_one:
     sessions/one_file.csv: "option --sessions: needs two or more measurement files"
   sessions:

@@ -64,11 +64,13 @@ def test_known_plane_and_distance_units(tmp_path, paper_robot):
     c = write(tmp_path, "c.yaml", "blocks:\n  - {type: pivot, file: t.csv, point: s0}\n"
                                   "  - {type: pivot, file: t.csv, point: s1}\n"
                                   "  - {type: distance, between: [s0, s1], length: 0.05, unit: m, sigma: 0.0001}\n"
-                                  "  - {type: plane, file: t.csv, known: {normal: [2, 0, 0], offset: 300}}\n")
+                                  "  - {type: plane, file: t.csv, known: {normal: [2, 0, 0], offset: 300}}\n"
+                                  "  - {type: plane, file: t.csv, known: {normal: [1, 1, 0], offset: 2}}\n")
     camp = load_campaign(c, paper_robot)
-    d, plane = camp.blocks[2], camp.blocks[3]
+    d, plane, diagonal = camp.blocks[2], camp.blocks[3], camp.blocks[4]
     assert d.Y[0, 0] == pytest.approx(50.0) and d.weights[0, 0] == pytest.approx(10.0)   # robot in mm
-    assert np.allclose(plane.Y[0], [1, 0, 0, 300])
+    assert np.allclose(plane.Y[0], [1, 0, 0, 150])   # 2 x = 300: the plane x = 150 (n and d over |n|)
+    assert np.allclose(diagonal.Y[0], [2 ** -0.5, 2 ** -0.5, 0, 2 ** 0.5])   # x + y = 2
     assert d.sigma == pytest.approx(0.1) and camp.blocks[0].sigma == pytest.approx(0.1)  # smallest stated
 
 

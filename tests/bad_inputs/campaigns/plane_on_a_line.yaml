@@ -1,0 +1,2 @@
+blocks:
+  - {type: plane, file: plane_line.csv, plane: table}

@@ -1,0 +1,2 @@
+- {type: pivot, file: pivot4.csv, point: s0}
+- {type: pivot, file: pivot4.csv, point: s1}
