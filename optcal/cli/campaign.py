@@ -25,7 +25,8 @@ from ..errors import OptcalWarning, ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
 from ..measurement_types.position import block_from_measurements
 from ..measurement_types.registry import measure_type, rotation_rows
-from ..measures.campaign import Campaign, is_campaign_path, load_campaign
+from ..measures.campaign import Campaign, load_campaign
+from ..measures.campaign_path import data_is_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
 from ..measures.gauges import no_redundancy
 from ..measures.problem import CampaignProblem
@@ -209,7 +210,7 @@ def read_validation_campaign(args, robot):
     """``--validate``: a campaign file, or a CSV as a campaign of one ``--measure`` block; None without."""
     if args.validate is None:
         return None
-    if is_campaign_path(args.validate):
+    if data_is_campaign(args.validate):  # a .yaml/.yml that is no campaign: one line, as for the data
         return load_campaign(args.validate, robot)
     ms = read_measurements_csv(args.validate, robot)
     return Campaign(str(args.validate), [block_from_measurements(measure_type(args.measure), 0, args.validate, ms,

@@ -16,7 +16,7 @@ from optcal.measures.campaign import load_campaign
 from optcal.measures.fit import block_statistics
 from optcal.measures.problem import CampaignProblem
 from optcal.model.layout import ParameterLayout
-from tests.conftest import ROBOTS
+from tests.conftest import BAD_INPUTS, ROBOTS
 
 CASES = Path(__file__).parent / "cases"
 GRID = np.array([[x, y, 0.0] for x in (0, 100, 200) for y in (0, 50)]) + [300.0, -200.0, 500.0]
@@ -94,3 +94,15 @@ def test_block_rms_counts_the_cells_that_exist(tmp_path, paper_robot, blank_rows
     stats = block_statistics(problem, x)[0]
     assert stats["rms"] == pytest.approx(np.sqrt(np.mean(e ** 2)), rel=1e-12)
     assert stats["max"] == pytest.approx(np.max(e), rel=1e-12)
+
+
+@pytest.mark.parametrize("bad,words", [("duplicated_key.yaml", "line 3: malformed YAML (duplicated key 'point')"),
+                                       ("empty.yaml", "not a campaign file (an empty file")])
+def test_validate_campaign_that_cannot_be_read_is_its_own_line(tmp_path, capsys, bad, words):
+    """``--validate OTHER.yaml`` is sniffed like the data (it was 'a robot file, arguments swapped?')."""
+    folder = BAD_INPUTS / "campaigns"
+    argv = ["identify", str(BAD_INPUTS / "good" / "robot.yaml"), str(folder / "pivot_one_row.yaml"),
+            "--validate", str(folder / bad), "-o", str(tmp_path / "cal.yaml")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"campaign file '{folder / bad}'" in err and words in err, err
