@@ -61,7 +61,7 @@ def span_defect(points) -> str | None:
     sv = np.linalg.svd(points - c, compute_uv=False) / np.sqrt(len(points))
     scale = max(float(np.max(np.linalg.norm(points, axis=1))), 1e-300)
     if sv[0] <= POINT_RTOL * scale:
-        return "at one point"
+        return "all at one point"
     if sv[1] <= SPAN_RTOL * sv[0] or sv[1] <= POINT_RTOL * scale:
         return "on one line"
     return None
@@ -130,8 +130,8 @@ class PlaneType(MeasureType):
             b = parts[0][0]
             blocks = f"the {len(points)} rows of plane '{entity.name}'" + (
                 f" ({len(parts)} blocks)" if len(parts) > 1 else "")
-            raise ProblemError(f"{b.origin or where('measurement file', b.source)}, field 'file': {blocks} put the "
-                               f"tool point {why}: an unknown plane needs points that span it (touch it at 4 or more "
+            raise ProblemError(f"{b.origin or where('measurement file', b.source)}, field 'file': {blocks} have their "
+                               f"tool points {why}: an unknown plane needs points that span it (touch it at 4 or more "
                                f"places not on one line)")
         n0, d = fit_plane(points)
         u, v = tangent_basis(n0)

@@ -190,8 +190,8 @@ cases:
     campaigns/joint_side_unknown.yaml: "block 1 (position), field 'joint_side': expected motor or link (the side of the joint encoders), got 'encoder'"
     campaigns/joint_side_mixed.yaml: "block 2 (position), field 'joint_side': session 'A' has motor joints in an earlier block"
     # an unknown plane its rows do not span; campaign files that cannot be read (identify as analyze)
-    campaigns/plane_on_a_line.yaml: "block 1 (plane), field 'file': the 6 rows of plane 'table' put the tool point on one line: an unknown plane needs points that span it"
-    campaigns/plane_one_point.yaml: "block 2 (plane), field 'file': the 6 rows of plane 'table' put the tool point at one point"
+    campaigns/plane_on_a_line.yaml: "block 1 (plane), field 'file': the 6 rows of plane 'table' have their tool points on one line: an unknown plane needs points that span it"
+    campaigns/plane_one_point.yaml: "block 2 (plane), field 'file': the 6 rows of plane 'table' have their tool points all at one point"
     campaigns/duplicated_key.yaml: "line 3: malformed YAML (duplicated key 'point')"
     campaigns/empty.yaml: "not a campaign file (an empty file"
     campaigns/top_level_list.yaml: "not a campaign file (a top-level list"

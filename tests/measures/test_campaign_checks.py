@@ -26,7 +26,7 @@ def test_span_defect_tells_a_line_and_a_point_from_a_plane():
     assert plane.span_defect(GRID) is None
     line = np.outer(np.linspace(-1, 1, 6), [0.6, 0.8, 0.0]) * 100 + [300.0, -200.0, 500.0]
     assert plane.span_defect(line) == "on one line"
-    assert plane.span_defect(np.tile(GRID[:1], (6, 1))) == "at one point"
+    assert plane.span_defect(np.tile(GRID[:1], (6, 1))) == "all at one point"
     narrow = line + np.outer([0, 1, 0, 1, 0, 1], [0.8, -0.6, 0.0]) * 0.01  # 10 um off the line: a plane
     assert plane.span_defect(narrow) is None
 
