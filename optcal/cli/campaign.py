@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
+import warnings
 
 from ..checks import option, option_integer
 from ..data import read_measurements_csv
-from ..errors import ProblemError, SolverError, where
+from ..errors import OptcalWarning, ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
 from ..measurement_types.position import block_from_measurements
 from ..measurement_types.registry import measure_type, rotation_rows
@@ -32,7 +34,9 @@ from ..measures.validation import down_weighted_rows, validate_on_campaign, writ
 from ..model import ParameterLayout
 from ..solvers.policy import default_solver
 from ..solvers.registry import solver_class
-from .identify_checks import noise_from_args
+from . import campaign_trust
+from . import identify_trust as trust
+from .identify_checks import noise_from_args, plausible_size
 from .identify_fit import scale_from_fits, settings_from_args
 from ..report.campaign_report import write_campaign_report
 from .common import format_table, load_robot_arg, print_json
@@ -69,6 +73,7 @@ def campaign_problem(args, robot, formulation="reduced", campaign=None) -> Campa
     layout = ParameterLayout.for_robot(robot, base=args.base or several, tool=args.tool).select(
         getattr(args, "params", "all"), getattr(args, "fix", None))
     problem = CampaignProblem(layout, campaign, formulation)
+    campaign_trust.check_units(problem)
     if not any(k < layout.n for k in problem.gauges.kept):
         raise ProblemError(f"{where('campaign file', args.data)}: the campaign determines none of the selected parameters "
                            f"({'; '.join(problem.gauges.words) or 'no data'})")
@@ -111,6 +116,8 @@ def run_identify(args, read=None) -> int:
     validation = read_validation_campaign(args, robot)
     campaign = load_campaign(args.data, robot) if read is None else read(args, robot)  # read once (up to 6 fits)
     scale = components = None
+    size = plausible_size(args, robot)
+    started = time.perf_counter()
     if scale_from_data:
         problem, scale = _problem_with_scale(args, robot, formulation, campaign, solver, max_iter)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
@@ -121,8 +128,14 @@ def run_identify(args, read=None) -> int:
     else:
         problem = campaign_problem(args, robot, formulation, campaign)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
+    time_s = time.perf_counter() - started
+    notes = campaign_trust.campaign_warnings(problem, result, size)
+    for note in notes:
+        warnings.warn(note, OptcalWarning, stacklevel=1)
+    untrusted = trust.verdict(problem, result, campaign_trust.doubts(problem, result, size),
+                              campaign_trust.start_error(problem))
     keep_best = bool(getattr(args, "keep_best", False))
-    wrote = result.converged or keep_best
+    wrote = untrusted is None or keep_best
     calibrated = result.calibrated_robot()
     if wrote:
         write_calibrated(calibrated, args.output, args.robot,
@@ -132,7 +145,10 @@ def run_identify(args, read=None) -> int:
     if args.residuals:
         write_residuals(args.residuals, problem, result.x)
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output) if wrote else None,
-           "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem),
+           "written": wrote, "trusted": untrusted is None, "untrusted_reason": untrusted,
+           "n_rows": problem.n_data, "converged": result.converged, **result.to_json(),
+           "residual": campaign_trust.residual_summary(problem, result), "time_s": time_s, "warnings": notes,
+           "analysis": _analysis(problem),
            "residuals_file": args.residuals, "down_weighted_rows": down_weighted_rows(problem, result.x)}
     if components is not None:
         out["noise"] = components.to_dict(robot)
@@ -149,9 +165,9 @@ def run_identify(args, read=None) -> int:
         print_json(out)
     else:
         _print_identify(out, problem, result, robot, args, solver)
-    if not result.converged:
-        print(f"status {result.status.value}: {result.message}", file=sys.stderr)
-        return 3
+    if untrusted is not None:
+        print(trust.refusal(untrusted, (args.output,), keep_best), file=sys.stderr)
+        return trust.EXIT_UNTRUSTED
     return 0
 
 
@@ -181,8 +197,8 @@ def _print_identify(out, problem, result, robot, args, solver) -> None:
                             for a, c in zip(v["nominal"]["blocks"], v["calibrated"]["blocks"])]))
     if out["residuals_file"]:
         print(f"wrote residuals to {out['residuals_file']}")
-    print(f"wrote {args.output}" if out["output"] else f"not written: status {result.status.value} (--keep-best "
-                                                       f"writes the best iterate)")
+    if out["output"]:
+        print(f"wrote {args.output}")
     if "report" in out:
         print(f"wrote {out['report']['report']} and {len(out['report']['figures'])} figures")
 

@@ -6,6 +6,14 @@ or one that absorbed a misplaced measurement frame into the robot's joints
 So ``identify`` exits 0 only when the fit is trustworthy:
 
 * the status is ``converged`` (not ``max_iterations``, ``local_minimum``, ``diverged``, ...), and
+* the joint errors are plausible (:func:`implausible_doubt`: none above 2 % of ``L`` or 2 deg, or
+  the ``--plausible-length`` / ``--plausible-angle`` given; any formulation but ``full``): a
+  joint error of several percent of the arm is a frame the joints absorbed, a redundant direction
+  that ran away or a wrong robot file, not a manufacturing error, however well it converged
+  (the warnings that a joint error's std is large, or a parameter at its bound, stay warnings:
+  the calibration still predicts the measured poses);
+* for a campaign, no block's residuals are far above its stated sigma (or above 1 % of ``L``
+  without one; :mod:`optcal.cli.campaign_trust`), as the CSV path's status ``local_minimum``;
 * the start is not far off: at the start (the nominal robot with the base/tool frames at their
   closed-form estimate, :mod:`optcal.problem.frame_start`) the median per-pose position error is
   below :data:`FAR_START_FRACTION` of the robot's characteristic length ``L``. Manufacturing
@@ -21,6 +29,7 @@ and exits with :data:`EXIT_UNTRUSTED`.
 from __future__ import annotations
 
 from ..problem.noise import median, per_pose_errors
+from ..problem.plausibility import implausible_warning
 
 EXIT_UNTRUSTED = 3
 FAR_START_FRACTION = 0.25
@@ -33,11 +42,13 @@ def start_error(problem) -> float:
     return median(pos)
 
 
-def far_start_cause(problem) -> str | None:
-    """One clause naming the likely cause when the start is far off (None when it is not)."""
+def far_start_cause(problem, med: float | None = None) -> str | None:
+    """One clause naming the likely cause when the start is far off (None when it is not);
+    ``med`` the median start error when the caller has it (a campaign's:
+    :func:`optcal.cli.campaign_trust.start_error`), else :func:`start_error`."""
     robot = problem.layout.robot
     L = robot.characteristic_length()
-    med = start_error(problem)
+    med = start_error(problem) if med is None else med
     if not med > FAR_START_FRACTION * L:
         return None
     layout = problem.layout
@@ -51,14 +62,40 @@ def far_start_cause(problem) -> str | None:
     return f"{head} even with the frames calibrated: check the robot file, the units and the joint columns"
 
 
-def verdict(problem, result) -> str | None:
-    """None when the calibration can be handed over; else one line saying why not."""
-    cause = far_start_cause(problem)
-    if result.status.ok and cause is None:
+def verdict(problem, result, doubts=(), start: float | None = None) -> str | None:
+    """None when the calibration can be handed over; else one line saying why not.
+
+    Parameters
+    ----------
+    problem : CalibrationProblem or CampaignProblem
+    result : Result or CampaignResult
+        Its ``status`` and ``reason`` (a campaign's: ``message``).
+    doubts : sequence of str or None
+        Clauses that make a converged fit untrustworthy (implausible joint errors, a campaign's
+        residuals far above the noise); None entries are ignored. The line names them only when
+        the status and the start are fine (they follow from either; the warnings list them).
+    start : float, optional
+        The median start error (:func:`far_start_cause`).
+    """
+    cause = far_start_cause(problem, start)
+    doubts = [d for d in doubts if d]
+    if result.status.ok and cause is None and not doubts:
         return None
-    head = (f"status {result.status.value} ({result.reason.split('; ')[-1]})" if not result.status.ok
-            else "status converged, but the set-up is wrong")
-    return head + (f"; {cause}" if cause else "")
+    if not result.status.ok:
+        reason = getattr(result, "reason", None) or getattr(result, "message", "")
+        head = f"status {result.status.value} ({reason.split('; ')[-1]})"
+    else:
+        head = "status converged, but the set-up is wrong" if cause else "status converged, but"
+    # a far-off start explains what follows from it (a failed fit, runaway joint errors): named alone
+    body = cause or ("; ".join(doubts) if result.status.ok else None)
+    return head + (" " if head.endswith("but") else "; ") + body if body else head
+
+
+def implausible_doubt(problem, result, size) -> str | None:
+    """The implausible-joint-errors clause that makes a fit untrustworthy (CSV data and campaigns
+    alike), or None. Not for formulation ``full``: its redundant directions are set by the
+    solver, not the data (the rank warning says so), and the calibrated robot predicts the same."""
+    return None if problem.kind == "full" else implausible_warning(problem, result, size)
 
 
 def refusal(line: str, outputs, keep_best: bool) -> str:

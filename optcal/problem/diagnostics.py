@@ -41,6 +41,31 @@ def _spread(points) -> float:
     return float(np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1))))
 
 
+def unit_ratio(model, measured, length: float) -> float | None:
+    """The factor between the spread of ``measured`` and of ``model`` points ``(M, 3)`` (or values
+    ``(M,)``) when it is a unit mix-up (above :data:`UNIT_RATIO` or below its inverse), else None;
+    None too when the model points barely move (spread below ``1e-6 * length``)."""
+    model, measured = np.asarray(model, dtype=float), np.asarray(measured, dtype=float)
+    if model.ndim == 1:  # values: their size (a distance, a plane's offset), not their spread
+        m, y = float(np.sqrt(np.mean(model ** 2))), float(np.sqrt(np.mean(measured ** 2)))
+    else:
+        m, y = _spread(model), _spread(measured)
+    if not m >= 1e-6 * length:
+        return None
+    ratio = y / m
+    return ratio if ratio > UNIT_RATIO or ratio < 1.0 / UNIT_RATIO else None
+
+
+def unit_message(ratio: float, model, measured, robot) -> str:
+    """The clause of a unit mix-up of :func:`unit_ratio` (after the file and field)."""
+    model, measured = np.asarray(model, dtype=float), np.asarray(measured, dtype=float)
+    size = _spread if model.ndim == 2 else (lambda v: float(np.sqrt(np.mean(v ** 2))))
+    what = "spread" if model.ndim == 2 else "rms"
+    return (f"measured {'positions' if model.ndim == 2 else 'values'} are {ratio:.3g} times the model's ({what} "
+            f"{size(measured):.4g} vs {size(model):.4g} {robot.length_unit}); check the length and joint units "
+            f"(robot file in {robot.length_unit}, joints in {robot.angle_unit})")
+
+
 def check_units(problem) -> None:
     """Raise DataError when the measured positions and the model differ by a unit factor.
 
@@ -52,17 +77,13 @@ def check_units(problem) -> None:
     ms = problem.measurements
     # the file's robot and frames, not the start: a closed-form tool offset fitted to mm data on
     # an m robot stretches the model (tool 120 m on a UR10e) and hid the mix-up
-    model = _spread(problem.predict_positions(np.zeros(problem.n_x), ms.q))
-    meas = _spread(np.asarray(ms.positions))
-    if model < 1e-6 * problem.layout.robot.characteristic_length():  # the tool point barely moves
-        return
-    ratio = meas / model
-    if ratio > UNIT_RATIO or ratio < 1.0 / UNIT_RATIO:
-        unit = problem.layout.robot.length_unit
-        raise DataError(f"measurement file '{ms.source}', field 'x, y, z': measured positions are {ratio:.3g} "
-                        f"times the model's (spread {meas:.4g} vs {model:.4g} {unit}); check the length "
-                        f"and joint units (robot file in {unit}, joints in {problem.layout.robot.angle_unit}) "
-                        f"and the column mapping")
+    model = problem.predict_positions(np.zeros(problem.n_x), ms.q)
+    meas = np.asarray(ms.positions)
+    robot = problem.layout.robot
+    ratio = unit_ratio(model, meas, robot.characteristic_length())
+    if ratio is not None:
+        raise DataError(f"measurement file '{ms.source}', field 'x, y, z': "
+                        f"{unit_message(ratio, model, meas, robot)} and the column mapping")
 
 
 def diagnose(problem) -> list[str]:

@@ -94,22 +94,35 @@ def parameters_at_bounds(problem, x) -> list[str]:
     return out
 
 
-def plausibility_warnings(problem, result, size: PlausibleSize) -> list[str]:
-    """One-line warnings of the checks (see the module docstring) for a solved ``problem``."""
+def _show(layout, names, values) -> str:
+    return ", ".join(f"{n} = {values[n]:+.4g} {layout.unit_of(n)}" for n in names)
+
+
+def _limits(size: PlausibleSize, robot) -> str:
+    return f"{size.length:.4g} {robot.length_unit} or {size.angle * robot.angle_factor:.4g} {robot.angle_unit}"
+
+
+def implausible_warning(problem, result, size: PlausibleSize) -> str | None:
+    """The "implausible joint errors" line of a solved ``problem`` (CSV data or a campaign:
+    ``problem.to_full(result.x)`` are the errors, ``result.parameters`` their file-unit values),
+    or None (:func:`optcal.cli.identify_trust.implausible_doubt`: what it means for the exit status)."""
     layout = problem.layout
-    notes = []
+    big = implausible_parameters(layout, problem.to_full(result.x), size)
+    if not big:
+        return None
+    hint = "frames" if problem.kind == "reduced" and bool(np.any(layout.frame_mask)) else problem.kind
+    return (f"implausible joint errors (above {_limits(size, layout.robot)}): "
+            f"{_show(layout, big, result.parameters)}; {_HINT.get(hint, _HINT['reduced'])}")
 
-    def show(names, values):
-        return ", ".join(f"{n} = {values[n]:+.4g} {layout.unit_of(n)}" for n in names)
 
-    robot = layout.robot
-    limits = f"{size.length:.4g} {robot.length_unit} or {size.angle * robot.angle_factor:.4g} {robot.angle_unit}"
-    big = implausible_parameters(layout, result.dp, size)
-    if big:
-        hint = "frames" if problem.kind == "reduced" and bool(np.any(layout.frame_mask)) else problem.kind
-        notes.append(f"implausible joint errors (above {limits}): {show(big, result.parameters)}; "
-                     f"{_HINT.get(hint, _HINT['reduced'])}")
-    vague = poorly_determined(layout, result.std, size)
+def plausibility_warnings(problem, result, size: PlausibleSize) -> list[str]:
+    """One-line warnings of the checks (see the module docstring) for a solved ``problem``
+    (:class:`~optcal.problem.CalibrationProblem` or a campaign's)."""
+    layout = problem.layout
+    big = implausible_warning(problem, result, size)
+    notes = [big] if big else []
+    limits = _limits(size, layout.robot)
+    vague = poorly_determined(layout, result.std or {}, size)
     if vague:
         notes.append(f"poorly determined joint errors (std above {limits}): "
                      + ", ".join(f"{n} +- {result.std[n]:.4g} {layout.unit_of(n)}" for n in vague)
@@ -119,5 +132,5 @@ def plausibility_warnings(problem, result, size: PlausibleSize) -> list[str]:
     if at_bound:
         values = problem.variable_layout.by_name(result.x)
         notes.append(f"{len(at_bound)} parameter(s) at their bounds (set by the bound, not by the "
-                     f"data): {show(at_bound, values)}")
+                     f"data): {_show(layout, at_bound, values)}")
     return notes
