@@ -8,8 +8,11 @@ its JSON adds ``nuisance`` (name -> estimate), ``planes``, ``gauges`` (what the 
 see, in words) and ``blocks`` (residuals per block). ``analyze`` reports the same gauges, the
 rank and the redundant entries without solving. Exit status 2 with one line for bad input,
 including a campaign that determines none of the selected parameters (the line names the
-gauges); 3 when the fit does not converge (the calibrated file is then written only with
-``--keep-best``). Several measurement sessions (``session:`` on the blocks, or ``identify A.csv
+gauges) and a block in the wrong unit; 3 when the calibration is not trustworthy, as for CSV data
+(:mod:`optcal.cli.identify_trust`, :mod:`optcal.cli.campaign_trust`: not converged, a far-off
+start, implausible joint errors, residuals far above the noise; the calibrated file is then
+written only with ``--keep-best``). The JSON has the CSV JSON's ``converged``, ``residual``,
+``time_s``, ``warnings``, ``written``, ``trusted`` and ``untrusted_reason``. Several measurement sessions (``session:`` on the blocks, or ``identify A.csv
 B.csv --sessions``: :mod:`optcal.cli.sessions`) imply ``--base``; JSON adds ``sessions``
 (:mod:`optcal.cli.session_output`) and the calibrated file holds the first session's frames.
 """
