@@ -26,7 +26,7 @@ from ..errors import DataError
 from ..measures.fit import block_errors
 from ..problem.diagnostics import unit_message, unit_ratio
 from ..problem.noise import CHI3_MEDIAN, LENGTH_CEILING, NOISE_FACTOR, median
-from ..problem.plausibility import plausibility_warnings
+from ..problem.plausibility import plausibility_warnings, redundancy_warning
 from . import identify_trust as trust
 
 CHI1_MEDIAN = 0.6745
@@ -117,9 +117,10 @@ def doubts(problem, result, size) -> list[str]:
 
 
 def campaign_warnings(problem, result, size) -> list[str]:
-    """The warnings of a campaign fit, as the CSV path's: local minimum, plausibility, noise."""
+    """The warnings of a campaign fit, as the CSV path's: local minimum, redundancy, plausibility, noise."""
     notes = [f"status local_minimum: {result.message.split('; ')[-1]}"] if result.status.value == "local_minimum" \
         else []
+    notes += [w for w in (redundancy_warning(problem.n_data, problem.gauges.rank, problem.kind),) if w]
     noise = noise_doubt(problem, result)
     return notes + plausibility_warnings(problem, result, size) + ([noise] if noise else [])
 

@@ -21,7 +21,7 @@ from ..errors import DataError, ProblemError, where
 from ..io_atomic import check_output, probe_writable, same_file, write_text_atomic
 from ..measurement_types.registry import rotation_rows
 from ..problem.noise import OUTLIER_FACTOR, NoiseModel, outlier_poses, per_pose_errors
-from ..problem.plausibility import PlausibleSize, plausibility_warnings
+from ..problem.plausibility import PlausibleSize, plausibility_warnings, redundancy_warning
 from ..solvers.policy import default_solver
 from ..report.units import shown, stats_text
 
@@ -151,7 +151,8 @@ def check_warnings(problem, result, size: PlausibleSize) -> list[str]:
     notes = []
     if result.status.value == "local_minimum":
         notes.append(f"status local_minimum: {result.reason.split('; ')[-1]}")
-    notes += plausibility_warnings(problem, result, size)
+    redundancy = redundancy_warning(problem.n_poses * problem.rows_per_pose, problem.analysis.rank, problem.kind)
+    notes += ([redundancy] if redundancy else []) + plausibility_warnings(problem, result, size)
     if not problem.formulation.is_robust:
         note = outlier_warning(problem, result)
         if note:

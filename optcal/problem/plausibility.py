@@ -1,6 +1,6 @@
 """Plausibility of an identified model (issue 11 item 5c).
 
-Three checks, each a one-line warning (the CLI prints it on stderr and lists it in the JSON
+Three checks (and :func:`redundancy_warning`), each a one-line warning (the CLI prints it on stderr and lists it in the JSON
 ``warnings``):
 
 * **implausible joint errors**: an identified joint (DH/MDH) parameter error above
@@ -113,6 +113,17 @@ def implausible_warning(problem, result, size: PlausibleSize) -> str | None:
     hint = "frames" if problem.kind == "reduced" and bool(np.any(layout.frame_mask)) else problem.kind
     return (f"implausible joint errors (above {_limits(size, layout.robot)}): "
             f"{_show(layout, big, result.parameters)}; {_HINT.get(hint, _HINT['reduced'])}")
+
+
+def redundancy_warning(rows: int, rank: int, kind: str) -> str | None:
+    """The warning of a fit with no redundancy: ``rows`` data rows for ``rank`` determined
+    unknowns (formulation ``kind``; regularized and bounded fits have their prior too). Such a
+    fit is exact whatever the data hold: its residuals check nothing and its std are the
+    a-priori sigma's alone."""
+    if kind in ("regularized", "bounded") or rows > rank:
+        return None
+    return (f"no redundancy: {rows} data rows for {rank} unknowns: the fit is exact whatever the data hold "
+            f"(residuals 0, nothing checks the calibration); add rows or poses")
 
 
 def plausibility_warnings(problem, result, size: PlausibleSize) -> list[str]:

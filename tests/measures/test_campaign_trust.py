@@ -111,3 +111,17 @@ def test_residuals_far_above_the_noise_are_untrusted(paper_robot, tmp_path, caps
     far = [w for w in doc["warnings"] if w.startswith("residuals far above")]
     assert far and "block 1 (position)" in far[0] and far[0] in doc["untrusted_reason"], doc["warnings"]
     assert ("stated sigma" in far[0]) == stated
+
+
+def test_no_redundancy_is_a_warning(paper_robot, tmp_path, capsys):
+    """Two positions (6 rows) for 6 identifiable parameters: an exact fit that checks nothing
+    (:func:`optcal.problem.plausibility.redundancy_warning`, which a campaign's warnings call too);
+    one parameter fewer leaves a redundancy and no such warning."""
+    layout = ParameterLayout.for_robot(paper_robot)
+    path, _ = simulate_campaign(layout, small_errors(layout), [{"type": "position", "rows": 2}], tmp_path, seed=4)
+    csv = path.parent / yaml.safe_load(path.read_text())["blocks"][0]["file"]
+    code, doc, err, _ = identify(capsys, csv, "--params", "theta1,theta2,theta3,a2,a3,alpha2")
+    (note,) = [w for w in doc["warnings"] if w.startswith("no redundancy: 6 data rows for 6 unknowns")]
+    assert note in err and doc["residual"]["rms"] < 1e-6, doc["warnings"]
+    code, doc, _, _ = identify(capsys, csv, "--params", "theta1,theta2,theta3,a2,a3")
+    assert not any(w.startswith("no redundancy") for w in doc["warnings"]) and doc["residual"]["rms"] > 1e-3
