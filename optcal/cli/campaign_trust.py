@@ -72,9 +72,10 @@ def check_units(problem) -> None:
         measured, model = pair
         ratio = unit_ratio(model, measured, L)
         if ratio is not None:
-            raise DataError(f"{problem.campaign.kind} '{problem.campaign.path}', block {block.index + 1} ({block.type.name}, "
-                            f"{block.source}): {unit_message(ratio, model, measured, robot)}; a block's 'unit:' "
-                            f"(m or mm) says what its file holds")
+            source = f", {block.source}" if block.source != problem.campaign.path else ""
+            raise DataError(f"{problem.campaign.kind} '{problem.campaign.path}', block {block.index + 1} ({block.type.name}"
+                            f"{source}): {unit_message(ratio, model, measured, robot)}; a block's 'unit:' (m or mm) "
+                            f"says what its file holds")
 
 
 def start_error(problem) -> float:

@@ -4,6 +4,7 @@ joint errors and residuals far above the noise (exit 3, not written), and the CS
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -61,16 +62,22 @@ def test_a_position_block_in_the_wrong_unit_is_one_line(paper_robot, tmp_path, c
     assert str(path) in line and "unit" in line
 
 
-def test_a_distance_in_the_wrong_unit_is_one_line(paper_robot, tmp_path, capsys):
+@pytest.mark.parametrize("case", ["distance", "known plane"])
+def test_a_length_in_the_wrong_unit_is_one_line(paper_robot, tmp_path, capsys, case):
+    """A distance's length, or a known plane's offset, in mm read as metres (``unit: m``)."""
     layout = ParameterLayout.for_robot(paper_robot)
-    path, _ = simulate_campaign(layout, small_errors(layout), [
-        {"type": "pivot", "point": "s0", "rows": 6}, {"type": "pivot", "point": "s1", "rows": 6},
-        {"type": "distance", "between": ["s0", "s1"]}], tmp_path, seed=2)
+    recipes = ([{"type": "pivot", "point": "s0", "rows": 6}, {"type": "pivot", "point": "s1", "rows": 6},
+                {"type": "distance", "between": ["s0", "s1"]}] if case == "distance" else
+               [{"type": "position", "rows": 20}, {"type": "plane", "known": True, "rows": 6}])
+    path, _ = simulate_campaign(layout, small_errors(layout), recipes, tmp_path, seed=2)
+    assert identify(capsys, path)[0] == 0
     doc = yaml.safe_load(path.read_text())
-    doc["blocks"][2]["unit"] = "m"  # the length in mm, read as metres
+    doc["blocks"][-1]["unit"] = "m"
     path.write_text(yaml.safe_dump(doc))
     code, _, err, _ = identify(capsys, path)
-    assert code == 2 and "block 3 (distance" in err and "times the model's" in err, err
+    name = "distance" if case == "distance" else "plane"
+    assert code == 2 and f"block {len(recipes)} ({name}" in err and "\n" not in err.strip(), err
+    assert 900 < float(re.search(r"are (\S+) times the model's", err).group(1)) < 1100, err
 
 
 def test_a_tracker_far_away_without_base_names_base(paper_robot, tmp_path, capsys):
