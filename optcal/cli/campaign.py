@@ -8,8 +8,11 @@ its JSON adds ``nuisance`` (name -> estimate), ``planes``, ``gauges`` (what the 
 see, in words) and ``blocks`` (residuals per block). ``analyze`` reports the same gauges, the
 rank and the redundant entries without solving. Exit status 2 with one line for bad input,
 including a campaign that determines none of the selected parameters (the line names the
-gauges); 3 when the fit does not converge (the calibrated file is then written only with
-``--keep-best``). Several measurement sessions (``session:`` on the blocks, or ``identify A.csv
+gauges) and a block in the wrong unit; 3 when the calibration is not trustworthy, as for CSV data
+(:mod:`optcal.cli.identify_trust`, :mod:`optcal.cli.campaign_trust`: not converged, a far-off
+start, implausible joint errors, residuals far above the noise; the calibrated file is then
+written only with ``--keep-best``). The JSON has the CSV JSON's ``converged``, ``residual``,
+``time_s``, ``warnings``, ``written``, ``trusted`` and ``untrusted_reason``. Several measurement sessions (``session:`` on the blocks, or ``identify A.csv
 B.csv --sessions``: :mod:`optcal.cli.sessions`) imply ``--base``; JSON adds ``sessions``
 (:mod:`optcal.cli.session_output`) and the calibrated file holds the first session's frames.
 """
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 import warnings
 
 from ..checks import option, option_integer
@@ -28,14 +32,15 @@ from ..measurement_types.registry import measure_type, rotation_rows
 from ..measures.campaign import Campaign, load_campaign
 from ..measures.campaign_path import data_is_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
-from ..measures.gauges import no_redundancy
 from ..measures.problem import CampaignProblem
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
 from ..model import ParameterLayout
 from ..solvers.policy import default_solver
 from ..solvers.registry import solver_class
-from .identify_checks import noise_from_args
+from . import campaign_trust
+from . import identify_trust as trust
+from .identify_checks import noise_from_args, plausible_size
 from .identify_fit import scale_from_fits, settings_from_args
 from ..report.campaign_report import write_campaign_report
 from .common import format_table, load_robot_arg, print_json
@@ -72,6 +77,7 @@ def campaign_problem(args, robot, formulation="reduced", campaign=None) -> Campa
     layout = ParameterLayout.for_robot(robot, base=args.base or several, tool=args.tool).select(
         getattr(args, "params", "all"), getattr(args, "fix", None))
     problem = CampaignProblem(layout, campaign, formulation)
+    campaign_trust.check_units(problem)
     if not any(k < layout.n for k in problem.gauges.kept):
         raise ProblemError(f"{where('campaign file', args.data)}: the campaign determines none of the selected parameters "
                            f"({'; '.join(problem.gauges.words) or 'no data'})")
@@ -114,6 +120,8 @@ def run_identify(args, read=None) -> int:
     validation = read_validation_campaign(args, robot)
     campaign = load_campaign(args.data, robot) if read is None else read(args, robot)  # read once (up to 6 fits)
     scale = components = None
+    size = plausible_size(args, robot)
+    started = time.perf_counter()
     if scale_from_data:
         problem, scale = _problem_with_scale(args, robot, formulation, campaign, solver, max_iter)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
@@ -124,8 +132,14 @@ def run_identify(args, read=None) -> int:
     else:
         problem = campaign_problem(args, robot, formulation, campaign)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
+    time_s = time.perf_counter() - started
+    notes = campaign_trust.campaign_warnings(problem, result, size)
+    for note in notes:
+        warnings.warn(note, OptcalWarning, stacklevel=1)
+    untrusted = trust.verdict(problem, result, campaign_trust.doubts(problem, result, size),
+                              campaign_trust.start_error(problem))
     keep_best = bool(getattr(args, "keep_best", False))
-    wrote = result.converged or keep_best
+    wrote = untrusted is None or keep_best
     calibrated = result.calibrated_robot()
     if wrote:
         write_calibrated(calibrated, args.output, args.robot,
@@ -134,11 +148,11 @@ def run_identify(args, read=None) -> int:
                                 f"{header_note(problem)}", **urdf_options(args))
     if args.residuals:
         write_residuals(args.residuals, problem, result.x)
-    notes = [n for n in (no_redundancy(problem),) if n]
-    for note in notes:
-        warnings.warn(note, OptcalWarning, stacklevel=1)
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output) if wrote else None,
-           "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem), "warnings": notes,
+           "written": wrote, "trusted": untrusted is None, "untrusted_reason": untrusted,
+           "n_rows": problem.n_data, "converged": result.converged, **result.to_json(),
+           "residual": campaign_trust.residual_summary(problem, result), "time_s": time_s, "warnings": notes,
+           "analysis": _analysis(problem),
            "residuals_file": args.residuals, "down_weighted_rows": down_weighted_rows(problem, result.x)}
     if components is not None:
         out["noise"] = components.to_dict(robot)
@@ -155,9 +169,9 @@ def run_identify(args, read=None) -> int:
         print_json(out)
     else:
         _print_identify(out, problem, result, robot, args, solver)
-    if not result.converged:
-        print(f"status {result.status.value}: {result.message}", file=sys.stderr)
-        return 3
+    if untrusted is not None:
+        print(trust.refusal(untrusted, (args.output,), keep_best), file=sys.stderr)
+        return trust.EXIT_UNTRUSTED
     return 0
 
 
@@ -187,8 +201,8 @@ def _print_identify(out, problem, result, robot, args, solver) -> None:
                             for a, c in zip(v["nominal"]["blocks"], v["calibrated"]["blocks"])]))
     if out["residuals_file"]:
         print(f"wrote residuals to {out['residuals_file']}")
-    print(f"wrote {args.output}" if out["output"] else f"not written: status {result.status.value} (--keep-best "
-                                                       f"writes the best iterate)")
+    if out["output"]:
+        print(f"wrote {args.output}")
     if "report" in out:
         print(f"wrote {out['report']['report']} and {len(out['report']['figures'])} figures")
 

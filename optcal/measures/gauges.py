@@ -258,18 +258,6 @@ def _describe(problem, w, d, Js) -> str:
     return f"{names[d]}: redundant with a combination of the others"
 
 
-def no_redundancy(problem) -> str | None:
-    """A warning when ``problem``'s readings (residual rows of weight > 0) are no more than the
-    rank of its unknowns: the fit then reproduces any data exactly (residuals 0), so nothing in the
-    data checks it and no noise can be estimated; None otherwise."""
-    seen = int(sum(np.count_nonzero(b.weights) for b in problem.campaign.blocks))
-    rank = int(problem.gauges.rank)
-    if seen > rank:
-        return None
-    return (f"no redundancy: {seen} readings for {rank} identifiable unknowns, so the fit reproduces any data "
-            f"exactly (residuals 0) and nothing checks it; measure more rows than unknowns")
-
-
 def _add_gauge(named, gauge) -> list:
     """``named`` with ``gauge``: a direction whose words an earlier gauge has joins it (one entry
     per wording, e.g. one "plane offset vs tool length" however many null directions it spans)."""

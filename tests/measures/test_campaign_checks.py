@@ -66,11 +66,11 @@ def test_no_redundancy_is_a_warning_in_text_and_json(tmp_path, capsys, paper_rob
     argv = ["identify", str(ROBOTS / "zhang2022_6r.yaml"), str(tmp_path / "c.yaml"), "--params", "d1,a1,theta1",
             "-o", str(tmp_path / "cal.yaml")]
     assert main(argv) == 0
-    assert "warning: no redundancy: 3 readings for 3 identifiable unknowns" in capsys.readouterr().err
+    assert "warning: no redundancy: 3 data rows for 3 unknowns" in capsys.readouterr().err
     assert main(argv + ["--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["analysis"]["rank"] == 3 and len(doc["warnings"]) == 1
-    assert doc["warnings"][0].startswith("no redundancy: 3 readings for 3 identifiable unknowns")
+    assert doc["warnings"][0].startswith("no redundancy: 3 data rows for 3 unknowns")
     _nominal_position_csv(tmp_path / "one.csv", paper_robot, 2, off=0.0)   # 6 readings: redundancy 3, no warning
     assert main(argv + ["--json"]) == 0
     assert json.loads(capsys.readouterr().out)["warnings"] == []
