@@ -59,6 +59,7 @@ import math
 import numpy as np
 
 from .formulation_terms import whitening
+from .row_noise import chi2_3_sf
 
 CHI2_3_95 = 7.814727903251179
 """95 % quantile of the chi-square distribution with 3 degrees of freedom (``scipy.stats.chi2.ppf(0.95,
@@ -265,7 +266,6 @@ def loo_outlier_test(errors, covariances, model_error: float = 0.0) -> tuple:
     -------
     z, p, adjusted : ndarray, shape ``(K,)``
     """
-    from .row_noise import chi2_3_sf
 
     C = np.asarray(covariances, dtype=float) + float(model_error) ** 2 * np.eye(3)[None]
     z = nees(np.asarray(errors, dtype=float), C)
