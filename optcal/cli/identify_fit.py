@@ -29,8 +29,8 @@ from ..checks import option, option_integer, option_number
 from ..errors import ProblemError
 from ..problem import CalibrationProblem, Formulation
 from ..problem.diagnostics import check_units
-from ..problem.lambda_choice import (CV_FOLDS, CV_GRID, CV_RULE, cross_validated_lambda, prior_scaling,
-                                     residual_variance)
+from ..problem.lambda_choice import (CV_FOLDS, CV_GRID, CV_RULE, cross_validated_lambda, edge_warning,
+                                     prior_scaling, residual_variance)
 from ..problem.lambda_evidence import EVIDENCE_RULE, choose_lambda_evidence
 from ..solvers.policy import DEFAULT_LAMBDA, solve_with_defaults
 from ..problem.robust import data_loss_scale
@@ -228,10 +228,12 @@ def _lambda(settings, ms, formulation, notes):
         return _solve(settings, train, dataclasses.replace(formulation, lam=v), options)
 
     lam, scores = cross_validated_lambda(fit_lam, _predict, ms)
+    edge = "lower" if lam == scores[0]["lambda"] else None  # the top is frames only, lam -> infinity
     if notes is not None:
         notes["json"]["lambda_cv"] = {"lambda": lam, "folds": min(CV_FOLDS, ms.n_poses),
-                                      "rule": CV_RULE,
+                                      "rule": CV_RULE, "edge": edge,
                                       "scores": scores}
+        notes["notes"] += [edge_warning("cv", lam, edge)] if edge else []
     return dataclasses.replace(formulation, lam=lam)
 
 
@@ -246,6 +248,7 @@ def _evidence(settings, ms, formulation, notes):
     if notes is not None:
         notes["json"]["lambda_evidence"] = {**{k: None if v == float("inf") else v for k, v in choice.items()},
                                             "rule": EVIDENCE_RULE}
+        notes["notes"] += [edge_warning("evidence", lam, choice["edge"])] if choice["edge"] else []
     return dataclasses.replace(formulation, lam=lam)
 
 
@@ -277,7 +280,11 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
                 notes["notes"].append(f"--lambda {settings.lam_spec}: {why}; the joint errors stay at 0 (the "
                                       f"frames-only fit)")
             return _solve(frames, ms, frames.formulation)
-    return _solve(settings, ms, formulation)
+    solved = _solve(settings, ms, formulation)
+    choice = getattr(solved[1], "lambda_choice", None)  # gcv / lcurve: chosen by the problem
+    if notes is not None and getattr(choice, "edge", None):
+        notes["notes"].append(edge_warning(choice.method, choice.lam, choice.edge))
+    return solved
 
 
 def cv_splits(text: str, n: int):

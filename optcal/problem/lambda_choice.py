@@ -32,7 +32,10 @@ Methods:
   small-lambda end of a well-posed problem) are ignored, their curvature is round-off.
 
 Noise-free data give ``G`` decreasing to the smallest ``lam`` of the path (no regularization is
-needed); the path spans ``[1e-14, 1] * s_max^2``.
+needed); the path spans ``[1e-14, 1] * s_max^2``. A choice at the path's top is made again on the
+path extended :data:`EXTEND_DECADES` decades higher (the cross-validated choice likewise extends its
+grid downwards); a choice still at an end is flagged (``LambdaChoice.edge``) and warned about
+(:func:`edge_warning`).
 """
 from __future__ import annotations
 
@@ -42,7 +45,8 @@ import numpy as np
 
 from .. import linalg
 from ..errors import ProblemError
-from .crossval import cross_validate, kfold_splits, paired_difference
+from .lambda_cv import (CV_FOLDS, CV_GRID, CV_RULE, EXTEND_DECADES, FRAMES_Z, ONE_SE,
+                        cross_validated_lambda, edge_warning, one_se_choice)
 
 METHODS = ("gcv", "lcurve")
 
@@ -85,11 +89,14 @@ class LambdaChoice:
     lam : float
     method : {'gcv', 'lcurve'}
     curve : LambdaCurve
+    edge : {None, 'lower', 'upper'}
+        The end of the path the choice is at (:func:`choose_lambda_linear`), None inside it.
     """
 
     lam: float
     method: str
     curve: LambdaCurve
+    edge: str | None = None
 
     def __float__(self) -> float:
         return float(self.lam)
@@ -172,8 +179,33 @@ def lambda_curve(A, b, lam=None, n_points: int = 241, n_free: int = 0) -> tuple[
     return LambdaCurve(lam, rn, sn, g, kappa), sp
 
 
-def choose_lambda_linear(A, b, method: str = "gcv", n_free: int = 0) -> LambdaChoice:
+def _pick(curve: LambdaCurve, sp: _Spectral, method: str) -> tuple[float, int]:
+    """``(lam, k)``: the choice of ``method`` on ``curve`` and the index of the path point it is at."""
+    from scipy.optimize import minimize_scalar
+
+    t = np.log(curve.lam)
+    if method == "lcurve":
+        if not np.any(np.isfinite(curve.curvature)):  # a straight or degenerate curve: no corner
+            raise ProblemError("lambda choice 'lcurve': the L-curve has no corner (residual and "
+                               "solution norms do not vary with lambda); give lambda or use 'gcv'")
+        k = int(np.nanargmax(curve.curvature))
+        return float(curve.lam[k]), k
+    k = int(np.argmin(curve.gcv))
+    lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
+    if hi > lo:
+        opt = minimize_scalar(lambda v: float(sp.evaluate(np.exp(v))[2][0]), bounds=(lo, hi),
+                              method="bounded", options={"xatol": 1e-6})
+        if opt.fun <= curve.gcv[k]:
+            return float(np.exp(opt.x)), k
+    return float(curve.lam[k]), k
+
+
+def choose_lambda_linear(A, b, method: str = "gcv", n_free: int = 0, n_points: int = 241) -> LambdaChoice:
     """:class:`LambdaChoice` for the linear problem ``min ||A y - b||^2 + lam ||y||^2``.
+
+    A choice at the top of the path (``s_max^2``) extends it by :data:`EXTEND_DECADES` decades at
+    the same density and chooses again; the bottom (``1e-14 s_max^2``) is at round-off already
+    (``lam = 0`` in effect). A choice still at an end has ``edge`` set (``'lower'`` / ``'upper'``).
 
     Parameters
     ----------
@@ -182,27 +214,21 @@ def choose_lambda_linear(A, b, method: str = "gcv", n_free: int = 0) -> LambdaCh
     method : {'gcv', 'lcurve'}
     n_free : int
         Unregularized parameters eliminated from ``A`` (:func:`standard_form`).
+    n_points : int
+        Points of the default path (``[1e-14, 1] s_max^2``).
     """
-    from scipy.optimize import minimize_scalar
-
     if method not in METHODS:
         raise ProblemError(f"lambda choice {method!r}: expected one of {', '.join(METHODS)}")
-    curve, sp = lambda_curve(A, b, n_free=n_free)
-    t = np.log(curve.lam)
-    if method == "lcurve":
-        if not np.any(np.isfinite(curve.curvature)):  # a straight or degenerate curve: no corner
-            raise ProblemError("lambda choice 'lcurve': the L-curve has no corner (residual and "
-                               "solution norms do not vary with lambda); give lambda or use 'gcv'")
-        k = int(np.nanargmax(curve.curvature))
-        return LambdaChoice(float(curve.lam[k]), method, curve)
-    k = int(np.argmin(curve.gcv))
-    lo, hi = t[max(k - 1, 0)], t[min(k + 1, len(t) - 1)]
-    if hi > lo:
-        opt = minimize_scalar(lambda v: float(sp.evaluate(np.exp(v))[2][0]), bounds=(lo, hi),
-                              method="bounded", options={"xatol": 1e-6})
-        if opt.fun <= curve.gcv[k]:
-            return LambdaChoice(float(np.exp(opt.x)), method, curve)
-    return LambdaChoice(float(curve.lam[k]), method, curve)
+    curve, sp = lambda_curve(A, b, n_free=n_free, n_points=n_points)
+    lam, k = _pick(curve, sp, method)
+    if k == len(curve.lam) - 1:
+        t = np.log10(curve.lam)
+        step = (t[-1] - t[0]) / (len(t) - 1)
+        extra = int(round(EXTEND_DECADES / step))
+        curve = lambda_curve(A, b, 10.0 ** (t[0] + step * np.arange(len(t) + extra)), n_free=n_free)[0]
+        lam, k = _pick(curve, sp, method)
+    edge = "lower" if k == 0 else "upper" if k == len(curve.lam) - 1 else None
+    return LambdaChoice(lam, method, curve, edge)
 
 
 def standard_form(problem, x=None) -> tuple[np.ndarray, np.ndarray, int]:
@@ -259,100 +285,7 @@ def choose_lambda(problem, method: str = "gcv") -> LambdaChoice:
     return choose_lambda_linear(A, b, method, n_free)
 
 
-# ---- choices that solve: k-fold cross-validation, the MAP weight of stated tolerances ----------
-
-CV_GRID = tuple(10.0 ** k for k in range(-4, 7)) + (1e10,)
-"""Tikhonov weights tried by :func:`cross_validated_lambda`. ``lam`` is the ratio of the noise
-variance of a (whitened, length-unit) row to the prior variance of a scaled error (MAP reading),
-so ``1e-4 .. 1e6`` spans a prior 100 times looser than the noise to 1000 times tighter; the last,
-``1e10`` (a prior 10^5 times tighter than the noise), is the frames-only fit (the frames are not
-regularized): the limit ``lam -> infinity`` is on the grid, so "no joint errors" is a candidate."""
-CV_FOLDS = 5
-ONE_SE = 1.0
-"""The one-standard-error rule's width: the standard rule (Breiman et al. 1984; Hastie, Tibshirani &
-Friedman, "The Elements of Statistical Learning", 2nd ed., section 7.10), not a tuned value."""
-FRAMES_Z = 1.645
-"""One-sided z of the single paired test of the chosen weight against the frames-only end of the
-grid: the conventional 5 % level (one test, the chosen weight only: no multiplicity correction)."""
-CV_RULE = ("the largest lambda within one paired standard error of the cross-validation minimum, kept "
-           "only if it beats the frames-only fit at the one-sided 5 % level")
-"""The rule of :func:`cross_validated_lambda`, as reported (JSON ``lambda_cv.rule``)."""
-
-
-def one_se_choice(errors, z: float = FRAMES_Z) -> tuple[int, list, list]:
-    """``(k, vs_best, vs_last)``: the weight chosen among held-out errors ``errors`` ``(K, n)`` of
-    ``K`` increasing weights scored on the same ``n`` measurements, the last the frames-only fit.
-
-    1. ``b`` is the cross-validation minimum (smallest mean squared held-out error); ``k`` the
-       largest ``k >= b`` whose paired mean ``d_k = mean_i(e_k,i^2 - e_b,i^2)`` is at most
-       :data:`ONE_SE` standard errors of that mean (``d_b = 0``: ``b`` itself qualifies).
-    2. Unless ``k`` is the last weight, it is kept only when it beats the last (frames only) in a
-       one-sided paired test, ``mean_i(e_k,i^2 - e_last,i^2) + z se < 0``; else ``k`` = the last.
-
-    ``vs_best`` and ``vs_last`` hold ``(paired mean, its standard error)`` per weight against ``b``
-    and against the last (squared length).
-    """
-    errors = np.asarray(errors, dtype=float)
-    best, last = int(np.argmin(np.mean(errors ** 2, axis=1))), len(errors) - 1
-
-    def against(ref):
-        return [(d["mean_sq_diff"], d["se"]) for d in (paired_difference(e, errors[ref]) for e in errors)]
-
-    vs_best, vs_last = against(best), against(last)
-    k = max(j for j in range(best, len(errors)) if vs_best[j][0] <= ONE_SE * vs_best[j][1])
-    if not vs_last[k][0] + z * vs_last[k][1] < 0.0:
-        k = last  # also k == last: its difference to itself is 0
-    return k, vs_best, vs_last
-
-
-def cross_validated_lambda(fit, predict, measurements, grid=CV_GRID, folds: int = CV_FOLDS, seed=0):
-    """``(lam, scores)``: the Tikhonov weight chosen by k-fold cross-validation on the data with the
-    paired one-standard-error rule, frames only unless the data reject it (issue 22 item 9).
-
-    Every ``lam`` of ``grid`` is fitted on the same ``folds``-fold splits of ``measurements``, and
-    every measurement gets its held-out position error ``e_lam,i``. The top of the grid is in effect
-    the frames-only fit (joint errors held at the prior's mean), so "no joint errors" competes like
-    any other weight. :func:`one_se_choice`: the **largest** ``lam`` (the strongest prior) whose
-    held-out mean squared error is within one standard error of the cross-validation minimum
-    (models a standard error apart are not told apart by the data: take the simplest, the 1-SE
-    rule of Breiman et al. 1984 and Hastie et al. section 7.10), kept only when it beats the
-    frames-only fit in one paired one-sided test at 5 % (frames only is the null hypothesis "the
-    joint errors are zero"; the calibration adds joint errors only when the held-out poses reject
-    it). Both standard errors are **paired**: every ``lam`` is scored on the same poses, so the
-    pose-to-pose scatter common to all weights (the ~10 % standard error of one RMS of 23-34
-    poses) cancels. docs/solvers.md gives the leave-one-out figures of the rules tried.
-
-    Parameters
-    ----------
-    fit : callable ``(train MeasurementSet, lam) -> model``
-    predict : callable ``(model, Q (K, N)) -> T (K, 4, 4)``
-    measurements : MeasurementSet
-    grid : sequence of float
-        Increasing.
-    folds : int
-        Capped at the number of measurements.
-    seed : int
-
-    Returns
-    -------
-    lam : float
-    scores : list of dict
-        ``{"lambda", "rms", "rms_se", "vs_best", "vs_best_se", "vs_frames", "vs_frames_se"}`` per
-        grid value (robot length unit; ``vs_best`` / ``vs_frames`` the paired mean of
-        ``e^2 - e_min^2`` / ``e^2 - e_frames^2`` and its standard error, squared length).
-    """
-    splits = kfold_splits(measurements.n_poses, min(int(folds), measurements.n_poses), seed)
-    errors, scores = [], []
-    for lam in grid:
-        held = cross_validate(lambda train, v=lam: fit(train, v), predict, measurements, splits)
-        errors.append(held.position)
-        s = held.summary()["position"]
-        scores.append({"lambda": float(lam), "rms": s["rms"], "rms_se": s["rms_se"]})
-    k, vs_best, vs_last = one_se_choice(errors)
-    for score, (d, se), (f, fse) in zip(scores, vs_best, vs_last):
-        score.update(vs_best=d, vs_best_se=se, vs_frames=f, vs_frames_se=fse)
-    return scores[k]["lambda"], scores
-
+# ---- the MAP weight of stated tolerances (the cross-validated choice: lambda_cv) -------------
 
 def prior_scaling(layout, length_tol: float, angle_tol: float) -> dict:
     """``{name: 1 / tolerance}`` of the joint parameters (internal units): ``S`` of the MAP reading
@@ -374,3 +307,8 @@ def residual_variance(problem, x) -> float:
     MAP fit when the noise is not stated)."""
     r = problem.data_residual(x)
     return float(r @ r) / max(problem.n_data - problem.n_x, 1)
+
+
+__all__ = ["CV_FOLDS", "CV_GRID", "CV_RULE", "EXTEND_DECADES", "FRAMES_Z", "LambdaChoice", "LambdaCurve", "METHODS",
+           "ONE_SE", "choose_lambda", "choose_lambda_linear", "cross_validated_lambda", "edge_warning", "lambda_curve",
+           "one_se_choice", "prior_scaling", "residual_variance", "standard_form"]

@@ -107,7 +107,9 @@ def evidence_lambda(s2, beta, perp2, m, n_points: int = 221) -> dict:
         maximum, ``inf`` when no finite weight beats frames only), ``rlrt`` (``F(inf) -
         F(ml_lambda)``, >= 0) and ``critical`` (:data:`RLRT_CRITICAL`), ``sigma2`` (noise
         variance of one row at ``lam``), ``tau`` (prior standard deviation of a scaled error,
-        ``sqrt(sigma2 / lam)``; 0 for frames only) and ``effective_parameters`` (``sum f_i``).
+        ``sqrt(sigma2 / lam)``; 0 for frames only), ``effective_parameters`` (``sum f_i``) and
+        ``edge`` (``'lower'`` when the maximum is at the path's bottom, ``1e-14 s_max^2``, else None;
+        the top is frames only).
     """
     from scipy.optimize import minimize_scalar
 
@@ -131,12 +133,13 @@ def evidence_lambda(s2, beta, perp2, m, n_points: int = 221) -> dict:
     ml_lambda = lam
     if rlrt < RLRT_CRITICAL:
         lam = float("inf")
+    edge = "lower" if k == 0 and not np.isinf(lam) else None  # the path's bottom is at round-off: lam = 0
     keep = 1.0 if np.isinf(lam) else lam / (lam + s2)
     sigma2 = (float(np.sum(keep * beta ** 2)) + perp2) / max(m, 1)
     return {"lam": lam, "frames_only": bool(np.isinf(lam)), "ml_lambda": ml_lambda, "rlrt": rlrt,
             "critical": RLRT_CRITICAL, "sigma2": sigma2,
             "tau": 0.0 if np.isinf(lam) else float(np.sqrt(sigma2 / lam)),
-            "effective_parameters": float(np.sum(1.0 - keep))}
+            "effective_parameters": float(np.sum(1.0 - keep)), "edge": edge}
 
 
 def choose_lambda_evidence(problem, x=None) -> dict:
