@@ -144,7 +144,7 @@ def run_identify(args, read=None) -> int:
         out.update(session_json(problem, result))
     if getattr(args, "report", None) is not None:
         out["report"] = write_campaign_report(args.report, problem, result, source_text(problem, args),
-                                              report_inputs(args))
+                                              report_inputs(args), out.get("validation"))
     if args.json:
         print_json(out)
     else:

@@ -16,20 +16,23 @@ import numpy as np
 from ..io_atomic import write_text_atomic
 from ..model.layout import ParameterLayout
 from .consistency import pivot_consistency
-from .fit import block_statistics, fit_campaign
+from .fit import block_errors, block_statistics, fit_campaign
 from .problem import CampaignProblem
 
 
 def held_fit(robot, campaign, max_iter: int = 100) -> dict:
-    """Fit only ``campaign``'s nuisance with ``robot`` held: ``{status, nuisance, blocks, pivot}``."""
+    """Fit only ``campaign``'s nuisance with ``robot`` held: ``{status, fitted, nuisance, blocks, pivot}``;
+    ``blocks`` as :func:`optcal.measures.fit.block_statistics` with ``errors``, the raw error of every
+    seen observation (:func:`optcal.measures.fit.block_errors`, robot length unit)."""
     layout = ParameterLayout.for_robot(robot)
     problem = CampaignProblem(layout, campaign, hold_robot=True)
     x, status = problem.x0, "converged"
     if problem.n_x:
         res = fit_campaign(problem, "levenberg-marquardt", {"max_iter": max_iter})
         x, status = res.x, res.status.value
+    errors = block_errors(problem, x)  # per seen observation, for the report's per-row figure
     out = {"status": status, "fitted": list(problem.variable_names), "nuisance": problem.nuisance(x),
-           "blocks": block_statistics(problem, x)}
+           "blocks": [{**stats, "errors": e.tolist()} for stats, (_, e) in zip(block_statistics(problem, x), errors)]}
     if any(b.type.name == "pivot" for b in campaign.blocks):
         out["pivot"] = pivot_consistency(layout, np.zeros(layout.n), campaign)
     return out

@@ -195,16 +195,23 @@ def render_calibration_report(problem, result, data_name, validation, prediction
              *_uncertainty_lines(problem, result, units), "", parameter_table(parameter_rows(problem, result, punits)),
              "", *_correlation_lines(result), ""]
     if prediction is not None:
-        s = prediction.summary()
-        e = np.linalg.norm(prediction.errors, axis=1) * units.length
-        lines += ["## Held-out validation", "",
-                  f"{s['n']} held-out poses: position error RMS {fixed(rms(e))} {units.length_unit}, "
-                  f"max {fixed(float(e.max()))} {units.length_unit}. Inside the predicted 95 % ellipsoid "
-                  f"(e^T C^-1 e <= {s['radius_95']:.3f}, {tails_text(s['tail_dof'])}): "
-                  f"{s['inside_95']} of {s['n']} "
-                  f"({fixed(100 * s['coverage'], None, 3)} %, calibrated: 95 %); mean e^T C^-1 e / 3 = "
-                  f"{fixed(s['mean_nees_per_dof'], None, 3)} (calibrated: 1).", ""]
+        lines += validation_lines(np.linalg.norm(prediction.errors, axis=1), units, "poses", prediction.summary())
     return "\n".join(lines + figure_lines(figures))
+
+
+def validation_lines(errors, units, what: str = "poses", coverage=None) -> list:
+    """The report's ``## Held-out validation`` section: RMS and max of the held-out errors ``errors``
+    ``(K,)`` (robot length unit; ``what`` they are per), and with ``coverage`` (a
+    :meth:`HeldOutPrediction.summary` dict) how many the predicted 95 % ellipsoids hold."""
+    e = np.asarray(errors, dtype=float) * units.length
+    line = (f"{e.size} held-out {what}: position error RMS {fixed(rms(e)) if e.size else '-'} {units.length_unit}, "
+            f"max {fixed(float(e.max())) if e.size else '-'} {units.length_unit}.")
+    if coverage is not None:
+        s = coverage
+        line += (f" Inside the predicted 95 % ellipsoid (e^T C^-1 e <= {s['radius_95']:.3f}, "
+                 f"{tails_text(s['tail_dof'])}): {s['inside_95']} of {s['n']} ({fixed(100 * s['coverage'], None, 3)} %, "
+                 f"calibrated: 95 %); mean e^T C^-1 e / 3 = {fixed(s['mean_nees_per_dof'], None, 3)} (calibrated: 1).")
+    return ["## Held-out validation", "", line, ""]
 
 
 def check_report_folder(outdir, inputs) -> None:

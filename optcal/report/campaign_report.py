@@ -12,7 +12,12 @@ the staged output set) on a campaign's result (:class:`~optcal.measures.fit.Camp
   robot errors and the nuisance (socket centres, planes, marker offsets) alike, correlations
   above 0.9, and the gauges and other directions the campaign does not determine, in words;
 * the uncertainty map: the predicted tool-point standard deviation ``sqrt(trace(J_p Cov J_p^T))``
-  at joints drawn in the campaign's joint ranges, the campaign's own poses marked.
+  at joints drawn in the campaign's joint ranges, the campaign's own poses marked;
+* with ``--validate``, the held-out errors (the JSON ``validation``: the robot held, the other
+  campaign's nuisance fitted) per block for the nominal and the calibrated robot, their summary
+  (the CSV report's section, :func:`optcal.report.calibration.validation_lines`) and the figure of
+  every held-out observation; with the CSV form's ``rows`` and ``coverage`` also the predicted 95 %
+  ellipsoid coverage and its figure.
 
 Numbers are the JSON's (``blocks``, ``std``, ``gauges``) in display units (mm / um, deg / mdeg).
 """
@@ -21,10 +26,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..measures.fit import block_errors
+from ..problem.prediction import HeldOutPrediction
 from .calibration import (DisplayUnits, correlation_lines, figure_lines, fixed, map_poses, parameter_table, rms,
-                          write_report_set)
+                          validation_lines, write_report_set)
 from .figures_uncertainty import (plot_parameters, plot_residuals_per_pose, plot_residuals_vs_joints,
-                                  plot_uncertainty_map)
+                                  plot_uncertainty_map, plot_validation)
 from .tables import markdown_table
 
 
@@ -106,8 +112,9 @@ def _std_rows(problem, result, units) -> list:
     return rows
 
 
-def render_campaign_report(problem, result, data_name, before, after, figures, units, punits) -> str:
-    """``report.md`` of a campaign calibration (module docstring)."""
+def render_campaign_report(problem, result, data_name, before, after, figures, units, punits,
+                           validation=None) -> str:
+    """``report.md`` of a campaign calibration (module docstring; ``validation`` the identify JSON's)."""
     robot, unc = problem.layout.robot, result.uncertainty
     lines = [f"# Calibration of {robot.name} from {data_name}", "",
              f"- {len(problem.campaign.blocks)} blocks, {problem.n_data} residual rows; solver {result.solver}, "
@@ -140,7 +147,51 @@ def render_campaign_report(problem, result, data_name, before, after, figures, u
                   "draws it over the campaign's joint ranges.", "",
                   markdown_table(["block", "type", "rows", f"median std ({units.length_unit})", "max std"],
                                  _std_rows(problem, result, units)), ""]
+    if validation is not None:
+        lines += campaign_validation_lines(validation, units)
     return "\n".join(lines + figure_lines(figures))
+
+
+def _held_errors(held) -> np.ndarray:
+    """The per-observation errors ``(K,)`` of a held fit of the ``validation`` JSON, every block in turn."""
+    return np.concatenate([np.asarray(b.get("errors", []), dtype=float) for b in held["blocks"]] or [np.zeros(0)])
+
+
+def held_out_prediction(validation) -> HeldOutPrediction | None:
+    """The :class:`HeldOutPrediction` of a ``validation`` JSON that carries the CSV form's ``rows``
+    (``position_error``, ``predicted_position_cov``) and ``coverage``, else None."""
+    rows, cov = validation.get("rows"), validation.get("coverage")
+    if not rows or not cov:
+        return None
+    return HeldOutPrediction(np.array([r["position_error"] for r in rows], dtype=float),
+                             np.array([r["predicted_position_cov"] for r in rows], dtype=float),
+                             float("inf") if cov.get("tail_dof") is None else cov["tail_dof"],
+                             float("inf") if cov.get("scale_dof") is None else cov["scale_dof"])
+
+
+def campaign_validation_lines(validation, units) -> list:
+    """The ``## Held-out validation`` section of ``validation`` (the identify JSON's): the CSV
+    report's summary of the calibrated robot's held-out errors, then the per-block table."""
+    nominal, calibrated = validation["nominal"], validation["calibrated"]
+    prediction = held_out_prediction(validation)
+    lines = validation_lines(_held_errors(calibrated), units, "observations (calibrated robot)",
+                             None if prediction is None else prediction.summary())
+    rows = [[a["block"], a["type"], a["rows"], *(fixed(v * units.length) for v in (a["rms"], c["rms"], c["max"]))]
+            for a, c in zip(nominal["blocks"], calibrated["blocks"])]
+    return lines + [f"Validation campaign `{validation['campaign']}`; held: {validation['held']} (held fits: "
+                    f"nominal {nominal['status']}, calibrated {calibrated['status']}).", "",
+                    markdown_table(["block", "type", "rows", f"nominal RMS ({units.length_unit})",
+                                    f"calibrated RMS ({units.length_unit})", "calibrated max"], rows), ""]
+
+
+def validation_figures(validation, units) -> dict:
+    """``{file name: PNG bytes or None}``: every held-out observation's error, nominal and calibrated
+    robot, and with the CSV form's rows the errors against their prediction."""
+    prediction = held_out_prediction(validation)
+    e0, e1 = _held_errors(validation["nominal"]), _held_errors(validation["calibrated"])
+    return {"validation_per_row.png": plot_residuals_per_pose(e0, e1, units, "held-out error per observation "
+                                                                              "(robot held, nuisance fitted)"),
+            "validation_errors.png": None if prediction is None else plot_validation(prediction, units)}
 
 
 def report_parts(problem, result) -> tuple:
@@ -156,10 +207,13 @@ def report_parts(problem, result) -> tuple:
     return before, after, units, punits
 
 
-def write_campaign_report(outdir, problem, result, data_name, inputs=()) -> dict:
-    """Write ``OUTDIR/report.md`` and ``OUTDIR/figures/*.png`` of a campaign calibration as one set."""
+def write_campaign_report(outdir, problem, result, data_name, inputs=(), validation=None) -> dict:
+    """Write ``OUTDIR/report.md`` and ``OUTDIR/figures/*.png`` of a campaign calibration as one set
+    (``validation``: the identify JSON's, with ``--validate``)."""
     before, after, units, punits = report_parts(problem, result)
     pngs = campaign_figures(problem, result, before, after, units, punits) if result.uncertainty else {}
+    if validation is not None:
+        pngs.update(validation_figures(validation, units))
     names = [n for n, data in pngs.items() if data is not None]
-    text = render_campaign_report(problem, result, data_name, before, after, names, units, punits)
+    text = render_campaign_report(problem, result, data_name, before, after, names, units, punits, validation)
     return write_report_set(outdir, inputs, text, pngs)

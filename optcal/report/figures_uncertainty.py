@@ -23,8 +23,8 @@ def plain_ticks(ax) -> None:
             fmt.set_useOffset(False)
 
 
-def plot_residuals_per_pose(before, after, units) -> bytes | None:
-    """Position error per pose ``(M,)`` before and after the calibration (bars)."""
+def plot_residuals_per_pose(before, after, units, title: str = "position error per pose") -> bytes | None:
+    """Position error per pose ``(M,)`` before and after the calibration (bars), titled ``title``."""
     before, after = np.asarray(before), np.asarray(after)
     if before.size == 0:
         return None
@@ -34,7 +34,7 @@ def plot_residuals_per_pose(before, after, units) -> bytes | None:
     ax.bar(k + 0.2, after * units.length, 0.4, label="after calibration", color="C0")
     ax.set_xlabel("data row")
     ax.set_ylabel(f"position error ({units.length_unit})")
-    ax.set_title("position error per pose", fontsize=9)
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     plain_ticks(ax)
