@@ -5,6 +5,7 @@ Every figure module builds its figure with :func:`figure` / :func:`axes`, colour
 """
 from __future__ import annotations
 
+import functools
 import io
 import math
 
@@ -35,10 +36,58 @@ def axes(figsize=(7, 4.2)):
 
 
 def png(fig) -> bytes:
-    """The figure as PNG bytes (no timestamp metadata: identical reruns give identical files)."""
+    """The figure as PNG bytes (no timestamp metadata: identical reruns give identical files);
+    characters its fonts cannot draw are shown escaped (:func:`escape_unshowable`)."""
+    escape_unshowable(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight", metadata={"Software": None})
     return buf.getvalue()
+
+
+@functools.lru_cache(maxsize=None)
+def _charmap(path: str) -> frozenset:
+    """The code points the font file ``path`` has glyphs for."""
+    from matplotlib.ft2font import FT2Font
+
+    return frozenset(FT2Font(path).get_charmap())
+
+
+def _showable(prop) -> frozenset:
+    """The code points the fonts of the font properties ``prop`` draw (with matplotlib's fallback fonts)."""
+    from matplotlib import font_manager
+
+    find = getattr(font_manager.fontManager, "_find_fonts_by_props", None)  # the fallback list (matplotlib >= 3.6)
+    paths = find(prop) if find is not None else [font_manager.findfont(prop)]
+    return frozenset().union(*(_charmap(str(p)) for p in paths))
+
+
+def escape_text(text: str, showable) -> str:
+    """``text`` with every character outside the code points ``showable`` (and not a line break or
+    tab) in its Python escaped form (``ソ`` -> ``\\u30bd``), which any font draws."""
+    return "".join(c if ord(c) in showable or c in "\n\t" else c.encode("unicode_escape").decode("ascii")
+                   for c in text)
+
+
+def escape_unshowable(fig) -> None:
+    """Show every character of ``fig``'s texts (titles, labels, legends, tick labels) that its font
+    lacks escaped, so drawing leaks no "Glyph ... missing from font" warning (a point named
+    ``ソケット`` in DejaVu Sans). Texts with ``$`` (mathtext) are left alone."""
+    from matplotlib.text import Text
+    from matplotlib.ticker import FuncFormatter
+
+    for ax in fig.axes:  # tick labels are formatted again when drawn: escape in their formatter
+        for axis in (ax.xaxis, ax.yaxis):
+            labels = axis.get_ticklabels()
+            if not labels:
+                continue
+            chars = _showable(labels[0].get_fontproperties())
+            if any(escape_text(t.get_text(), chars) != t.get_text() for t in labels if "$" not in t.get_text()):
+                inner = axis.get_major_formatter()
+                axis.set_major_formatter(FuncFormatter(lambda x, pos, f=inner, c=chars: escape_text(f(x, pos), c)))
+    for t in fig.findobj(Text):
+        text = t.get_text()
+        if text and "$" not in text and not text.isascii():
+            t.set_text(escape_text(text, _showable(t.get_fontproperties())))
 
 
 def color(k: int, n: int):
