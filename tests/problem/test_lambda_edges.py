@@ -9,6 +9,8 @@ from optcal.data import MeasurementSet
 from optcal.problem.lambda_choice import (CV_GRID, EXTEND_DECADES, choose_lambda_linear, cross_validated_lambda,
                                           edge_warning)
 
+from .test_lambda_choice import _ridge_fit as _fit, _ridge_predict as _predict
+
 
 def _case(seed, noise, m=30, k=6, scale=1e-3, error=300.0):
     """``p_i = c + q_i W + noise N(0, I)`` with small ``q`` (``scale``) and large ``W`` (``error``): the
@@ -18,22 +20,6 @@ def _case(seed, noise, m=30, k=6, scale=1e-3, error=300.0):
     q = scale * rng.normal(size=(m, k))
     W = error * rng.normal(size=(k, 3))
     return MeasurementSet(q=q, positions=np.array([5.0, -2.0, 1.0]) + q @ W + noise * rng.normal(size=(m, 3)))
-
-
-def _fit(train, lam):
-    """Tikhonov on ``W`` with ``c`` free (centred closed form); ``CV_GRID[-1]``: ``W = 0``."""
-    q, p = np.asarray(train.q), np.asarray(train.positions)
-    qc, pc = q - q.mean(0), p - p.mean(0)
-    W = np.zeros((q.shape[1], 3)) if lam == CV_GRID[-1] else np.linalg.solve(qc.T @ qc + lam * np.eye(q.shape[1]),
-                                                                              qc.T @ pc)
-    return p.mean(0) - q.mean(0) @ W, W
-
-
-def _predict(model, Q):
-    c, W = model
-    T = np.tile(np.eye(4), (len(Q), 1, 1))
-    T[:, :3, 3] = c + np.asarray(Q) @ W
-    return T
 
 
 def test_cv_extends_its_grid_below_the_default_when_the_data_ask_for_less():
