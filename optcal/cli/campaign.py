@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from ..checks import option, option_integer
 from ..data import read_measurements_csv
-from ..errors import ProblemError, SolverError, where
+from ..errors import OptcalWarning, ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
 from ..measurement_types.position import block_from_measurements
 from ..measurement_types.registry import measure_type, rotation_rows
@@ -30,6 +31,7 @@ from ..measures.problem import CampaignProblem
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
 from ..model import ParameterLayout
+from ..problem.lambda_cv import edge_warning
 from ..solvers.policy import default_solver
 from ..solvers.registry import solver_class
 from .identify_checks import noise_from_args
@@ -138,6 +140,7 @@ def run_identify(args, read=None) -> int:
         out["noise"] = components.to_dict(robot)
     if scale is not None:
         out["loss_scale"] = {"value": scale, "source": "data", "unit": "whitened (residual rows over their sigma)"}
+    out["warnings"] = _lambda_notes(problem)
     if validation is not None:
         out["validation"] = validate_on_campaign(robot, calibrated, validation, max_iter)
     if has_sessions(problem):
@@ -153,6 +156,15 @@ def run_identify(args, read=None) -> int:
         print(f"status {result.status.value}: {result.message}", file=sys.stderr)
         return 3
     return 0
+
+
+def _lambda_notes(problem) -> list:
+    """The warning of a gcv / lcurve lambda at an end of its grid (also on stderr), or []."""
+    choice = getattr(problem, "lambda_choice", None)
+    note = edge_warning(choice.method, choice.lam, choice.edge) if getattr(choice, "edge", None) else None
+    if note:
+        warnings.warn(note, OptcalWarning, stacklevel=1)
+    return [note] if note else []
 
 
 def _print_identify(out, problem, result, robot, args, solver) -> None:
