@@ -25,8 +25,10 @@ from ..errors import OptcalWarning, ProblemError, SolverError, where
 from ..limits import MAX_ITERATIONS
 from ..measurement_types.position import block_from_measurements
 from ..measurement_types.registry import measure_type, rotation_rows
-from ..measures.campaign import Campaign, is_campaign_path, load_campaign
+from ..measures.campaign import Campaign, load_campaign
+from ..measures.campaign_path import data_is_campaign
 from ..measures.fit import campaign_loss_scale, fit_campaign
+from ..measures.gauges import no_redundancy
 from ..measures.problem import CampaignProblem
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
@@ -133,14 +135,16 @@ def run_identify(args, read=None) -> int:
                                 f"{header_note(problem)}", **urdf_options(args))
     if args.residuals:
         write_residuals(args.residuals, problem, result.x)
+    notes = [n for n in (no_redundancy(problem), _lambda_note(problem)) if n]
+    for note in notes:
+        warnings.warn(note, OptcalWarning, stacklevel=1)
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output) if wrote else None,
-           "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem),
+           "n_rows": problem.n_data, **result.to_json(), "analysis": _analysis(problem), "warnings": notes,
            "residuals_file": args.residuals, "down_weighted_rows": down_weighted_rows(problem, result.x)}
     if components is not None:
         out["noise"] = components.to_dict(robot)
     if scale is not None:
         out["loss_scale"] = {"value": scale, "source": "data", "unit": "whitened (residual rows over their sigma)"}
-    out["warnings"] = _lambda_notes(problem)
     if validation is not None:
         out["validation"] = validate_on_campaign(robot, calibrated, validation, max_iter)
     if has_sessions(problem):
@@ -158,13 +162,10 @@ def run_identify(args, read=None) -> int:
     return 0
 
 
-def _lambda_notes(problem) -> list:
-    """The warning of a gcv / lcurve lambda at an end of its grid (also on stderr), or []."""
+def _lambda_note(problem) -> str | None:
+    """The warning of a gcv / lcurve lambda at an end of its grid, or None."""
     choice = getattr(problem, "lambda_choice", None)
-    note = edge_warning(choice.method, choice.lam, choice.edge) if getattr(choice, "edge", None) else None
-    if note:
-        warnings.warn(note, OptcalWarning, stacklevel=1)
-    return [note] if note else []
+    return edge_warning(choice.method, choice.lam, choice.edge) if getattr(choice, "edge", None) else None
 
 
 def _print_identify(out, problem, result, robot, args, solver) -> None:
@@ -216,7 +217,7 @@ def read_validation_campaign(args, robot):
     """``--validate``: a campaign file, or a CSV as a campaign of one ``--measure`` block; None without."""
     if args.validate is None:
         return None
-    if is_campaign_path(args.validate):
+    if data_is_campaign(args.validate):  # a .yaml/.yml that is no campaign: one line, as for the data
         return load_campaign(args.validate, robot)
     ms = read_measurements_csv(args.validate, robot)
     return Campaign(str(args.validate), [block_from_measurements(measure_type(args.measure), 0, args.validate, ms,

@@ -35,12 +35,12 @@ from __future__ import annotations
 
 import hashlib
 import os
-import re
 import shutil
 import signal
 import subprocess
 import tempfile
 import warnings
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -79,10 +79,17 @@ def compile_timeout() -> float:
 
 def compiler() -> str | None:
     """The C compiler to use (``$CC``, else cc/gcc/clang on PATH), or None."""
+    path = os.environ.get("PATH")
     for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cand and shutil.which(cand):
+        if cand and _which(cand, path):
             return cand
     return None
+
+
+@lru_cache(maxsize=16)
+def _which(command: str, path: str | None) -> str | None:
+    """``shutil.which(command)`` on ``path``, once per process and ``$PATH`` (a PATH scan per kernel)."""
+    return shutil.which(command, path=path)
 
 
 def _sidecar(lib: Path) -> Path:
@@ -186,7 +193,8 @@ def _from_index(index: Path | None, fun: ca.Function) -> ca.Function | None:
         return None
     try:
         name = index.read_text(encoding="ascii").strip()
-        if not re.fullmatch(re.escape(fun.name()) + r"_[0-9a-f]{16}\.so", name):
+        key = name[len(fun.name()) + 1:-3]  # NAME_KEY.so, KEY 16 hex digits (no regex: start-up)
+        if name != f"{fun.name()}_{key}.so" or len(key) != 16 or key.strip("0123456789abcdef"):
             return None
         lib = index.parent / name
         if not library_ok(lib):

@@ -27,10 +27,10 @@ import casadi as ca
 import numpy as np
 
 from ..model.layout import ParameterLayout, kinematic_names, kinematic_slices, kinematic_vector
-from ..model.robot import URDF, Joint, Robot
-from ..model.urdf_robot import TERM_FIELDS
+from ..model.robot import TERM_FIELDS, URDF, Joint, Robot
 from .blockmap import block_call
 from .joint_origin import sx_chain
+from .kernel_cache import cached_functions
 from .sx_transforms import sx_frame, sx_link
 
 MEASURES = ("position", "pose")
@@ -104,6 +104,14 @@ def vee_skew(M):
     return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
 
 
+def _pose_jacobian(q, p, T, J_pos) -> list:
+    """``[J_pose]`` (6, n_kin): the position rows, then the end-frame small rotation from AD of ``R``."""
+    R = T[:3, :3]
+    J_R = ca.jacobian(ca.vec(R), p)  # d vec(R) / dp, column-major: rows 3c..3c+2 = column c
+    J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
+    return [ca.densify(ca.vertcat(J_pos, J_rot))]
+
+
 class RobotKinematics:
     """Compiled (CasADi VM) kinematics of one robot.
 
@@ -123,7 +131,9 @@ class RobotKinematics:
     residual_functions : Mapping
         ``{'position' | 'pose': casadi.Function}`` returning ``(r, dr_dp)``.
 
-    Each Function is built on first use (building one costs milliseconds of a command's start-up).
+    Each Function is built on first use (building one costs milliseconds of a command's start-up);
+    the first three are read from the kernel cache when an earlier process built them (no graph is
+    built then); ``residual_functions`` are built (composed into cached ones, :mod:`.kernel_cache`).
     """
 
     def __init__(self, robot: Robot, base: bool = False, tool: bool = False):
@@ -132,34 +142,40 @@ class RobotKinematics:
         self.n_q = robot.n_joints
         self.names = kinematic_names(robot)
         self.n_kin = len(self.names)
-        q = ca.SX.sym("q", self.n_q)
-        p = ca.SX.sym("p", self.n_kin)
-        T = symbolic_fk(robot, q, p, base=base, tool=tool)
-        self._sx = (q, p, T, ca.jacobian(T[:3, 3], p))
         self._lock = RLock()  # one build of each Function (built_once), also across threads
         self.residual_functions = _Residuals(self)
 
     def __reduce__(self):  # rebuilt where unpickled (CasADi's SX expressions do not pickle)
         return (kinematics_for, (self.robot, self.base, self.tool))
 
+    @built_once
+    def _sx(self) -> tuple:
+        """``(q, p, T, dpos/dp)``: the symbols, the SX forward kinematics and its position Jacobian."""
+        q = ca.SX.sym("q", self.n_q)
+        p = ca.SX.sym("p", self.n_kin)
+        T = symbolic_fk(self.robot, q, p, base=self.base, tool=self.tool)
+        return q, p, T, ca.jacobian(T[:3, 3], p)
+
+    def _kernel(self, name: str, outputs) -> ca.Function:
+        """The Function ``name(q, p) -> outputs(q, p, T, dpos/dp)``, through the kernel cache
+        (:mod:`optcal.kinematics.kernel_cache`: a later process reads it, building no graph)."""
+        def build():
+            q, p = self._sx[:2]
+            return {name: ca.Function(name, [q, p], outputs(*self._sx), ["q", "p"], [name], CSE)}
+        return cached_functions("kinematics", (self.robot, self.base, self.tool, name), build)[name]
+
     # ---- the Functions, each built on first use (a position fit never builds the pose ones) ----
     @built_once
     def fk_function(self) -> ca.Function:
-        q, p, T, _ = self._sx
-        return ca.Function("T_base_tool", [q, p], [ca.densify(T)], ["q", "p"], ["T_base_tool"], CSE)
+        return self._kernel("T_base_tool", lambda q, p, T, J_pos: [ca.densify(T)])
 
     @built_once
     def jac_function(self) -> ca.Function:
-        q, p, T, J_pos = self._sx
-        R = T[:3, :3]
-        J_R = ca.jacobian(ca.vec(R), p)  # d vec(R) / dp, column-major: rows 3c..3c+2 = column c
-        J_rot = ca.vertcat(R[:, 2].T @ J_R[3:6, :], R[:, 0].T @ J_R[6:9, :], R[:, 1].T @ J_R[0:3, :])
-        return ca.Function("J_pose", [q, p], [ca.densify(ca.vertcat(J_pos, J_rot))], ["q", "p"], ["J_pose"], CSE)
+        return self._kernel("J_pose", _pose_jacobian)
 
     @built_once
     def pos_jac_function(self) -> ca.Function:
-        q, p, _, J_pos = self._sx
-        return ca.Function("J_position", [q, p], [ca.densify(J_pos)], ["q", "p"], ["J_position"], CSE)
+        return self._kernel("J_position", lambda q, p, T, J_pos: [ca.densify(J_pos)])
 
     def _residual_function(self, measure: str) -> ca.Function:
         q, p, T, _ = self._sx

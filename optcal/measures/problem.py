@@ -46,7 +46,7 @@ from ..kinematics import kinematics_for
 from ..problem.formulation import Formulation
 from ..problem.formulation_terms import LeastSquaresRows, bounds, equality_constraints, regularization_scaling
 from ..problem.lambda_choice import choose_lambda
-from ..problem.reduction import normal_reduction, reduce
+from ..problem.reduction import reduce
 from ..problem.robust import irls_weights, robust_cost
 from ..problem.casadi_model import build_casadi_model
 from ..measurement_types.pivot import pivot_tool_start
@@ -334,8 +334,7 @@ class CampaignProblem(LeastSquaresRows):
         barely more rows than unknowns."""
         if self.n_data <= 2 * (self.n_x + 1):
             return self.residual_and_jacobian(x, robust_weights)
-        red = (normal_reduction(*self._stack.normal_equations(self.full(x)))
-               if self._stack is not None and robust_weights is None else None)
+        red = self._stack.reduction(self.full(x)) if self._stack is not None and robust_weights is None else None
         red = reduce(self, x, robust_weights) if red is None else red
         J_c = np.zeros((self.n_x + 1, self.n_x))
         J_c[: self.n_x] = red.R

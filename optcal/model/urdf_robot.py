@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import ModelError
 from ..transforms import frame_matrix, link_matrix, matrix_to_rpy
 from ..lazy import lazy_module
-from .robot import URDF, Frame, Joint, Robot, has_joint_terms  # noqa: F401 (has_joint_terms: also here)
+from .robot import TERM_FIELDS, URDF, Frame, Joint, Robot, has_joint_terms  # noqa: F401 (has_joint_terms: also here)
 
 if TYPE_CHECKING:
     from . import urdf_chain
@@ -43,9 +43,6 @@ else:  # the XML reader: loaded when a URDF file is read (not for a robot YAML f
 
 ORIGIN_FIELDS = ("x", "y", "z", "roll", "pitch", "yaw", "offset")
 """Kinematic fields of one joint-origin joint, in kinematic-vector order."""
-TERM_FIELDS = ("compliance", "scale", "coupling")
-"""Optional joint-term fields after the origin fields (present = parameter exists; see
-:mod:`optcal.kinematics.joint_terms`)."""
 CONTINUOUS_LIMITS = (-2 * math.pi, 2 * math.pi)
 """Joint range given to URDF continuous joints (for sampling and data checks), radians."""
 
