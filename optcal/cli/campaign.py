@@ -36,6 +36,7 @@ from ..measures.problem import CampaignProblem
 from ..measures.sessions import session_names
 from ..measures.validation import down_weighted_rows, validate_on_campaign, write_residuals
 from ..model import ParameterLayout
+from ..problem.lambda_cv import edge_warning
 from ..solvers.policy import default_solver
 from ..solvers.registry import solver_class
 from . import campaign_trust
@@ -133,7 +134,7 @@ def run_identify(args, read=None) -> int:
         problem = campaign_problem(args, robot, formulation, campaign)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
     time_s = time.perf_counter() - started
-    notes = campaign_trust.campaign_warnings(problem, result, size)
+    notes = campaign_trust.campaign_warnings(problem, result, size) + [n for n in (_lambda_note(problem),) if n]
     for note in notes:
         warnings.warn(note, OptcalWarning, stacklevel=1)
     untrusted = trust.verdict(problem, result, campaign_trust.doubts(problem, result, size),
@@ -164,7 +165,7 @@ def run_identify(args, read=None) -> int:
         out.update(session_json(problem, result))
     if getattr(args, "report", None) is not None:
         out["report"] = write_campaign_report(args.report, problem, result, source_text(problem, args),
-                                              report_inputs(args))
+                                              report_inputs(args), out.get("validation"))
     if args.json:
         print_json(out)
     else:
@@ -173,6 +174,12 @@ def run_identify(args, read=None) -> int:
         print(trust.refusal(untrusted, (args.output,), keep_best), file=sys.stderr)
         return trust.EXIT_UNTRUSTED
     return 0
+
+
+def _lambda_note(problem) -> str | None:
+    """The warning of a gcv / lcurve lambda at an end of its grid, or None."""
+    choice = getattr(problem, "lambda_choice", None)
+    return edge_warning(choice.method, choice.lam, choice.edge) if getattr(choice, "edge", None) else None
 
 
 def _print_identify(out, problem, result, robot, args, solver) -> None:

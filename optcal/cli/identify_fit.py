@@ -232,10 +232,12 @@ def _lambda(settings, ms, formulation, notes):
         return _solve(settings, train, dataclasses.replace(formulation, lam=v), options)
 
     lam, scores = lambda_choice.cross_validated_lambda(fit_lam, _predict, ms)
+    edge = "lower" if lam == scores[0]["lambda"] else None  # the top is frames only, lam -> infinity
     if notes is not None:
         notes["json"]["lambda_cv"] = {"lambda": lam, "folds": min(lambda_choice.CV_FOLDS, ms.n_poses),
-                                      "rule": lambda_choice.CV_RULE,
+                                      "rule": lambda_choice.CV_RULE, "edge": edge,
                                       "scores": scores}
+        notes["notes"] += [lambda_choice.edge_warning("cv", lam, edge)] if edge else []
     return dataclasses.replace(formulation, lam=lam)
 
 
@@ -250,6 +252,7 @@ def _evidence(settings, ms, formulation, notes):
     if notes is not None:
         notes["json"]["lambda_evidence"] = {**{k: None if v == float("inf") else v for k, v in choice.items()},
                                             "rule": lambda_evidence.EVIDENCE_RULE}
+        notes["notes"] += [lambda_choice.edge_warning("evidence", lam, choice["edge"])] if choice["edge"] else []
     return dataclasses.replace(formulation, lam=lam)
 
 
@@ -282,7 +285,11 @@ def fit(settings: FitSettings, ms, notes: dict | None = None):
                 notes["notes"].append(f"--lambda {settings.lam_spec}: {why}; the joint errors stay at 0 (the "
                                       f"frames-only fit)")
             return _solve(frames, ms, frames.formulation)
-    return _solve(settings, ms, formulation)
+    solved = _solve(settings, ms, formulation)
+    choice = getattr(solved[1], "lambda_choice", None)  # gcv / lcurve: chosen by the problem
+    if notes is not None and getattr(choice, "edge", None):
+        notes["notes"].append(lambda_choice.edge_warning(choice.method, choice.lam, choice.edge))
+    return solved
 
 
 def cv_splits(text: str, n: int):
