@@ -18,7 +18,7 @@ an exact invariance of the campaign's model written as a direction ``v`` of ``z`
 
 A candidate's direction ``v`` comes from the transformation by central differences. The
 candidates that pass are projected out of ``J`` (so a near-gauge such as the length scale away
-from a consistent model is held exactly), then the identifiable entries are chosen greedily
+from a consistent model is held exactly, :func:`orbit_directions`; none with tracker data), then the identifiable entries are chosen greedily
 (:func:`optcal.analysis.basis._greedy_basis`: the nuisance first, then the tool, the base and
 the joints from the last, the robot's usual preference). With several measurement sessions
 (:mod:`optcal.measures.sessions`) the frame candidates are tested per session (a session's world
@@ -173,8 +173,15 @@ def orbit_directions(problem, r) -> np.ndarray:
     ``r`` itself (the length scale: ``r -> (1 + s) r``) and ``omega x r`` on every point triple
     of the blocks whose rows are points in the base frame (a type's ``point_rows``) for the
     three axes (a rotation of the world: ``||r||`` is unchanged); scalar rows (plane, distance)
-    are invariant under rotations."""
+    are invariant under rotations.
+
+    A campaign with a tracker reading (a type's ``tool_reading``: position, pose) has no orbit
+    (all zero): its data are tied to the world and carry a length, so neither the length scale
+    nor a world rotation is an invariance, and projecting ``r`` and ``omega x r`` out of ``J``
+    would only remove information (up to four of the rank: 2 of 6 for 2 positions)."""
     out = np.zeros((len(r), 4))
+    if any(b.type.tool_reading for b in problem.campaign.blocks):
+        return out
     out[:, 0] = r
     a = 0
     for b, rows in zip(problem.campaign.blocks, problem.block_rows):
