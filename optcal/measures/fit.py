@@ -42,7 +42,7 @@ class CampaignResult:
     cost: float
     layout: object
     uncertainty: object = None   # Uncertainty of x (optcal.measures.uncertainty), None if not finite
-    std: dict = None             # {variable: standard deviation}, robot file units (nuisance: length unit)
+    std: dict = None             # {variable: standard deviation}, file units (a session frame too; nuisance: length)
     predictor: tuple = None      # (PositionPredictor, robot part of the Uncertainty)
     formulation: str = "reduced"  # the formulation's label (kind, lambda, bounds, loss)
     lam: float = 0.0             # the Tikhonov weight used (regularized, bounded)

@@ -96,7 +96,7 @@ class CampaignProblem(LeastSquaresRows):
             raise ProblemError(f"campaign formulation {formulation.kind!r}: expected one of {', '.join(KINDS)}")
         self.layout, self.campaign = layout, campaign
         self.formulation = formulation
-        self.robot = robot = layout.robot
+        self.robot = layout.robot
         ents = list(campaign.entities.values())
         self.nuisance_names = tuple(n for e in ents for n in e.names)
         offsets, k = {}, layout.n
@@ -111,7 +111,7 @@ class CampaignProblem(LeastSquaresRows):
                for n, a in zip(self.sessions.extra_names, self.sessions.extra_angle)])
         self.names = self.parameter_blocks.names
         self.n_full = len(self.names)
-        self.full_column_scales = np.where(self.parameter_blocks.angle_mask, 1.0 / robot.characteristic_length(), 1.0)
+        self.full_column_scales = self.parameter_blocks.column_scales()  # as a CSV problem's (joint terms: 1/L)
         self._p0 = layout.nominal_kinematic
         self.z_start = self._start()
         self._evals, self._cols, self.block_layouts = [], [], []

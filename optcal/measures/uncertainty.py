@@ -149,14 +149,16 @@ def _determined(problem, x, c) -> tuple:
 
 
 def _file_factors(problem) -> np.ndarray:
-    """File units per internal unit of the variables ``(n_x,)`` (nuisance: internal units)."""
-    f = np.concatenate([problem.layout.file_factors(), np.ones(problem.n_full - problem.layout.n)])
-    return f[problem.kept]
+    """File units per internal unit of the variables ``(n_x,)``, those of their values
+    (:class:`~optcal.model.parameter_blocks.ParameterBlocks`: the robot's angles, a further
+    session's frame angles and a joint side's offsets in the file's angle unit; lengths, tilts 1)."""
+    return problem.variable_layout.file_factors()
 
 
 def campaign_std(problem, unc: Uncertainty) -> dict:
-    """``{variable name: standard deviation}``, robot errors in the robot file's units, nuisance
-    in the length unit (tilts dimensionless); the gauges are not variables."""
+    """``{variable name: standard deviation}`` in the unit of the value: robot errors and the
+    sessions' frames in the robot file's units, the other nuisance in the length unit (tilts
+    dimensionless); the gauges are not variables."""
     std = np.sqrt(np.clip(np.diag(unc.cov), 0.0, None)) * _file_factors(problem)
     return {n: float(v) for n, v in zip(unc.names, std)}
 

@@ -97,6 +97,10 @@ def test_motor_side_compliance_recovered_link_side_gets_none(robot, tmp_path):
         assert own == pytest.approx(TRUE.get(name, 0.0) + ZERO.get(name, 0.0), abs=2e-5), name
         assert report[1]["joint_offsets"]["link_" + name] == pytest.approx(own)
     assert max(b["rms"] for b in res.blocks) < 5 * NOISE * np.sqrt(3)  # both sessions fitted to the noise
+    # a compliance is scaled like an angle (1/L), as in a CSV problem: the same condition number
+    comp = [problem.names.index(n) for n in TRUE if n.endswith(".compliance")]
+    assert np.allclose(problem.full_column_scales[comp], 1.0 / robot.characteristic_length())
+    assert np.array_equal(problem.full_column_scales[: problem.layout.n], problem.layout.column_scales())
 
 
 def test_both_declared_motor_cannot_fit_the_link_session(robot, tmp_path):

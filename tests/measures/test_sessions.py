@@ -152,6 +152,18 @@ def test_joint_1_gauges_are_held_and_named_in_every_session(position_fit):
     assert {"session_B_base_yaw", "session_C_base_x"} <= set(problem.variable_names)
 
 
+
+def test_session_frame_std_is_in_the_file_unit(position_fit, paper_robot):
+    """A further session's frame angles are reported like ``base_*`` (the robot file's deg): the
+    same number of rows measures both frames about as well, so their std agree to a factor of a
+    few, not 180/pi (a std left in rad)."""
+    problem, result, _ = position_fit
+    assert paper_robot.angle_unit == "deg"
+    for angle in ("roll", "pitch", "yaw"):
+        first, other = result.std[f"base_{angle}"], result.std[f"session_B_base_{angle}"]
+        assert 0.2 < other / first < 5.0, angle
+    assert 0.2 < result.std["session_B_base_x"] / result.std["base_x"] < 5.0  # lengths: mm both
+
 def test_session_frame_jacobian_matches_finite_differences(position_fit):
     problem, result, _ = position_fit
     x = result.x + np.random.default_rng(2).normal(0, 1e-3, problem.n_x)
