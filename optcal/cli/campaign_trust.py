@@ -10,8 +10,7 @@ implemented once and called from both paths:
   model's (its fixed points at their start);
 * the far-off start (:func:`optcal.cli.identify_trust.far_start_cause`): the median raw
   residual of the observations at the start (:func:`start_error`);
-* implausible joint errors (:func:`optcal.cli.identify_trust.implausible_doubt`) and the other
-  plausibility warnings (:mod:`optcal.problem.plausibility`);
+* the plausibility warnings (:mod:`optcal.problem.plausibility`), warnings as for CSV data;
 * residuals far above the noise (:func:`noise_doubt`), the campaign's counterpart of the CSV
   path's status ``local_minimum`` (:func:`optcal.problem.noise.far_above_noise`): a block whose
   median observation error exceeds ``NOISE_FACTOR`` times the median of its noise-only value
@@ -27,7 +26,6 @@ from ..measures.fit import block_errors
 from ..problem.diagnostics import unit_message, unit_ratio
 from ..problem.noise import CHI3_MEDIAN, LENGTH_CEILING, NOISE_FACTOR, median
 from ..problem.plausibility import plausibility_warnings, redundancy_warning
-from . import identify_trust as trust
 
 CHI1_MEDIAN = 0.6745
 """Median of ``|e|`` for ``e ~ N(0, 1)`` (a scalar observation: a distance, a plane contact)."""
@@ -113,8 +111,11 @@ def noise_doubt(problem, result) -> str | None:
 
 
 def doubts(problem, result, size) -> list[str]:
-    """What makes a converged campaign fit untrustworthy (:func:`optcal.cli.identify_trust.verdict`)."""
-    return [d for d in (trust.implausible_doubt(problem, result, size), noise_doubt(problem, result)) if d]
+    """What makes a converged campaign fit untrustworthy (:func:`optcal.cli.identify_trust.verdict`):
+    residuals far above the noise. Implausible joint errors stay a warning, as for CSV data: real
+    robots have joint offsets of a few degrees (TIAGo Pro's arm_right_2 -2.3 deg in
+    ``tiago_pro_sides.yaml``), which a fixed 2 deg line cannot tell from a runaway direction."""
+    return [d for d in (noise_doubt(problem, result),) if d]
 
 
 def readings(problem) -> int:

@@ -152,7 +152,7 @@ def run(args) -> int:
         checks.write_residuals(args.residuals, problem, result)
     calibrated = result.calibrated_robot()
     segments = _ur_segments(calibrated, args)  # before anything is written (a non-UR robot fails here)
-    untrusted = trust.verdict(problem, result, [trust.implausible_doubt(problem, result, extras["plausible"])])
+    untrusted = trust.verdict(problem, result)
     written = untrusted is None or args.keep_best
     urdf = _write_outputs(args, calibrated, result, problem, segments) if written else None
     out = {"robot": robot.name, "data": str(args.data), "output": str(args.output), "written": written,

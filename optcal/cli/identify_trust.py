@@ -6,12 +6,10 @@ or one that absorbed a misplaced measurement frame into the robot's joints
 So ``identify`` exits 0 only when the fit is trustworthy:
 
 * the status is ``converged`` (not ``max_iterations``, ``local_minimum``, ``diverged``, ...), and
-* the joint errors are plausible (:func:`implausible_doubt`: none above 2 % of ``L`` or 2 deg, or
-  the ``--plausible-length`` / ``--plausible-angle`` given; any formulation but ``full``): a
-  joint error of several percent of the arm is a frame the joints absorbed, a redundant direction
-  that ran away or a wrong robot file, not a manufacturing error, however well it converged
-  (the warnings that a joint error's std is large, or a parameter at its bound, stay warnings:
-  the calibration still predicts the measured poses);
+* implausible joint errors (above 2 % of ``L`` or 2 deg) stay a warning
+  (:mod:`optcal.problem.plausibility`): real robots carry joint offsets of a few degrees (TIAGo
+  Pro's ``arm_right_2_joint`` -2.3 deg on its three days), which a fixed line cannot tell from a
+  frame the joints absorbed; the far-off start below catches the absorbed frames;
 * for a campaign, no block's residuals are far above its stated sigma (or above 1 % of ``L``
   without one; :mod:`optcal.cli.campaign_trust`), as the CSV path's status ``local_minimum``;
 * the start is not far off: at the start (the nominal robot with the base/tool frames at their
@@ -29,7 +27,6 @@ and exits with :data:`EXIT_UNTRUSTED`.
 from __future__ import annotations
 
 from ..problem.noise import median, per_pose_errors
-from ..problem.plausibility import implausible_warning
 
 EXIT_UNTRUSTED = 3
 FAR_START_FRACTION = 0.25
@@ -89,13 +86,6 @@ def verdict(problem, result, doubts=(), start: float | None = None) -> str | Non
     # a far-off start explains what follows from it (a failed fit, runaway joint errors): named alone
     body = cause or ("; ".join(doubts) if result.status.ok else None)
     return head + (" " if head.endswith("but") else "; ") + body if body else head
-
-
-def implausible_doubt(problem, result, size) -> str | None:
-    """The implausible-joint-errors clause that makes a fit untrustworthy (CSV data and campaigns
-    alike), or None. Not for formulation ``full``: its redundant directions are set by the
-    solver, not the data (the rank warning says so), and the calibrated robot predicts the same."""
-    return None if problem.kind == "full" else implausible_warning(problem, result, size)
 
 
 def refusal(line: str, outputs, keep_best: bool) -> str:

@@ -105,7 +105,7 @@ def _limits(size: PlausibleSize, robot) -> str:
 def implausible_warning(problem, result, size: PlausibleSize) -> str | None:
     """The "implausible joint errors" line of a solved ``problem`` (CSV data or a campaign:
     ``problem.to_full(result.x)`` are the errors, ``result.parameters`` their file-unit values),
-    or None (:func:`optcal.cli.identify_trust.implausible_doubt`: what it means for the exit status)."""
+    or None (a warning: the exit status does not depend on it)."""
     layout = problem.layout
     big = implausible_parameters(layout, problem.to_full(result.x), size)
     if not big:

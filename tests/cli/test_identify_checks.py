@@ -98,9 +98,9 @@ def test_implausible_joint_error_is_flagged_and_the_limit_is_settable(capsys, tm
     code, doc, _ = run(capsys, *args)
     assert not any("implausible" in w for w in doc["warnings"])
     code, doc, err = run(capsys, *args, "--plausible-length", "0.25", "--plausible-angle", "0.04")
-    assert code == 3 and not doc["trusted"] and not doc["written"]  # not handed over (docs/spec.md)
+    assert code == 0 and doc["trusted"]  # a warning, not a refusal (docs/spec.md "identify exit status")
     flagged = [w for w in doc["warnings"] if w.startswith("implausible joint errors")]
-    assert flagged and "implausible joint errors" in err and doc["untrusted_reason"].endswith(flagged[0])
+    assert flagged and "implausible joint errors" in err
     big = [n for n, v in doc["parameters"].items() if not n.startswith(("base", "tool"))
            and abs(v) > (0.04 if n.startswith(("theta", "alpha")) else 0.25)]
     assert big and all(f"{n} = " in flagged[0] for n in big)
@@ -236,15 +236,12 @@ def test_robust_loss_lists_the_down_weighted_rows(capsys, tmp_path):
 
 def test_a_least_squares_fit_names_the_outlying_poses(capsys, tmp_path):
     """Three 35 mm outliers among 60 poses: the median is fine (no local_minimum), the plain fit
-    says converged and names rows 5, 17, 33 (the joint error they pull out of the plausible range
-    makes it untrusted: exit 3); the same data without them, and a huber fit of them, have no
-    such warning."""
+    says converged and names rows 5, 17, 33; the same data without them, and a huber fit of them,
+    have no such warning."""
     for outliers in ((5, 17, 33), ()):
         data = write(tmp_path, "out.csv", simulate(seed=6, outliers=outliers)[0])
         code, doc, err = run(capsys, "identify", FANUC, data, "-o", tmp_path / "cal.yaml", "--json")
-        assert doc["status"] == "converged", err
-        implausible = [w for w in doc["warnings"] if w.startswith("implausible joint errors")]
-        assert code == (3 if implausible else 0) and doc["trusted"] == (not implausible), err
+        assert code == 0 and doc["status"] == "converged", err
         note = [w for w in doc["warnings"] if "outliers pull" in w]
         if outliers:
             assert len(note) == 1 and "3 of 60 poses" in note[0] and "rows 5, 17, 33:" in note[0], doc["warnings"]

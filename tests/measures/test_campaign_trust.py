@@ -1,6 +1,7 @@
 """``optcal identify ROBOT CAMPAIGN.yaml`` gets the checks a CSV of the same data gets (issue 22
-item 1, docs/spec.md "identify exit status"): unit mix-ups (exit 2), a far-off start, implausible
-joint errors and residuals far above the noise (exit 3, not written), and the CSV JSON's keys."""
+item 1, docs/spec.md "identify exit status"): unit mix-ups (exit 2), a far-off start and residuals
+far above the noise (exit 3, not written), implausible joint errors (a warning), and the CSV JSON's
+keys."""
 from __future__ import annotations
 
 import json
@@ -91,20 +92,19 @@ def test_a_tracker_far_away_without_base_names_base(paper_robot, tmp_path, capsy
     assert code == 0 and doc["trusted"] and out.is_file(), err
 
 
-def test_a_tool_the_joints_absorb_is_untrusted_for_campaign_and_csv_alike(paper_robot, tmp_path, capsys):
-    """A 150 mm probe, --tool omitted: the joints absorb it (exit 0 before); the CSV of the same rows agrees."""
+def test_a_tool_the_joints_absorb_is_flagged_for_campaign_and_csv_alike(paper_robot, tmp_path, capsys):
+    """A 150 mm probe, --tool omitted: the joints absorb it; the campaign warns as the CSV of the
+    same rows does (no warning before). Implausible errors are a warning, not a refusal: real
+    robots carry offsets of a few degrees."""
     path = position_campaign(tmp_path, paper_robot, {"tool_z": 150.0}, sigma=0.01)
     code, doc, err, out = identify(capsys, path)
-    assert code == 3 and not doc["trusted"] and not out.exists(), err
-    assert doc["untrusted_reason"].startswith("status converged, but implausible joint errors"), err
     (big,) = [w for w in doc["warnings"] if w.startswith("implausible joint errors")]
     assert big in err and " mm" in big
+    assert "implausible" not in (doc["untrusted_reason"] or "")
     csv = path.parent / yaml.safe_load(path.read_text())["blocks"][0]["file"]
     code_csv, doc_csv, err_csv, _ = identify(capsys, csv)
-    assert code_csv == 3 and not doc_csv["trusted"] and not doc_csv["written"], err_csv
-    assert any(w.startswith("implausible joint errors") for w in doc_csv["warnings"])
-    code, doc, err, out = identify(capsys, path, "--keep-best")
-    assert code == 3 and doc["written"] and out.is_file() and "anyway (--keep-best)" in err
+    assert any(w.startswith("implausible joint errors") for w in doc_csv["warnings"]), err_csv
+    assert "implausible" not in (doc_csv.get("untrusted_reason") or "")
 
 
 @pytest.mark.parametrize("stated", [True, False])
