@@ -226,14 +226,6 @@ class CampaignProblem(LeastSquaresRows):
         z = self.full(x)
         return dict(zip(self.nuisance_names, z[self.layout.n:].tolist()))
 
-    @property
-    def has_bounds(self) -> bool:
-        return bool(np.any(np.isfinite(self.lower)) or np.any(np.isfinite(self.upper)))
-
-    @property
-    def has_constraints(self) -> bool:
-        return self.constraint_matrix.shape[0] > 0
-
     # ---- evaluation ---------------------------------------------------------------------------
     def raw_blocks(self, z, jacobian: bool = True):
         """Per block: raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_full)`` (or None)."""

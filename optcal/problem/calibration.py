@@ -264,14 +264,6 @@ class CalibrationProblem(LeastSquaresRows):
         return p
 
     @property
-    def has_bounds(self) -> bool:
-        return bool(np.any(np.isfinite(self.lower)) or np.any(np.isfinite(self.upper)))
-
-    @property
-    def has_constraints(self) -> bool:
-        return self.constraint_matrix.shape[0] > 0
-
-    @property
     def kind(self) -> str:
         return self.formulation.kind
 

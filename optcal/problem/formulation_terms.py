@@ -99,6 +99,16 @@ class LeastSquaresRows:
     :class:`~optcal.measures.problem.CampaignProblem` both derive from it.
     """
 
+    @property
+    def has_bounds(self) -> bool:
+        """Whether any variable has a finite bound (``lower``, ``upper``, ``(n_x,)``)."""
+        return bool(np.any(np.isfinite(self.lower)) or np.any(np.isfinite(self.upper)))
+
+    @property
+    def has_constraints(self) -> bool:
+        """Whether the problem carries equality constraints ``C x = 0`` (``constraint_matrix``)."""
+        return self.constraint_matrix.shape[0] > 0
+
     def residual(self, x, robust_weights=None) -> np.ndarray:
         """Least-squares residual ``(n_rows,)``: data rows, then regularization rows (if lam > 0)."""
         r = self.data_residual(x, robust_weights)
