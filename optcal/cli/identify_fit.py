@@ -24,6 +24,7 @@ included.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 from ..checks import option, option_integer, option_number
@@ -43,6 +44,10 @@ else:  # a lambda chosen on the data, --cv: only then (start-up; lambda_evidence
 SCALE_ROUNDS = 5
 """Robust fits at most, re-estimating the loss scale from each one's residuals."""
 LAMBDA_WORDS = ("gcv", "lcurve", "cv", "evidence")
+EVIDENCE_PASSES = 3
+"""Re-linearizations of the evidence at the regularized fit (:func:`_evidence`)."""
+EVIDENCE_SETTLED = 1.1
+"""Ratio of two passes' lambdas below which the choice has settled."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -243,10 +248,24 @@ def _lambda(settings, ms, formulation, notes):
 
 def _evidence(settings, ms, formulation, notes):
     """``formulation`` with the lambda of maximum marginal likelihood (``lam = inf``: frames only),
-    :func:`optcal.problem.lambda_evidence.choose_lambda_evidence` at the closed-form start."""
+    :func:`optcal.problem.lambda_evidence.choose_lambda_evidence` at the closed-form start, then
+    again at the fit of the lambda chosen (MacKay 1992's re-estimation; at most
+    :data:`EVIDENCE_PASSES` times, until lambda moves by less than :data:`EVIDENCE_SETTLED`): far
+    from the nominal robot (a measurement frame metres away, a tool the start only guesses) the
+    start's linearization overstates the noise and so the lambda."""
     problem = CalibrationProblem(settings.layout, ms, settings.measure, dataclasses.replace(formulation, lam=0.0),
                                  noise=settings.noise)
     choice = lambda_evidence.choose_lambda_evidence(problem)
+    for _ in range(EVIDENCE_PASSES):  # MacKay's re-estimation: linearized again at the fit of the lambda chosen
+        if choice["frames_only"]:
+            break
+        x = _solve(settings, ms, dataclasses.replace(formulation, lam=choice["lam"]))[0].x
+        again = lambda_evidence.choose_lambda_evidence(problem, x)
+        settled = again["frames_only"] == choice["frames_only"] and (
+            again["frames_only"] or abs(math.log(again["lam"] / choice["lam"])) < math.log(EVIDENCE_SETTLED))
+        choice = again
+        if settled:
+            break
     # frames only: the strongest weight of the cv grid stands for lam = inf (fit() then fits the frames alone)
     lam = lambda_choice.CV_GRID[-1] if choice["frames_only"] else choice["lam"]
     if notes is not None:
