@@ -85,14 +85,30 @@ def truncated_svd_step(J, r, rcond: float, g=None):
     rank : int
     """
     m, n = J.shape
-    lapack = linalg.lapack
     if m >= n:
         A = J.T @ J
-        c, info = lapack.dpotrf(A, lower=0)
-        if info == 0:
-            rc, info = lapack.dpocon(c, float(np.abs(A).sum(axis=0).max()))
-            if info == 0 and rc > NORMAL_EQUATIONS_RCOND:
-                return -lapack.dpotrs(c, J.T @ r if g is None else g, lower=0)[0], n
+        step = _normal_equations_step(A, J.T @ r if g is None else g, float(np.abs(A).sum(axis=0).max()))
+        if step is not None:
+            return step, n
+    return _factored_step(J, r, rcond)
+
+
+def _normal_equations_step(A, g, anorm: float):
+    """Path 1 of :func:`truncated_svd_step`: ``-A^{-1} g`` by Cholesky when ``A = J^T J`` (1-norm
+    ``anorm``) is well conditioned (``dpocon`` above :data:`NORMAL_EQUATIONS_RCOND`), else None."""
+    lapack = linalg.lapack
+    c, info = lapack.dpotrf(A, lower=0)
+    if info == 0:
+        rc, info = lapack.dpocon(c, anorm)
+        if info == 0 and rc > NORMAL_EQUATIONS_RCOND:
+            return -lapack.dpotrs(c, g, lower=0)[0]
+    return None
+
+
+def _factored_step(J, r, rcond: float):
+    """Paths 2 and 3 of :func:`truncated_svd_step` (QR, then truncated SVD): ``(step, rank)``."""
+    m, n = J.shape
+    lapack = linalg.lapack
     if m > 2 * n:
         qtr, R = linalg.qr_multiply(J, r[None, :], mode="right")
         qtr = qtr.ravel()
@@ -308,7 +324,6 @@ def stacked_steps(J, r, rcond, which, g=None):
     the line search's slopes); a trial whose ``J^T J`` is well conditioned (LAPACK ``dpocon`` above
     :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test) takes the Cholesky solve,
     any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
-    lapack = linalg.lapack
     K, m, n = J.shape
     dz = np.zeros((K, n))
     singular = np.zeros(K, dtype=bool)
@@ -317,13 +332,11 @@ def stacked_steps(J, r, rcond, which, g=None):
     anorm = np.abs(A).sum(axis=1).max(axis=1)
     for j in np.flatnonzero(which):
         if m >= n:
-            c, info = lapack.dpotrf(A[j], lower=0)
-            if info == 0:
-                rc, info = lapack.dpocon(c, float(anorm[j]))
-                if info == 0 and rc > NORMAL_EQUATIONS_RCOND:
-                    dz[j] = -lapack.dpotrs(c, g[j], lower=0)[0]
-                    continue
-        step, _ = truncated_svd_step(J[j], r[j], rcond)
+            step = _normal_equations_step(A[j], g[j], float(anorm[j]))
+            if step is not None:
+                dz[j] = step
+                continue
+        step, _ = _factored_step(J[j], r[j], rcond)  # (the Cholesky path failed on A[j]: not again)
         if step is None:
             singular[j] = True
         else:
