@@ -172,11 +172,16 @@ def lambda_curve(A, b, lam=None, n_points: int = 241, n_free: int = 0) -> tuple[
     if lam is None:
         smax2 = float(sp.s2[0]) if len(sp.s2) and sp.s2[0] > 0 else 1.0
         lam = np.logspace(-14, 0, n_points) * smax2
+    return _path(sp, lam), sp
+
+
+def _path(sp: _Spectral, lam) -> LambdaCurve:
+    """The :class:`LambdaCurve` at the weights ``lam`` ``(K,)`` from the SVD pieces ``sp``."""
     lam = np.asarray(lam, dtype=float)
     rn, sn, g = sp.evaluate(lam)
     with np.errstate(divide="ignore"):
         kappa = _curvature(np.log(lam), np.log(np.maximum(rn, 1e-300)), np.log(np.maximum(sn, 1e-300)))
-    return LambdaCurve(lam, rn, sn, g, kappa), sp
+    return LambdaCurve(lam, rn, sn, g, kappa)
 
 
 def _pick(curve: LambdaCurve, sp: _Spectral, method: str) -> tuple[float, int]:
@@ -225,7 +230,7 @@ def choose_lambda_linear(A, b, method: str = "gcv", n_free: int = 0, n_points: i
         t = np.log10(curve.lam)
         step = (t[-1] - t[0]) / (len(t) - 1)
         extra = int(round(EXTEND_DECADES / step))
-        curve = lambda_curve(A, b, 10.0 ** (t[0] + step * np.arange(len(t) + extra)), n_free=n_free)[0]
+        curve = _path(sp, 10.0 ** (t[0] + step * np.arange(len(t) + extra)))  # the same SVD, a longer path
         lam, k = _pick(curve, sp, method)
     edge = "lower" if k == 0 else "upper" if k == len(curve.lam) - 1 else None
     return LambdaChoice(lam, method, curve, edge)
