@@ -323,7 +323,7 @@ def stacked_steps(J, r, rcond, which, g=None):
     trials in two stacked products (``g``: the caller's :func:`stacked_gradients`, which it also uses for
     the line search's slopes); a trial whose ``J^T J`` is well conditioned (LAPACK ``dpocon`` above
     :data:`NORMAL_EQUATIONS_RCOND`, :func:`truncated_svd_step`'s first test) takes the Cholesky solve,
-    any other :func:`truncated_svd_step` itself (QR or truncated SVD)."""
+    any other goes to its QR or truncated SVD paths (:func:`_factored_step`)."""
     K, m, n = J.shape
     dz = np.zeros((K, n))
     singular = np.zeros(K, dtype=bool)
