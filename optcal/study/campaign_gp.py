@@ -201,10 +201,11 @@ class CorrelatedModelError:
             Kss = _kernel(Q, Q, h["ell"])
             out = out + h["tau2"] * np.diag(A @ Kss @ A)[:, None, None] * np.eye(3)[None]
             kst = _kernel(Q, self.Q, h["ell"])  # (K, p)
+            JG = np.einsum("kia,an->kin", Jd, self.G)  # (K, 3, n): J_s G, the same for every axis
             for ax in range(3):  # - J_s G K_ts - K_st G^T J_s^T, per axis of the process
                 Kts = np.zeros((self.n, K))
                 Kts[self.rows[:, ax]] = (kst * self.w[None, :, ax]).T
-                M = np.einsum("kia,an->kin", Jd, self.G) @ Kts  # (K, 3, K): J_s G K_ts, columns = held-out rows
+                M = JG @ Kts  # (K, 3, K): J_s G K_ts, columns = held-out rows
                 cross = np.einsum("kil,lj->kij", M, A)[np.arange(K), :, np.arange(K)]  # (K, 3): row k, axis ax of f
                 out[:, :, ax] -= h["tau2"] * cross
                 out[:, ax, :] -= h["tau2"] * cross
