@@ -54,7 +54,7 @@ from ..measures.prior import campaign_problem
 from ..measures.uncertainty import pivot_loo_errors
 from ..model.robot_file import load_robot
 from ..problem.model_error import estimate_model_error, nees
-from .campaign_gp import CorrelatedModelError
+from .campaign_gp import CorrelatedModelError, sq_distances
 from .campaign_kind import _layout as study_layout, fit_layout
 
 LEVEL = 0.95
@@ -113,7 +113,7 @@ def _row_error_forms(Q, Q_train, form: str) -> np.ndarray:
     linearly away from the calibration configurations)."""
     if form == "uniform":
         return np.tile(np.eye(3), (len(Q), 1, 1))
-    d2 = np.min(np.sum((Q[:, None, :] - Q_train[None, :, :]) ** 2, axis=2), axis=1)
+    d2 = np.min(sq_distances(Q, Q_train), axis=1)
     return d2[:, None, None] * np.eye(3)[None]
 
 

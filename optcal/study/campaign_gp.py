@@ -43,9 +43,13 @@ LR_CRITICAL = 5.991464547107979
 test)."""
 
 
+def sq_distances(Qa, Qb) -> np.ndarray:
+    """``|q_a - q_b|^2`` ``(len(Qa), len(Qb))``: squared joint-space distances (radians^2)."""
+    return np.sum((Qa[:, None, :] - Qb[None, :, :]) ** 2, axis=2)
+
+
 def _kernel(Qa, Qb, ell: float) -> np.ndarray:
-    d2 = np.sum((Qa[:, None, :] - Qb[None, :, :]) ** 2, axis=2)
-    return np.exp(-0.5 * d2 / ell ** 2)
+    return np.exp(-0.5 * sq_distances(Qa, Qb) / ell ** 2)
 
 
 def training_rows(problem, x) -> tuple:
@@ -125,7 +129,7 @@ def fit_hyperparameters(v, Jc, Q, rows, w) -> dict:
         return {"phi2": base, "tau2": 0.0, "ell": math.inf, "loglik": math.nan}
     NN = np.eye(m)  # N^T N: the noise term
     scale_w = float(np.mean(w) ** 2)
-    ell_max = float(np.sqrt(np.max(np.sum((Q[:, None, :] - Q[None, :, :]) ** 2, axis=2))))
+    ell_max = float(np.sqrt(np.max(sq_distances(Q, Q))))
 
     def nll(t):
         phi2, tau2, ell = math.exp(t[0]), math.exp(t[1]), math.exp(t[2])
