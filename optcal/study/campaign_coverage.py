@@ -194,7 +194,7 @@ def campaign_coverage(layout, train, tests, iterations: int = 300, prior=None) -
     camps = [load_campaign(path, robot) for path in tests]
     blocks = [b for camp in camps for b in camp.blocks if b.type.name == "pivot"]
     seen = [pivot_consistency(layout, problem.to_full(res.x), camp) for camp in camps]
-    n_rows = [sum(int(np.all(b.weights > 0, axis=1).sum()) for b in c.blocks if b.type.name == "pivot") for c in camps]
+    n_rows = [sum(len(_seen(b)) for b in c.blocks if b.type.name == "pivot") for c in camps]
     consistency = float(np.dot([s["mean"] for s in seen], n_rows) / max(sum(n_rows), 1))
     limit = scipy.stats.chi2.ppf(LEVEL, 3)
     Q_train = _training_rows(campaign)
