@@ -87,7 +87,7 @@ def block_errors(problem, x) -> list:
             e = np.linalg.norm(r.reshape(len(r), -1, 3), axis=2).reshape(-1)
         elif b.type.point_rows:
             e = np.linalg.norm(np.where(seen, r, 0.0).reshape(len(r), -1, 3), axis=2)[seen.reshape(len(r), -1, 3).any(axis=2)]
-        elif getattr(b.type, "has_rotation", False):
+        elif b.type.has_rotation:
             e = np.linalg.norm(np.where(seen[:, :3], r[:, :3], 0.0), axis=1)[seen[:, :3].any(axis=1)]
         else:
             e = np.abs(r[seen])
