@@ -56,8 +56,6 @@ def _block_label(block) -> str:
 def _stated_sigma(block) -> float:
     w = np.asarray(block.weights, dtype=float)
     w = w[w > 0]
-    if w.size and w.min() == w.max():
-        return float(1.0 / w[0])
     return float(1.0 / np.median(w)) if w.size else math.nan
 
 
