@@ -178,8 +178,8 @@ def run_identify(args, read=None) -> int:
 
 def _lambda_note(problem) -> str | None:
     """The warning of a gcv / lcurve lambda at an end of its grid, or None."""
-    choice = getattr(problem, "lambda_choice", None)
-    return edge_warning(choice.method, choice.lam, choice.edge) if getattr(choice, "edge", None) else None
+    choice = problem.lambda_choice  # None unless gcv / lcurve chose lambda
+    return edge_warning(choice.method, choice.lam, choice.edge) if choice is not None and choice.edge else None
 
 
 def _print_identify(out, problem, result, robot, args, solver) -> None:
