@@ -120,26 +120,27 @@ class BlockEvaluator:
         out._bound = {False: self._bound[False]}
         return out.bind(self.n_nu, wrt, jacobians=(True,))
 
-    def _shared(self, x, nu, jacobian):
+    def _shared(self, w, jacobian):
         bound, pre = self._bound[jacobian]
-        w = np.concatenate([x, nu])
         return bound, {0: w if pre is None else pre(w)}
 
-    def each(self, x, nu, jacobian: bool = True):
-        """Yield ``(start, stop, r (n, rows), J (n, rows, n_J) or None)`` per block of rows
-        (views of the evaluation buffers, valid until the next block: no copies)."""
-        bound, shared = self._shared(x, nu, jacobian)
+    def each(self, w, jacobian: bool = True):
+        """Yield ``(start, stop, r (n, rows), J (n, rows, n_J) or None)`` per block of rows at
+        ``w = [x; nu]`` (views of the evaluation buffers, valid until the next block: no copies)."""
+        bound, shared = self._shared(w, jacobian)
         for a, b, outs in bound.blocks(shared):
             r = outs[0].reshape(b - a, self.rows)
             yield a, b, r, (outs[1].reshape(b - a, self.rows, self.n_J) if jacobian else None)
 
-    def residual(self, x, nu) -> np.ndarray:
-        bound, shared = self._shared(x, nu, False)
+    def residual(self, w) -> np.ndarray:
+        """Raw residual ``(M, rows)`` at ``w = [x; nu]``."""
+        bound, shared = self._shared(w, False)
         (r,) = bound(shared)
         return r.reshape(self.m, self.rows)
 
-    def residual_and_jacobian(self, x, nu):
-        bound, shared = self._shared(x, nu, True)
+    def residual_and_jacobian(self, w):
+        """Raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_J)`` at ``w = [x; nu]``."""
+        bound, shared = self._shared(w, True)
         r, J = bound(shared)
         return r.reshape(self.m, self.rows), J.reshape(self.m, self.rows, self.n_J)
 
@@ -245,7 +246,7 @@ class StackedRows:
                 Jp.flags.writeable = False
                 parts.append(Jp)
             else:
-                rb = ev.residual(z[cols[: ev.n_k]], z[cols[ev.n_k:]])
+                rb = ev.residual(z[cols])
             raw[a0:a1] = rb.reshape(-1)
             np.multiply(raw[a0:a1, None], uniform if uniform is not None else w, out=r[a0:a1, None])
         r.flags.writeable = raw.flags.writeable = False

@@ -238,11 +238,10 @@ class CampaignProblem(LeastSquaresRows):
     def raw_blocks(self, z, jacobian: bool = True):
         """Per block: raw residual ``(M, rows)`` and Jacobian ``(M, rows, n_full)`` (or None)."""
         for ev, cols in zip(self._evals, self._cols):
-            dp, nu = z[cols[: ev.n_k]], z[cols[ev.n_k:]]  # the block's session frames (and joint side)
             if not jacobian:
-                yield ev.residual(dp, nu), None
+                yield ev.residual(z[cols]), None
                 continue
-            r, Jb = ev.residual_and_jacobian(dp, nu)
+            r, Jb = ev.residual_and_jacobian(z[cols])  # the block's session frames (and joint side), nuisance
             J = np.zeros((ev.m, ev.rows, self.n_full))
             J[:, :, cols] = Jb
             yield r, J
@@ -268,10 +267,9 @@ class CampaignProblem(LeastSquaresRows):
         sw = None if robust_weights is None else np.sqrt(np.asarray(robust_weights, dtype=float))
         for b, ev, cols, (sel, dst), a0, o0 in zip(self.campaign.blocks, self._evals, self._cols, self._x_cols,
                                                   self._row_start, self._obs_start):
-            dp, nu = z[cols[: ev.n_k]], z[cols[ev.n_k:]]  # the block's session frames (and joint side)
             w_all = b.weights
             uniform = float(w_all.flat[0]) if sw is None and np.all(w_all == w_all.flat[0]) else None
-            for a, c, rb, Jb in ev.each(dp, nu, jacobian):
+            for a, c, rb, Jb in ev.each(z[cols], jacobian):  # the block's session frames (and joint side), nuisance
                 lo, hi = a0 + a * ev.rows, a0 + c * ev.rows
                 w = uniform if uniform is not None else w_all[a:c] if sw is None else w_all[a:c] * sw[o0 + a: o0 + c, None]
                 r = (rb * w).reshape(-1)
@@ -300,9 +298,8 @@ class CampaignProblem(LeastSquaresRows):
             return [raw[a: a + ev.m * ev.rows].reshape(ev.m, ev.rows) for a, ev in zip(self._row_start, self._evals)]
         out = []
         for ev, cols in zip(self._evals, self._cols):
-            dp, nu = z[cols[: ev.n_k]], z[cols[ev.n_k:]]  # the block's session frames (and joint side)
             r = np.empty((ev.m, ev.rows))
-            for a, c, rb, _ in ev.each(dp, nu, jacobian=False):
+            for a, c, rb, _ in ev.each(z[cols], jacobian=False):
                 r[a:c] = rb
             out.append(r)
         return out
