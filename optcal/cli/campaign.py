@@ -134,11 +134,11 @@ def run_identify(args, read=None) -> int:
         problem = campaign_problem(args, robot, formulation, campaign)
         result = fit_campaign(problem, solver, {"max_iter": max_iter})
     time_s = time.perf_counter() - started
-    notes = campaign_trust.campaign_warnings(problem, result, size) + [n for n in (_lambda_note(problem),) if n]
+    noise = campaign_trust.noise_doubt(problem, result)
+    notes = campaign_trust.campaign_warnings(problem, result, size, noise) + [n for n in (_lambda_note(problem),) if n]
     for note in notes:
         warnings.warn(note, OptcalWarning, stacklevel=1)
-    untrusted = trust.verdict(problem, result, campaign_trust.doubts(problem, result, size),
-                              campaign_trust.start_error(problem))
+    untrusted = trust.verdict(problem, result, [noise], campaign_trust.start_error(problem))
     keep_best = bool(getattr(args, "keep_best", False))
     wrote = untrusted is None or keep_best
     calibrated = result.calibrated_robot()

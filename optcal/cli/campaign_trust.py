@@ -110,25 +110,20 @@ def noise_doubt(problem, result) -> str | None:
             f"(--base, --tool), a block in other units or a wrong basin")
 
 
-def doubts(problem, result, size) -> list[str]:
-    """What makes a converged campaign fit untrustworthy (:func:`optcal.cli.identify_trust.verdict`):
-    residuals far above the noise. Implausible joint errors stay a warning, as for CSV data: real
-    robots have joint offsets of a few degrees (TIAGo Pro's arm_right_2 -2.3 deg in
-    ``tiago_pro_sides.yaml``), which a fixed 2 deg line cannot tell from a runaway direction."""
-    return [d for d in (noise_doubt(problem, result),) if d]
-
-
 def readings(problem) -> int:
     """Residual rows of ``problem`` that carry data (weight > 0: a missing cell is no reading)."""
     return int(sum(np.count_nonzero(b.weights) for b in problem.campaign.blocks))
 
 
-def campaign_warnings(problem, result, size) -> list[str]:
-    """The warnings of a campaign fit, as the CSV path's: local minimum, redundancy, plausibility, noise."""
+def campaign_warnings(problem, result, size, noise: str | None) -> list[str]:
+    """The warnings of a campaign fit, as the CSV path's: local minimum, redundancy, plausibility,
+    and ``noise`` (:func:`noise_doubt`, computed once: it is also what makes the fit untrusted).
+    Implausible joint errors stay a warning, as for CSV data: real robots have joint offsets of a
+    few degrees (TIAGo Pro's arm_right_2 -2.3 deg in ``tiago_pro_sides.yaml``), which a fixed 2 deg
+    line cannot tell from a runaway direction."""
     notes = [f"status local_minimum: {result.message.split('; ')[-1]}"] if result.status.value == "local_minimum" \
         else []
     notes += [w for w in (redundancy_warning(readings(problem), problem.gauges.rank, problem.kind),) if w]
-    noise = noise_doubt(problem, result)
     return notes + plausibility_warnings(problem, result, size) + ([noise] if noise else [])
 
 
